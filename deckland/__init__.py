@@ -1,0 +1,9 @@
+"""deckland: autonomous drone landing on the moving deck of a surface vessel, from its camera."""
+
+from deckland.envs import ENV_IDS, register_envs
+
+__version__ = "0.1.0"
+
+register_envs()
+
+__all__ = ["ENV_IDS", "__version__"]

@@ -1,0 +1,138 @@
+"""Command line: ``deckland render | episode | bench-speed``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def _cmd_render(args) -> int:
+    from deckland.bench.gallery import render_gallery
+
+    sheet = render_gallery(args.out)
+    print(f"wrote {sheet} and one PNG per view in {args.out}")
+    return 0
+
+
+def _cmd_episode(args) -> int:
+    import gymnasium as gym
+    import numpy as np
+
+    import deckland
+    from deckland.bench.video import write_video
+
+    if args.env not in deckland.ENV_IDS:
+        raise SystemExit(f"unknown env {args.env!r}; valid: {', '.join(deckland.ENV_IDS)}")
+    if args.agent != "random":
+        raise SystemExit(f"unknown agent {args.agent!r}; valid agents: random")
+    kwargs = {
+        "textures": args.textures,
+        "platform": args.platform,
+        "marker": args.marker,
+        "frame_hz": args.frame_hz,
+    }
+    env = gym.make(args.env, render_mode="rgb_array", **kwargs)
+    rng = np.random.default_rng(args.seed)
+    _, info = env.reset(seed=args.seed)
+    core = env.unwrapped.core
+    views = [env.render()]
+    total, steps = 0.0, 0
+    while True:
+        action = int(rng.integers(env.action_space.n))
+        before = len(core.frames[0])
+        _, reward, terminated, truncated, info = env.step(action)
+        total += reward
+        steps += 1
+        # With frame_hz, the frames taken during the move become video frames too.
+        extra = core.frames[0][before:-1] if args.frame_hz else []
+        for frame in extra:
+            saved = core.obs[0, -1].copy()
+            core.obs[0, -1] = frame
+            views.append(env.render())
+            core.obs[0, -1] = saved
+        views.append(env.render())
+        if terminated or truncated:
+            break
+    path = write_video(args.video, views, fps=args.fps)
+    summary = {
+        "env": args.env,
+        "agent": args.agent,
+        "steps": steps,
+        "return": total,
+        "success": info["success"],
+        "texture": info["texture"],
+        "video": str(path),
+    }
+    print(json.dumps(summary))
+    return 0
+
+
+def _cmd_bench_speed(args) -> int:
+    from deckland.bench.speed import bench_speed, format_speed
+
+    result = bench_speed(
+        args.env,
+        steps=args.steps,
+        num_envs=args.num_envs,
+        batch_steps=args.batch_steps,
+        frames=args.frames,
+        threads=args.threads,
+    )
+    print(format_speed(result))
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=2))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="deckland", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("render", help="PNGs of what the cameras see, and a contact sheet")
+    p.add_argument("--out", default="results/render", help="output folder")
+    p.set_defaults(func=_cmd_render)
+
+    p = sub.add_parser("episode", help="run one episode and write a video")
+    p.add_argument("--env", default="deckland/LandmarkDetection-v0")
+    p.add_argument("--agent", default="random")
+    p.add_argument("--video", default="results/episode.mp4", help=".mp4 or .gif")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--textures", default="test")
+    p.add_argument("--platform", default="static")
+    p.add_argument("--marker", default="mbzirc")
+    p.add_argument(
+        "--frame-hz",
+        type=float,
+        default=2.0,
+        help="frames per simulated second in the video (0: one per macro-step)",
+    )
+    p.add_argument("--fps", type=float, default=8.0, help="playback frames per second")
+    p.set_defaults(func=_cmd_episode)
+
+    p = sub.add_parser("bench-speed", help="simulator speed against QLaB")
+    p.add_argument("--env", default="deckland/LandmarkDetection-v0")
+    p.add_argument("--steps", type=int, default=2000, help="macro-steps for the single env")
+    p.add_argument("--num-envs", type=int, default=64)
+    p.add_argument("--batch-steps", type=int, default=60, help="batched steps (each num-envs)")
+    p.add_argument("--frames", type=int, default=2000)
+    p.add_argument("--threads", type=int, default=1, help="OpenCV threads (1 = one core)")
+    p.add_argument("--json", help="also write the figures to this file")
+    p.set_defaults(func=_cmd_bench_speed)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if getattr(args, "frame_hz", None) == 0:
+        args.frame_hz = None
+    try:
+        return args.func(args)
+    except ValueError as error:
+        print(f"deckland: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

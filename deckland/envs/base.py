@@ -1,0 +1,409 @@
+"""Machinery shared by the landing tasks: a batched core, the single env and the vector env.
+
+A task is a :class:`TaskCore` subclass: its macro-actions, start distribution and
+reward rule. The core steps ``n`` worlds at once with masks (no per-env Python loop in
+the physics); :class:`TaskEnv` is the gymnasium env over a core of one, and
+:class:`TaskVectorEnv` the native batched env over a core of ``num_envs``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+
+from deckland.sim.render import ImageEffects
+from deckland.sim.textures import get_texture, texture_names
+from deckland.sim.vehicle import VehicleConfig
+from deckland.sim.world import World, WorldConfig
+
+FRAMES = 4
+WORLD_HALF_SIZE = 50.0  # the QLaB world is 100 m × 100 m
+RESET_OPTIONS = ("uav_position", "uav_yaw", "texture")
+INFO_KEYS = (
+    "uav_position",
+    "uav_yaw",
+    "pad_position",
+    "offset",
+    "height_above_deck",
+    "texture",
+    "success",
+    "steps",
+)
+
+
+@dataclass(frozen=True)
+class MacroAction:
+    """A set-point held for ``seconds``, then a zero command for ``settle`` seconds."""
+
+    name: str
+    command: tuple[float, float, float, float]
+    """Heading-frame (vx, vy, vz, yaw_rate)."""
+    seconds: float
+
+
+class TaskCore:
+    """``n`` episodes of one task, stepped together. Subclasses set the task's rules."""
+
+    actions: tuple[MacroAction, ...] = ()
+    max_steps: int = 20
+    start_box: float = 15.0
+    """Side of the square, centred on the pad, in which episodes start (m)."""
+
+    def __init__(
+        self,
+        n: int = 1,
+        *,
+        textures="train",
+        texture_every: int = 1,
+        platform: str = "static",
+        marker: str = "mbzirc",
+        marker_size: float | None = None,
+        altitude: float = 20.0,
+        drift: bool = True,
+        command_noise: bool = True,
+        camera: str = "qlab",
+        randomize_images: bool = False,
+        settle_seconds: float = 2.0,
+        physics_hz: float = 100.0,
+        frame_hz: float | None = None,
+    ) -> None:
+        for name, value in (
+            ("altitude", altitude),
+            ("settle_seconds", settle_seconds),
+            ("physics_hz", physics_hz),
+        ):
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"{name} must be a finite number, got {value!r}")
+        if not 1.5 < altitude <= 45.0:
+            raise ValueError(f"altitude={altitude} m is out of range; use a value in (1.5, 45]")
+        if settle_seconds < 0:
+            raise ValueError(f"settle_seconds={settle_seconds} must be >= 0")
+        if not isinstance(texture_every, int) or texture_every < 1:
+            raise ValueError(f"texture_every={texture_every!r} must be an integer >= 1")
+        self.n = n
+        self.texture_list = texture_names(textures)
+        get_texture(self.texture_list[0])  # fail now, not mid-episode, on a bad folder or name
+        self.texture_every = texture_every
+        self.altitude = float(altitude)
+        self.settle_seconds = float(settle_seconds)
+        self.randomize_images = randomize_images
+        self.frame_hz = frame_hz
+        self.world = World(
+            n,
+            WorldConfig(
+                platform=platform,
+                marker=marker,
+                marker_size=marker_size,
+                camera=camera,
+                vehicle=VehicleConfig(physics_hz=physics_hz),
+                command_noise=command_noise,
+                drift=drift,
+            ),
+        )
+        camera_cfg = self.world.cameras["bottom"]
+        self.frame_shape = (camera_cfg.height, camera_cfg.width)
+        if not camera_cfg.grey:
+            raise ValueError(
+                f"the tasks observe grey images; camera profile {camera!r} has a"
+                " colour bottom camera"
+            )
+        self.obs = np.zeros((n, FRAMES, *self.frame_shape), np.uint8)
+        self.steps = np.zeros(n, np.int64)
+        self.episodes = np.zeros(n, np.int64)
+        self.texture = [self.texture_list[0]] * n
+        self.success = np.zeros(n, bool)
+        self.trajectory: list[list[np.ndarray]] = [[] for _ in range(n)]
+        self.frames: list[list[np.ndarray]] = [[] for _ in range(n)]
+        self.last_reward = np.zeros(n)
+
+    # ------------------------------------------------------------------ task rules
+
+    def start_positions(self, rng: np.random.Generator, k: int, pad: np.ndarray) -> np.ndarray:
+        """Drone start positions (k, 3) for pads at ``pad`` (k, 3)."""
+        half = self.start_box / 2
+        xy = pad[:, :2] + rng.uniform(-half, half, (k, 2))
+        return np.column_stack([xy, pad[:, 2] + self.altitude])
+
+    def outcome(self, index: np.ndarray, actions: np.ndarray, contact: np.ndarray):
+        """Reward (k,), terminated (k,), success (k,) after ``actions`` ran for ``index``."""
+        raise NotImplementedError
+
+    # ------------------------------------------------------------------ reset
+
+    def validate_options(self, options: dict | None) -> dict:
+        options = dict(options or {})
+        unknown = set(options) - set(RESET_OPTIONS)
+        if unknown:
+            raise ValueError(
+                f"unknown reset option(s) {sorted(unknown)}; valid options:"
+                f" {', '.join(RESET_OPTIONS)}"
+            )
+        if "uav_position" in options:
+            p = np.asarray(options["uav_position"], dtype=np.float64)
+            if p.shape != (3,) or not np.all(np.isfinite(p)):
+                raise ValueError(
+                    f"uav_position={options['uav_position']!r} must be 3 finite"
+                    " numbers (x, y, z) in metres"
+                )
+            if np.any(np.abs(p[:2]) > WORLD_HALF_SIZE) or not 0.2 <= p[2] <= 50.0:
+                raise ValueError(
+                    f"uav_position={p.tolist()} is outside the world; valid: |x|,"
+                    f" |y| <= {WORLD_HALF_SIZE} m and 0.2 <= z <= 50 m"
+                )
+            options["uav_position"] = p
+        if "uav_yaw" in options:
+            yaw = options["uav_yaw"]
+            if not isinstance(yaw, (int, float, np.floating)) or not math.isfinite(yaw):
+                raise ValueError(f"uav_yaw={yaw!r} must be a finite angle in radians")
+        if "texture" in options:
+            name = options["texture"]
+            if not isinstance(name, str):
+                raise ValueError(f"texture={name!r} must be a texture name like 'grass-3'")
+            get_texture(name)  # raises ValueError naming valid textures
+        return options
+
+    def reset(
+        self, index: np.ndarray, rng: np.random.Generator, options: dict | None = None
+    ) -> None:
+        index = np.asarray(index, dtype=np.int64)
+        options = self.validate_options(options)
+        k = len(index)
+        for i in index:
+            if self.episodes[i] % self.texture_every == 0:
+                self.texture[i] = self.texture_list[int(rng.integers(len(self.texture_list)))]
+        if "texture" in options:
+            for i in index:
+                self.texture[i] = options["texture"]
+        self.episodes[index] += 1
+        effects = [ImageEffects.random(rng) if self.randomize_images else None for _ in index]
+        yaw = rng.uniform(-math.pi, math.pi, k)
+        if "uav_yaw" in options:
+            yaw[:] = float(options["uav_yaw"])
+        # Platforms are reset first so that the start is drawn around the pad's true place.
+        world = self.world
+        world.reset(index, rng, np.zeros((k, 3)), yaw, [self.texture[i] for i in index], effects)
+        pad, _ = world.pad_pose(index)
+        start = self.start_positions(rng, k, pad)
+        if "uav_position" in options:
+            start[:] = options["uav_position"]
+        world.vehicles.state[index, 0:3] = start
+        self.steps[index] = 0
+        self.success[index] = False
+        self.last_reward[index] = 0.0
+        for i in index:
+            self.trajectory[i] = [world.uav_position[i].copy()]
+            frame = world.image(int(i))
+            self.obs[i] = frame
+            self.frames[i] = [frame]
+
+    # ------------------------------------------------------------------ step
+
+    def command_of(self, actions: np.ndarray):
+        table = np.array([a.command for a in self.actions], np.float64)
+        seconds = np.array([a.seconds for a in self.actions], np.float64)
+        return table[actions], seconds[actions]
+
+    def run(self, index: np.ndarray, command: np.ndarray, seconds: np.ndarray) -> np.ndarray:
+        """Hold commands for ``index`` (others still), record frames; returns contact."""
+        world = self.world
+        full_command = np.zeros((self.n, 4))
+        full_command[index] = command
+        full_seconds = np.zeros(self.n)
+        full_seconds[index] = seconds
+        contact = np.zeros(self.n, bool)
+        if self.frame_hz:
+            # Same physics in shorter calls, with a frame after each for videos.
+            chunk = 1.0 / self.frame_hz
+            remaining = full_seconds.copy()
+            while np.any(remaining > 1e-9):
+                part = np.minimum(remaining, chunk)
+                contact |= self._advance(full_command, part)
+                remaining -= part
+                for i in index[part[index] > 0]:
+                    self.frames[i].append(world.image(int(i)))
+                    self.trajectory[i].append(world.uav_position[i].copy())
+        else:
+            contact |= self._advance(full_command, full_seconds)
+        return contact[index]
+
+    def _advance(self, command, seconds):
+        # Drones not in this step hold still: zero seconds means zero physics steps.
+        return self.world.advance(command, seconds)
+
+    def step(self, index: np.ndarray, actions: np.ndarray):
+        """Run ``actions`` for envs ``index``; returns reward, terminated, truncated (k,)."""
+        index = np.asarray(index, dtype=np.int64)
+        actions = np.asarray(actions, dtype=np.int64)
+        command, seconds = self.command_of(actions)
+        contact = self.run(index, command, seconds)
+        moving = seconds > 0
+        if self.settle_seconds > 0 and np.any(moving):
+            contact[moving] |= self.run(
+                index[moving],
+                np.zeros((int(moving.sum()), 4)),
+                np.full(int(moving.sum()), self.settle_seconds),
+            )
+        reward, terminated, success = self.outcome(index, actions, contact)
+        self.steps[index] += 1
+        truncated = (self.steps[index] >= self.max_steps) & ~terminated
+        self.success[index] = success
+        self.last_reward[index] = reward
+        for i in index:
+            frame = self.world.image(int(i))
+            self.obs[i, :-1] = self.obs[i, 1:]
+            self.obs[i, -1] = frame
+            if not self.frame_hz:
+                self.frames[i].append(frame)
+                self.trajectory[i].append(self.world.uav_position[i].copy())
+        return reward, terminated, truncated
+
+    # ------------------------------------------------------------------ info
+
+    def info(self, i: int) -> dict:
+        world = self.world
+        pad, _ = world.pad_pose(np.array([i]))
+        position = world.uav_position[i].copy()
+        return {
+            "uav_position": position,
+            "uav_yaw": float(world.uav_attitude[i, 2]),
+            "pad_position": pad[0],
+            "offset": pad[0] - position,
+            "height_above_deck": float(position[2] - pad[0, 2]),
+            "texture": self.texture[i],
+            "success": bool(self.success[i]),
+            "steps": int(self.steps[i]),
+        }
+
+
+def _action_space(core: TaskCore) -> spaces.Discrete:
+    return spaces.Discrete(len(core.actions))
+
+
+def _observation_space(core: TaskCore) -> spaces.Box:
+    return spaces.Box(0, 255, (FRAMES, *core.frame_shape), np.uint8)
+
+
+class TaskEnv(gym.Env):
+    """A gymnasium env over a :class:`TaskCore` of one episode."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+    core_class: type[TaskCore] = TaskCore
+
+    def __init__(self, render_mode: str | None = None, **kwargs) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(
+                f"render_mode={render_mode!r} is not supported; use None or 'rgb_array'"
+            )
+        self.render_mode = render_mode
+        self.kwargs = kwargs
+        self.core = self.core_class(1, **kwargs)
+        self.action_space = _action_space(self.core)
+        self.observation_space = _observation_space(self.core)
+        self._index = np.array([0])
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self.core.reset(self._index, self.np_random, options)
+        return self.core.obs[0].copy(), self.core.info(0)
+
+    def step(self, action):
+        if not self.action_space.contains(action):
+            raise ValueError(
+                f"action {action!r} is not in {self.action_space}; valid actions:"
+                f" {', '.join(f'{i} {a.name}' for i, a in enumerate(self.core.actions))}"
+            )
+        reward, terminated, truncated = self.core.step(self._index, np.array([int(action)]))
+        return (
+            self.core.obs[0].copy(),
+            float(reward[0]),
+            bool(terminated[0]),
+            bool(truncated[0]),
+            self.core.info(0),
+        )
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from deckland.envs.view import task_view
+
+        return task_view(self.core, 0)
+
+
+class TaskVectorEnv(VectorEnv):
+    """Native batched version: ``num_envs`` episodes in one core, next-step autoreset."""
+
+    metadata = {
+        "render_modes": ["rgb_array"],
+        "render_fps": 2,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+    core_class: type[TaskCore] = TaskCore
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        render_mode: str | None = None,
+        max_episode_steps: int | None = None,
+        **kwargs,
+    ) -> None:
+        if num_envs < 1:
+            raise ValueError(f"num_envs={num_envs} must be >= 1")
+        self.num_envs = num_envs
+        self.render_mode = render_mode
+        self.core = self.core_class(num_envs, **kwargs)
+        if max_episode_steps is not None:
+            self.core.max_steps = int(max_episode_steps)
+        self.single_action_space = _action_space(self.core)
+        self.single_observation_space = _observation_space(self.core)
+        self.action_space = spaces.MultiDiscrete(np.full(num_envs, self.single_action_space.n))
+        self.observation_space = spaces.Box(
+            0, 255, (num_envs, *self.single_observation_space.shape), np.uint8
+        )
+        self._autoreset = np.zeros(num_envs, bool)
+        self._all = np.arange(num_envs)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self.core.reset(self._all, self.np_random, options)
+        self._autoreset[:] = False
+        return self.core.obs.copy(), self._infos(self._all)
+
+    def step(self, actions):
+        actions = np.asarray(actions, dtype=np.int64).reshape(self.num_envs)
+        if np.any(actions < 0) or np.any(actions >= self.single_action_space.n):
+            raise ValueError(
+                f"actions {actions.tolist()} must lie in [0, {self.single_action_space.n})"
+            )
+        rewards = np.zeros(self.num_envs)
+        terminated = np.zeros(self.num_envs, bool)
+        truncated = np.zeros(self.num_envs, bool)
+        restart = self._all[self._autoreset]
+        stepping = self._all[~self._autoreset]
+        if len(restart):
+            self.core.reset(restart, self.np_random)
+        if len(stepping):
+            r, te, tr = self.core.step(stepping, actions[stepping])
+            rewards[stepping], terminated[stepping], truncated[stepping] = r, te, tr
+        self._autoreset = terminated | truncated
+        return self.core.obs.copy(), rewards, terminated, truncated, self._infos(self._all)
+
+    def _infos(self, index):
+        rows = [self.core.info(int(i)) for i in index]
+        infos = {}
+        for key in INFO_KEYS:
+            values = [row[key] for row in rows]
+            infos[key] = np.array(values) if key != "texture" else np.array(values, dtype=object)
+            infos[f"_{key}"] = np.ones(len(rows), bool)
+        return infos
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from deckland.envs.view import task_view
+
+        return [task_view(self.core, i) for i in range(self.num_envs)]

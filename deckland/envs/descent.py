@@ -1,0 +1,82 @@
+"""``deckland/VerticalDescent-v0``: descend to 1.5 m above the deck keeping the pad centred."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from deckland.envs.base import MacroAction, TaskCore, TaskEnv, TaskVectorEnv
+from deckland.envs.detection import planar_moves
+
+DESCENT_ZONE = 0.75
+"""Half-side of the target zone at the end of the descent, in m."""
+END_HEIGHT = 1.5
+"""The descent ends at this height above the deck, in m."""
+MIN_START_HEIGHT = 2.5
+
+
+def descend_action() -> MacroAction:
+    """0.25 m/s down for 4 s (≈ 1 m)."""
+    return MacroAction("descend", (0.0, 0.0, -0.25, 0.0), 4.0)
+
+
+class DescentCore(TaskCore):
+    actions = (*planar_moves(), descend_action())
+    max_steps = 40
+    start_box = 3.0
+    zone = DESCENT_ZONE
+
+    def start_positions(self, rng, k, pad):
+        # Exploring starts: any height from just above the end of the task to `altitude`.
+        start = super().start_positions(rng, k, pad)
+        start[:, 2] = pad[:, 2] + rng.uniform(MIN_START_HEIGHT, self.altitude, k)
+        return start
+
+    def outcome(self, index, actions, contact):
+        world = self.world
+        offset = world.offset()[index]
+        height = -offset[:, 2]
+        reached = (height <= END_HEIGHT) | contact
+        inside = np.all(np.abs(offset[:, :2]) <= DESCENT_ZONE, axis=1)
+        reward = np.where(reached, np.where(inside, 1.0, -1.0), -0.01)
+        return reward, reached, reached & inside
+
+
+class VerticalDescentEnv(TaskEnv):
+    """Vertical descent: come down to 1.5 m above the deck with the pad under the drone.
+
+    ## Observation
+    ``uint8`` array ``(4, 84, 84)``, the last four bottom-camera frames.
+
+    ## Actions (``Discrete(5)``)
+    | index | action | macro-action |
+    |---|---|---|
+    | 0 | forward | 0.5 m/s along body x for 2 s (≈ 1 m), then settle |
+    | 1 | backward | −0.5 m/s along body x for 2 s |
+    | 2 | left | 0.5 m/s along body y for 2 s |
+    | 3 | right | −0.5 m/s along body y for 2 s |
+    | 4 | descend | −0.25 m/s vertically for 4 s (≈ 1 m), then settle |
+
+    ## Rewards and episode end
+    After a move, if the drone is 1.5 m or less above the deck (or touched it): +1 with
+    ``|dx|, |dy| <= 0.75 m``, else −1; terminated either way. Otherwise −0.01.
+    Truncated after 40 steps.
+
+    ## Start
+    Uniform in a 3 m × 3 m box over the pad, height above the deck uniform in
+    [2.5 m, ``altitude``] (exploring starts; 20 m by default), uniform yaw.
+    ``reset(options=...)``: ``uav_position``, ``uav_yaw``, ``texture``.
+
+    ## Arguments and info
+    As :class:`~deckland.envs.detection.LandmarkDetectionEnv`.
+
+    ## Version history
+    v0: first version (QLaB vertical descent, thesis §5.3.3).
+    """
+
+    core_class = DescentCore
+
+
+class VerticalDescentVectorEnv(TaskVectorEnv):
+    """Batched :class:`VerticalDescentEnv`; same rules, next-step autoreset."""
+
+    core_class = DescentCore

@@ -1,0 +1,93 @@
+"""``deckland/LandmarkDetection-v0``: find the pad from 20 m and trigger above it."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from deckland.envs.base import MacroAction, TaskCore, TaskEnv, TaskVectorEnv
+
+DETECTION_ZONE = 1.5
+"""Half-side of the target zone around the pad centre, in m."""
+MOVE_SPEED = 0.5
+MOVE_SECONDS = 2.0
+
+
+def planar_moves() -> tuple[MacroAction, ...]:
+    """Forward, backward, left, right: 0.5 m/s along the body axes for 2 s (≈ 1 m)."""
+    v = MOVE_SPEED
+    return (
+        MacroAction("forward", (v, 0.0, 0.0, 0.0), MOVE_SECONDS),
+        MacroAction("backward", (-v, 0.0, 0.0, 0.0), MOVE_SECONDS),
+        MacroAction("left", (0.0, v, 0.0, 0.0), MOVE_SECONDS),
+        MacroAction("right", (0.0, -v, 0.0, 0.0), MOVE_SECONDS),
+    )
+
+
+class DetectionCore(TaskCore):
+    actions = (*planar_moves(), MacroAction("trigger", (0.0, 0.0, 0.0, 0.0), 0.0))
+    max_steps = 20
+    start_box = 15.0
+    TRIGGER = 4
+    zone = DETECTION_ZONE
+
+    def outcome(self, index, actions, contact):
+        offset = self.world.offset()[index]
+        inside = np.all(np.abs(offset[:, :2]) <= DETECTION_ZONE, axis=1)
+        trigger = actions == self.TRIGGER
+        reward = np.where(trigger, np.where(inside, 1.0, -1.0), -0.01)
+        return reward, trigger, trigger & inside
+
+
+class LandmarkDetectionEnv(TaskEnv):
+    """Landmark detection: explore at constant height and trigger above the landing pad.
+
+    ## Observation
+    ``uint8`` array ``(4, 84, 84)``: the last four frames of the bottom camera (grey,
+    81° FOV, tilting with the drone), the first frame repeated at reset.
+
+    ## Actions (``Discrete(5)``)
+    | index | action | macro-action |
+    |---|---|---|
+    | 0 | forward | 0.5 m/s along body x for 2 s (≈ 1 m), then settle |
+    | 1 | backward | −0.5 m/s along body x for 2 s |
+    | 2 | left | 0.5 m/s along body y for 2 s |
+    | 3 | right | −0.5 m/s along body y for 2 s |
+    | 4 | trigger | ends the episode |
+
+    After each move a zero command is held for ``settle_seconds`` (2 s) while the drone
+    settles; then one frame is taken.
+
+    ## Rewards and episode end
+    Trigger with ``|dx|, |dy| <= 1.5 m`` (pad minus drone, world frame): +1, terminated,
+    ``info["success"] = True``. Trigger elsewhere: −1, terminated. Any move: −0.01.
+    Truncated after 20 steps.
+
+    ## Start
+    ``altitude`` (20 m) above the pad, uniform in a 15 m × 15 m box centred on the pad,
+    uniform yaw. ``reset(options=...)`` accepts ``uav_position`` (x, y, z), ``uav_yaw``
+    and ``texture`` to place a case exactly.
+
+    ## Arguments
+    ``textures`` (``single``, ``train``, ``test``, ``water-train``, ``water-test``,
+    ``mosaic``, ``cluttered``, a folder, or a list of names), ``texture_every`` (episodes
+    between texture changes; the thesis trained with 50), ``platform``, ``marker``
+    (``mbzirc``, ``mbzirc-corrupted``, ``aruco``, ``apriltag``), ``marker_size``,
+    ``altitude``, ``drift``, ``command_noise``, ``camera`` (profile), ``randomize_images``
+    (brightness, contrast, gamma, noise, blur per episode), ``settle_seconds``,
+    ``physics_hz``, ``frame_hz`` (extra frames during moves, for videos), ``render_mode``.
+
+    ## Info
+    ``uav_position``, ``uav_yaw``, ``pad_position``, ``offset`` (pad − drone, world),
+    ``height_above_deck``, ``texture``, ``steps`` and ``success``.
+
+    ## Version history
+    v0: first version (QLaB landmark detection, thesis §5.3.2).
+    """
+
+    core_class = DetectionCore
+
+
+class LandmarkDetectionVectorEnv(TaskVectorEnv):
+    """Batched :class:`LandmarkDetectionEnv`; same rules, next-step autoreset."""
+
+    core_class = DetectionCore

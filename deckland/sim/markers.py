@@ -1,0 +1,143 @@
+"""Landing markers drawn on the deck: the MBZIRC pad, its corrupted version, ArUco/AprilTag."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import cv2
+import numpy as np
+
+from deckland.sim.textures import mip_levels, spectral_noise
+
+PAD_SIZE = 1.485
+"""Side S of the MBZIRC-style pad in m (QLaB)."""
+FIDUCIAL_SIZE = 0.30
+"""Side of the ArUco marker of the classic pipeline in m (thesis §4.2)."""
+MARKERS = ("mbzirc", "mbzirc-corrupted", "aruco", "apriltag")
+ARUCO_DICTIONARY = cv2.aruco.DICT_4X4_50
+APRILTAG_DICTIONARY = cv2.aruco.DICT_APRILTAG_36h11
+MARKER_ID = 0
+
+
+def mbzirc_pad(pixels: int) -> np.ndarray:
+    """The pad, grey uint8 ``pixels`` square: white square, black ring, black 45° cross."""
+    scale = 4  # draw large, then area-average: anti-aliased edges
+    n = pixels * scale
+    img = np.full((n, n), 255, np.uint8)
+    c = n / 2
+    s = n  # the image spans exactly the side S
+    outer, inner = 0.816 * s / 2, 0.647 * s / 2
+    y, x = np.mgrid[0:n, 0:n].astype(np.float32) + 0.5
+    r = np.hypot(x - c, y - c)
+    img[(r <= outer) & (r >= inner)] = 0
+    half_len, half_w = 0.544 * s / 2, 0.091 * s / 2
+    for angle in (math.pi / 4, -math.pi / 4):
+        u = (x - c) * math.cos(angle) + (y - c) * math.sin(angle)
+        v = -(x - c) * math.sin(angle) + (y - c) * math.cos(angle)
+        img[(np.abs(u) <= half_len) & (np.abs(v) <= half_w)] = 0
+    return cv2.resize(img, (pixels, pixels), interpolation=cv2.INTER_AREA)
+
+
+def corrupt(pad: np.ndarray, seed: int = 3) -> np.ndarray:
+    """Cover the pad with a semi-transparent dust-like layer (thesis fig. 5.7-i)."""
+    rng = np.random.default_rng(seed)
+    n = pad.shape[0]
+    density = spectral_noise(rng, n, slope=2.5, kmin=2)
+    alpha = np.clip(0.45 + 0.25 * density, 0.15, 0.85)
+    speckle = rng.random((n, n)) < 0.05
+    dust_level = 150 + 30 * spectral_noise(rng, n, slope=1.5, kmin=8)
+    dusty = pad * (1 - alpha) + dust_level * alpha
+    dusty[speckle] = dust_level[speckle] * 0.8
+    return np.clip(dusty, 0, 255).astype(np.uint8)
+
+
+def fiducial(kind: str, pixels: int) -> np.ndarray:
+    """An ArUco (4×4) or AprilTag (36h11) marker, id 0, border included, ``pixels`` square."""
+    dictionary = cv2.aruco.getPredefinedDictionary(
+        ARUCO_DICTIONARY if kind == "aruco" else APRILTAG_DICTIONARY
+    )
+    return cv2.aruco.generateImageMarker(dictionary, MARKER_ID, pixels, borderBits=1)
+
+
+@dataclass
+class DeckTexture:
+    """The deck plate's top face: grey plate with the marker in the middle."""
+
+    image: np.ndarray
+    """Grey uint8 image; x of the deck along columns, y (left) along rows upward."""
+    size: tuple[float, float]
+    """Deck plate length (x) and width (y) in m."""
+    marker: str
+    marker_size: float
+    _pyramids: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def metres_per_texel(self) -> float:
+        return self.size[0] / self.image.shape[1]
+
+    def pyramid(self, grey: bool) -> list[np.ndarray]:
+        """Mip levels with an opaque alpha channel appended (grey+alpha or BGRA).
+
+        Warped with a transparent border, the alpha channel becomes the plate's coverage
+        of each pixel, blended across levels exactly like the colour.
+        """
+        if grey not in self._pyramids:
+            base = self.image if grey else cv2.cvtColor(self.image, cv2.COLOR_GRAY2BGR)
+            alpha = np.full(base.shape[:2] + (1,), 255, np.uint8)
+            base = np.concatenate([base.reshape(base.shape[:2] + (-1,)), alpha], axis=2)
+            self._pyramids[grey] = mip_levels(base)
+        return self._pyramids[grey]
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_pyramids"] = {}
+        return state
+
+
+def deck_size_for(
+    marker: str, marker_size: float, platform_deck: tuple[float, float]
+) -> tuple[float, float]:
+    """A deck plate at least as large as the platform's and with a margin around the marker."""
+    side = marker_size * (1.1 if marker.startswith("mbzirc") else 1.5)
+    return (max(platform_deck[0], side), max(platform_deck[1], side))
+
+
+@lru_cache(maxsize=16)
+def deck_texture(
+    marker: str, marker_size: float, deck_size: tuple[float, float], pixels: int = 512
+) -> DeckTexture:
+    """Render the deck plate top with ``marker`` of side ``marker_size`` at its centre.
+
+    The plate's long side is ``pixels`` texels and its short side a multiple of 64, so
+    its mip levels halve exactly.
+    """
+    if marker not in MARKERS:
+        raise ValueError(f"unknown marker {marker!r}; valid markers: {', '.join(MARKERS)}")
+    if not marker_size > 0:
+        raise ValueError(f"marker_size must be > 0 m, got {marker_size}")
+    metres_per_texel = max(deck_size) / pixels
+    w = max(64, 64 * round(deck_size[0] / metres_per_texel / 64))
+    h = max(64, 64 * round(deck_size[1] / metres_per_texel / 64))
+    deck_size = (w * metres_per_texel, h * metres_per_texel)
+    rng = np.random.default_rng(11)
+    plate = 95 + 8 * spectral_noise(rng, max(w, h), slope=2.0, kmin=4)[:h, :w]
+    m = int(round(marker_size / metres_per_texel))
+    if marker.startswith("mbzirc"):
+        art = mbzirc_pad(m)
+        if marker == "mbzirc-corrupted":
+            art = corrupt(art)
+    else:
+        # Quiet zone: a white margin of one module around the code, as printed markers have.
+        quiet = int(round(m * 0.15))
+        art = cv2.copyMakeBorder(
+            fiducial(marker, m), quiet, quiet, quiet, quiet, cv2.BORDER_CONSTANT, value=255
+        )
+    plate = np.clip(plate, 0, 255).astype(np.uint8)
+    y0, x0 = (h - art.shape[0]) // 2, (w - art.shape[1]) // 2
+    ys0, xs0 = max(0, -y0), max(0, -x0)
+    crop = art[ys0 : ys0 + min(h, art.shape[0]), xs0 : xs0 + min(w, art.shape[1])]
+    plate[max(0, y0) : max(0, y0) + crop.shape[0], max(0, x0) : max(0, x0) + crop.shape[1]] = crop
+    # Image rows run along -y of the deck (row 0 = left edge) so the top view reads naturally.
+    return DeckTexture(plate, deck_size, marker, marker_size)

@@ -1,0 +1,322 @@
+"""Quadrotor of the AR.Drone 2.0 class, modelled like the tum_simulator Gazebo plug-in.
+
+The drone takes velocity set-points in its heading frame ``(vx, vy, vz, yaw_rate)``.
+A PD velocity loop turns them into desired accelerations; divided by g these become
+tilt set-points (capped), tracked by a PD attitude loop acting through the inertia.
+Thrust along the body z axis compensates gravity and tilt. Because the attitude loop
+is slow, starting and stopping rocks the drone (and its camera) in roll and pitch,
+as it does in the thesis's simulator.
+
+The state of ``n`` drones is held in one array so that batched environments step all
+of them in one compiled loop; the sub-step loop runs at ``physics_hz`` (100 Hz or more).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+from numba import njit
+
+# Column layout of the state array, shape (n, STATE_SIZE).
+POS = slice(0, 3)
+VEL = slice(3, 6)
+ATT = slice(6, 9)  # roll, pitch, yaw (ZYX Euler angles)
+RATES = slice(9, 12)  # body angular rates p, q, r
+ACC = slice(12, 15)  # last world-frame acceleration, the derivative the velocity loop damps
+THRUST = 15  # thrust the rotors deliver now (lags the command)
+STATE_SIZE = 16
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    """Parameters of the drone model (defaults: tum_simulator / QLaB)."""
+
+    mass: float = 1.477
+    """Mass in kg."""
+    inertia: tuple[float, float, float] = (0.01152, 0.01152, 0.0218)
+    """Diagonal of the inertia tensor in kg m²."""
+    velocity_kp: float = 5.0
+    """Proportional gain of the velocity loop (1/s)."""
+    velocity_kd: float = 1.0
+    """Derivative gain of the velocity loop, acting on the measured acceleration."""
+    attitude_kp: float = 10.0
+    """Proportional gain of the roll/pitch loop (1/s²)."""
+    attitude_kd: float = 5.0
+    """Derivative gain of the roll/pitch loop (1/s)."""
+    yaw_rate_kp: float = 5.0
+    """Proportional gain of the yaw-rate loop (1/s)."""
+    max_tilt: float = 0.5
+    """Cap on the roll/pitch set-point in rad."""
+    max_thrust: float = 30.0
+    """Thrust is clamped to [0, max_thrust] N."""
+    max_speed_xy: float = 2.0
+    """Cap on the horizontal velocity set-point in m/s."""
+    max_speed_z: float = 0.5
+    """Cap on the vertical velocity set-point in m/s."""
+    max_yaw_rate: float = 1.5
+    """Cap on the yaw-rate set-point in rad/s."""
+    command_noise: float = 0.05
+    """Half-width of the uniform noise added to each set-point at every physics step."""
+    drift: float = 0.03
+    """Half-width of the uniform drift added to the set-points (m/s, rad/s)."""
+    drift_period: float = 5.0
+    """Seconds between two draws of the drift."""
+    motor_time_constant: float = 0.05
+    """First-order lag of the rotors' thrust behind its command, s. Without it the
+    acceleration term of the vertical loop would feed straight back on itself."""
+    physics_hz: float = 100.0
+    """Integration rate of the sub-step loop."""
+    gravity: float = 9.81
+    """Gravitational acceleration in m/s²."""
+
+    def __post_init__(self) -> None:
+        for field in fields(self):
+            value = getattr(self, field.name)
+            values = value if isinstance(value, tuple) else (value,)
+            if not all(math.isfinite(v) for v in values):
+                raise ValueError(f"VehicleConfig.{field.name} must be finite, got {value!r}")
+        if self.physics_hz < 100.0:
+            raise ValueError(
+                f"VehicleConfig.physics_hz={self.physics_hz} is below 100 Hz; the attitude loop"
+                " needs at least 100 Hz to be integrated faithfully"
+            )
+        if self.mass <= 0 or min(self.inertia) <= 0 or self.motor_time_constant <= 0:
+            raise ValueError("VehicleConfig.mass, inertia and motor_time_constant must be positive")
+
+    def packed(self, noise: bool, drift: bool) -> np.ndarray:
+        """The parameters in the order the compiled loop reads them."""
+        return np.array(
+            [
+                self.velocity_kp,
+                self.velocity_kd,
+                self.attitude_kp,
+                self.attitude_kd,
+                self.yaw_rate_kp,
+                *self.inertia,
+                self.mass,
+                self.gravity,
+                self.max_tilt,
+                self.max_thrust,
+                self.command_noise if noise else 0.0,
+                self.drift if drift else 0.0,
+                self.drift_period,
+                self.max_speed_xy,
+                self.max_speed_z,
+                self.max_yaw_rate,
+                self.motor_time_constant,
+            ],
+            dtype=np.float64,
+        )
+
+
+@njit(cache=True, inline="always")
+def _uniform(seed: np.uint64, counter: np.uint64) -> float:
+    """Counter-based splitmix64: a uniform draw in [-1, 1) that depends only on its inputs.
+
+    Drawing noise from (per-drone seed, step counter) keeps every drone's noise the same
+    whatever the batch it is stepped in, which makes batched and single runs identical.
+    """
+    z = seed + counter * np.uint64(0x9E3779B97F4A7C15)
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    z = z ^ (z >> np.uint64(31))
+    return (z >> np.uint64(11)) * (2.0 / 9007199254740992.0) - 1.0
+
+
+@njit(cache=True)
+def integrate(
+    state,
+    command,
+    n_steps,
+    dt,
+    params,
+    seeds,
+    counters,
+    drift,
+    drift_clock,
+    floor_z,
+    contact,
+    record,
+    record_every,
+):
+    """Advance every drone ``i`` by ``n_steps[i]`` physics steps of ``dt`` under ``command[i]``.
+
+    ``state``, ``counters``, ``drift``, ``drift_clock`` and ``contact`` are updated in place.
+    A drone that reaches ``floor_z[i]`` rests there (contact set). When ``record`` has
+    rows, the position and attitude are written every ``record_every`` steps.
+    """
+    kp_v, kd_v, kp_a, kd_a, kp_yaw = params[0], params[1], params[2], params[3], params[4]
+    ix, iy, iz, mass, g = params[5], params[6], params[7], params[8], params[9]
+    max_tilt, max_thrust, noise_amp, drift_amp = params[10], params[11], params[12], params[13]
+    drift_period, vmax_xy, vmax_z, rmax = params[14], params[15], params[16], params[17]
+    motor_gain = min(1.0, dt / params[18])
+    n = state.shape[0]
+    n_record = record.shape[1]
+    for i in range(n):
+        s = state[i]
+        for k in range(n_steps[i]):
+            if drift_amp > 0.0 and drift_clock[i] <= 0.0:
+                epoch = np.uint64(counters[i]) | np.uint64(1 << 62)
+                for a in range(4):
+                    drift[i, a] = drift_amp * _uniform(seeds[i], epoch * np.uint64(4) + a)
+                drift_clock[i] = drift_period
+            drift_clock[i] -= dt
+            cmd = np.empty(4)
+            for a in range(4):
+                c = command[i, a] + drift[i, a]
+                if noise_amp > 0.0:
+                    c += noise_amp * _uniform(seeds[i], np.uint64(counters[i]) * np.uint64(4) + a)
+                cmd[a] = c
+            counters[i] += 1
+            cmd[0] = min(max(cmd[0], -vmax_xy), vmax_xy)
+            cmd[1] = min(max(cmd[1], -vmax_xy), vmax_xy)
+            cmd[2] = min(max(cmd[2], -vmax_z), vmax_z)
+            cmd[3] = min(max(cmd[3], -rmax), rmax)
+
+            roll, pitch, yaw = s[6], s[7], s[8]
+            cy, sy = math.cos(yaw), math.sin(yaw)
+            # Velocity and acceleration in the heading frame (yaw only).
+            vhx = cy * s[3] + sy * s[4]
+            vhy = -sy * s[3] + cy * s[4]
+            ahx = cy * s[12] + sy * s[13]
+            ahy = -sy * s[12] + cy * s[13]
+            pitch_sp = (kp_v * (cmd[0] - vhx) - kd_v * ahx) / g
+            roll_sp = -(kp_v * (cmd[1] - vhy) - kd_v * ahy) / g
+            pitch_sp = min(max(pitch_sp, -max_tilt), max_tilt)
+            roll_sp = min(max(roll_sp, -max_tilt), max_tilt)
+            az_sp = kp_v * (cmd[2] - s[5]) - kd_v * s[14]
+
+            # Attitude loop: the plug-in commands torque = I * PD, so the PD term is the
+            # angular acceleration; the rigid body adds its gyroscopic coupling.
+            p_dot = kp_a * (roll_sp - roll) - kd_a * s[9] + (iy - iz) * s[10] * s[11] / ix
+            q_dot = kp_a * (pitch_sp - pitch) - kd_a * s[10] + (iz - ix) * s[9] * s[11] / iy
+            r_dot = kp_yaw * (cmd[3] - s[11]) + (ix - iy) * s[9] * s[10] / iz
+            s[9] += p_dot * dt
+            s[10] += q_dot * dt
+            s[11] += r_dot * dt
+            cr, sr = math.cos(roll), math.sin(roll)
+            cp, sp = math.cos(pitch), math.sin(pitch)
+            tp = sp / cp
+            s[6] += (s[9] + sr * tp * s[10] + cr * tp * s[11]) * dt
+            s[7] += (cr * s[10] - sr * s[11]) * dt
+            s[8] += ((sr * s[10] + cr * s[11]) / cp) * dt
+
+            thrust_sp = mass * (az_sp + g) / max(cr * cp, 0.2)
+            thrust_sp = min(max(thrust_sp, 0.0), max_thrust)
+            s[15] += (thrust_sp - s[15]) * motor_gain
+            t_over_m = s[15] / mass
+            ax = t_over_m * (cy * sp * cr + sy * sr)
+            ay = t_over_m * (sy * sp * cr - cy * sr)
+            az = t_over_m * cp * cr - g
+            s[12], s[13], s[14] = ax, ay, az
+            s[3] += ax * dt
+            s[4] += ay * dt
+            s[5] += az * dt
+            s[0] += s[3] * dt
+            s[1] += s[4] * dt
+            s[2] += s[5] * dt
+            if s[2] <= floor_z[i]:
+                # Resting on the ground or deck: no sinking, no sliding.
+                s[2] = floor_z[i]
+                s[3] = 0.0
+                s[4] = 0.0
+                s[5] = max(s[5], 0.0)
+                contact[i] = True
+            if n_record > 0 and k % record_every == 0:
+                r = min(k // record_every, n_record - 1)
+                for a in range(6):
+                    record[i, r, a] = s[a] if a < 3 else s[a + 3]
+
+
+class Vehicles:
+    """A batch of ``n`` drones sharing one configuration."""
+
+    def __init__(
+        self, n: int, config: VehicleConfig | None = None, *, noise: bool = True, drift: bool = True
+    ) -> None:
+        self.n = n
+        self.config = config or VehicleConfig()
+        self.params = self.config.packed(noise, drift)
+        self.dt = 1.0 / self.config.physics_hz
+        self.state = np.zeros((n, STATE_SIZE))
+        self.seeds = np.zeros(n, dtype=np.uint64)
+        self.counters = np.zeros(n, dtype=np.int64)
+        self.drift = np.zeros((n, 4))
+        self.drift_clock = np.zeros(n)
+        self._no_record = np.zeros((n, 0, 6))
+
+    def reset(
+        self, index: np.ndarray, position: np.ndarray, yaw: np.ndarray, seeds: np.ndarray
+    ) -> None:
+        """Place drones ``index`` hovering at ``position`` with heading ``yaw``."""
+        self.state[index] = 0.0
+        self.state[index, POS] = position
+        self.state[index, 8] = yaw
+        self.state[index, THRUST] = self.config.mass * self.config.gravity  # hovering
+        self.seeds[index] = seeds
+        self.counters[index] = 0
+        self.drift[index] = 0.0
+        self.drift_clock[index] = 0.0
+
+    def advance(
+        self,
+        command: np.ndarray,
+        seconds: np.ndarray | float,
+        floor_z: np.ndarray,
+        record: np.ndarray | None = None,
+        record_every: int = 1,
+    ) -> np.ndarray:
+        """Hold ``command`` (n, 4) for ``seconds``; returns which drones touched their floor."""
+        n_steps = np.broadcast_to(np.rint(np.asarray(seconds) / self.dt), (self.n,)).astype(
+            np.int64
+        )
+        contact = np.zeros(self.n, dtype=np.bool_)
+        integrate(
+            self.state,
+            np.ascontiguousarray(command, dtype=np.float64),
+            n_steps,
+            self.dt,
+            self.params,
+            self.seeds,
+            self.counters,
+            self.drift,
+            self.drift_clock,
+            np.ascontiguousarray(floor_z, dtype=np.float64),
+            contact,
+            self._no_record if record is None else record,
+            max(1, record_every),
+        )
+        return contact
+
+    @property
+    def position(self) -> np.ndarray:
+        return self.state[:, POS]
+
+    @property
+    def velocity(self) -> np.ndarray:
+        return self.state[:, VEL]
+
+    @property
+    def attitude(self) -> np.ndarray:
+        return self.state[:, ATT]
+
+
+def normalised_to_setpoints(u: np.ndarray, config: VehicleConfig) -> np.ndarray:
+    """Map the AR.Drone interface ``(roll, pitch, yaw, gaz)`` in [-1, 1] to set-points.
+
+    As in ardrone_autonomy, pitch in [-1, 1] commands forward speed, roll lateral speed
+    (positive = left), yaw the yaw rate and gaz the climb rate, each scaled to its cap.
+    """
+    u = np.clip(np.asarray(u, dtype=np.float64), -1.0, 1.0)
+    roll, pitch, yaw, gaz = u[..., 0], u[..., 1], u[..., 2], u[..., 3]
+    return np.stack(
+        [
+            pitch * config.max_speed_xy,
+            roll * config.max_speed_xy,
+            gaz * config.max_speed_z,
+            yaw * config.max_yaw_rate,
+        ],
+        axis=-1,
+    )

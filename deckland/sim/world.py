@@ -1,0 +1,217 @@
+"""The simulated world: ``n`` independent copies of drone + platform + ground, stepped together.
+
+A :class:`World` advances time and answers "what does this camera see now" and "where is
+everything". Tasks, the classic pipeline and videos all use it; nothing here knows of
+rewards or agents.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from deckland.sim.camera import CameraConfig, camera_profile
+from deckland.sim.geometry import euler_to_matrix
+from deckland.sim.markers import FIDUCIAL_SIZE, MARKERS, PAD_SIZE, deck_size_for, deck_texture
+from deckland.sim.platforms import make_platform
+from deckland.sim.render import DeckView, ImageEffects, Renderer
+from deckland.sim.textures import Texture, get_texture
+from deckland.sim.vehicle import VehicleConfig, Vehicles
+
+LEG_CLEARANCE = 0.1
+"""Height of the body (and cameras) above the surface the drone stands on, m."""
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Everything that defines a world apart from its per-episode randomness."""
+
+    platform: str = "static"
+    """Platform name (see ``deckland.sim.platforms.PLATFORMS``)."""
+    marker: str = "mbzirc"
+    """``mbzirc``, ``mbzirc-corrupted``, ``aruco`` or ``apriltag``."""
+    marker_size: float | None = None
+    """Marker side in m; None: 1.485 m for the pad, 0.30 m for fiducials."""
+    camera: str = "qlab"
+    """Camera profile name (``qlab`` or ``ardrone``)."""
+    bottom_camera: CameraConfig | None = None
+    """Overrides the profile's bottom camera."""
+    front_camera: CameraConfig | None = None
+    """Overrides the profile's front camera."""
+    vehicle: VehicleConfig = field(default_factory=VehicleConfig)
+    """Drone model parameters."""
+    command_noise: bool = True
+    """Add uniform noise to every set-point at each physics step."""
+    drift: bool = True
+    """Add a slowly redrawn drift to the set-points."""
+
+    def __post_init__(self) -> None:
+        if self.marker not in MARKERS:
+            raise ValueError(f"unknown marker {self.marker!r}; valid markers: {', '.join(MARKERS)}")
+        if self.marker_size is not None and not self.marker_size > 0:
+            raise ValueError(f"marker_size must be > 0 m, got {self.marker_size}")
+        camera_profile(self.camera)
+
+    @property
+    def resolved_marker_size(self) -> float:
+        if self.marker_size is not None:
+            return float(self.marker_size)
+        return PAD_SIZE if self.marker.startswith("mbzirc") else FIDUCIAL_SIZE
+
+
+class World:
+    """``n`` worlds with one configuration: drones, platforms, ground textures, time."""
+
+    def __init__(self, n: int, config: WorldConfig | None = None) -> None:
+        self.n = n
+        self.config = config = config or WorldConfig()
+        self.vehicles = Vehicles(n, config.vehicle, noise=config.command_noise, drift=config.drift)
+        deck = deck_size_for(
+            config.marker, config.resolved_marker_size, _platform_deck_size(config.platform)
+        )
+        self.platform = make_platform(config.platform, n, deck)
+        self.deck_texture = deck_texture(config.marker, config.resolved_marker_size, deck)
+        profile = camera_profile(config.camera)
+        self.cameras = {
+            "bottom": config.bottom_camera or profile["bottom"],
+            "front": config.front_camera or profile["front"],
+        }
+        self._renderers: dict[str, Renderer] = {}
+        self.time = np.zeros(n)
+        self._pad_cache = None
+        self.textures: list[Texture | None] = [None] * n
+        self.effects: list[ImageEffects | None] = [None] * n
+        self.image_rngs = [np.random.default_rng(i) for i in range(n)]
+
+    # ------------------------------------------------------------------ episode control
+
+    def reset(
+        self,
+        index: np.ndarray,
+        rng: np.random.Generator,
+        uav_position: np.ndarray,
+        uav_yaw: np.ndarray,
+        textures: list[str],
+        effects: list[ImageEffects | None],
+    ):
+        """Start episodes for worlds ``index``: time 0, new platform phases, drones placed."""
+        index = np.asarray(index)
+        self.time[index] = 0.0
+        self.platform.reset(index, rng)
+        self._pad_cache = None
+        seeds = rng.integers(0, 2**63, len(index), dtype=np.uint64)
+        self.vehicles.reset(index, uav_position, uav_yaw, seeds)
+        for k, i in enumerate(index):
+            self.textures[i] = get_texture(textures[k])
+            self.effects[i] = effects[k]
+            self.image_rngs[i] = np.random.default_rng(int(rng.integers(0, 2**63)))
+
+    def advance(
+        self,
+        command: np.ndarray,
+        seconds: float | np.ndarray,
+        record: np.ndarray | None = None,
+        record_every: int = 1,
+    ) -> np.ndarray:
+        """Hold heading-frame set-points ``command`` (n, 4) for ``seconds``.
+
+        Returns, per world, whether the drone touched the deck or the ground.
+        """
+        floor = self.floor_height()
+        contact = self.vehicles.advance(command, seconds, floor, record, record_every)
+        self.time += seconds
+        self._pad_cache = None
+        return contact
+
+    # ------------------------------------------------------------------ queries
+
+    def pad_pose(self, index: np.ndarray | None = None):
+        """Pad centre (k, 3) and deck rotation matrices (k, 3, 3) now."""
+        # Every query between two advances sees the same instant: evaluate it once.
+        if self._pad_cache is None:
+            self._pad_cache = self.platform.deck_matrix(self.time)
+        position, rotation = self._pad_cache
+        if index is None:
+            return position, rotation
+        return position[index], rotation[index]
+
+    @property
+    def uav_position(self) -> np.ndarray:
+        return self.vehicles.position
+
+    @property
+    def uav_attitude(self) -> np.ndarray:
+        return self.vehicles.attitude
+
+    def offset(self) -> np.ndarray:
+        """Pad minus UAV position in the world frame (n, 3)."""
+        pad, _ = self.pad_pose()
+        return pad - self.uav_position
+
+    def height_above_deck(self) -> np.ndarray:
+        pad, _ = self.pad_pose()
+        return self.uav_position[:, 2] - pad[:, 2]
+
+    def deck_coordinates(self, points: np.ndarray) -> np.ndarray:
+        """World points (n, 3) in each deck's frame (origin at the pad centre)."""
+        pad, rotation = self.pad_pose()
+        return np.einsum("nji,nj->ni", rotation, points - pad)
+
+    def on_deck(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """Whether points (n, 3) lie over the deck plate (within ``margin``)."""
+        local = self.deck_coordinates(points)
+        lx, ly = self.deck_texture.size
+        return (np.abs(local[:, 0]) <= lx / 2 + margin) & (np.abs(local[:, 1]) <= ly / 2 + margin)
+
+    def on_pad(self, points: np.ndarray) -> np.ndarray:
+        """Whether points (n, 3) lie over the marker itself (the landing target)."""
+        local = self.deck_coordinates(points)
+        half = self.deck_texture.marker_size / 2
+        return (np.abs(local[:, 0]) <= half) & (np.abs(local[:, 1]) <= half)
+
+    def floor_height(self) -> np.ndarray:
+        """Height the drone's body rests at: its legs on the deck under it, or on the ground."""
+        pad, _ = self.pad_pose()
+        over = self.on_deck(self.uav_position)
+        return np.where(over, pad[:, 2], 0.0) + LEG_CLEARANCE
+
+    # ------------------------------------------------------------------ images
+
+    def renderer(self, camera: str) -> Renderer:
+        if camera not in self.cameras:
+            raise ValueError(f"unknown camera {camera!r}; valid: {', '.join(self.cameras)}")
+        if camera not in self._renderers:
+            self._renderers[camera] = Renderer(self.cameras[camera])
+        return self._renderers[camera]
+
+    def deck_view(self, i: int) -> DeckView:
+        position, rotation = self.pad_pose()
+        return DeckView(position[i], rotation[i], self.deck_texture, self.platform.shape.hull)
+
+    def camera_pose(self, i: int, camera: str = "bottom"):
+        body = euler_to_matrix(self.uav_attitude[i])
+        return self.cameras[camera].pose(self.uav_position[i], body)
+
+    def image(self, i: int, camera: str = "bottom") -> np.ndarray:
+        """What ``camera`` of drone ``i`` sees now."""
+        renderer = self.renderer(camera)
+        centre, rotation = self.camera_pose(i, camera)
+        return renderer.render(
+            centre,
+            rotation,
+            self.textures[i],
+            float(self.time[i]),
+            self.deck_view(i),
+            effects=self.effects[i],
+            rng=self.image_rngs[i],
+        )
+
+
+def _platform_deck_size(name: str) -> tuple[float, float]:
+    """The nominal deck of each platform kind before fitting the marker on it."""
+    if name.startswith("ugv"):
+        return (1.0, 0.7)
+    if name.startswith("usv"):
+        return (1.35, 0.98)
+    return (0.0, 0.0)

@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Set everything up and run the main job on its built-in defaults.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+.venv/bin/deckland render --out results/render
+.venv/bin/deckland episode --env deckland/Landing-v0 --agent random --platform usv-roll-pitch \
+  --textures water-test --video results/render/episode.gif
+echo "Open results/render/contact_sheet.png and results/render/episode.gif"

@@ -1,0 +1,47 @@
+"""Smoke tests of the commands a user runs."""
+
+import json
+
+import cv2
+from PIL import Image
+
+from deckland.cli import main
+
+
+def test_render_writes_views_and_contact_sheet(tmp_path):
+    assert main(["render", "--out", str(tmp_path)]) == 0
+    sheet = cv2.imread(str(tmp_path / "contact_sheet.png"))
+    assert sheet is not None and sheet.shape[0] > 500 and sheet.shape[1] > 1000
+    views = sorted(p for p in tmp_path.glob("*.png") if p.name != "contact_sheet.png")
+    assert len(views) >= 18
+    front = [p for p in views if "front" in p.name]
+    assert front and cv2.imread(str(front[0])).shape == (360, 640, 3)
+
+
+def test_episode_writes_a_video(tmp_path, capsys):
+    video = tmp_path / "episode.gif"
+    code = main(["episode", "--env", "deckland/LandmarkDetection-v0", "--agent", "random",
+                 "--video", str(video), "--seed", "3"])
+    assert code == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    with Image.open(video) as gif:
+        # The first view, then at least one frame per macro-step.
+        assert gif.n_frames >= summary["steps"] + 1
+        assert gif.size[0] > gif.size[1] > 300
+
+
+def test_episode_mp4(tmp_path):
+    video = tmp_path / "episode.mp4"
+    assert main(["episode", "--env", "deckland/VerticalDescent-v0", "--video", str(video),
+                 "--frame-hz", "0"]) == 0
+    capture = cv2.VideoCapture(str(video))
+    assert capture.isOpened() and int(capture.get(cv2.CAP_PROP_FRAME_COUNT)) >= 2
+
+
+def test_unknown_agent_is_an_error(tmp_path, capsys):
+    try:
+        main(["episode", "--agent", "genius", "--video", str(tmp_path / "x.gif")])
+    except SystemExit as exit_:
+        assert "genius" in str(exit_) and "random" in str(exit_)
+    else:
+        raise AssertionError("an unknown agent must be refused")

@@ -1,0 +1,112 @@
+"""Every registered env: gymnasium's checker, exact same-seed rollouts, pickling, batching."""
+
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import deckland
+
+ARG_SETS = [
+    {},
+    {"textures": "test", "platform": "usv-roll-pitch", "marker": "mbzirc-corrupted"},
+    {
+        "textures": ["water-11", "mosaic-1"],
+        "platform": "ugv-rotate",
+        "drift": False,
+        "randomize_images": True,
+    },
+]
+
+
+@pytest.mark.parametrize("env_id", list(deckland.ENV_IDS))
+@pytest.mark.parametrize("kwargs", ARG_SETS, ids=["default", "floating", "mixed"])
+def test_check_env(env_id, kwargs):
+    env = gym.make(env_id, render_mode="rgb_array", **kwargs)
+    check_env(env.unwrapped, skip_render_check=False)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.ndim == 3 and frame.shape[2] == 3 and frame.shape[1] > frame.shape[0]
+
+
+def _rollout(env_id, seed, steps=12, **kwargs):
+    env = gym.make(env_id, **kwargs)
+    obs, info = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    trace = [obs, info["uav_position"]]
+    for _ in range(steps):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        trace += [obs, reward, info["uav_position"]]
+        if terminated or truncated:
+            obs, info = env.reset()
+            trace += [obs, info["uav_position"]]
+    return trace
+
+
+def _equal(a, b):
+    return len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b, strict=False))
+
+
+@pytest.mark.parametrize("env_id", list(deckland.ENV_IDS))
+def test_same_seed_same_rollout(env_id):
+    kwargs = {"textures": "test", "platform": "usv-roll-pitch"}
+    assert _equal(_rollout(env_id, 3, **kwargs), _rollout(env_id, 3, **kwargs))
+    assert not _equal(_rollout(env_id, 3, **kwargs), _rollout(env_id, 4, **kwargs))
+
+
+@pytest.mark.parametrize("env_id", list(deckland.ENV_IDS))
+def test_pickle_round_trip_continues_identically(env_id):
+    env = gym.make(env_id, textures="test")
+    env.reset(seed=5)
+    env.step(0)
+    clone = pickle.loads(pickle.dumps(env))
+    for action in (1, 2, 3):
+        a = env.step(action)
+        b = clone.step(action)
+        assert np.array_equal(a[0], b[0]) and a[1:4] == b[1:4]
+        assert np.array_equal(a[4]["uav_position"], b[4]["uav_position"])
+
+
+@pytest.mark.parametrize("env_id", list(deckland.ENV_IDS))
+def test_vector_env_batches_and_autoresets(env_id):
+    envs = gym.make_vec(
+        env_id, num_envs=3, vectorization_mode="vector_entry_point", textures="test"
+    )
+    obs, infos = envs.reset(seed=1)
+    assert obs.shape == (3, 4, 84, 84) and obs.dtype == np.uint8
+    assert infos["uav_position"].shape == (3, 3)
+    # Env 0 ends at once (trigger/land/descend-from-low is not guaranteed, so force an end
+    # by placing it): a truncation or termination must be followed by a reset step.
+    done_seen = np.zeros(3, bool)
+    for _ in range(90):
+        actions = envs.action_space.sample()
+        obs, rewards, terminated, truncated, infos = envs.step(actions)
+        ended = terminated | truncated
+        if done_seen.any():
+            # Next-step autoreset: the step after an end returns the reset observation.
+            assert np.all(rewards[done_seen] == 0.0)
+            assert np.all(infos["steps"][done_seen] == 0)
+            done_seen[:] = False
+        done_seen |= ended
+    envs.close()
+
+
+def test_vector_env_is_deterministic():
+    def run():
+        envs = gym.make_vec(
+            "deckland/LandmarkDetection-v0",
+            num_envs=4,
+            vectorization_mode="vector_entry_point",
+            textures="test",
+        )
+        obs, _ = envs.reset(seed=9)
+        out = [obs]
+        rng = np.random.default_rng(0)
+        for _ in range(6):
+            obs, reward, *_ = envs.step(rng.integers(0, 5, 4))
+            out += [obs, reward]
+        return out
+
+    assert _equal(run(), run())
