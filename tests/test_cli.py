@@ -20,8 +20,19 @@ def test_render_writes_views_and_contact_sheet(tmp_path):
 
 def test_episode_writes_a_video(tmp_path, capsys):
     video = tmp_path / "episode.gif"
-    code = main(["episode", "--env", "deckland/LandmarkDetection-v0", "--agent", "random",
-                 "--video", str(video), "--seed", "3"])
+    code = main(
+        [
+            "episode",
+            "--env",
+            "deckland/LandmarkDetection-v0",
+            "--agent",
+            "random",
+            "--video",
+            str(video),
+            "--seed",
+            "3",
+        ]
+    )
     assert code == 0
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     with Image.open(video) as gif:
@@ -32,8 +43,20 @@ def test_episode_writes_a_video(tmp_path, capsys):
 
 def test_episode_mp4(tmp_path):
     video = tmp_path / "episode.mp4"
-    assert main(["episode", "--env", "deckland/VerticalDescent-v0", "--video", str(video),
-                 "--frame-hz", "0"]) == 0
+    assert (
+        main(
+            [
+                "episode",
+                "--env",
+                "deckland/VerticalDescent-v0",
+                "--video",
+                str(video),
+                "--frame-hz",
+                "0",
+            ]
+        )
+        == 0
+    )
     capture = cv2.VideoCapture(str(video))
     assert capture.isOpened() and int(capture.get(cv2.CAP_PROP_FRAME_COUNT)) >= 2
 

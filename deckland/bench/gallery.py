@@ -119,18 +119,36 @@ def texture_sheet(indices=(1, 2, 3, 11, 12, 13), tile: int = 160) -> np.ndarray:
 
     rows = []
     for family in FAMILIES:
-        cells = [cv2.resize(procedural(family, i).image, (tile, tile), interpolation=cv2.INTER_AREA)
-                 for i in indices]
+        cells = [
+            cv2.resize(procedural(family, i).image, (tile, tile), interpolation=cv2.INTER_AREA)
+            for i in indices
+        ]
         row = np.concatenate(cells, axis=1)
         label = np.full((tile, 110, 3), 255, np.uint8)
-        cv2.putText(label, family, (6, tile // 2), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (30, 30, 30), 1,
-                    cv2.LINE_AA)
+        cv2.putText(
+            label,
+            family,
+            (6, tile // 2),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.55,
+            (30, 30, 30),
+            1,
+            cv2.LINE_AA,
+        )
         rows.append(np.concatenate([label, row], axis=1))
     header = np.full((26, rows[0].shape[1], 3), 255, np.uint8)
     for k, i in enumerate(indices):
         text = f"{i} ({'test' if i > 10 else 'train'})"
-        cv2.putText(header, text, (116 + k * tile, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
-                    (30, 30, 30), 1, cv2.LINE_AA)
+        cv2.putText(
+            header,
+            text,
+            (116 + k * tile, 18),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.45,
+            (30, 30, 30),
+            1,
+            cv2.LINE_AA,
+        )
     return np.concatenate([header, *rows], axis=0)
 
 

@@ -195,9 +195,8 @@ class TaskCore:
         self.steps[index] = 0
         self.success[index] = False
         self.last_reward[index] = 0.0
-        for i in index:
+        for i, frame in zip(index, world.images(index), strict=True):
             self.trajectory[i] = [world.uav_position[i].copy()]
-            frame = world.image(int(i))
             self.obs[i] = frame
             self.frames[i] = [frame]
 
@@ -224,8 +223,9 @@ class TaskCore:
                 part = np.minimum(remaining, chunk)
                 contact |= self._advance(full_command, part)
                 remaining -= part
-                for i in index[part[index] > 0]:
-                    self.frames[i].append(world.image(int(i)))
+                moved = index[part[index] > 0]
+                for i, frame in zip(moved, world.images(moved), strict=True):
+                    self.frames[i].append(frame)
                     self.trajectory[i].append(world.uav_position[i].copy())
         else:
             contact |= self._advance(full_command, full_seconds)
@@ -253,9 +253,8 @@ class TaskCore:
         truncated = (self.steps[index] >= self.max_steps) & ~terminated
         self.success[index] = success
         self.last_reward[index] = reward
-        for i in index:
-            frame = self.world.image(int(i))
-            self.obs[i, :-1] = self.obs[i, 1:]
+        self.obs[index, :-1] = self.obs[index, 1:]
+        for i, frame in zip(index, self.world.images(index), strict=True):
             self.obs[i, -1] = frame
             if not self.frame_hz:
                 self.frames[i].append(frame)
@@ -264,20 +263,33 @@ class TaskCore:
 
     # ------------------------------------------------------------------ info
 
-    def info(self, i: int) -> dict:
+    def infos(self, index: np.ndarray) -> dict[str, np.ndarray]:
+        """The ``info`` entries of envs ``index`` as arrays, one row per env."""
         world = self.world
-        pad, _ = world.pad_pose(np.array([i]))
-        position = world.uav_position[i].copy()
+        pad, _ = world.pad_pose(index)
+        position = world.uav_position[index].copy()
         return {
             "uav_position": position,
-            "uav_yaw": float(world.uav_attitude[i, 2]),
-            "pad_position": pad[0],
-            "offset": pad[0] - position,
-            "height_above_deck": float(position[2] - pad[0, 2]),
-            "texture": self.texture[i],
-            "success": bool(self.success[i]),
-            "steps": int(self.steps[i]),
+            "uav_yaw": world.uav_attitude[index, 2].copy(),
+            "pad_position": pad,
+            "offset": pad - position,
+            "height_above_deck": position[:, 2] - pad[:, 2],
+            "texture": np.array([self.texture[i] for i in index], dtype=object),
+            "success": self.success[index].copy(),
+            "steps": self.steps[index].copy(),
         }
+
+    def info(self, i: int) -> dict:
+        """The ``info`` dict of env ``i`` (plain Python scalars where a scalar is meant)."""
+        row = self.infos(np.array([i]))
+        scalar = {
+            "uav_yaw": float,
+            "height_above_deck": float,
+            "texture": str,
+            "success": bool,
+            "steps": int,
+        }
+        return {key: scalar[key](v[0]) if key in scalar else v[0] for key, v in row.items()}
 
 
 def _action_space(core: TaskCore) -> spaces.Discrete:
@@ -393,12 +405,9 @@ class TaskVectorEnv(VectorEnv):
         return self.core.obs.copy(), rewards, terminated, truncated, self._infos(self._all)
 
     def _infos(self, index):
-        rows = [self.core.info(int(i)) for i in index]
-        infos = {}
-        for key in INFO_KEYS:
-            values = [row[key] for row in rows]
-            infos[key] = np.array(values) if key != "texture" else np.array(values, dtype=object)
-            infos[f"_{key}"] = np.ones(len(rows), bool)
+        infos = self.core.infos(index)
+        for key in list(infos):
+            infos[f"_{key}"] = np.ones(len(index), bool)
         return infos
 
     def render(self):

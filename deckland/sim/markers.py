@@ -77,18 +77,16 @@ class DeckTexture:
     def metres_per_texel(self) -> float:
         return self.size[0] / self.image.shape[1]
 
-    def pyramid(self, grey: bool) -> list[np.ndarray]:
-        """Mip levels with an opaque alpha channel appended (grey+alpha or BGRA).
+    def pyramid(self) -> list[np.ndarray]:
+        """BGRA mip levels, opaque over the plate.
 
         Warped with a transparent border, the alpha channel becomes the plate's coverage
-        of each pixel, blended across levels exactly like the colour.
+        of each pixel, blended across levels exactly like the colour. (Four channels also
+        warp more than twice as fast as grey + alpha in OpenCV.)
         """
-        if grey not in self._pyramids:
-            base = self.image if grey else cv2.cvtColor(self.image, cv2.COLOR_GRAY2BGR)
-            alpha = np.full(base.shape[:2] + (1,), 255, np.uint8)
-            base = np.concatenate([base.reshape(base.shape[:2] + (-1,)), alpha], axis=2)
-            self._pyramids[grey] = mip_levels(base)
-        return self._pyramids[grey]
+        if not self._pyramids:
+            self._pyramids[0] = mip_levels(cv2.cvtColor(self.image, cv2.COLOR_GRAY2BGRA))
+        return self._pyramids[0]
 
     def __getstate__(self):
         state = self.__dict__.copy()

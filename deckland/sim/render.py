@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from numba import njit
 
 from deckland.sim.camera import CameraConfig
 from deckland.sim.markers import DeckTexture
@@ -183,7 +184,7 @@ class Renderer:
                 e2,
                 np.array([dx, dy, height]),
                 per_pixel=horizon,
-                tiled=lambda level, t=texture: t.tiled_level(grey, level),
+                tiled=texture,
             )
             image = layer if image is None else cv2.addWeighted(image, 0.5, layer, 0.5, 0.0)
         if horizon:
@@ -211,50 +212,58 @@ class Renderer:
         The plane point for texel (c, r) is origin + (c·texel)·e1 − (r·texel)·e2 (+ the
         ``extent`` offset that puts the image centre at the origin for the deck).
 
-        A repeating texture passes ``tiled(level)``, its level repeated over a larger
-        image. A bounded one (the deck) is sampled with a zero border, which gives colours
+        A repeating texture passes itself as ``tiled``: its levels repeated over larger
+        images. A bounded one (the deck) is sampled with a zero border, which gives colours
         premultiplied by coverage; with ``coverage`` the coverage itself is returned too
         (the bilinear warp of a mask: edges one pixel wide, anti-aliased).
         """
         wrap = tiled is not None
-        if wrap:
-            # Keep texel coordinates small (warps use 16-bit integer parts): move the
-            # origin by whole texture periods to lie under the camera.
-            period_u = pyramid[0].shape[1] * texel
-            period_v = pyramid[0].shape[0] * texel
-            rel = centre - origin
-            origin = (
-                origin
-                + e1 * period_u * np.floor(rel @ e1 / period_u)
-                - e2 * period_v * np.floor(-(rel @ e2) / period_v)
-            )
-        plane = _plane_matrix(origin, e1, e2, centre)
+        period = (pyramid[0].shape[1] * texel, pyramid[0].shape[0] * texel) if wrap else (0.0, 0.0)
         offset_u, offset_v = extent if extent is not None else (0.0, 0.0)
-        texel_to_plane = np.array([[texel, 0.0, offset_u], [0.0, -texel, offset_v], [0, 0, 1.0]])
-        H = self.K @ world_to_cam @ plane @ texel_to_plane  # level-0 texel → pixel
         x0, y0, w, h = roi if roi is not None else (0, 0, *self.size)
-        shift = np.array([[1.0, 0, -x0], [0, 1.0, -y0], [0, 0, 1]])
-        H = shift @ H
-        G = np.linalg.inv(H)  # pixel → level-0 texel
-        lod = self._lod(G, w, h, per_pixel)
+        G = np.empty((3, 3))
+        lod_min, lod_max, lod_mean = _plane_map(
+            self.K,
+            world_to_cam,
+            centre,
+            origin,
+            e1,
+            e2,
+            texel,
+            offset_u,
+            offset_v,
+            period[0],
+            period[1],
+            float(x0),
+            float(y0),
+            float(w),
+            float(h),
+            G,
+        )
+        lod = self._lod(G, w, h) if per_pixel or lod_max - lod_min > 1.0 else lod_mean
         top = len(pyramid) - 1
+        grey = self.camera.grey
         sample = (
-            (lambda level: self._warp_tiled(pyramid, tiled, level, G, w, h))
+            (
+                lambda level: self._warp_tiled(
+                    pyramid, lambda lv: tiled.tiled_level(grey, lv), level, G, w, h
+                )
+            )
             if wrap
             else (lambda level: self._warp_level(pyramid[level], level, G, w, h))
         )
         colour = self._trilinear(sample, top, lod)
         if coverage:
             # The last channel is alpha: warped with a zero border it is the coverage.
-            alpha = colour[..., -1].astype(np.float32) * (1.0 / 255.0)
-            colour = colour[..., 0] if colour.shape[2] == 2 else colour[..., :3]
+            alpha = colour[..., 3].astype(np.float32) * (1.0 / 255.0)
+            colour = colour[..., 0] if self.camera.grey else colour[..., :3]
             return colour, alpha
         return colour
 
     def _trilinear(self, sample, top, lod):
         """Blend the two mip levels around ``lod`` (a scalar, or one value per pixel)."""
-        if np.ndim(lod) == 0:
-            lod = float(np.clip(lod, 0, top))
+        if isinstance(lod, float):
+            lod = min(max(lod, 0.0), float(top))
             lo = int(math.floor(lod))
             hi = min(lo + 1, top)
             frac = lod - lo
@@ -314,27 +323,12 @@ class Renderer:
             borderMode=cv2.BORDER_WRAP,
         )
 
-    def _lod(self, G, w, h, per_pixel):
-        """Mip level log2(texels per pixel) from the Jacobian of the pixel→texel map."""
+    def _lod(self, G, w, h):
+        """Per-pixel mip level log2(texels per pixel), from the Jacobian of pixel → texel."""
         det = abs(np.linalg.det(G))
-        if per_pixel:
-            depth = self.pixels[:h, :w] @ G[2]
-            footprint = np.sqrt(det / np.maximum(np.abs(depth), 1e-12) ** 3)
-            return np.log2(np.maximum(footprint, 1e-6))
-        corners = np.array(
-            [
-                [0, 0, 1],
-                [w - 1, 0, 1],
-                [0, h - 1, 1],
-                [w - 1, h - 1, 1],
-                [(w - 1) / 2, (h - 1) / 2, 1.0],
-            ]
-        )
-        depth = np.abs(corners @ G[2])
-        footprint = np.sqrt(det / depth**3)
-        if footprint.max() > 2.0 * footprint.min():
-            return self._lod(G, w, h, per_pixel=True)
-        return float(np.log2(max(np.exp(np.mean(np.log(footprint))), 1e-6)))
+        depth = self.pixels[:h, :w] @ G[2]
+        footprint = np.sqrt(det / np.maximum(np.abs(depth), 1e-12) ** 3)
+        return np.log2(np.maximum(footprint, 1e-6))
 
     def _sky_and_haze(self, image, centre, world_to_cam, w_dot, height, grey):
         """Sky above the horizon; distant ground fades into haze, as a camera sees it."""
@@ -359,10 +353,6 @@ class Renderer:
             out = image * (1 - haze) + SKY_HORIZON_BGR * haze
             out = np.where(hits[..., None], out, sky)
         return np.clip(out + 0.5, 0, 255).astype(np.uint8)
-
-    def _project(self, world_to_cam, centre, points):
-        cam = (points - centre) @ world_to_cam.T
-        return cam
 
     def _hull(self, image, centre, world_to_cam, deck: DeckView, grey):
         """Solid boxes under the deck, drawn far to near (painter's algorithm)."""
@@ -390,7 +380,7 @@ class Renderer:
                     faces.append((np.linalg.norm(world.mean(0) - centre), world, box.shade * light))
         faces.sort(key=lambda f: -f[0])
         for _, world, shade in faces:
-            cam = self._project(world_to_cam, centre, world)
+            cam = (world - centre) @ world_to_cam.T
             poly = _clip_near(cam)
             if len(poly) < 3:
                 continue
@@ -404,30 +394,24 @@ class Renderer:
 
     def _deck(self, image, centre, world_to_cam, deck: DeckView, grey):
         tex = deck.texture
-        normal = deck.rotation[:, 2]
-        if (centre - deck.position) @ normal <= 0:
-            return  # camera below the deck plane: the deck's top is not visible
-        lx, ly = tex.size[0] / 2, tex.size[1] / 2
-        corners_local = np.array([[-lx, -ly, 0], [lx, -ly, 0], [lx, ly, 0], [-lx, ly, 0.0]])
-        corners = deck.position + corners_local @ deck.rotation.T
-        cam = self._project(world_to_cam, centre, corners)
         w, h = self.size
-        if np.all(cam[:, 2] > NEAR):
-            pix = cam @ self.K.T
-            pix = pix[:, :2] / pix[:, 2:3]
-            x0 = int(max(0, math.floor(pix[:, 0].min()) - 1))
-            y0 = int(max(0, math.floor(pix[:, 1].min()) - 1))
-            x1 = int(min(w, math.ceil(pix[:, 0].max()) + 2))
-            y1 = int(min(h, math.ceil(pix[:, 1].max()) + 2))
-            if x1 <= x0 or y1 <= y0:
-                return
-            roi = (x0, y0, x1 - x0, y1 - y0)
-            per_pixel = False
-        else:
-            roi = (0, 0, w, h)
-            per_pixel = True
+        status, x0, y0, x1, y1 = _deck_window(
+            self.K,
+            world_to_cam,
+            centre,
+            deck.position,
+            deck.rotation,
+            tex.size[0] / 2,
+            tex.size[1] / 2,
+            w,
+            h,
+        )
+        if status == 0:
+            return  # out of view, or the camera is below the deck plane
+        per_pixel = status == 2  # part of the deck is behind the camera
+        roi = (x0, y0, x1 - x0, y1 - y0)
         texel = tex.metres_per_texel
-        pyramid = tex.pyramid(grey)
+        pyramid = tex.pyramid()
         rows, cols = pyramid[0].shape[:2]
         extent = (-(cols / 2 - 0.5) * texel, (rows / 2 - 0.5) * texel)
         e1, e2 = deck.rotation[:, 0], deck.rotation[:, 1]
@@ -444,16 +428,146 @@ class Renderer:
             extent=extent,
             coverage=True,
         )
-        x0, y0, rw, rh = roi
         if per_pixel:
-            w_dot = self._ray_dot(world_to_cam, normal)
-            alpha = alpha * (self.pixels @ w_dot < 0)
-        target = image[y0 : y0 + rh, x0 : x0 + rw]
-        if target.ndim == 3:
-            alpha = alpha[..., None]
-        # The warp's zero border already weighted the plate colours by their coverage.
-        blended = target * (1 - alpha) + plate
-        target[...] = np.clip(blended + 0.5, 0, 255).astype(np.uint8)
+            # Pixels whose rays miss the deck plane in front of the camera see no deck.
+            in_front = self.pixels @ self._ray_dot(world_to_cam, deck.rotation[:, 2]) < 0
+            alpha = alpha * in_front
+            plate = plate * (in_front if plate.ndim == 2 else in_front[..., None])
+        target = image[y0 : y0 + roi[3], x0 : x0 + roi[2]]
+        shape = target.shape[:2] + (-1,)
+        _composite(target.reshape(shape), plate.reshape(shape), alpha)
+
+
+@njit(cache=True)
+def _deck_window(K, world_to_cam, centre, position, rotation, lx, ly, w, h):
+    """Where the deck plate falls in the image: (status, x0, y0, x1, y1).
+
+    status 0: not visible (camera under the deck plane, or plate out of view);
+    1: inside the window; 2: part of the plate is behind the camera (whole image).
+    """
+    rel = centre - position
+    if rel[0] * rotation[0, 2] + rel[1] * rotation[1, 2] + rel[2] * rotation[2, 2] <= 0.0:
+        return 0, 0, 0, 0, 0
+    xmin, ymin, xmax, ymax = 1e18, 1e18, -1e18, -1e18
+    for sx, sy in ((-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)):
+        cam = np.zeros(3)
+        for r in range(3):
+            world = position[r] + rotation[r, 0] * sx * lx + rotation[r, 1] * sy * ly
+            for c in range(3):
+                cam[c] += world_to_cam[c, r] * (world - centre[r])
+        if cam[2] <= NEAR:
+            return 2, 0, 0, w, h
+        u = (K[0, 0] * cam[0] + K[0, 2] * cam[2]) / cam[2]
+        v = (K[1, 1] * cam[1] + K[1, 2] * cam[2]) / cam[2]
+        xmin, xmax = min(xmin, u), max(xmax, u)
+        ymin, ymax = min(ymin, v), max(ymax, v)
+    x0 = max(0, int(math.floor(xmin)) - 1)
+    y0 = max(0, int(math.floor(ymin)) - 1)
+    x1 = min(w, int(math.ceil(xmax)) + 2)
+    y1 = min(h, int(math.ceil(ymax)) + 2)
+    if x1 <= x0 or y1 <= y0:
+        return 0, 0, 0, 0, 0
+    return 1, x0, y0, x1, y1
+
+
+@njit(cache=True)
+def _composite(target, plate, alpha):
+    """target ← target·(1 − alpha) + plate, in place (plate already weighted by alpha)."""
+    for y in range(target.shape[0]):
+        for x in range(target.shape[1]):
+            keep = 1.0 - alpha[y, x]
+            for c in range(target.shape[2]):
+                value = target[y, x, c] * keep + plate[y, x, c] + 0.5
+                target[y, x, c] = min(max(value, 0.0), 255.0)
+
+
+@njit(cache=True)
+def _mat3(a, b):
+    out = np.zeros((3, 3))
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
+    return out
+
+
+@njit(cache=True)
+def _det3(m):
+    return (
+        m[0, 0] * (m[1, 1] * m[2, 2] - m[1, 2] * m[2, 1])
+        - m[0, 1] * (m[1, 0] * m[2, 2] - m[1, 2] * m[2, 0])
+        + m[0, 2] * (m[1, 0] * m[2, 1] - m[1, 1] * m[2, 0])
+    )
+
+
+@njit(cache=True)
+def _plane_map(
+    K,
+    world_to_cam,
+    centre,
+    origin,
+    e1,
+    e2,
+    texel,
+    offset_u,
+    offset_v,
+    period_u,
+    period_v,
+    x0,
+    y0,
+    w,
+    h,
+    G,
+):
+    """Pixel → level-0 texel homography ``G`` of a textured plane, and its mip levels.
+
+    Plane point of texel (c, r): origin + (c·texel + offset_u)·e1 − (r·texel − offset_v)·e2.
+    For a periodic texture (period > 0) the origin first moves by whole periods to lie
+    under the camera, which keeps texel coordinates small (warps use 16-bit integer
+    parts). Returns the smallest, largest and mean log2 footprint (texels per pixel) over
+    the corners and centre of the w × h window at (x0, y0). Compiled: this is the
+    per-frame, per-plane arithmetic, dozens of tiny matrix operations.
+    """
+    ox, oy, oz = origin[0], origin[1], origin[2]
+    if period_u > 0.0:
+        rx, ry, rz = centre[0] - ox, centre[1] - oy, centre[2] - oz
+        ku = math.floor((rx * e1[0] + ry * e1[1] + rz * e1[2]) / period_u) * period_u
+        kv = math.floor(-(rx * e2[0] + ry * e2[1] + rz * e2[2]) / period_v) * period_v
+        ox += e1[0] * ku - e2[0] * kv
+        oy += e1[1] * ku - e2[1] * kv
+        oz += e1[2] * ku - e2[2] * kv
+    # Columns of (plane @ texel_to_plane) in world, relative to the camera centre.
+    cols = np.empty((3, 3))
+    for r in range(3):
+        a, b = e1[r], e2[r]
+        o = (ox, oy, oz)[r] - centre[r]
+        cols[r, 0] = a * texel
+        cols[r, 1] = -b * texel
+        cols[r, 2] = a * offset_u + b * offset_v + o
+    H = _mat3(K, _mat3(world_to_cam, cols))
+    for j in range(3):
+        H[0, j] -= x0 * H[2, j]
+        H[1, j] -= y0 * H[2, j]
+    det_h = _det3(H)
+    inv = np.empty((3, 3))
+    for r in range(3):
+        for c in range(3):
+            r1, r2 = (c + 1) % 3, (c + 2) % 3
+            c1, c2 = (r + 1) % 3, (r + 2) % 3
+            inv[r, c] = (H[r1, c1] * H[r2, c2] - H[r1, c2] * H[r2, c1]) / det_h
+    G[:, :] = inv
+    det = abs(1.0 / det_h)
+    lo, hi, total = 1e9, -1e9, 0.0
+    for px, py in (
+        (0.0, 0.0),
+        (w - 1.0, 0.0),
+        (0.0, h - 1.0),
+        (w - 1.0, h - 1.0),
+        ((w - 1.0) / 2, (h - 1.0) / 2),
+    ):
+        depth = abs(inv[2, 0] * px + inv[2, 1] * py + inv[2, 2])
+        level = 0.5 * math.log2(max(det / max(depth, 1e-12) ** 3, 1e-12))
+        lo, hi, total = min(lo, level), max(hi, level), total + level
+    return lo, hi, total / 5.0
 
 
 def _clip_near(cam: np.ndarray) -> np.ndarray:

@@ -193,19 +193,31 @@ class World:
         body = euler_to_matrix(self.uav_attitude[i])
         return self.cameras[camera].pose(self.uav_position[i], body)
 
+    def images(self, index: np.ndarray, camera: str = "bottom") -> list[np.ndarray]:
+        """What ``camera`` of each drone in ``index`` sees now."""
+        renderer = self.renderer(camera)
+        config = self.cameras[camera]
+        body = euler_to_matrix(self.uav_attitude[index])
+        rotations = body @ config.body_to_camera_axes
+        centres = self.uav_position[index] + body @ np.asarray(config.offset)
+        pad, deck_rotation = self.pad_pose()
+        hull = self.platform.shape.hull
+        return [
+            renderer.render(
+                centres[k],
+                rotations[k],
+                self.textures[i],
+                float(self.time[i]),
+                DeckView(pad[i], deck_rotation[i], self.deck_texture, hull),
+                effects=self.effects[i],
+                rng=self.image_rngs[i],
+            )
+            for k, i in enumerate(index)
+        ]
+
     def image(self, i: int, camera: str = "bottom") -> np.ndarray:
         """What ``camera`` of drone ``i`` sees now."""
-        renderer = self.renderer(camera)
-        centre, rotation = self.camera_pose(i, camera)
-        return renderer.render(
-            centre,
-            rotation,
-            self.textures[i],
-            float(self.time[i]),
-            self.deck_view(i),
-            effects=self.effects[i],
-            rng=self.image_rngs[i],
-        )
+        return self.images(np.array([i]), camera)[0]
 
 
 def _platform_deck_size(name: str) -> tuple[float, float]:
