@@ -160,10 +160,20 @@ class Renderer:
         return self.K_inv.T @ (world_to_cam @ normal)
 
     def _ground(self, centre, world_to_cam, texture, time, height, grey):
-        normal = np.array([0.0, 0.0, 1.0])
-        w_dot = self._ray_dot(world_to_cam, normal)
-        corner_dots = self.corners @ w_dot
-        horizon = not np.all(corner_dots < 0)  # some pixels do not see the plane
+        w, h = self.size
+        w_dot = self._ray_dot(world_to_cam, np.array([0.0, 0.0, 1.0]))
+        horizon = not np.all(self.corners @ w_dot < 0)  # some pixels do not see the plane
+        first_row = 0
+        if horizon:
+            # Rows with any ground in them: the ray's downward component is linear in x, so
+            # a row sees ground if it does at its first or last column.
+            rows = np.arange(h)
+            left = rows * w_dot[1] + w_dot[2]
+            sees = np.minimum(left, left + (w - 1) * w_dot[0]) < 0
+            if not sees.any():
+                return self._sky_and_haze(None, centre, world_to_cam, w_dot, height, grey, h)
+            first_row = int(np.argmax(sees))
+        roi = (0, first_row, w, h - first_row)
         layers = [(0.0, 0.0, 0.0)]
         if texture.water:
             layers = [
@@ -173,22 +183,21 @@ class Renderer:
         image = None
         for dx, dy, turn in layers:
             c, s = math.cos(turn), math.sin(turn)
-            e1 = np.array([c, s, 0.0])
-            e2 = np.array([-s, c, 0.0])
             layer = self._textured_plane(
                 centre,
                 world_to_cam,
                 texture.pyramid(grey),
                 texture.metres_per_texel,
-                e1,
-                e2,
+                np.array([c, s, 0.0]),
+                np.array([-s, c, 0.0]),
                 np.array([dx, dy, height]),
                 per_pixel=horizon,
                 tiled=texture,
+                roi=roi,
             )
             image = layer if image is None else cv2.addWeighted(image, 0.5, layer, 0.5, 0.0)
         if horizon:
-            image = self._sky_and_haze(image, centre, world_to_cam, w_dot, height, grey)
+            image = self._sky_and_haze(image, centre, world_to_cam, w_dot, height, grey, first_row)
         return image
 
     def _textured_plane(
@@ -243,15 +252,17 @@ class Renderer:
         lod = self._lod(G, w, h) if per_pixel or lod_max - lod_min > 1.0 else lod_mean
         top = len(pyramid) - 1
         grey = self.camera.grey
-        sample = (
-            (
-                lambda level: self._warp_tiled(
-                    pyramid, lambda lv: tiled.tiled_level(grey, lv), level, G, w, h
+
+        def sample(level, r0=0, r1=h):
+            # Rows r0..r1 of the window only: a level of a per-pixel lookup is needed in a
+            # band of rows (towards a horizon the footprint grows with the row).
+            band = G @ np.array([[1.0, 0.0, 0.0], [0.0, 1.0, r0], [0.0, 0.0, 1.0]]) if r0 else G
+            if wrap:
+                return self._warp_tiled(
+                    pyramid, lambda lv: tiled.tiled_level(grey, lv), level, band, w, r1 - r0
                 )
-            )
-            if wrap
-            else (lambda level: self._warp_level(pyramid[level], level, G, w, h))
-        )
+            return self._warp_level(pyramid[level], level, band, w, r1 - r0)
+
         colour = self._trilinear(sample, top, lod)
         if coverage:
             # The last channel is alpha: warped with a zero border it is the coverage.
@@ -272,16 +283,21 @@ class Renderer:
                 return first
             second = sample(hi)
             return cv2.addWeighted(first, 1 - frac, second, frac, 0.0)
-        lod = np.clip(lod, 0, top)
+        lod = np.clip(lod, 0, top).astype(np.float32)
         acc = None
         for level in range(int(np.floor(lod.min())), int(np.ceil(lod.max())) + 1):
-            weight = np.clip(1.0 - np.abs(lod - level), 0, 1).astype(np.float32)
-            if not weight.any():
+            weight = np.clip(1.0 - np.abs(lod - level), 0, 1)
+            rows = np.flatnonzero(weight.max(axis=1) > 0)
+            if not rows.size:
                 continue
-            warped = sample(level).astype(np.float32)
+            r0, r1 = int(rows[0]), int(rows[-1]) + 1
+            warped = sample(level, r0, r1).astype(np.float32)
+            weight = weight[r0:r1]
             if warped.ndim == 3:
                 weight = weight[..., None]
-            acc = warped * weight if acc is None else acc + warped * weight
+            if acc is None:
+                acc = np.zeros(lod.shape + warped.shape[2:], np.float32)
+            acc[r0:r1] += warped * weight
         return np.clip(acc + 0.5, 0, 255).astype(np.uint8)
 
     @staticmethod
@@ -326,32 +342,41 @@ class Renderer:
     def _lod(self, G, w, h):
         """Per-pixel mip level log2(texels per pixel), from the Jacobian of pixel → texel."""
         det = abs(np.linalg.det(G))
-        depth = self.pixels[:h, :w] @ G[2]
-        footprint = np.sqrt(det / np.maximum(np.abs(depth), 1e-12) ** 3)
-        return np.log2(np.maximum(footprint, 1e-6))
+        x = np.arange(w, dtype=np.float32)
+        y = np.arange(h, dtype=np.float32)[:, None]
+        depth = np.abs(np.float32(G[2, 0]) * x + np.float32(G[2, 1]) * y + np.float32(G[2, 2]))
+        return 0.5 * np.log2(np.maximum(np.float32(det) / np.maximum(depth, 1e-12) ** 3, 1e-12))
 
-    def _sky_and_haze(self, image, centre, world_to_cam, w_dot, height, grey):
-        """Sky above the horizon; distant ground fades into haze, as a camera sees it."""
-        px = self.pixels
-        rays = px @ (self.K_inv.T @ world_to_cam)  # world ray directions (unnormalised)
-        norm = np.linalg.norm(rays, axis=-1)
-        elevation = rays[..., 2] / norm
-        dots = px @ w_dot
-        hits = dots < 0
-        distance = np.where(hits, (height - centre[2]) / np.minimum(dots, -1e-12), np.inf)
-        distance = distance * norm  # the dot was per unit depth; scale to metres along the ray
-        t = np.clip(elevation, 0, 1)[..., None]
-        sky = SKY_HORIZON_BGR * (1 - t) + SKY_ZENITH_BGR * t
-        haze = 1.0 - np.exp(-np.where(hits, distance, np.inf) / HAZE_DISTANCE)
+    def _sky_and_haze(self, ground, centre, world_to_cam, w_dot, height, grey, first_row):
+        """Sky above the horizon; distant ground fades into haze, as a camera sees it.
+
+        ``ground`` holds the image rows from ``first_row`` down (None: no ground in view).
+        """
+        w, h = self.size
+        x = np.arange(w, dtype=np.float32)
+        y = np.arange(h, dtype=np.float32)[:, None]
+        # World ray direction of pixel (x, y): columns of (K⁻¹ᵀ R_wc) weighted by (x, y, 1).
+        m = (self.K_inv.T @ world_to_cam).astype(np.float32)
+        rays = [m[0, j] * x + m[1, j] * y + m[2, j] for j in range(3)]
+        norm = np.sqrt(rays[0] ** 2 + rays[1] ** 2 + rays[2] ** 2)
+        t = np.clip(rays[2] / norm, 0, 1)[..., None]
+        sky = SKY_HORIZON_BGR.astype(np.float32) * (1 - t) + SKY_ZENITH_BGR.astype(np.float32) * t
+        haze_colour = SKY_HORIZON_BGR.astype(np.float32)
         if grey:
-            sky = sky @ np.array([0.114, 0.587, 0.299])
-            haze_colour = float(SKY_HORIZON_BGR @ np.array([0.114, 0.587, 0.299]))
-            out = image * (1 - haze) + haze_colour * haze
-            out = np.where(hits, out, sky)
-        else:
-            haze = haze[..., None]
-            out = image * (1 - haze) + SKY_HORIZON_BGR * haze
-            out = np.where(hits[..., None], out, sky)
+            to_grey = np.array([0.114, 0.587, 0.299], np.float32)
+            sky = sky @ to_grey
+            haze_colour = haze_colour @ to_grey
+        out = sky
+        if ground is not None:
+            dots = np.float32(w_dot[0]) * x + np.float32(w_dot[1]) * y + np.float32(w_dot[2])
+            dots = dots[first_row:]
+            hits = dots < 0
+            distance = (height - centre[2]) / np.minimum(dots, -1e-12) * norm[first_row:]
+            haze = 1.0 - np.exp(-np.where(hits, distance, np.inf) / HAZE_DISTANCE)
+            if not grey:
+                haze, hits = haze[..., None], hits[..., None]
+            below = ground * (1 - haze) + haze_colour * haze
+            out[first_row:] = np.where(hits, below, out[first_row:])
         return np.clip(out + 0.5, 0, 255).astype(np.uint8)
 
     def _hull(self, image, centre, world_to_cam, deck: DeckView, grey):
