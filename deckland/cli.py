@@ -1,4 +1,4 @@
-"""Command line: ``deckland render | episode | bench-speed``."""
+"""Command line: ``deckland render | episode | fly | marker-study | bench-speed``."""
 
 from __future__ import annotations
 
@@ -86,6 +86,46 @@ def _cmd_bench_speed(args) -> int:
     return 0
 
 
+def _cmd_fly(args) -> int:
+    from deckland.bench.flights import flights_table, run_flights
+    from deckland.classic.scenario import SCENARIOS, FlightConfig
+    from deckland.classic.tracker import PipelineConfig
+
+    scenarios = list(SCENARIOS) if args.scenario == "all" else [args.scenario]
+    for scenario in scenarios:
+        if scenario not in SCENARIOS:
+            raise ValueError(f"unknown scenario {scenario!r}; valid: {', '.join(SCENARIOS)}, all")
+    config = FlightConfig(
+        scenario=scenarios[0],
+        camera=args.camera,
+        max_seconds=args.max_seconds,
+        pipeline=PipelineConfig(rate_hz=args.rate),
+    )
+    table = run_flights(
+        scenarios, args.seeds, args.out, config, workers=args.workers, video=not args.no_video
+    )
+    print(flights_table(table))
+    print(f"plots, metrics and videos in {args.out}/<scenario>/")
+    return 0
+
+
+def _cmd_marker_study(args) -> int:
+    from deckland.bench.marker_study import THESIS_TABLE_4_1, marker_study, marker_table
+    from deckland.bench.plots import marker_study_plot
+
+    result = marker_study(camera=args.camera)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    table = marker_table(result)
+    (out / "marker_study.md").write_text(table)
+    (out / "marker_study.json").write_text(json.dumps(result, indent=2))
+    marker_study_plot(
+        list(result), list(result.values()), out / "marker_study.png", THESIS_TABLE_4_1
+    )
+    print(table)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="deckland", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -110,6 +150,26 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--fps", type=float, default=8.0, help="playback frames per second")
     p.set_defaults(func=_cmd_episode)
+
+    p = sub.add_parser("fly", help="classic-pipeline landings: plots, metrics, video")
+    p.add_argument(
+        "--scenario",
+        default="static",
+        help="a scenario (static, ugv-straight, ugv-rotate, usv-roll, ...) or all",
+    )
+    p.add_argument("--out", default="results/fly")
+    p.add_argument("--seeds", type=int, default=1, help="landings per scenario (seeds 0..N-1)")
+    p.add_argument("--camera", default="ardrone", help="camera profile")
+    p.add_argument("--rate", type=float, default=5.0, help="control loop rate, Hz")
+    p.add_argument("--max-seconds", type=float, default=120.0)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--no-video", action="store_true")
+    p.set_defaults(func=_cmd_fly)
+
+    p = sub.add_parser("marker-study", help="largest detection distance against marker size")
+    p.add_argument("--out", default="results/marker_study")
+    p.add_argument("--camera", default="ardrone")
+    p.set_defaults(func=_cmd_marker_study)
 
     p = sub.add_parser("bench-speed", help="simulator speed against QLaB")
     p.add_argument("--env", default="deckland/LandmarkDetection-v0")

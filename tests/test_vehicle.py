@@ -63,10 +63,9 @@ def test_floor_contact_stops_the_drone():
 
 def test_normalised_interface_maps_onto_caps():
     config = VehicleConfig()
-    sp = normalised_to_setpoints(np.array([0.5, -1.0, 2.0, 0.0]), config)
-    assert np.allclose(
-        sp, [-config.max_speed_xy, 0.5 * config.max_speed_xy, 0.0, config.max_yaw_rate]
-    )
+    sp = normalised_to_setpoints(np.array([0.5, -1.0, 2.0, 0.9]), config)
+    # (roll, pitch, yaw, gaz) → (vx, vy, vz, yaw rate); gaz 0.9 m/s is capped at 0.5.
+    assert np.allclose(sp, [-1.0, 0.5, config.max_speed_z, 1.0])
 
 
 def test_config_rejects_nan_and_slow_physics():

@@ -98,7 +98,8 @@ def deck_size_for(
     marker: str, marker_size: float, platform_deck: tuple[float, float]
 ) -> tuple[float, float]:
     """A deck plate at least as large as the platform's and with a margin around the marker."""
-    side = marker_size * (1.1 if marker.startswith("mbzirc") else 1.5)
+    # A fiducial sits on a landing plate of at least a metre, as a real helipad would.
+    side = marker_size * 1.1 if marker.startswith("mbzirc") else max(1.0, marker_size * 1.5)
     return (max(platform_deck[0], side), max(platform_deck[1], side))
 
 

@@ -138,13 +138,15 @@ def integrate(
     drift_clock,
     floor_z,
     contact,
+    motors,
     record,
     record_every,
 ):
     """Advance every drone ``i`` by ``n_steps[i]`` physics steps of ``dt`` under ``command[i]``.
 
     ``state``, ``counters``, ``drift``, ``drift_clock`` and ``contact`` are updated in place.
-    A drone that reaches ``floor_z[i]`` rests there (contact set). When ``record`` has
+    A drone that reaches ``floor_z[i]`` rests there (contact set); one whose ``motors[i]``
+    is off gets no thrust (a touchdown cut-off: it drops). When ``record`` has
     rows, the position and attitude are written every ``record_every`` steps.
     """
     kp_v, kd_v, kp_a, kd_a, kp_yaw = params[0], params[1], params[2], params[3], params[4]
@@ -204,7 +206,7 @@ def integrate(
             s[8] += ((sr * s[10] + cr * s[11]) / cp) * dt
 
             thrust_sp = mass * (az_sp + g) / max(cr * cp, 0.2)
-            thrust_sp = min(max(thrust_sp, 0.0), max_thrust)
+            thrust_sp = min(max(thrust_sp, 0.0), max_thrust) if motors[i] else 0.0
             s[15] += (thrust_sp - s[15]) * motor_gain
             t_over_m = s[15] / mass
             ax = t_over_m * (cy * sp * cr + sy * sr)
@@ -245,6 +247,8 @@ class Vehicles:
         self.counters = np.zeros(n, dtype=np.int64)
         self.drift = np.zeros((n, 4))
         self.drift_clock = np.zeros(n)
+        self.motors = np.ones(n, dtype=np.bool_)
+        """Whether each drone's rotors run; switched off for a touchdown."""
         self._no_record = np.zeros((n, 0, 6))
 
     def reset(
@@ -259,6 +263,7 @@ class Vehicles:
         self.counters[index] = 0
         self.drift[index] = 0.0
         self.drift_clock[index] = 0.0
+        self.motors[index] = True
 
     def advance(
         self,
@@ -285,6 +290,7 @@ class Vehicles:
             self.drift_clock,
             np.ascontiguousarray(floor_z, dtype=np.float64),
             contact,
+            self.motors,
             self._no_record if record is None else record,
             max(1, record_every),
         )
@@ -306,17 +312,14 @@ class Vehicles:
 def normalised_to_setpoints(u: np.ndarray, config: VehicleConfig) -> np.ndarray:
     """Map the AR.Drone interface ``(roll, pitch, yaw, gaz)`` in [-1, 1] to set-points.
 
-    As in ardrone_autonomy, pitch in [-1, 1] commands forward speed, roll lateral speed
-    (positive = left), yaw the yaw rate and gaz the climb rate, each scaled to its cap.
+    As tum_simulator reads ``cmd_vel``: pitch is the forward speed, roll the lateral speed
+    (positive = left), gaz the climb rate, in m/s, and yaw the yaw rate in rad/s, one unit
+    each; the vehicle's caps (0.5 m/s vertical) then apply.
     """
     u = np.clip(np.asarray(u, dtype=np.float64), -1.0, 1.0)
     roll, pitch, yaw, gaz = u[..., 0], u[..., 1], u[..., 2], u[..., 3]
-    return np.stack(
-        [
-            pitch * config.max_speed_xy,
-            roll * config.max_speed_xy,
-            gaz * config.max_speed_z,
-            yaw * config.max_yaw_rate,
-        ],
-        axis=-1,
+    setpoints = np.stack([pitch, roll, gaz, yaw], axis=-1)
+    caps = np.array(
+        [config.max_speed_xy, config.max_speed_xy, config.max_speed_z, config.max_yaw_rate]
     )
+    return np.clip(setpoints, -caps, caps)

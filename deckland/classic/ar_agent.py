@@ -1,0 +1,82 @@
+"""The thesis's "AR-tracker" on the discrete tasks: template matching drives the moves.
+
+It sees what a DQN sees (the last 84 × 84 frame) and turns the pad's image position into
+metres with the pinhole model: the pad's apparent size gives the height
+(h = f·S / size) and offsets follow as pixels × h / f. Image up is body forward, image
+right is body right.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from deckland.classic.detector import PadDetector
+from deckland.envs.descent import DESCENT_ZONE
+from deckland.envs.detection import DETECTION_ZONE
+from deckland.sim.markers import PAD_SIZE
+
+FORWARD, BACKWARD, LEFT, RIGHT = 0, 1, 2, 3
+TRIGGER = DESCEND = 4
+
+
+class ARTrackerAgent:
+    """``task`` is ``detection`` (trigger above the pad) or ``descent`` (descend onto it)."""
+
+    def __init__(
+        self,
+        task: str,
+        hfov_deg: float = 81.0,
+        image_size: int = 84,
+        pad_size: float = PAD_SIZE,
+        margin: float = 0.6,
+        altitude: float = 20.0,
+        seed: int = 0,
+    ) -> None:
+        if task not in ("detection", "descent"):
+            raise ValueError(f"unknown task {task!r}; valid: detection, descent")
+        self.task = task
+        self.f = (image_size / 2) / math.tan(math.radians(hfov_deg) / 2)
+        self.centre = (image_size - 1) / 2
+        self.pad_size = pad_size
+        zone = DETECTION_ZONE if task == "detection" else DESCENT_ZONE
+        self.zone = zone * margin
+        if task == "detection":
+            # The height is known (the altimeter, the task's altitude): search that scale.
+            expected = self.f * pad_size / altitude
+            self.detector = PadDetector(min_size=0.85 * expected, max_size=1.2 * expected, scales=3)
+        else:
+            self.detector = PadDetector()
+        self.rng = np.random.default_rng(seed)
+        self.reset()
+
+    def reset(self) -> None:
+        self.last_offset: np.ndarray | None = None
+
+    def offset(self, frame: np.ndarray) -> np.ndarray | None:
+        """Pad minus drone (forward, right) in metres, or None when no pad is found."""
+        found = self.detector.detect(frame)
+        if found is None:
+            return None
+        height = self.f * self.pad_size / found.size
+        forward = (self.centre - found.centre[1]) * height / self.f
+        right = (found.centre[0] - self.centre) * height / self.f
+        return np.array([forward, right])
+
+    def act(self, observation: np.ndarray) -> int:
+        offset = self.offset(observation[-1])
+        if offset is None:
+            if self.task == "descent" and self.last_offset is None:
+                return DESCEND
+            if self.last_offset is None:
+                return int(self.rng.integers(4))  # explore
+            offset = self.last_offset
+            self.last_offset = None  # act on a stale sighting once only
+        else:
+            self.last_offset = offset
+        if np.all(np.abs(offset) <= self.zone):
+            return TRIGGER if self.task == "detection" else DESCEND
+        if abs(offset[0]) >= abs(offset[1]):
+            return FORWARD if offset[0] > 0 else BACKWARD
+        return RIGHT if offset[1] > 0 else LEFT

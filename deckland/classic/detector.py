@@ -1,0 +1,166 @@
+"""Marker detection on the drone's own camera images.
+
+``FiducialDetector``: OpenCV's aruco module and ``cv2.solvePnP(..., SOLVEPNP_IPPE_SQUARE)``
+with the camera's intrinsics, giving the marker's 6-DOF pose. ``PadDetector``: the
+"AR-tracker" of the thesis's benchmark for the MBZIRC pad — normalised cross-correlation
+template matching over a range of scales (and so, as in the thesis, easily defeated by a
+dust-covered pad).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from deckland.sim.camera import CameraConfig
+from deckland.sim.markers import APRILTAG_DICTIONARY, ARUCO_DICTIONARY, MARKER_ID, mbzirc_pad
+
+
+@dataclass
+class MarkerPose:
+    """A detected fiducial: the marker (= deck) frame in the camera frame."""
+
+    rotation: np.ndarray
+    """Marker-to-camera rotation (3 × 3)."""
+    translation: np.ndarray
+    """Marker centre in the camera frame, m."""
+    corners: np.ndarray
+    """Image corners (4, 2), px."""
+
+    @property
+    def distance(self) -> float:
+        return float(np.linalg.norm(self.translation))
+
+
+def _require_camera(camera: CameraConfig | None) -> CameraConfig:
+    if camera is None:
+        raise ValueError(
+            "the detector needs the camera's intrinsics: pass camera=CameraConfig"
+            "(...) (e.g. deckland.sim.camera.camera_profile('ardrone')['front'])"
+        )
+    return camera
+
+
+class FiducialDetector:
+    """Finds marker ``marker_id`` and solves its pose (IPPE for planar squares)."""
+
+    def __init__(
+        self,
+        camera: CameraConfig | None,
+        marker_size: float,
+        kind: str = "aruco",
+        marker_id: int = MARKER_ID,
+    ) -> None:
+        self.camera = _require_camera(camera)
+        if not (
+            isinstance(marker_size, (int, float)) and math.isfinite(marker_size) and marker_size > 0
+        ):
+            raise ValueError(f"marker_size must be a positive length in m, got {marker_size!r}")
+        if kind not in ("aruco", "apriltag"):
+            raise ValueError(f"unknown fiducial kind {kind!r}; valid: aruco, apriltag")
+        dictionary = cv2.aruco.getPredefinedDictionary(
+            ARUCO_DICTIONARY if kind == "aruco" else APRILTAG_DICTIONARY
+        )
+        parameters = cv2.aruco.DetectorParameters()
+        parameters.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+        self.detector = cv2.aruco.ArucoDetector(dictionary, parameters)
+        self.marker_size = float(marker_size)
+        self.marker_id = marker_id
+        half = self.marker_size / 2
+        # The order SOLVEPNP_IPPE_SQUARE expects, matching aruco's corner order.
+        self.object_points = np.array(
+            [[-half, half, 0], [half, half, 0], [half, -half, 0], [-half, -half, 0]], np.float64
+        )
+        self.K = self.camera.intrinsics()
+
+    def detect(self, image: np.ndarray) -> MarkerPose | None:
+        grey = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+        corners, ids, _ = self.detector.detectMarkers(grey)
+        if ids is None:
+            return None
+        for marker_corners, marker_id in zip(corners, ids.ravel(), strict=True):
+            if int(marker_id) != self.marker_id:
+                continue
+            points = marker_corners.reshape(4, 2).astype(np.float64)
+            ok, rvec, tvec = cv2.solvePnP(
+                self.object_points, points, self.K, None, flags=cv2.SOLVEPNP_IPPE_SQUARE
+            )
+            if not ok:
+                return None
+            return MarkerPose(cv2.Rodrigues(rvec)[0], tvec.ravel(), points)
+        return None
+
+
+@dataclass
+class PadDetection:
+    centre: np.ndarray
+    """Pad centre in the image, px (x, y)."""
+    size: float
+    """Apparent side of the pad, px."""
+    score: float
+    """Normalised cross-correlation of the best match."""
+
+
+class PadDetector:
+    """Template matching of the MBZIRC pad, at sizes from ``min_size`` px to the image size.
+
+    Each scale's best normalised cross-correlation competes; the winner counts as a
+    detection above ``threshold``. The apparent size gives the height: h = f·S / size.
+    """
+
+    def __init__(
+        self,
+        min_size: float = 3.0,
+        max_size: float | None = None,
+        threshold: float = 0.6,
+        scales: int = 20,
+    ) -> None:
+        self.threshold = threshold
+        self.min_size = min_size
+        self.max_size = max_size
+        self.scales = scales
+        # The pad on a darker surround half its size again: a white square on the ground,
+        # which is what the cross-correlation can still see when the pad is a few pixels.
+        art = mbzirc_pad(256).astype(np.float32)
+        self._art = cv2.copyMakeBorder(art, 64, 64, 64, 64, cv2.BORDER_CONSTANT, value=90.0)
+        self._cache: dict[tuple[int, int], list[tuple[float, np.ndarray]]] = {}
+
+    def _templates(self, shape) -> list[tuple[float, np.ndarray]]:
+        key = shape[:2]
+        if key not in self._cache:
+            largest = self.max_size or 0.6 * min(shape[:2])
+            sizes = np.geomspace(self.min_size, largest, self.scales)
+            # Blurred as the renderer's (and a real lens's) filtering blurs a small pad.
+            self._cache[key] = [
+                (
+                    float(size),
+                    cv2.GaussianBlur(
+                        cv2.resize(
+                            self._art,
+                            (int(round(size * 1.5)) | 1,) * 2,
+                            interpolation=cv2.INTER_AREA,
+                        ),
+                        (0, 0),
+                        0.7,
+                    ),
+                )
+                for size in sizes
+            ]
+        return self._cache[key]
+
+    def detect(self, image: np.ndarray) -> PadDetection | None:
+        grey = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+        grey = grey.astype(np.float32)
+        best = None
+        for size, template in self._templates(grey.shape):
+            scores = cv2.matchTemplate(grey, template, cv2.TM_CCOEFF_NORMED)
+            _, score, _, loc = cv2.minMaxLoc(scores)
+            if best is None or score > best.score:
+                half = (template.shape[0] - 1) / 2
+                best = PadDetection(np.array([loc[0] + half, loc[1] + half]), size, float(score))
+        if best is None or best.score < self.threshold:
+            return None
+        return best
