@@ -1,4 +1,4 @@
-"""Command line: ``deckland render | episode | fly | marker-study | bench-speed``."""
+"""Command line: ``deckland render | episode | eval | fly | marker-study | bench-speed``."""
 
 from __future__ import annotations
 
@@ -18,15 +18,13 @@ def _cmd_render(args) -> int:
 
 def _cmd_episode(args) -> int:
     import gymnasium as gym
-    import numpy as np
 
     import deckland
     from deckland.bench.video import write_video
 
     if args.env not in deckland.ENV_IDS:
         raise SystemExit(f"unknown env {args.env!r}; valid: {', '.join(deckland.ENV_IDS)}")
-    if args.agent != "random":
-        raise SystemExit(f"unknown agent {args.agent!r}; valid agents: random")
+    agent = make_agent(args.agent, args.env, args.seed)
     kwargs = {
         "textures": args.textures,
         "platform": args.platform,
@@ -34,15 +32,13 @@ def _cmd_episode(args) -> int:
         "frame_hz": args.frame_hz,
     }
     env = gym.make(args.env, render_mode="rgb_array", **kwargs)
-    rng = np.random.default_rng(args.seed)
-    _, info = env.reset(seed=args.seed)
+    obs, info = env.reset(seed=args.seed)
     core = env.unwrapped.core
     views = [env.render()]
     total, steps = 0.0, 0
     while True:
-        action = int(rng.integers(env.action_space.n))
         before = len(core.frames[0])
-        _, reward, terminated, truncated, info = env.step(action)
+        obs, reward, terminated, truncated, info = env.step(agent.act(obs))
         total += reward
         steps += 1
         # With frame_hz, the frames taken during the move become video frames too.
@@ -109,6 +105,45 @@ def _cmd_fly(args) -> int:
     return 0
 
 
+def make_agent(name: str, env_id: str, seed: int = 0):
+    """A named agent for a task: ``random`` or ``ar-tracker``."""
+    import gymnasium as gym
+
+    from deckland.agents import RandomAgent
+    from deckland.classic.ar_agent import ARTrackerAgent
+
+    if name == "random":
+        return RandomAgent(gym.spec(env_id).make().action_space.n, seed=seed)
+    if name == "ar-tracker":
+        tasks = {"deckland/LandmarkDetection-v0": "detection",
+                 "deckland/VerticalDescent-v0": "descent"}
+        if env_id not in tasks:
+            raise ValueError(f"the ar-tracker plays {', '.join(tasks)}, not {env_id!r}")
+        return ARTrackerAgent(tasks[env_id], seed=seed)
+    raise ValueError(f"unknown agent {name!r}; valid agents: random, ar-tracker")
+
+
+def _cmd_eval(args) -> int:
+    import deckland
+    from deckland.bench.evaluate import evaluate
+
+    if args.env not in deckland.ENV_IDS:
+        raise ValueError(f"unknown env {args.env!r}; valid: {', '.join(deckland.ENV_IDS)}")
+    agent = make_agent(args.agent, args.env, args.seed)
+    result = evaluate(agent, args.env, episodes=args.episodes, seed=args.seed,
+                      textures=args.textures, platform=args.platform, marker=args.marker)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        steps = result["mean_steps_to_success"]
+        print(f"{args.agent} on {args.env} ({args.textures}, {args.platform}, {args.marker}): "
+              f"success {result['success_rate']:.2f} ± {result['std_across_textures']:.2f} "
+              f"(std across textures), mean steps to success "
+              f"{'–' if steps is None else f'{steps:.1f}'}, "
+              f"ends off the target {result['off_target_ends']} of {result['episodes']}")
+    return 0
+
+
 def _cmd_marker_study(args) -> int:
     from deckland.bench.marker_study import THESIS_TABLE_4_1, marker_study, marker_table
     from deckland.bench.plots import marker_study_plot
@@ -165,6 +200,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--no-video", action="store_true")
     p.set_defaults(func=_cmd_fly)
+
+    p = sub.add_parser("eval", help="success rate of an agent on a task")
+    p.add_argument("agent", help="random or ar-tracker")
+    p.add_argument("--env", default="deckland/LandmarkDetection-v0")
+    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--textures", default="test")
+    p.add_argument("--platform", default="static")
+    p.add_argument("--marker", default="mbzirc")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", action="store_true", help="print the full result as JSON")
+    p.set_defaults(func=_cmd_eval)
 
     p = sub.add_parser("marker-study", help="largest detection distance against marker size")
     p.add_argument("--out", default="results/marker_study")

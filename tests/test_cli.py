@@ -62,9 +62,13 @@ def test_episode_mp4(tmp_path):
 
 
 def test_unknown_agent_is_an_error(tmp_path, capsys):
-    try:
-        main(["episode", "--agent", "genius", "--video", str(tmp_path / "x.gif")])
-    except SystemExit as exit_:
-        assert "genius" in str(exit_) and "random" in str(exit_)
-    else:
-        raise AssertionError("an unknown agent must be refused")
+    assert main(["episode", "--agent", "genius", "--video", str(tmp_path / "x.gif")]) == 2
+    error = capsys.readouterr().err
+    assert "genius" in error and "ar-tracker" in error
+
+
+def test_eval_prints_machine_readable_figures(capsys):
+    assert main(["eval", "ar-tracker", "--episodes", "3", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["episodes"] == 3 and 0.0 <= result["success_rate"] <= 1.0
+    assert sum(1 for _ in result["per_texture"]) >= 1
