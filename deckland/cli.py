@@ -115,8 +115,10 @@ def make_agent(name: str, env_id: str, seed: int = 0):
     if name == "random":
         return RandomAgent(gym.spec(env_id).make().action_space.n, seed=seed)
     if name == "ar-tracker":
-        tasks = {"deckland/LandmarkDetection-v0": "detection",
-                 "deckland/VerticalDescent-v0": "descent"}
+        tasks = {
+            "deckland/LandmarkDetection-v0": "detection",
+            "deckland/VerticalDescent-v0": "descent",
+        }
         if env_id not in tasks:
             raise ValueError(f"the ar-tracker plays {', '.join(tasks)}, not {env_id!r}")
         return ARTrackerAgent(tasks[env_id], seed=seed)
@@ -130,17 +132,26 @@ def _cmd_eval(args) -> int:
     if args.env not in deckland.ENV_IDS:
         raise ValueError(f"unknown env {args.env!r}; valid: {', '.join(deckland.ENV_IDS)}")
     agent = make_agent(args.agent, args.env, args.seed)
-    result = evaluate(agent, args.env, episodes=args.episodes, seed=args.seed,
-                      textures=args.textures, platform=args.platform, marker=args.marker)
+    result = evaluate(
+        agent,
+        args.env,
+        episodes=args.episodes,
+        seed=args.seed,
+        textures=args.textures,
+        platform=args.platform,
+        marker=args.marker,
+    )
     if args.json:
         print(json.dumps(result, indent=2))
     else:
         steps = result["mean_steps_to_success"]
-        print(f"{args.agent} on {args.env} ({args.textures}, {args.platform}, {args.marker}): "
-              f"success {result['success_rate']:.2f} ± {result['std_across_textures']:.2f} "
-              f"(std across textures), mean steps to success "
-              f"{'–' if steps is None else f'{steps:.1f}'}, "
-              f"ends off the target {result['off_target_ends']} of {result['episodes']}")
+        print(
+            f"{args.agent} on {args.env} ({args.textures}, {args.platform}, {args.marker}): "
+            f"success {result['success_rate']:.2f} ± {result['std_across_textures']:.2f} "
+            f"(std across textures), mean steps to success "
+            f"{'–' if steps is None else f'{steps:.1f}'}, "
+            f"ends off the target {result['off_target_ends']} of {result['episodes']}"
+        )
     return 0
 
 

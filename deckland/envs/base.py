@@ -221,19 +221,16 @@ class TaskCore:
             remaining = full_seconds.copy()
             while np.any(remaining > 1e-9):
                 part = np.minimum(remaining, chunk)
-                contact |= self._advance(full_command, part)
+                contact |= world.advance(full_command, part)
                 remaining -= part
                 moved = index[part[index] > 0]
                 for i, frame in zip(moved, world.images(moved), strict=True):
                     self.frames[i].append(frame)
                     self.trajectory[i].append(world.uav_position[i].copy())
         else:
-            contact |= self._advance(full_command, full_seconds)
+            # Drones not in this step hold still: zero seconds is zero physics steps.
+            contact |= world.advance(full_command, full_seconds)
         return contact[index]
-
-    def _advance(self, command, seconds):
-        # Drones not in this step hold still: zero seconds means zero physics steps.
-        return self.world.advance(command, seconds)
 
     def step(self, index: np.ndarray, actions: np.ndarray):
         """Run ``actions`` for envs ``index``; returns reward, terminated, truncated (k,)."""

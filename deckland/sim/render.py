@@ -99,11 +99,6 @@ class DeckView:
     hull: tuple[Box, ...]
 
 
-def _plane_matrix(origin, e1, e2, centre):
-    """Columns e1, e2 and origin − camera centre: plane coordinates (u, v, 1) → camera-relative."""
-    return np.column_stack([e1, e2, origin - centre])
-
-
 class Renderer:
     """Draws what one camera sees. Reusable across frames and worlds."""
 
@@ -222,9 +217,9 @@ class Renderer:
         ``extent`` offset that puts the image centre at the origin for the deck).
 
         A repeating texture passes itself as ``tiled``: its levels repeated over larger
-        images. A bounded one (the deck) is sampled with a zero border, which gives colours
-        premultiplied by coverage; with ``coverage`` the coverage itself is returned too
-        (the bilinear warp of a mask: edges one pixel wide, anti-aliased).
+        images. A bounded one (the deck, BGRA) is sampled with a zero border, which gives
+        colours premultiplied by coverage; with ``coverage`` the coverage itself (its
+        warped alpha channel: edges one pixel wide, anti-aliased) is returned too.
         """
         wrap = tiled is not None
         period = (pyramid[0].shape[1] * texel, pyramid[0].shape[0] * texel) if wrap else (0.0, 0.0)
