@@ -68,10 +68,21 @@ def _batched(env_id: str, num_envs: int, steps: int, seed: int) -> tuple[float, 
     return rate, _peak_rss_mb()
 
 
-def _frames(camera: str, frames: int) -> float:
+def _frames(camera: str, frames: int, mip_filter: str | None = None) -> float:
+    from dataclasses import replace
+
+    from deckland.sim.camera import CAMERA_PROFILES
     from deckland.sim.world import World, WorldConfig
 
-    world = World(1, WorldConfig(platform="usv-roll-pitch" if camera == "front" else "static"))
+    bottom = CAMERA_PROFILES["qlab"]["bottom"]
+    if mip_filter:
+        bottom = replace(bottom, mip_filter=mip_filter)
+    world = World(
+        1,
+        WorldConfig(
+            platform="usv-roll-pitch" if camera == "front" else "static", bottom_camera=bottom
+        ),
+    )
     world.reset(
         np.array([0]),
         np.random.default_rng(0),
@@ -104,6 +115,7 @@ def bench_speed(
     single = _single(env_id, steps, seed)
     batched, memory = _batched(env_id, num_envs, batch_steps, seed)
     bottom = _frames("bottom", frames)
+    bottom_trilinear = _frames("bottom", frames, "trilinear")
     front = _frames("front", max(20, frames // 100))
     return {
         "env": env_id,
@@ -114,6 +126,7 @@ def bench_speed(
         "num_envs": num_envs,
         "batched_memory_mb": memory,
         "bottom_frames_per_s": bottom,
+        "bottom_trilinear_frames_per_s": bottom_trilinear,
         "front_frames_per_s": front,
         "qlab_macro_steps_per_s": QLAB_MACRO_STEPS_PER_SECOND,
     }
@@ -133,6 +146,7 @@ def format_speed(r: dict) -> str:
             f"{r['batched_macro_steps_per_s'] / q:,.0f}×",
         ),
         ("bottom camera 84×84, frames/s", r["bottom_frames_per_s"], ""),
+        ("  same, trilinear mip filter, frames/s", r["bottom_trilinear_frames_per_s"], ""),
         ("front camera 640×360 colour, frames/s", r["front_frames_per_s"], ""),
         (f"peak memory of the process with {r['num_envs']} envs, MB", r["batched_memory_mb"], ""),
     ]

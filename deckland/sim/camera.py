@@ -34,6 +34,11 @@ class CameraConfig:
     """Lens position in the body frame, m."""
     supersample: int = 2
     """Render at this many times the resolution, then area-average down (anti-aliasing)."""
+    mip_filter: str = "trilinear"
+    """``trilinear``: blend the two mip levels around each pixel's footprint (smooth as the
+    height changes); ``nearest``: the single nearest level, bilinear within it — still a
+    filtered down-sample, one warp instead of two per plane (the benchmark camera's
+    choice: it frames once per 4 s macro-step, where level changes cannot be seen)."""
 
     def __post_init__(self) -> None:
         if self.mount not in _MOUNTS:
@@ -44,6 +49,8 @@ class CameraConfig:
             raise ValueError(f"camera hfov_deg={self.hfov_deg} must lie in (1, 170) degrees")
         if self.supersample < 1:
             raise ValueError(f"camera supersample={self.supersample} must be >= 1")
+        if self.mip_filter not in ("trilinear", "nearest"):
+            raise ValueError(f"camera mip_filter={self.mip_filter!r}; valid: trilinear, nearest")
 
     @property
     def fx(self) -> float:
@@ -79,7 +86,7 @@ class CameraConfig:
 
 CAMERA_PROFILES: dict[str, dict[str, CameraConfig]] = {
     "qlab": {
-        "bottom": CameraConfig(84, 84, 81.0, None, "bottom", supersample=1),
+        "bottom": CameraConfig(84, 84, 81.0, None, "bottom", supersample=1, mip_filter="nearest"),
         "front": CameraConfig(
             640, 360, 81.0, None, "front", grey=False, offset=(0.2, 0, 0), supersample=1
         ),

@@ -156,8 +156,9 @@ class Renderer:
 
     def _ground(self, centre, world_to_cam, texture, time, height, grey):
         w, h = self.size
-        w_dot = self._ray_dot(world_to_cam, np.array([0.0, 0.0, 1.0]))
-        horizon = not np.all(self.corners @ w_dot < 0)  # some pixels do not see the plane
+        w_dot = np.empty(3)
+        # Whether some pixels do not see the plane (a horizon in view).
+        horizon = _sees_horizon(self.K_inv, world_to_cam, float(w), float(h), w_dot)
         first_row = 0
         if horizon:
             # Rows with any ground in them: the ray's downward component is linear in x, so
@@ -209,7 +210,6 @@ class Renderer:
         tiled=None,
         roi=None,
         extent=None,
-        coverage=False,
     ):
         """Warp a mip-mapped plane texture into the image (or into ``roi`` = x, y, w, h).
 
@@ -218,8 +218,8 @@ class Renderer:
 
         A repeating texture passes itself as ``tiled``: its levels repeated over larger
         images. A bounded one (the deck, BGRA) is sampled with a zero border, which gives
-        colours premultiplied by coverage; with ``coverage`` the coverage itself (its
-        warped alpha channel: edges one pixel wide, anti-aliased) is returned too.
+        colours premultiplied by coverage and, in its alpha channel, the coverage itself
+        (edges one pixel wide, anti-aliased).
         """
         wrap = tiled is not None
         period = (pyramid[0].shape[1] * texel, pyramid[0].shape[0] * texel) if wrap else (0.0, 0.0)
@@ -244,9 +244,11 @@ class Renderer:
             float(h),
             G,
         )
-        lod = self._lod(G, w, h) if per_pixel or lod_max - lod_min > 1.0 else lod_mean
         top = len(pyramid) - 1
         grey = self.camera.grey
+        if not per_pixel and lod_max - lod_min <= 1.0:
+            return self._trilinear_fast(pyramid, tiled, G, w, h, lod_mean, grey)
+        lod = self._lod(G, w, h)
 
         def sample(level, r0=0, r1=h):
             # Rows r0..r1 of the window only: a level of a per-pixel lookup is needed in a
@@ -258,13 +260,43 @@ class Renderer:
                 )
             return self._warp_level(pyramid[level], level, band, w, r1 - r0)
 
-        colour = self._trilinear(sample, top, lod)
-        if coverage:
-            # The last channel is alpha: warped with a zero border it is the coverage.
-            alpha = colour[..., 3].astype(np.float32) * (1.0 / 255.0)
-            colour = colour[..., 0] if self.camera.grey else colour[..., :3]
-            return colour, alpha
-        return colour
+        return self._trilinear(sample, top, lod)
+
+    def _trilinear_fast(self, pyramid, tiled, G, w, h, lod, grey):
+        """Mip lookup with one level of detail for the whole window (the common case).
+
+        The two level maps come from one compiled call; then just the warps and a blend.
+        """
+        top = len(pyramid) - 1
+        lod = min(max(lod, 0.0), float(top))
+        if self.camera.mip_filter == "nearest":
+            lod = float(round(lod))
+        lo = int(lod)
+        hi = min(lo + 1, top)
+        frac = lod - lo
+        shifts = tiled.tile_shifts(grey) if tiled is not None else _NO_SHIFTS[: top + 1]
+        maps = np.empty((2, 3, 3))
+        _level_maps(G, lo, hi, shifts, maps)
+        blend = frac >= 0.05 and hi != lo
+        warps = []
+        for k, level in enumerate((lo, hi) if blend else (lo,)):
+            if tiled is not None:
+                source, border = tiled.tiled_level(grey, level), cv2.BORDER_WRAP
+            else:
+                source, border = pyramid[level], cv2.BORDER_CONSTANT
+            warps.append(
+                cv2.warpPerspective(
+                    source,
+                    maps[k],
+                    (w, h),
+                    flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                    borderMode=border,
+                    borderValue=0,
+                )
+            )
+        if not blend:
+            return warps[0]
+        return cv2.addWeighted(warps[0], 1 - frac, warps[1], frac, 0.0)
 
     def _trilinear(self, sample, top, lod):
         """Blend the two mip levels around ``lod`` (a scalar, or one value per pixel)."""
@@ -435,7 +467,7 @@ class Renderer:
         rows, cols = pyramid[0].shape[:2]
         extent = (-(cols / 2 - 0.5) * texel, (rows / 2 - 0.5) * texel)
         e1, e2 = deck.rotation[:, 0], deck.rotation[:, 1]
-        plate, alpha = self._textured_plane(
+        bgra = self._textured_plane(
             centre,
             world_to_cam,
             pyramid,
@@ -446,16 +478,13 @@ class Renderer:
             per_pixel=per_pixel,
             roi=roi,
             extent=extent,
-            coverage=True,
         )
         if per_pixel:
             # Pixels whose rays miss the deck plane in front of the camera see no deck.
             in_front = self.pixels @ self._ray_dot(world_to_cam, deck.rotation[:, 2]) < 0
-            alpha = alpha * in_front
-            plate = plate * (in_front if plate.ndim == 2 else in_front[..., None])
+            bgra = bgra * in_front[..., None].astype(np.uint8)
         target = image[y0 : y0 + roi[3], x0 : x0 + roi[2]]
-        shape = target.shape[:2] + (-1,)
-        _composite(target.reshape(shape), plate.reshape(shape), alpha)
+        _composite(target.reshape(target.shape[:2] + (-1,)), bgra)
 
 
 @njit(cache=True)
@@ -491,14 +520,51 @@ def _deck_window(K, world_to_cam, centre, position, rotation, lx, ly, w, h):
 
 
 @njit(cache=True)
-def _composite(target, plate, alpha):
-    """target ← target·(1 − alpha) + plate, in place (plate already weighted by alpha)."""
+def _composite(target, bgra):
+    """target ← target·(1 − alpha) + colour, in place.
+
+    ``bgra`` is the deck warped with a transparent border: its colours are already
+    weighted by their coverage, its alpha is the coverage. A grey target takes channel 0.
+    """
     for y in range(target.shape[0]):
         for x in range(target.shape[1]):
-            keep = 1.0 - alpha[y, x]
+            keep = 1.0 - bgra[y, x, 3] * (1.0 / 255.0)
             for c in range(target.shape[2]):
-                value = target[y, x, c] * keep + plate[y, x, c] + 0.5
+                value = target[y, x, c] * keep + bgra[y, x, c] + 0.5
                 target[y, x, c] = min(max(value, 0.0), 255.0)
+
+
+_NO_SHIFTS = np.zeros((32, 2))
+
+
+@njit(cache=True)
+def _sees_horizon(K_inv, world_to_cam, w, h, w_dot):
+    """Fill ``w_dot`` (pixel·w_dot = world-up component of the pixel's ray) and say whether
+    any image corner looks at or above the horizon of the ground plane."""
+    for i in range(3):
+        w_dot[i] = (
+            K_inv[0, i] * world_to_cam[0, 2]
+            + K_inv[1, i] * world_to_cam[1, 2]
+            + K_inv[2, i] * world_to_cam[2, 2]
+        )
+    for px, py in ((0.0, 0.0), (w - 1.0, 0.0), (0.0, h - 1.0), (w - 1.0, h - 1.0)):
+        if px * w_dot[0] + py * w_dot[1] + w_dot[2] >= 0.0:
+            return True
+    return False
+
+
+@njit(cache=True)
+def _level_maps(G, lo, hi, shifts, out):
+    """Pixel → texel maps of mip levels ``lo`` and ``hi`` (box mip-maps are centre-aligned,
+    so level-L texel = (level-0 texel + 0.5) / 2**L − 0.5), moved by the tiling shift."""
+    for k, level in enumerate((lo, hi)):
+        s = 0.5**level
+        tx = 0.5 * s - 0.5 + shifts[level, 0]
+        ty = 0.5 * s - 0.5 + shifts[level, 1]
+        for j in range(3):
+            out[k, 0, j] = s * G[0, j] + tx * G[2, j]
+            out[k, 1, j] = s * G[1, j] + ty * G[2, j]
+            out[k, 2, j] = G[2, j]
 
 
 @njit(cache=True)

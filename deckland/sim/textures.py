@@ -55,6 +55,18 @@ class Texture:
             self._pyramids[grey] = mip_levels(base)
         return self._pyramids[grey]
 
+    def tile_shifts(self, grey: bool, min_pixels: int = 512) -> np.ndarray:
+        """Per level, the shift (x, y in level texels) that centres a view in its tiled image."""
+        key = ("shifts", grey)
+        if key not in self._tiled:
+            rows = []
+            for level in self.pyramid(grey):
+                period_r, period_c = level.shape[:2]
+                reps = max(2, -(-min_pixels // min(period_r, period_c)))
+                rows.append(((reps // 2) * period_c, (reps // 2) * period_r))
+            self._tiled[key] = np.array(rows, np.float64)
+        return self._tiled[key]
+
     def tiled_level(self, grey: bool, level: int, min_pixels: int = 512) -> np.ndarray:
         """Mip ``level`` repeated to at least two periods and ``min_pixels`` a side.
 
