@@ -253,6 +253,10 @@ class LandingPipeline:
         command = self.controller.compute(
             dt, {"error": error, "velocity": velocity, "target_velocity": target_velocity}
         )
+        # The drone takes velocity set-points: following a moving deck needs its velocity
+        # as a set-point too, or the spring trails it by v/K_rp (0.33 m at 0.1 m/s).
+        command[1] += target_velocity[0]
+        command[0] += target_velocity[1]
         if self.config.drift_time_constant > 0:
             # The drone flies its velocity commands with a slowly varying bias (drift):
             # estimate it from measured minus commanded velocity and take it off, or the
