@@ -8,6 +8,11 @@ if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
 .venv/bin/python -m pip install --quiet --upgrade pip
+case ",${extras}," in
+  *,learn,*)
+    # The CPU build of PyTorch; a plain `torch` requirement would pull a CUDA build.
+    .venv/bin/python -m pip install --quiet "torch==2.13.0" ;;
+esac
 if [ -n "$extras" ]; then
   .venv/bin/python -m pip install --quiet -e ".[${extras}]"
 else

@@ -1,0 +1,481 @@
+"""Training a DQN on a landing task: config, loop, logs, checkpoints, exact resume, models.
+
+``train(config, out)`` runs ``config.steps`` macro-steps of batched acting (a native
+vector env), ε-greedy with a random-policy pre-fill, partitioned or uniform replay,
+(double) DQN updates, periodic greedy evaluation on held-out textures, CSV scalars
+(and TensorBoard when installed), and a checkpoint — networks, optimiser, replay, the
+envs and every random generator — from which ``resume=True`` continues exactly.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import hashlib
+import io
+import json
+import math
+import os
+import pickle
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+from tqdm import tqdm
+
+try:
+    import tomllib
+except ImportError:  # Python 3.10
+    import tomli as tomllib
+
+import deckland  # noqa: F401  (registers the envs)
+from deckland.agents.dqn import DQNAgent, DQNLearner, QNetwork
+from deckland.agents.replay import PartitionedReplay, ReplayBuffer
+from deckland.bench.evaluate import evaluate
+
+TASKS = {"detection": "deckland/LandmarkDetection-v0", "descent": "deckland/VerticalDescent-v0"}
+DESCEND_ACTION = 4
+CHECKPOINT = "checkpoint.pt"
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Every setting of a training run (saved as ``config.json`` beside it)."""
+
+    task: str = "detection"
+    """``detection`` or ``descent``."""
+    textures: str = "train"
+    """Training texture set (``train``, ``water-train``, ``single``, …)."""
+    eval_textures: str = "test"
+    """Held-out textures of the periodic evaluation."""
+    platform: str = "static"
+    """Platform during training (the thesis trained marine models on a fixed deck)."""
+    marker: str = "mbzirc"
+    steps: int = 100_000
+    """Macro-steps (environment transitions) in all."""
+    num_envs: int = 8
+    """Envs acting in one batch (one forward pass for all)."""
+    layout: str = "qlab"
+    """Q-network layout: ``qlab`` or ``thesis``."""
+    double: bool = True
+    """Double-DQN targets."""
+    lr: float = 2.5e-4
+    gamma: float = 0.99
+    batch_size: int = 32
+    target_sync: int = 10_000
+    """Macro-steps between target-network syncs (thesis: 10 000 detection, 30 000 descent)."""
+    epsilon_start: float = 1.0
+    epsilon_end: float = 0.1
+    epsilon_decay_steps: int = 500_000
+    prefill: int = 10_000
+    """Transitions from a random policy before learning starts."""
+    update_every: int = 4
+    """Macro-steps per gradient update."""
+    replay: str = "partitioned"
+    """``partitioned`` (positive / negative / neutral) or ``uniform``."""
+    replay_capacities: tuple[int, int, int] = (20_000, 20_000, 160_000)
+    replay_fractions: tuple[float, float, float] = (0.25, 0.25, 0.5)
+    uniform_capacity: int = 200_000
+    descend_bias: float = 0.0
+    """ρ: probability of "descend" among exploratory actions (descent task)."""
+    texture_every: int = 50
+    """Episodes between texture changes (thesis: 50)."""
+    eval_every: int = 10_000
+    eval_episodes: int = 42
+    checkpoint_every: int = 10_000
+    bf16: bool = False
+    """bfloat16 autocast for the network (AMX on this CPU)."""
+    torch_threads: int = 1
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.task not in TASKS:
+            raise ValueError(f"unknown task {self.task!r}; valid: {', '.join(TASKS)}")
+        if self.replay not in ("partitioned", "uniform"):
+            raise ValueError(f"unknown replay {self.replay!r}; valid: partitioned, uniform")
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ValueError(f"TrainConfig.{f.name} must be finite, got {value}")
+        if self.steps < 1 or self.num_envs < 1 or self.batch_size < 1:
+            raise ValueError("steps, num_envs and batch_size must be >= 1")
+        if not 0.0 <= self.descend_bias < 1.0:
+            raise ValueError(f"descend_bias must lie in [0, 1), got {self.descend_bias}")
+
+    @property
+    def env_id(self) -> str:
+        return TASKS[self.task]
+
+    def epsilon(self, step: int) -> float:
+        frac = min(1.0, step / max(1, self.epsilon_decay_steps))
+        return self.epsilon_start + frac * (self.epsilon_end - self.epsilon_start)
+
+
+PRESETS = {
+    # The thesis's hyper-parameters (§5.3): 500k-step ε decay, 10k/30k target sync.
+    "thesis": {},
+    "thesis-descent": {"target_sync": 30_000, "descend_bias": 0.5},
+    # Sized for this 2-core CPU: short ε decay, frequent syncs, batched acting.
+    "cpu": {
+        "epsilon_decay_steps": 40_000,
+        "target_sync": 2_000,
+        "prefill": 5_000,
+        "replay_capacities": (10_000, 10_000, 80_000),
+        "eval_every": 5_000,
+        "checkpoint_every": 5_000,
+    },
+}
+
+
+def config_from(preset: str = "cpu", toml_path: str | None = None, **overrides) -> TrainConfig:
+    """A config from a preset, then a TOML file, then explicit overrides."""
+    if preset not in PRESETS:
+        raise ValueError(f"unknown preset {preset!r}; valid: {', '.join(PRESETS)}")
+    values = dict(PRESETS[preset])
+    if overrides.get("task") == "descent" and preset == "thesis":
+        values.update(PRESETS["thesis-descent"])
+    if toml_path:
+        path = Path(toml_path)
+        if not path.is_file():
+            raise ValueError(f"config file {str(path)!r} does not exist")
+        values.update(tomllib.loads(path.read_text()))
+    values.update({k: v for k, v in overrides.items() if v is not None})
+    names = {f.name for f in dataclasses.fields(TrainConfig)}
+    unknown = set(values) - names
+    if unknown:
+        valid = ", ".join(sorted(names))
+        raise ValueError(f"unknown config keys {sorted(unknown)}; valid: {valid}")
+    for key in ("replay_capacities", "replay_fractions"):
+        if key in values:
+            values[key] = tuple(values[key])
+    return TrainConfig(**values)
+
+
+@dataclass
+class RunState:
+    """Everything a run needs to continue exactly where it stopped."""
+
+    config: TrainConfig
+    learner: DQNLearner
+    replay: object
+    envs: object
+    obs: np.ndarray
+    episode_start: np.ndarray
+    skip: np.ndarray
+    rng: np.random.Generator
+    step: int = 0
+    updates: int = 0
+    episodes: int = 0
+    returns: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    recent: list = field(default_factory=list)
+
+
+def _make_replay(config: TrainConfig):
+    if config.replay == "partitioned":
+        return PartitionedReplay(config.replay_capacities, config.replay_fractions)
+    return ReplayBuffer(config.uniform_capacity)
+
+
+def _new_state(config: TrainConfig) -> RunState:
+    torch.manual_seed(config.seed)
+    envs = gym.make_vec(
+        config.env_id,
+        num_envs=config.num_envs,
+        vectorization_mode="vector_entry_point",
+        textures=config.textures,
+        platform=config.platform,
+        marker=config.marker,
+        texture_every=config.texture_every,
+    )
+    obs, _ = envs.reset(seed=config.seed)
+    learner = DQNLearner(
+        envs.single_action_space.n,
+        config.layout,
+        config.lr,
+        config.gamma,
+        config.double,
+        config.bf16,
+    )
+    n = config.num_envs
+    return RunState(
+        config,
+        learner,
+        _make_replay(config),
+        envs,
+        obs,
+        np.ones(n, bool),
+        np.zeros(n, bool),
+        np.random.default_rng(config.seed),
+        returns=np.zeros(n),
+    )
+
+
+def _explore(state: RunState, n_actions: int, k: int) -> np.ndarray:
+    bias = state.config.descend_bias
+    if bias <= 0:
+        return state.rng.integers(0, n_actions, k)
+    others = [a for a in range(n_actions) if a != DESCEND_ACTION]
+    pick = state.rng.random(k) < bias
+    return np.where(pick, DESCEND_ACTION, state.rng.choice(others, k))
+
+
+def _act(state: RunState) -> np.ndarray:
+    config, n = state.config, state.config.num_envs
+    n_actions = state.envs.single_action_space.n
+    if state.step < config.prefill:
+        return _explore(state, n_actions, n)
+    greedy = state.learner.q_values(state.obs).argmax(axis=1)
+    explore = state.rng.random(n) < config.epsilon(state.step - config.prefill)
+    return np.where(explore, _explore(state, n_actions, n), greedy)
+
+
+def save_checkpoint(state: RunState, out: Path) -> Path:
+    """Atomically write everything (replay and envs included) to ``out/checkpoint.pt``."""
+    payload = {
+        "format": "deckland-checkpoint-1",
+        "config": dataclasses.asdict(state.config),
+        "online": state.learner.online.state_dict(),
+        "target": state.learner.target.state_dict(),
+        "optimizer": state.learner.optimizer.state_dict(),
+        "torch_rng": torch.get_rng_state(),
+        "rest": pickle.dumps(
+            {
+                k: getattr(state, k)
+                for k in (
+                    "replay",
+                    "envs",
+                    "obs",
+                    "episode_start",
+                    "skip",
+                    "rng",
+                    "step",
+                    "updates",
+                    "episodes",
+                    "returns",
+                    "recent",
+                )
+            }
+        ),
+    }
+    path = out / CHECKPOINT
+    tmp = out / (CHECKPOINT + ".tmp")
+    torch.save(payload, tmp)
+    os.replace(tmp, path)
+    return path
+
+
+def load_checkpoint(out: Path, config: TrainConfig) -> RunState:
+    path = out / CHECKPOINT
+    if not path.is_file():
+        raise ValueError(f"no checkpoint to resume in {str(out)!r}: run without --resume first")
+    try:
+        payload = torch.load(path, weights_only=False)
+    except Exception as error:
+        raise ValueError(
+            f"checkpoint {str(path)!r} is corrupt ({error}); delete it and"
+            " start again, or restore a copy"
+        ) from error
+    if payload.get("format") != "deckland-checkpoint-1":
+        raise ValueError(f"{str(path)!r} is not a deckland training checkpoint")
+    saved = TrainConfig(
+        **{k: tuple(v) if isinstance(v, list) else v for k, v in payload["config"].items()}
+    )
+    if dataclasses.replace(saved, steps=config.steps) != config:
+        raise ValueError(
+            f"checkpoint {str(path)!r} was made with another config; resume with"
+            " the same settings (only --steps may change)"
+        )
+    rest = pickle.loads(payload["rest"])
+    learner = DQNLearner(
+        rest["envs"].single_action_space.n,
+        config.layout,
+        config.lr,
+        config.gamma,
+        config.double,
+        config.bf16,
+    )
+    learner.online.load_state_dict(payload["online"])
+    learner.target.load_state_dict(payload["target"])
+    learner.optimizer.load_state_dict(payload["optimizer"])
+    torch.set_rng_state(payload["torch_rng"])
+    return RunState(config=config, learner=learner, **rest)
+
+
+class ScalarLog:
+    """Namespaced scalars to ``scalars.csv`` (and TensorBoard when it is installed)."""
+
+    def __init__(self, out: Path) -> None:
+        self.path = out / "scalars.csv"
+        self.new = not self.path.exists()
+        self.file = self.path.open("a", newline="")
+        self.writer = csv.writer(self.file)
+        if self.new:
+            self.writer.writerow(["step", "name", "value"])
+        try:
+            from torch.utils.tensorboard import SummaryWriter
+
+            self.tb = SummaryWriter(str(out / "tensorboard"))
+        except Exception:  # tensorboard is optional
+            self.tb = None
+
+    def add(self, name: str, value: float, step: int) -> None:
+        self.writer.writerow([step, name, f"{value:.6g}"])
+        if self.tb is not None:
+            self.tb.add_scalar(name, value, step)
+
+    def close(self) -> None:
+        self.file.close()
+        if self.tb is not None:
+            self.tb.close()
+
+
+def train(
+    config: TrainConfig, out: str | Path, resume: bool = False, progress: bool = True
+) -> RunState:
+    """Run (or continue) a training run into folder ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(config.torch_threads)
+    state = load_checkpoint(out, config) if resume else _new_state(config)
+    (out / "config.json").write_text(json.dumps(dataclasses.asdict(config), indent=2))
+    log = ScalarLog(out)
+    n = config.num_envs
+    bar = tqdm(
+        total=config.steps,
+        initial=state.step,
+        desc=f"train {config.task}",
+        unit="step",
+        disable=not progress,
+        dynamic_ncols=True,
+    )
+    started, started_step = time.perf_counter(), state.step
+    next_update = state.step + config.update_every
+    try:
+        while state.step < config.steps:
+            actions = _act(state)
+            next_obs, rewards, terminated, truncated, infos = state.envs.step(actions)
+            for i in range(n):
+                if state.skip[i]:  # the autoreset step: no transition, a new episode starts
+                    continue
+                state.replay.add(
+                    state.obs[i],
+                    int(actions[i]),
+                    float(rewards[i]),
+                    next_obs[i],
+                    bool(terminated[i]),
+                    bool(state.episode_start[i]),
+                )
+            state.returns += np.where(state.skip, 0.0, rewards)
+            ended = (terminated | truncated) & ~state.skip
+            for i in np.flatnonzero(ended):
+                state.episodes += 1
+                state.recent = (
+                    state.recent + [(float(state.returns[i]), bool(infos["success"][i]))]
+                )[-100:]
+                state.returns[i] = 0.0
+            state.episode_start = state.skip.copy()
+            state.skip = terminated | truncated
+            state.obs = next_obs
+            previous = state.step
+            state.step += n
+            while state.step >= next_update and state.step > config.prefill:
+                stats = state.learner.update(state.replay.sample(state.rng, config.batch_size))
+                state.updates += 1
+                next_update += config.update_every
+                if state.updates % 100 == 0:
+                    log.add("losses/td_loss", stats.loss, state.step)
+                    log.add("losses/q_max", stats.q_max, state.step)
+            if state.step <= config.prefill:
+                next_update = state.step + config.update_every
+            if previous // config.target_sync != state.step // config.target_sync:
+                state.learner.sync_target()
+            bar.update(n)
+            if previous // 1000 != state.step // 1000 and state.recent:
+                rate = (state.step - started_step) / max(1e-9, time.perf_counter() - started)
+                log.add(
+                    "charts/episode_reward",
+                    float(np.mean([r for r, _ in state.recent])),
+                    state.step,
+                )
+                log.add(
+                    "charts/success_rate", float(np.mean([s for _, s in state.recent])), state.step
+                )
+                log.add(
+                    "charts/epsilon",
+                    config.epsilon(max(0, state.step - config.prefill)),
+                    state.step,
+                )
+                log.add("charts/SPS", rate, state.step)
+                bar.set_postfix(success=f"{np.mean([s for _, s in state.recent]):.2f}")
+            if previous // config.eval_every != state.step // config.eval_every:
+                result = evaluate(
+                    DQNAgent(state.learner.online),
+                    config.env_id,
+                    config.eval_episodes,
+                    seed=10_000,
+                    progress=False,
+                    textures=config.eval_textures,
+                    platform=config.platform,
+                    marker=config.marker,
+                )
+                state.learner.online.train()
+                log.add("eval/success_rate", result["success_rate"], state.step)
+            if previous // config.checkpoint_every != state.step // config.checkpoint_every:
+                save_checkpoint(state, out)
+        save_checkpoint(state, out)
+        export_model(state.learner.online, config, out / "model.pt")
+    finally:
+        bar.close()
+        log.close()
+    return state
+
+
+# ----------------------------------------------------------------------------- models
+
+
+def export_model(network: QNetwork, config: TrainConfig, path: str | Path) -> Path:
+    """The network's weights in fp16 with its metadata and a SHA-256 of the weights."""
+    weights = {k: v.detach().to(torch.float16) for k, v in network.state_dict().items()}
+    buffer = io.BytesIO()
+    torch.save(weights, buffer)
+    blob = buffer.getvalue()
+    meta = {
+        "format": "deckland-model-1",
+        "task": config.task,
+        "layout": network.layout,
+        "n_actions": network.n_actions,
+        "sha256": hashlib.sha256(blob).hexdigest(),
+    }
+    path = Path(path)
+    torch.save({"meta": meta, "weights": blob}, path)
+    return path
+
+
+def load_network(path: str | Path, n_actions: int | None = None) -> QNetwork:
+    """Load an exported model, checking its checksum and (if given) its action count."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"model file {str(path)!r} does not exist")
+    try:
+        payload = torch.load(path, weights_only=False)
+        meta, blob = payload["meta"], payload["weights"]
+    except Exception as error:
+        raise ValueError(
+            f"model file {str(path)!r} is corrupt or not a deckland model ({error})"
+        ) from error
+    if hashlib.sha256(blob).hexdigest() != meta.get("sha256"):
+        raise ValueError(
+            f"model file {str(path)!r} fails its checksum: it is corrupt; restore or re-export it"
+        )
+    if n_actions is not None and meta["n_actions"] != n_actions:
+        raise ValueError(
+            f"model {str(path)!r} has {meta['n_actions']} actions but the task has"
+            f" {n_actions}: it was trained for another task"
+        )
+    network = QNetwork(meta["n_actions"], meta["layout"])
+    weights = torch.load(io.BytesIO(blob), weights_only=True)
+    network.load_state_dict({k: v.float() for k, v in weights.items()})
+    return network.eval()
