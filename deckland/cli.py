@@ -1,4 +1,4 @@
-"""Command line: ``deckland render | episode | eval | fly | marker-study | bench-speed``."""
+"""Command line: ``deckland render | episode | train | eval | fly | marker-study | bench-speed``."""
 
 from __future__ import annotations
 
@@ -106,12 +106,18 @@ def _cmd_fly(args) -> int:
 
 
 def make_agent(name: str, env_id: str, seed: int = 0):
-    """A named agent for a task: ``random`` or ``ar-tracker``."""
+    """A named agent for a task: ``random``, ``ar-tracker`` or a model file (``model.pt``)."""
     import gymnasium as gym
 
     from deckland.agents import RandomAgent
     from deckland.classic.ar_agent import ARTrackerAgent
 
+    if name.endswith(".pt") or Path(name).is_file():
+        from deckland.agents.dqn import DQNAgent
+        from deckland.agents.train import load_network
+
+        n_actions = gym.spec(env_id).make().action_space.n
+        return DQNAgent(load_network(name, n_actions), seed=seed)
     if name == "random":
         return RandomAgent(gym.spec(env_id).make().action_space.n, seed=seed)
     if name == "ar-tracker":
@@ -122,7 +128,10 @@ def make_agent(name: str, env_id: str, seed: int = 0):
         if env_id not in tasks:
             raise ValueError(f"the ar-tracker plays {', '.join(tasks)}, not {env_id!r}")
         return ARTrackerAgent(tasks[env_id], seed=seed)
-    raise ValueError(f"unknown agent {name!r}; valid agents: random, ar-tracker")
+    raise ValueError(
+        f"unknown agent {name!r}; valid agents: random, ar-tracker, or a model"
+        " file such as runs/NAME/model.pt"
+    )
 
 
 def _cmd_eval(args) -> int:
@@ -152,6 +161,27 @@ def _cmd_eval(args) -> int:
             f"{'–' if steps is None else f'{steps:.1f}'}, "
             f"ends off the target {result['off_target_ends']} of {result['episodes']}"
         )
+    return 0
+
+
+def _cmd_train(args) -> int:
+    from deckland.agents.train import config_from, train
+
+    config = config_from(
+        args.preset,
+        args.config,
+        task=args.task,
+        textures=args.textures,
+        platform=args.platform,
+        steps=args.steps,
+        seed=args.seed,
+        num_envs=args.num_envs,
+    )
+    state = train(config, args.out, resume=args.resume)
+    print(
+        f"trained {state.step} steps ({state.updates} updates, {state.episodes} episodes);"
+        f" model: {Path(args.out) / 'model.pt'}"
+    )
     return 0
 
 
@@ -212,8 +242,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-video", action="store_true")
     p.set_defaults(func=_cmd_fly)
 
+    p = sub.add_parser("train", help="train a DQN on the detection or descent task")
+    p.add_argument("task", choices=["detection", "descent"])
+    p.add_argument("--out", required=True, help="run folder (config, scalars, checkpoint)")
+    p.add_argument("--preset", default="cpu", help="cpu or thesis")
+    p.add_argument("--config", help="TOML file of TrainConfig fields")
+    p.add_argument("--textures", default=None)
+    p.add_argument("--platform", default=None)
+    p.add_argument("--steps", type=int, default=None)
+    p.add_argument("--num-envs", type=int, default=None)
+    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
+    p.set_defaults(func=_cmd_train)
+
     p = sub.add_parser("eval", help="success rate of an agent on a task")
-    p.add_argument("agent", help="random or ar-tracker")
+    p.add_argument("agent", help="random, ar-tracker, or a model file (runs/NAME/model.pt)")
     p.add_argument("--env", default="deckland/LandmarkDetection-v0")
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--textures", default="test")

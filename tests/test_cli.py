@@ -72,3 +72,35 @@ def test_eval_prints_machine_readable_figures(capsys):
     result = json.loads(capsys.readouterr().out)
     assert result["episodes"] == 3 and 0.0 <= result["success_rate"] <= 1.0
     assert sum(1 for _ in result["per_texture"]) >= 1
+
+
+def test_train_then_eval_a_model_from_the_command_line(tmp_path, capsys):
+    import pytest
+
+    pytest.importorskip("torch", reason="the learning agents need the 'learn' extra")
+    toml = tmp_path / "tiny.toml"
+    toml.write_text(
+        "num_envs = 2\nprefill = 8\nbatch_size = 4\neval_every = 1000000\n"
+        "checkpoint_every = 16\nreplay_capacities = [50, 50, 200]\n"
+    )
+    out = tmp_path / "run"
+    assert (
+        main(
+            [
+                "train",
+                "detection",
+                "--out",
+                str(out),
+                "--steps",
+                "16",
+                "--config",
+                str(toml),
+                "--textures",
+                "single",
+            ]
+        )
+        == 0
+    )
+    assert main(["eval", str(out / "model.pt"), "--episodes", "2", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out.split("model.pt\n", 1)[1])
+    assert result["episodes"] == 2

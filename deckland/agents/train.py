@@ -352,7 +352,6 @@ def train(
         dynamic_ncols=True,
     )
     started, started_step = time.perf_counter(), state.step
-    next_update = state.step + config.update_every
     try:
         while state.step < config.steps:
             actions = _act(state)
@@ -381,15 +380,15 @@ def train(
             state.obs = next_obs
             previous = state.step
             state.step += n
-            while state.step >= next_update and state.step > config.prefill:
+            # One update per `update_every` macro-steps after the pre-fill; counted from
+            # the step so that a resumed run updates exactly when an unbroken one would.
+            due = max(0, state.step - config.prefill) // config.update_every
+            while state.updates < due:
                 stats = state.learner.update(state.replay.sample(state.rng, config.batch_size))
                 state.updates += 1
-                next_update += config.update_every
                 if state.updates % 100 == 0:
                     log.add("losses/td_loss", stats.loss, state.step)
                     log.add("losses/q_max", stats.q_max, state.step)
-            if state.step <= config.prefill:
-                next_update = state.step + config.update_every
             if previous // config.target_sync != state.step // config.target_sync:
                 state.learner.sync_target()
             bar.update(n)

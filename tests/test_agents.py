@@ -1,0 +1,186 @@
+"""Learning agents: targets, partitioned replay, train → save → load → evaluate, resume."""
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch", reason="the learning agents need the 'learn' extra")
+
+from deckland.agents.dqn import QNetwork, td_targets  # noqa: E402
+from deckland.agents.replay import PartitionedReplay, ReplayBuffer  # noqa: E402
+from deckland.agents.train import (  # noqa: E402
+    config_from,
+    export_model,
+    load_checkpoint,
+    load_network,
+    train,
+)
+
+
+def test_vanilla_and_double_targets_by_hand():
+    rewards = torch.tensor([1.0, -0.01, -0.01])
+    dones = torch.tensor([True, False, False])
+    next_target = torch.tensor([[5.0, 1.0], [2.0, 3.0], [4.0, 0.5]])
+    next_online = torch.tensor([[0.0, 9.0], [9.0, 0.0], [0.0, 1.0]])
+    vanilla = td_targets(rewards, dones, next_target, None, 0.9)
+    double = td_targets(rewards, dones, next_target, next_online, 0.9)
+    # Vanilla: max of the target net. Double: the target net's value of the online argmax.
+    assert torch.allclose(vanilla, torch.tensor([1.0, -0.01 + 0.9 * 3.0, -0.01 + 0.9 * 4.0]))
+    assert torch.allclose(double, torch.tensor([1.0, -0.01 + 0.9 * 2.0, -0.01 + 0.9 * 0.5]))
+
+
+def test_qnetwork_layouts_and_initialisation():
+    for layout in ("qlab", "thesis"):
+        net = QNetwork(5, layout)
+        q = net(torch.zeros(2, 4, 84, 84, dtype=torch.uint8))
+        assert q.shape == (2, 5)
+        biases = [
+            m.bias for m in net.modules() if isinstance(m, (torch.nn.Conv2d, torch.nn.Linear))
+        ]
+        assert all(torch.count_nonzero(b) == 0 for b in biases)
+    with pytest.raises(ValueError, match="qlab"):
+        QNetwork(5, "resnet")
+
+
+def _episodes(buffer, n_episodes, length=5, final_reward=lambda e: 1.0):
+    """Episodes whose frame (e, t) is filled with 10e + t."""
+    for e in range(n_episodes):
+        obs = np.stack([np.full((2, 2), 10 * e, np.uint8)] * 4)
+        for t in range(1, length + 1):
+            frame = np.full((2, 2), 10 * e + t, np.uint8)
+            nxt = np.concatenate([obs[1:], frame[None]])
+            done = t == length
+            buffer.add(obs, 0, final_reward(e) if done else -0.01, nxt, done, t == 1)
+            obs = nxt
+
+
+def _assert_one_episode_per_stack(batch):
+    for stack in (batch.obs, batch.next_obs):
+        episodes = stack[:, :, 0, 0] // 10
+        assert np.all(episodes == episodes[:, :1]), "a stack mixes two episodes"
+        steps = stack[:, :, 0, 0] % 10
+        assert np.all(np.diff(steps.astype(int), axis=1) >= 0)
+
+
+def test_partitioned_batches_are_8_8_16():
+    replay = PartitionedReplay((50, 50, 200), frame_shape=(2, 2))
+    _episodes(replay, 20, final_reward=lambda e: 1.0 if e % 2 else -1.0)
+    batch = replay.sample(np.random.default_rng(0), 32)
+    assert list(replay.counts(32)) == [8, 8, 16]
+    assert np.sum(batch.rewards > 0) == 8 and np.sum(batch.rewards < -0.5) == 8
+    assert np.sum(np.isclose(batch.rewards, -0.01)) == 16
+    _assert_one_episode_per_stack(batch)
+    assert np.all(batch.next_obs[:, :3] == batch.obs[:, 1:])
+
+
+def test_partitioned_fallback_when_a_partition_is_empty():
+    replay = PartitionedReplay((50, 50, 200), frame_shape=(2, 2))
+    _episodes(replay, 6, final_reward=lambda e: -1.0)  # no positive reward yet
+    counts = replay.counts(32)
+    assert counts[0] == 0 and counts.sum() == 32
+    # The positive share goes to the others in proportion to their fractions (1 : 2).
+    assert list(counts) == [0, 11, 21] or list(counts) == [0, 10, 22]
+    batch = replay.sample(np.random.default_rng(1), 32)
+    assert len(batch.rewards) == 32 and not np.any(batch.rewards > 0)
+
+
+def test_ring_overwrite_per_partition_keeps_the_newest():
+    replay = PartitionedReplay((3, 3, 200), frame_shape=(2, 2))
+    _episodes(replay, 10, final_reward=lambda e: 1.0)
+    positive = replay.parts[0]
+    assert len(positive) == 3
+    batch = positive.sample(np.random.default_rng(0), 64)
+    episodes = set((batch.obs[:, -1, 0, 0] // 10).tolist())
+    assert episodes == {7, 8, 9}
+    _assert_one_episode_per_stack(batch)
+
+
+def test_uniform_buffer_never_samples_overwritten_frames():
+    buffer = ReplayBuffer(12, (2, 2))
+    _episodes(buffer, 9)
+    batch = buffer.sample(np.random.default_rng(0), 200)
+    _assert_one_episode_per_stack(batch)
+    assert np.all(batch.next_obs[:, :3] == batch.obs[:, 1:])
+
+
+def _tiny(task="detection", steps=48, **kw):
+    return config_from(
+        "cpu",
+        task=task,
+        steps=steps,
+        num_envs=4,
+        prefill=16,
+        batch_size=8,
+        update_every=4,
+        target_sync=16,
+        eval_every=10**9,
+        checkpoint_every=24,
+        replay_capacities=(100, 100, 400),
+        textures="single",
+        **kw,
+    )
+
+
+@pytest.mark.parametrize("task", ["detection", "descent"])
+def test_train_save_load_evaluate(tmp_path, task):
+    from deckland.agents.dqn import DQNAgent
+    from deckland.bench.evaluate import evaluate
+
+    config = _tiny(task)
+    state = train(config, tmp_path, progress=False)
+    assert state.step >= config.steps and state.updates > 0
+    network = load_network(tmp_path / "model.pt", n_actions=5)
+    result = evaluate(DQNAgent(network), config.env_id, 2, progress=False, textures="single")
+    assert 0.0 <= result["success_rate"] <= 1.0
+    assert (tmp_path / "scalars.csv").read_text().startswith("step,name,value")
+
+
+def test_corrupt_or_mismatched_files_give_clear_errors(tmp_path):
+    config = _tiny()
+    train(config, tmp_path, progress=False)
+    with pytest.raises(ValueError, match="7 actions|trained for another task"):
+        load_network(tmp_path / "model.pt", n_actions=7)
+    model = tmp_path / "model.pt"
+    data = bytearray(model.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    (tmp_path / "broken.pt").write_bytes(bytes(data))
+    with pytest.raises(ValueError, match="corrupt|checksum"):
+        load_network(tmp_path / "broken.pt")
+    (tmp_path / "checkpoint.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match="corrupt"):
+        load_checkpoint(tmp_path, config)
+    with pytest.raises(ValueError, match="another config"):
+        train(_tiny(lr=1e-3), tmp_path / "other", progress=False)
+        load_checkpoint(tmp_path / "other", config)
+
+
+def _parameters(state):
+    return [p.detach().clone() for p in state.learner.online.parameters()]
+
+
+def test_killed_and_resumed_run_equals_an_unbroken_one(tmp_path):
+    full = train(_tiny(steps=48), tmp_path / "full", progress=False)
+    train(_tiny(steps=24), tmp_path / "broken", progress=False)  # "killed" at step 24
+    resumed = train(_tiny(steps=48), tmp_path / "broken", resume=True, progress=False)
+    assert resumed.step == full.step and resumed.updates == full.updates
+    for a, b in zip(_parameters(full), _parameters(resumed), strict=True):
+        assert torch.equal(a, b)
+
+
+def test_same_seed_same_parameters(tmp_path):
+    a = train(_tiny(steps=24), tmp_path / "a", progress=False)
+    b = train(_tiny(steps=24), tmp_path / "b", progress=False)
+    c = train(_tiny(steps=24, seed=1), tmp_path / "c", progress=False)
+    assert all(torch.equal(x, y) for x, y in zip(_parameters(a), _parameters(b), strict=True))
+    assert not all(torch.equal(x, y) for x, y in zip(_parameters(a), _parameters(c), strict=True))
+
+
+def test_export_is_fp16_with_checksum(tmp_path):
+    from deckland.agents.train import TrainConfig
+
+    path = export_model(QNetwork(5), TrainConfig(), tmp_path / "m.pt")
+    payload = torch.load(path, weights_only=False)
+    assert len(payload["meta"]["sha256"]) == 64
+    import io
+
+    weights = torch.load(io.BytesIO(payload["weights"]), weights_only=True)
+    assert all(w.dtype == torch.float16 for w in weights.values())
