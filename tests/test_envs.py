@@ -60,9 +60,13 @@ def test_same_seed_same_rollout(env_id):
 def test_pickle_round_trip_continues_identically(env_id):
     env = gym.make(env_id, textures="test")
     env.reset(seed=5)
-    env.step(0)
+    env.action_space.seed(5)
+    moves = [env.action_space.sample() for _ in range(4)]
+    if env_id != "deckland/LandingContinuous-v0":
+        moves = [0, 1, 2, 3]  # moves only: no trigger or landing ends the episode early
+    env.step(moves[0])
     clone = pickle.loads(pickle.dumps(env))
-    for action in (1, 2, 3):
+    for action in moves[1:]:
         a = env.step(action)
         b = clone.step(action)
         assert np.array_equal(a[0], b[0]) and a[1:4] == b[1:4]

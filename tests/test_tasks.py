@@ -125,3 +125,16 @@ def test_info_keys_always_present():
     _, _, _, _, info = env.step(0)
     assert keys <= set(info)
     assert np.allclose(info["offset"], info["pad_position"] - info["uav_position"])
+
+
+def test_continuous_landing_descends_onto_the_pad():
+    env = _env("deckland/LandingContinuous-v0")
+    _place(env, 0.1, -0.1, 1.2)
+    assert env.action_space.shape == (4,)
+    for _ in range(10):
+        _, r, terminated, _, info = env.step(np.array([0.0, 0.0, -1.0, 0.0], np.float32))
+        if terminated:
+            break
+    assert (r, terminated, info["success"]) == (1.0, True, True)
+    with pytest.raises(ValueError, match="in \\[-1, 1\\]"):
+        env.unwrapped.step(np.array([0.0, 3.0], np.float32))

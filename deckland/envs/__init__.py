@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 
+from deckland.envs.continuous import LandingContinuousEnv, LandingContinuousVectorEnv
 from deckland.envs.descent import VerticalDescentEnv, VerticalDescentVectorEnv
 from deckland.envs.detection import LandmarkDetectionEnv, LandmarkDetectionVectorEnv
 from deckland.envs.landing import LandingEnv, LandingVectorEnv
@@ -12,6 +13,7 @@ ENV_IDS = {
     "deckland/LandmarkDetection-v0": ("detection", LandmarkDetectionEnv, 20),
     "deckland/VerticalDescent-v0": ("descent", VerticalDescentEnv, 40),
     "deckland/Landing-v0": ("landing", LandingEnv, 80),
+    "deckland/LandingContinuous-v0": ("continuous", LandingContinuousEnv, 80),
 }
 
 
@@ -30,6 +32,8 @@ def register_envs() -> None:
 
 __all__ = [
     "ENV_IDS",
+    "LandingContinuousEnv",
+    "LandingContinuousVectorEnv",
     "LandingEnv",
     "LandingVectorEnv",
     "LandmarkDetectionEnv",

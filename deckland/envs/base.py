@@ -15,6 +15,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
 
 from deckland.sim.render import ImageEffects
 from deckland.sim.textures import get_texture, texture_names
@@ -202,7 +203,15 @@ class TaskCore:
 
     # ------------------------------------------------------------------ step
 
+    def action_space(self) -> spaces.Space:
+        """One env's action space (the macro-action table's indices by default)."""
+        return spaces.Discrete(len(self.actions))
+
+    def action_help(self) -> str:
+        return ", ".join(f"{i} {a.name}" for i, a in enumerate(self.actions))
+
     def command_of(self, actions: np.ndarray):
+        """Set-points (k, 4) and their durations (k,) for ``actions``."""
         table = np.array([a.command for a in self.actions], np.float64)
         seconds = np.array([a.seconds for a in self.actions], np.float64)
         return table[actions], seconds[actions]
@@ -235,8 +244,7 @@ class TaskCore:
     def step(self, index: np.ndarray, actions: np.ndarray):
         """Run ``actions`` for envs ``index``; returns reward, terminated, truncated (k,)."""
         index = np.asarray(index, dtype=np.int64)
-        actions = np.asarray(actions, dtype=np.int64)
-        command, seconds = self.command_of(actions)
+        command, seconds = self.command_of(np.asarray(actions))
         contact = self.run(index, command, seconds)
         moving = seconds > 0
         if self.settle_seconds > 0 and np.any(moving):
@@ -289,10 +297,6 @@ class TaskCore:
         return {key: scalar[key](v[0]) if key in scalar else v[0] for key, v in row.items()}
 
 
-def _action_space(core: TaskCore) -> spaces.Discrete:
-    return spaces.Discrete(len(core.actions))
-
-
 def _observation_space(core: TaskCore) -> spaces.Box:
     return spaces.Box(0, 255, (FRAMES, *core.frame_shape), np.uint8)
 
@@ -311,7 +315,7 @@ class TaskEnv(gym.Env):
         self.render_mode = render_mode
         self.kwargs = kwargs
         self.core = self.core_class(1, **kwargs)
-        self.action_space = _action_space(self.core)
+        self.action_space = self.core.action_space()
         self.observation_space = _observation_space(self.core)
         self._index = np.array([0])
 
@@ -321,12 +325,14 @@ class TaskEnv(gym.Env):
         return self.core.obs[0].copy(), self.core.info(0)
 
     def step(self, action):
+        if isinstance(self.action_space, spaces.Box):
+            action = np.asarray(action, dtype=self.action_space.dtype)
         if not self.action_space.contains(action):
             raise ValueError(
                 f"action {action!r} is not in {self.action_space}; valid actions:"
-                f" {', '.join(f'{i} {a.name}' for i, a in enumerate(self.core.actions))}"
+                f" {self.core.action_help()}"
             )
-        reward, terminated, truncated = self.core.step(self._index, np.array([int(action)]))
+        reward, terminated, truncated = self.core.step(self._index, np.asarray(action)[None])
         return (
             self.core.obs[0].copy(),
             float(reward[0]),
@@ -367,9 +373,9 @@ class TaskVectorEnv(VectorEnv):
         self.core = self.core_class(num_envs, **kwargs)
         if max_episode_steps is not None:
             self.core.max_steps = int(max_episode_steps)
-        self.single_action_space = _action_space(self.core)
+        self.single_action_space = self.core.action_space()
         self.single_observation_space = _observation_space(self.core)
-        self.action_space = spaces.MultiDiscrete(np.full(num_envs, self.single_action_space.n))
+        self.action_space = batch_space(self.single_action_space, num_envs)
         self.observation_space = spaces.Box(
             0, 255, (num_envs, *self.single_observation_space.shape), np.uint8
         )
@@ -383,10 +389,13 @@ class TaskVectorEnv(VectorEnv):
         return self.core.obs.copy(), self._infos(self._all)
 
     def step(self, actions):
-        actions = np.asarray(actions, dtype=np.int64).reshape(self.num_envs)
-        if np.any(actions < 0) or np.any(actions >= self.single_action_space.n):
+        actions = np.asarray(actions, dtype=self.action_space.dtype).reshape(
+            self.action_space.shape
+        )
+        if not self.action_space.contains(actions):
             raise ValueError(
-                f"actions {actions.tolist()} must lie in [0, {self.single_action_space.n})"
+                f"actions {actions.tolist()} are not in {self.action_space}; valid"
+                f" actions per env: {self.core.action_help()}"
             )
         rewards = np.zeros(self.num_envs)
         terminated = np.zeros(self.num_envs, bool)
