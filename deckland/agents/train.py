@@ -323,6 +323,7 @@ class ScalarLog:
 
     def add(self, name: str, value: float, step: int) -> None:
         self.writer.writerow([step, name, f"{value:.6g}"])
+        self.file.flush()  # readable while the run goes on, and complete if it is killed
         if self.tb is not None:
             self.tb.add_scalar(name, value, step)
 
