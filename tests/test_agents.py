@@ -184,3 +184,34 @@ def test_export_is_fp16_with_checksum(tmp_path):
 
     weights = torch.load(io.BytesIO(payload["weights"]), weights_only=True)
     assert all(w.dtype == torch.float16 for w in weights.values())
+
+
+@pytest.mark.slow
+def test_learns_a_trivial_case(tmp_path):
+    """From a 2 m start square every trigger succeeds: a working learner finds that out."""
+    from deckland.agents.dqn import DQNAgent
+    from deckland.bench.evaluate import evaluate
+
+    config = config_from(
+        "cpu",
+        steps=3_000,
+        num_envs=8,
+        prefill=500,
+        epsilon_decay_steps=1_500,
+        target_sync=500,
+        eval_every=10**9,
+        checkpoint_every=10**9,
+        textures="single",
+        start_box=2.0,
+        replay_capacities=(2000, 2000, 8000),
+    )
+    state = train(config, tmp_path, progress=False)
+    result = evaluate(
+        DQNAgent(state.learner.online),
+        config.env_id,
+        20,
+        progress=False,
+        textures="single",
+        start_box=2.0,
+    )
+    assert result["success_rate"] >= 0.9, result

@@ -83,6 +83,8 @@ class TrainConfig:
     """ρ: probability of "descend" among exploratory actions (descent task)."""
     texture_every: int = 50
     """Episodes between texture changes (thesis: 50)."""
+    start_box: float | None = None
+    """Side of the start square in m (None: the task's own; small for sanity checks)."""
     eval_every: int = 10_000
     eval_episodes: int = 42
     checkpoint_every: int = 10_000

@@ -72,7 +72,12 @@ class TaskCore:
         settle_seconds: float = 2.0,
         physics_hz: float = 100.0,
         frame_hz: float | None = None,
+        start_box: float | None = None,
     ) -> None:
+        if start_box is not None:
+            if not isinstance(start_box, (int, float)) or not 0 <= start_box <= 60:
+                raise ValueError(f"start_box={start_box!r} must be a side in [0, 60] m")
+            self.start_box = float(start_box)  # instance value shadows the task's default
         for name, value in (
             ("altitude", altitude),
             ("settle_seconds", settle_seconds),

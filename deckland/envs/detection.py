@@ -74,7 +74,8 @@ class LandmarkDetectionEnv(TaskEnv):
     (``mbzirc``, ``mbzirc-corrupted``, ``aruco``, ``apriltag``), ``marker_size``,
     ``altitude``, ``drift``, ``command_noise``, ``camera`` (profile), ``randomize_images``
     (brightness, contrast, gamma, noise, blur per episode), ``settle_seconds``,
-    ``physics_hz``, ``frame_hz`` (extra frames during moves, for videos), ``render_mode``.
+    ``physics_hz``, ``frame_hz`` (extra frames during moves, for videos), ``start_box``
+    (side of the start square, m: 15 here, 3 for the descent), ``render_mode``.
 
     ## Info
     ``uav_position``, ``uav_yaw``, ``pad_position``, ``offset`` (pad − drone, world),

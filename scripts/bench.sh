@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# The long checks that the test suite leaves out: slow learning tests and the speed benchmark.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh dev,learn
+.venv/bin/python -m pytest -q -m slow
+.venv/bin/deckland bench-speed
