@@ -16,6 +16,13 @@ def _pyplot():
     return plt
 
 
+def _save(plt, fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def flight_plots(log, out: str | Path, title: str) -> list[Path]:
     """Trajectory (3-D and top view), velocity/yaw profile, commands against offsets."""
     plt = _pyplot()
@@ -50,10 +57,7 @@ def flight_plots(log, out: str | Path, title: str) -> list[Path]:
     ax2.set_title("top view")
     ax2.legend(fontsize=8)
     fig.suptitle(f"{title}: trajectories")
-    fig.tight_layout()
-    paths.append(out / "trajectory.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_save(plt, fig, out / "trajectory.png"))
 
     fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
     for k, name in enumerate(("vx", "vy", "vz")):
@@ -68,10 +72,7 @@ def flight_plots(log, out: str | Path, title: str) -> list[Path]:
     axes[2].set_xlabel("time [s]")
     axes[2].legend(fontsize=8)
     fig.suptitle(f"{title}: UAV profile")
-    fig.tight_layout()
-    paths.append(out / "profile.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_save(plt, fig, out / "profile.png"))
 
     fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
     pairs = (
@@ -89,10 +90,7 @@ def flight_plots(log, out: str | Path, title: str) -> list[Path]:
         ax.legend(fontsize=8, loc="upper right")
     axes[-1].set_xlabel("time [s]")
     fig.suptitle(f"{title}: controller commands against visual offsets")
-    fig.tight_layout()
-    paths.append(out / "commands.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_save(plt, fig, out / "commands.png"))
     return paths
 
 
@@ -106,8 +104,4 @@ def marker_study_plot(sizes_cm, distances, out: str | Path, thesis=None) -> Path
     ax.set_ylabel("largest detection distance [m]")
     ax.grid(alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    out = Path(out)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return _save(plt, fig, Path(out))
