@@ -104,3 +104,23 @@ def test_train_then_eval_a_model_from_the_command_line(tmp_path, capsys):
     assert main(["eval", str(out / "model.pt"), "--episodes", "2", "--json"]) == 0
     result = json.loads(capsys.readouterr().out.split("model.pt\n", 1)[1])
     assert result["episodes"] == 2
+
+
+def test_fly_writes_plots_metrics_and_video(tmp_path, capsys):
+    out = tmp_path / "fly"
+    assert main(["fly", "--scenario", "usv-roll", "--seeds", "1", "--out", str(out)]) == 0
+    folder = out / "usv-roll"
+    for name in ("trajectory.png", "profile.png", "commands.png", "flight.mp4"):
+        assert (folder / name).stat().st_size > 1000, name
+    summary = (folder / "summary.md").read_text()
+    assert "Landed 1 of 1" in summary and "![trajectory](trajectory.png)" in summary
+    metrics = json.loads((folder / "metrics.json").read_text())
+    assert metrics["summary"]["runs"] == 1 and metrics["runs"][0]["landed"]
+    capture = cv2.VideoCapture(str(folder / "flight.mp4"))
+    assert int(capture.get(cv2.CAP_PROP_FRAME_COUNT)) > 10
+    assert "usv-roll" in capsys.readouterr().out
+
+
+def test_fly_rejects_an_unknown_scenario(tmp_path, capsys):
+    assert main(["fly", "--scenario", "aircraft-carrier", "--out", str(tmp_path)]) == 2
+    assert "usv-roll-pitch" in capsys.readouterr().err
