@@ -105,25 +105,23 @@ class PadDetection:
 
 
 class PadDetector:
-    """Template matching of the MBZIRC pad, at sizes from ``min_size`` px to the image size.
+    """Template matching of the MBZIRC pad, at sizes from ``min_size`` px to ``max_size``.
 
-    Each scale's best normalised cross-correlation competes; the winner counts as a
-    detection above ``threshold``. The apparent size gives the height: h = f·S / size.
+    A few pixels across, as from 20 m, the pad is a blob whose cross and ring are gone,
+    brighter than dark ground and darker than snow. Each place and scale is scored by
+    |normalised cross-correlation with the pad's template| × |difference-of-Gaussians
+    contrast at the pad's size| (in units of four standard deviations of that contrast
+    over the image): a pad-shaped blob that stands out. The best score above
+    ``threshold`` is the detection; its apparent size gives the height, h = f·S / size.
     """
 
-    def __init__(
-        self,
-        min_size: float = 3.0,
-        max_size: float | None = None,
-        threshold: float = 0.6,
-        scales: int = 20,
-    ) -> None:
+    def __init__(self, min_size: float = 3.0, max_size: float | None = None,
+                 threshold: float = 0.5, scales: int = 20) -> None:
         self.threshold = threshold
         self.min_size = min_size
         self.max_size = max_size
         self.scales = scales
-        # The pad on a darker surround half its size again: a white square on the ground,
-        # which is what the cross-correlation can still see when the pad is a few pixels.
+        # The pad on a darker surround half its size again: a white square on the ground.
         art = mbzirc_pad(256).astype(np.float32)
         self._art = cv2.copyMakeBorder(art, 64, 64, 64, 64, cv2.BORDER_CONSTANT, value=90.0)
         self._cache: dict[tuple[int, int], list[tuple[float, np.ndarray]]] = {}
@@ -135,18 +133,9 @@ class PadDetector:
             sizes = np.geomspace(self.min_size, largest, self.scales)
             # Blurred as the renderer's (and a real lens's) filtering blurs a small pad.
             self._cache[key] = [
-                (
-                    float(size),
-                    cv2.GaussianBlur(
-                        cv2.resize(
-                            self._art,
-                            (int(round(size * 1.5)) | 1,) * 2,
-                            interpolation=cv2.INTER_AREA,
-                        ),
-                        (0, 0),
-                        0.7,
-                    ),
-                )
+                (float(size), cv2.GaussianBlur(
+                    cv2.resize(self._art, (int(round(size * 1.5)) | 1,) * 2,
+                               interpolation=cv2.INTER_AREA), (0, 0), 0.7))
                 for size in sizes
             ]
         return self._cache[key]
@@ -156,11 +145,17 @@ class PadDetector:
         grey = grey.astype(np.float32)
         best = None
         for size, template in self._templates(grey.shape):
-            scores = cv2.matchTemplate(grey, template, cv2.TM_CCOEFF_NORMED)
-            _, score, _, loc = cv2.minMaxLoc(scores)
-            if best is None or score > best.score:
-                half = (template.shape[0] - 1) / 2
-                best = PadDetection(np.array([loc[0] + half, loc[1] + half]), size, float(score))
+            if template.shape[0] > min(grey.shape):
+                continue
+            ncc = np.abs(cv2.matchTemplate(grey, template, cv2.TM_CCOEFF_NORMED))
+            contrast = (cv2.GaussianBlur(grey, (0, 0), max(0.5, size / 3.0))
+                        - cv2.GaussianBlur(grey, (0, 0), 1.2 * size))
+            half = (template.shape[0] - 1) // 2
+            blob = np.abs(contrast[half:half + ncc.shape[0], half:half + ncc.shape[1]])
+            score = ncc * blob / (4.0 * contrast.std() + 1e-6)
+            _, value, _, loc = cv2.minMaxLoc(score)
+            if best is None or value > best.score:
+                best = PadDetection(np.array([loc[0] + half, loc[1] + half], float), size, value)
         if best is None or best.score < self.threshold:
             return None
         return best
