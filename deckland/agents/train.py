@@ -120,7 +120,8 @@ PRESETS = {
     # The thesis's hyper-parameters (§5.3): 500k-step ε decay, 10k/30k target sync.
     "thesis": {},
     "thesis-descent": {"target_sync": 30_000, "descend_bias": 0.5},
-    # Sized for this 2-core CPU: short ε decay, frequent syncs, batched acting.
+    # Sized for this 2-core CPU: short ε decay, frequent syncs, batched acting, fp32 on
+    # both cores (an update costs ~100 ms there; bf16 is slower on this AVX2-only CPU).
     "cpu": {
         "epsilon_decay_steps": 40_000,
         "target_sync": 2_000,
@@ -128,6 +129,7 @@ PRESETS = {
         "replay_capacities": (10_000, 10_000, 80_000),
         "eval_every": 5_000,
         "checkpoint_every": 5_000,
+        "torch_threads": 2,
     },
 }
 
