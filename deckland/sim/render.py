@@ -299,17 +299,7 @@ class Renderer:
         return cv2.addWeighted(warps[0], 1 - frac, warps[1], frac, 0.0)
 
     def _trilinear(self, sample, top, lod):
-        """Blend the two mip levels around ``lod`` (a scalar, or one value per pixel)."""
-        if isinstance(lod, float):
-            lod = min(max(lod, 0.0), float(top))
-            lo = int(math.floor(lod))
-            hi = min(lo + 1, top)
-            frac = lod - lo
-            first = sample(lo)
-            if frac < 0.05 or hi == lo:
-                return first
-            second = sample(hi)
-            return cv2.addWeighted(first, 1 - frac, second, frac, 0.0)
+        """Blend, per pixel, the two mip levels around each pixel's ``lod`` (an array)."""
         lod = np.clip(lod, 0, top).astype(np.float32)
         acc = None
         for level in range(int(np.floor(lod.min())), int(np.ceil(lod.max())) + 1):
