@@ -28,6 +28,54 @@ def test_vanilla_and_double_targets_by_hand():
     assert torch.allclose(double, torch.tensor([1.0, -0.01 + 0.9 * 2.0, -0.01 + 0.9 * 0.5]))
 
 
+def test_large_margin_loss_by_hand():
+    from deckland.agents.dqn import large_margin_loss
+
+    q = torch.tensor([[1.0, 0.5, 0.0], [0.0, 2.0, 1.9], [3.0, 0.0, 0.0]])
+    expert = torch.tensor([0, 2, -1])  # the third row has no expert action: ignored
+    # Row 1: max(1.0, 0.5 + 0.8, 0.8) − 1.0 = 0.3; row 2: max(0.8, 2.8, 1.9) − 1.9 = 0.9.
+    loss = large_margin_loss(q, expert, 0.8)
+    assert loss.item() == pytest.approx((0.3 + 0.9) / 2)
+    assert large_margin_loss(q, torch.tensor([-1, -1, -1]), 0.8).item() == 0.0
+    # Once the expert's action leads by the margin, nothing is left to learn.
+    assert large_margin_loss(torch.tensor([[2.0, 1.0]]), torch.tensor([0]), 0.8).item() == 0.0
+
+
+def test_expert_moves_along_the_larger_body_offset_and_finishes_inside():
+    from deckland.agents.expert import expert_actions
+
+    # Yaw 90°: the body x axis points along world +y, body y along world −x.
+    yaw = np.full(4, np.pi / 2)
+    offset = np.array([[0.0, 5.0], [0.0, -5.0], [-5.0, 0.0], [5.0, 0.0]])
+    assert expert_actions("detection", offset, yaw).tolist() == [0, 1, 2, 3]
+    assert expert_actions("detection", [[0.5, -0.8]], [0.0]).tolist() == [4]
+    assert expert_actions("descent", [[0.3, -0.3]], [0.0]).tolist() == [4]
+    assert expert_actions("descent", [[0.8, 0.0]], [0.0]).tolist() == [0]
+    with pytest.raises(ValueError, match="no expert for task"):
+        expert_actions("landing", offset, yaw)
+
+
+@pytest.mark.parametrize("task", ["detection", "descent"])
+def test_expert_solves_its_task_from_the_true_offsets(task):
+    import gymnasium as gym
+
+    from deckland.agents.expert import expert_actions_from_infos
+    from deckland.agents.train import TASKS
+
+    envs = gym.make_vec(TASKS[task], num_envs=16, vectorization_mode="vector_entry_point")
+    _, infos = envs.reset(seed=3)
+    ended = np.zeros(16, bool)
+    success = np.zeros(16, bool)
+    for _ in range(40):
+        _, _, terminated, truncated, infos = envs.step(expert_actions_from_infos(task, infos))
+        finished = (terminated | truncated) & ~ended
+        success |= finished & infos["success"]
+        ended |= finished
+        if ended.all():
+            break
+    assert ended.all() and success.mean() >= 0.9
+
+
 def test_qnetwork_layouts_and_initialisation():
     for layout in ("qlab", "thesis"):
         net = QNetwork(5, layout)

@@ -55,17 +55,37 @@ class QNetwork(nn.Module):
                 nn.ReLU(),
             ]
             channels = out_channels
-        self.features = nn.Sequential(*layers, nn.Flatten())
+        self.features = nn.Sequential(*layers)
+        self.feature_channels = channels
+        self.grid = size
+        """Side of the last conv layer's feature map (11 for QLaB's layout)."""
         self.head = nn.Sequential(
-            nn.Linear(channels * size * size, 512), nn.ReLU(), nn.Linear(512, n_actions)
+            nn.Flatten(),
+            nn.Linear(channels * size * size, 512),
+            nn.ReLU(),
+            nn.Linear(512, n_actions),
         )
         for module in self.modules():
             if isinstance(module, (nn.Conv2d, nn.Linear)):
                 nn.init.xavier_uniform_(module.weight)
                 nn.init.zeros_(module.bias)
 
+    def feature_maps(self, obs: torch.Tensor) -> torch.Tensor:
+        """The last conv layer's maps (n, C, grid, grid) of uint8 observations."""
+        return self.features(obs.float() * (1.0 / 255.0))
+
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return self.head(self.features(obs.float() * (1.0 / 255.0)))
+        return self.head(self.feature_maps(obs))
+
+
+def pad_cells(pad_pixel: np.ndarray, grid: int, image_size: int = 84) -> np.ndarray:
+    """Index (row · grid + column) of the feature-map cell holding the pad centre, per row
+    of (column, row) pixels; −1 where the pad centre is outside the image (or NaN)."""
+    pixel = np.asarray(pad_pixel, np.float64).reshape(-1, 2)
+    inside = np.all(np.isfinite(pixel) & (pixel >= -0.5) & (pixel < image_size - 0.5), axis=1)
+    cell = np.floor((np.nan_to_num(pixel) + 0.5) * grid / image_size).astype(np.int64)
+    cell = np.clip(cell, 0, grid - 1)
+    return np.where(inside, cell[:, 1] * grid + cell[:, 0], -1)
 
 
 def td_targets(
@@ -84,14 +104,40 @@ def td_targets(
     return rewards + gamma * best * (1.0 - dones.float())
 
 
+def large_margin_loss(q: torch.Tensor, expert: torch.Tensor, margin: float) -> torch.Tensor:
+    """DQfD's supervised loss: max_a [Q(s,a) + margin·(a ≠ a_E)] − Q(s,a_E), mean over rows
+    with an expert action (``expert`` ≥ 0); zero when there are none.
+
+    It pushes the expert's action above every other by ``margin`` and is zero once it is.
+    """
+    labelled = expert >= 0
+    if not bool(labelled.any()):
+        return q.sum() * 0.0
+    q, expert = q[labelled], expert[labelled]
+    penalty = torch.full_like(q, margin)
+    penalty.scatter_(1, expert.unsqueeze(1), 0.0)
+    return ((q + penalty).max(dim=1).values - q.gather(1, expert.unsqueeze(1)).squeeze(1)).mean()
+
+
 @dataclass
 class UpdateStats:
     loss: float
     q_max: float
+    expert_loss: float = 0.0
+    pad_loss: float = 0.0
 
 
 class DQNLearner:
-    """Online and target networks, RMSProp (lr 2.5e-4, decay 0.99, ε 1e-6), Huber TD loss."""
+    """Online and target networks, RMSProp (lr 2.5e-4, decay 0.99, ε 1e-6), Huber TD loss.
+
+    With ``expert_weight`` > 0 the loss adds ``expert_weight`` × the large-margin loss on
+    the batch's expert actions (DQN from demonstrations, Hester et al. 2018). With
+    ``pad_weight`` > 0 it adds an auxiliary task: a 1×1 conv on the last feature maps
+    names the cell that holds the pad (cross-entropy over the cells). The pad is a 3–4 px
+    blob from 20 m; without this dense signal the features collapse to the action prior
+    for thousands of updates. The auxiliary head is training-only: models leave it out.
+    ``optimizer``: ``rmsprop`` (the thesis's) or ``adam``.
+    """
 
     def __init__(
         self,
@@ -102,17 +148,32 @@ class DQNLearner:
         double: bool = True,
         bf16: bool = False,
         device: str = "cpu",
+        expert_weight: float = 0.0,
+        expert_margin: float = 0.8,
+        pad_weight: float = 0.0,
+        optimizer: str = "rmsprop",
     ) -> None:
         self.device = torch.device(device)
         self.online = QNetwork(n_actions, layout).to(self.device)
         self.target = QNetwork(n_actions, layout).to(self.device)
         self.target.load_state_dict(self.online.state_dict())
         self.target.requires_grad_(False)
-        self.optimizer = torch.optim.RMSprop(self.online.parameters(), lr=lr, alpha=0.99, eps=1e-6)
+        self.pad_head = nn.Conv2d(self.online.feature_channels, 1, 1).to(self.device)
+        parameters = list(self.online.parameters()) + list(self.pad_head.parameters())
+        if optimizer == "rmsprop":
+            self.optimizer = torch.optim.RMSprop(parameters, lr=lr, alpha=0.99, eps=1e-6)
+        elif optimizer == "adam":
+            # eps as in Rainbow/Dopamine: large enough not to blow up rare-gradient weights.
+            self.optimizer = torch.optim.Adam(parameters, lr=lr, eps=1.5e-4)
+        else:
+            raise ValueError(f"unknown optimizer {optimizer!r}; valid: rmsprop, adam")
         self.gamma = gamma
         self.double = double
         self.bf16 = bf16
         self.n_actions = n_actions
+        self.expert_weight = expert_weight
+        self.expert_margin = expert_margin
+        self.pad_weight = pad_weight
 
     def _autocast(self):
         return torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16)
@@ -133,13 +194,29 @@ class DQNLearner:
             next_online = self.online(next_obs).float() if self.double else None
             targets = td_targets(rewards, dones, next_target, next_online, self.gamma)
         with self._autocast():
-            q = self.online(obs).float()
+            maps = self.online.feature_maps(obs)
+            q = self.online.head(maps).float()
         chosen = q.gather(1, actions.unsqueeze(1)).squeeze(1)
-        loss = nn.functional.smooth_l1_loss(chosen, targets)
+        td_loss = nn.functional.smooth_l1_loss(chosen, targets)
+        loss = td_loss
+        expert_loss = torch.zeros(())
+        if self.expert_weight > 0:
+            expert = torch.as_tensor(batch.expert_actions, device=self.device)
+            expert_loss = large_margin_loss(q, expert, self.expert_margin)
+            loss = loss + self.expert_weight * expert_loss
+        pad_loss = torch.zeros(())
+        cells = torch.as_tensor(batch.pad_cells, device=self.device)
+        if self.pad_weight > 0 and bool((cells >= 0).any()):
+            with self._autocast():
+                logits = self.pad_head(maps).flatten(1).float()
+            pad_loss = nn.functional.cross_entropy(logits, cells, ignore_index=-1)
+            loss = loss + self.pad_weight * pad_loss
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         self.optimizer.step()
-        return UpdateStats(float(loss.detach()), float(q.detach().max()))
+        return UpdateStats(
+            float(td_loss.detach()), float(q.detach().max()), float(expert_loss), float(pad_loss)
+        )
 
     def sync_target(self) -> None:
         self.target.load_state_dict(self.online.state_dict())

@@ -27,6 +27,10 @@ class Batch:
     rewards: np.ndarray
     next_obs: np.ndarray
     dones: np.ndarray
+    expert_actions: np.ndarray
+    """The expert's action in ``obs`` (−1 where none was recorded)."""
+    pad_cells: np.ndarray
+    """The feature-map cell of the pad centre in ``obs``'s newest frame (−1: none)."""
 
 
 class ReplayBuffer:
@@ -55,6 +59,8 @@ class ReplayBuffer:
         self.actions = np.zeros(self.capacity, np.int64)
         self.rewards = np.zeros(self.capacity, np.float32)
         self.dones = np.zeros(self.capacity, bool)
+        self.expert_actions = np.full(self.capacity, -1, np.int64)
+        self.pad_cells = np.full(self.capacity, -1, np.int64)
         self.size = 0
         self.position = 0
         self.frames_added = 0
@@ -81,12 +87,16 @@ class ReplayBuffer:
         done: bool,
         episode_start: bool,
         continues: bool | None = None,
+        expert_action: int = -1,
+        pad_cell: int = -1,
     ) -> None:
         """Store one transition; ``obs``/``next_obs`` are (4, H, W) stacks.
 
         ``episode_start``: ``obs`` is the first observation of its episode (its four
         frames are one frame repeated). ``continues``: ``obs`` is the previous
         transition's ``next_obs`` (default: unless an episode starts).
+        ``expert_action``: what the expert would do in ``obs`` (−1: unknown);
+        ``pad_cell``: where the pad is in ``obs`` (:func:`deckland.agents.dqn.pad_cells`).
         """
         if continues is None:
             continues = not episode_start
@@ -107,6 +117,8 @@ class ReplayBuffer:
         self.actions[k] = action
         self.rewards[k] = reward
         self.dones[k] = done
+        self.expert_actions[k] = expert_action
+        self.pad_cells[k] = pad_cell
         self.position = (k + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
         if done:
@@ -147,6 +159,8 @@ class ReplayBuffer:
             self.rewards[k].copy(),
             self.stacks(self.next_frame[k]),
             self.dones[k].copy(),
+            self.expert_actions[k].copy(),
+            self.pad_cells[k].copy(),
         )
 
     def sample(self, rng: np.random.Generator, n: int) -> Batch:
@@ -218,7 +232,9 @@ class PartitionedReplay:
             return 1
         return 2
 
-    def add(self, obs, action, reward, next_obs, done, episode_start) -> None:
+    def add(
+        self, obs, action, reward, next_obs, done, episode_start, expert_action=-1, pad_cell=-1
+    ) -> None:
         p = self.partition_of(reward)
         # Within a partition, a transition continues the episode only if that partition
         # also holds the previous transition; otherwise it starts its own frame chain.
@@ -230,6 +246,8 @@ class PartitionedReplay:
             done,
             episode_start,
             continues=not episode_start and self._open == p,
+            expert_action=expert_action,
+            pad_cell=pad_cell,
         )
         self._open = None if done else p
 
@@ -260,6 +278,14 @@ class PartitionedReplay:
         return Batch(
             *(
                 np.concatenate([getattr(b, f) for b in parts])
-                for f in ("obs", "actions", "rewards", "next_obs", "dones")
+                for f in (
+                    "obs",
+                    "actions",
+                    "rewards",
+                    "next_obs",
+                    "dones",
+                    "expert_actions",
+                    "pad_cells",
+                )
             )
         )

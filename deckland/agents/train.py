@@ -32,7 +32,8 @@ except ImportError:  # Python 3.10
     import tomli as tomllib
 
 import deckland  # noqa: F401  (registers the envs)
-from deckland.agents.dqn import DQNAgent, DQNLearner, QNetwork
+from deckland.agents.dqn import DQNAgent, DQNLearner, QNetwork, pad_cells
+from deckland.agents.expert import expert_actions_from_infos
 from deckland.agents.replay import PartitionedReplay, ReplayBuffer
 from deckland.bench.evaluate import evaluate
 
@@ -71,7 +72,22 @@ class TrainConfig:
     epsilon_end: float = 0.1
     epsilon_decay_steps: int = 500_000
     prefill: int = 10_000
-    """Transitions from a random policy before learning starts."""
+    """Transitions from the pre-fill policy before learning starts."""
+    prefill_policy: str = "random"
+    """``random`` (the thesis) or ``expert`` (demonstrations of the privileged expert)."""
+    expert_noise: float = 0.0
+    """Probability of a random action in each expert pre-fill step (wider coverage)."""
+    expert_weight: float = 0.0
+    """λ of DQfD's large-margin loss on the expert's actions (0: plain DQN). The expert's
+    action is recorded for every transition, so with λ > 0 the agent also learns from
+    the expert in the states it visits itself."""
+    expert_margin: float = 0.8
+    """The margin of that loss (DQfD: 0.8)."""
+    pad_weight: float = 0.0
+    """Weight of the auxiliary pad-localisation loss (which feature-map cell holds the
+    pad; the simulator knows). 0: none, as in the thesis."""
+    optimizer: str = "rmsprop"
+    """``rmsprop`` (the thesis: decay 0.99, ε 1e-6) or ``adam`` (ε 1.5e-4)."""
     update_every: int = 4
     """Macro-steps per gradient update."""
     replay: str = "partitioned"
@@ -96,6 +112,16 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if self.task not in TASKS:
             raise ValueError(f"unknown task {self.task!r}; valid: {', '.join(TASKS)}")
+        if self.prefill_policy not in ("random", "expert"):
+            raise ValueError(
+                f"unknown prefill_policy {self.prefill_policy!r}; valid: random, expert"
+            )
+        if not 0.0 <= self.expert_noise <= 1.0 or self.expert_weight < 0 or self.pad_weight < 0:
+            raise ValueError(
+                "expert_noise must lie in [0, 1], expert_weight and pad_weight be >= 0"
+            )
+        if self.optimizer not in ("rmsprop", "adam"):
+            raise ValueError(f"unknown optimizer {self.optimizer!r}; valid: rmsprop, adam")
         if self.replay not in ("partitioned", "uniform"):
             raise ValueError(f"unknown replay {self.replay!r}; valid: partitioned, uniform")
         for f in dataclasses.fields(self):
@@ -120,15 +146,30 @@ PRESETS = {
     # The thesis's hyper-parameters (§5.3): 500k-step ε decay, 10k/30k target sync.
     "thesis": {},
     "thesis-descent": {"target_sync": 30_000, "descend_bias": 0.5},
-    # Sized for this 2-core CPU: short ε decay, frequent syncs, batched acting, fp32 on
-    # both cores (an update costs ~100 ms there; bf16 is slower on this AVX2-only CPU).
+    # Sized for this 2-core CPU, where an update of the network costs ~0.2 s and the
+    # simulator ~0.5 ms a step: learn as much as possible from each update. DQN from
+    # demonstrations (expert pre-fill, large-margin loss on the expert's action in every
+    # stored state), an auxiliary pad-localisation loss, Adam, larger batches, a short ε
+    # schedule (the expert has already explored), frequent target syncs. fp32 on both
+    # cores: bf16 autocast is ~9x slower on this AVX2-only CPU.
     "cpu": {
-        "epsilon_decay_steps": 40_000,
+        "optimizer": "adam",
+        "lr": 3e-4,
+        "prefill": 20_000,
+        "prefill_policy": "expert",
+        "expert_noise": 0.3,
+        "expert_weight": 1.0,
+        "pad_weight": 1.0,
+        "batch_size": 64,
+        "update_every": 4,
+        "num_envs": 16,
+        "epsilon_start": 0.2,
+        "epsilon_end": 0.05,
+        "epsilon_decay_steps": 20_000,
         "target_sync": 2_000,
-        "prefill": 5_000,
-        "replay_capacities": (10_000, 10_000, 80_000),
-        "eval_every": 5_000,
-        "checkpoint_every": 5_000,
+        "replay_capacities": (20_000, 20_000, 100_000),
+        "eval_every": 10_000,
+        "checkpoint_every": 10_000,
         "torch_threads": 2,
     },
 }
@@ -175,6 +216,10 @@ class RunState:
     episodes: int = 0
     returns: np.ndarray = field(default_factory=lambda: np.zeros(0))
     recent: list = field(default_factory=list)
+    expert: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    """The expert's action in each env's current observation."""
+    pad_cell: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    """The feature-map cell of the pad in each env's current observation (−1: none)."""
 
 
 def _make_replay(config: TrainConfig):
@@ -194,15 +239,8 @@ def _new_state(config: TrainConfig) -> RunState:
         marker=config.marker,
         texture_every=config.texture_every,
     )
-    obs, _ = envs.reset(seed=config.seed)
-    learner = DQNLearner(
-        envs.single_action_space.n,
-        config.layout,
-        config.lr,
-        config.gamma,
-        config.double,
-        config.bf16,
-    )
+    obs, infos = envs.reset(seed=config.seed)
+    learner = _make_learner(config, envs.single_action_space.n)
     n = config.num_envs
     return RunState(
         config,
@@ -214,6 +252,23 @@ def _new_state(config: TrainConfig) -> RunState:
         np.zeros(n, bool),
         np.random.default_rng(config.seed),
         returns=np.zeros(n),
+        expert=expert_actions_from_infos(config.task, infos),
+        pad_cell=pad_cells(infos["pad_pixel"], learner.online.grid),
+    )
+
+
+def _make_learner(config: TrainConfig, n_actions: int) -> DQNLearner:
+    return DQNLearner(
+        n_actions,
+        config.layout,
+        config.lr,
+        config.gamma,
+        config.double,
+        config.bf16,
+        expert_weight=config.expert_weight,
+        expert_margin=config.expert_margin,
+        pad_weight=config.pad_weight,
+        optimizer=config.optimizer,
     )
 
 
@@ -230,7 +285,10 @@ def _act(state: RunState) -> np.ndarray:
     config, n = state.config, state.config.num_envs
     n_actions = state.envs.single_action_space.n
     if state.step < config.prefill:
-        return _explore(state, n_actions, n)
+        if config.prefill_policy == "random":
+            return _explore(state, n_actions, n)
+        noisy = state.rng.random(n) < config.expert_noise
+        return np.where(noisy, _explore(state, n_actions, n), state.expert)
     greedy = state.learner.q_values(state.obs).argmax(axis=1)
     explore = state.rng.random(n) < config.epsilon(state.step - config.prefill)
     return np.where(explore, _explore(state, n_actions, n), greedy)
@@ -243,6 +301,7 @@ def save_checkpoint(state: RunState, out: Path) -> Path:
         "config": dataclasses.asdict(state.config),
         "online": state.learner.online.state_dict(),
         "target": state.learner.target.state_dict(),
+        "pad_head": state.learner.pad_head.state_dict(),
         "optimizer": state.learner.optimizer.state_dict(),
         "torch_rng": torch.get_rng_state(),
         "rest": pickle.dumps(
@@ -260,6 +319,8 @@ def save_checkpoint(state: RunState, out: Path) -> Path:
                     "episodes",
                     "returns",
                     "recent",
+                    "expert",
+                    "pad_cell",
                 )
             }
         ),
@@ -293,16 +354,10 @@ def load_checkpoint(out: Path, config: TrainConfig) -> RunState:
             " the same settings (only --steps may change)"
         )
     rest = pickle.loads(payload["rest"])
-    learner = DQNLearner(
-        rest["envs"].single_action_space.n,
-        config.layout,
-        config.lr,
-        config.gamma,
-        config.double,
-        config.bf16,
-    )
+    learner = _make_learner(config, rest["envs"].single_action_space.n)
     learner.online.load_state_dict(payload["online"])
     learner.target.load_state_dict(payload["target"])
+    learner.pad_head.load_state_dict(payload["pad_head"])
     learner.optimizer.load_state_dict(payload["optimizer"])
     torch.set_rng_state(payload["torch_rng"])
     return RunState(config=config, learner=learner, **rest)
@@ -371,6 +426,8 @@ def train(
                     next_obs[i],
                     bool(terminated[i]),
                     bool(state.episode_start[i]),
+                    expert_action=int(state.expert[i]),
+                    pad_cell=int(state.pad_cell[i]),
                 )
             state.returns += np.where(state.skip, 0.0, rewards)
             ended = (terminated | truncated) & ~state.skip
@@ -383,6 +440,8 @@ def train(
             state.episode_start = state.skip.copy()
             state.skip = terminated | truncated
             state.obs = next_obs
+            state.expert = expert_actions_from_infos(config.task, infos)
+            state.pad_cell = pad_cells(infos["pad_pixel"], state.learner.online.grid)
             previous = state.step
             state.step += n
             # One update per `update_every` macro-steps after the pre-fill; counted from
@@ -394,6 +453,10 @@ def train(
                 if state.updates % 100 == 0:
                     log.add("losses/td_loss", stats.loss, state.step)
                     log.add("losses/q_max", stats.q_max, state.step)
+                    if config.expert_weight > 0:
+                        log.add("losses/expert_loss", stats.expert_loss, state.step)
+                    if config.pad_weight > 0:
+                        log.add("losses/pad_loss", stats.pad_loss, state.step)
             if previous // config.target_sync != state.step // config.target_sync:
                 state.learner.sync_target()
             bar.update(n)

@@ -17,6 +17,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from deckland.sim.geometry import euler_to_matrix
 from deckland.sim.render import ImageEffects
 from deckland.sim.textures import get_texture, texture_names
 from deckland.sim.vehicle import VehicleConfig
@@ -31,6 +32,7 @@ INFO_KEYS = (
     "pad_position",
     "offset",
     "height_above_deck",
+    "pad_pixel",
     "texture",
     "success",
     "steps",
@@ -284,10 +286,31 @@ class TaskCore:
             "pad_position": pad,
             "offset": pad - position,
             "height_above_deck": position[:, 2] - pad[:, 2],
+            "pad_pixel": self.pad_pixels(index, pad),
             "texture": np.array([self.texture[i] for i in index], dtype=object),
             "success": self.success[index].copy(),
             "steps": self.steps[index].copy(),
         }
+
+    def pad_pixels(self, index: np.ndarray, pad: np.ndarray) -> np.ndarray:
+        """(k, 2) pixel (column, row) where the pad centre projects in the bottom camera's
+        image; it may lie outside the image, and is NaN when the pad is behind the camera."""
+        world = self.world
+        config = world.cameras["bottom"]
+        body = euler_to_matrix(world.uav_attitude[index])
+        rotations = body @ config.body_to_camera_axes
+        centres = world.uav_position[index] + body @ np.asarray(config.offset)
+        in_camera = np.einsum("kji,kj->ki", rotations, pad - centres)
+        depth = in_camera[:, 2]
+        depth = np.where(depth > 1e-6, depth, np.nan)
+        k = config.intrinsics()
+        return np.stack(
+            [
+                k[0, 0] * in_camera[:, 0] / depth + k[0, 2],
+                k[1, 1] * in_camera[:, 1] / depth + k[1, 2],
+            ],
+            axis=1,
+        )
 
     def info(self, i: int) -> dict:
         """The ``info`` dict of env ``i`` (plain Python scalars where a scalar is meant)."""

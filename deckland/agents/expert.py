@@ -1,0 +1,51 @@
+"""A privileged expert for the detection and descent tasks: it reads the true pad offset.
+
+The expert is what a demonstration would show: move along the body axis with the larger
+offset towards the pad, and trigger (detection) or descend (descent) once the drone is
+well inside the target zone. It sees the simulator's ``info`` (offset and yaw), never the
+camera, so it is a teacher for training (DQN from demonstrations, Hester et al. 2018) and
+an upper reference in benchmarks — not an agent that could fly a real drone.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+FORWARD, BACKWARD, LEFT, RIGHT = 0, 1, 2, 3
+FINAL_ACTION = 4
+"""Trigger (detection) or descend (descent): both tasks put it at index 4."""
+
+INNER_ZONE = {"detection": 0.9, "descent": 0.35}
+"""Half-side (m) inside which the expert finishes. Detection: well inside the 1.5 m zone,
+so that a ~1 m move that over- or undershoots by 20 % still ends inside. Descent: a
+descent step (6 s with the settle) drifts the drone up to ~0.4 m sideways, so the expert
+centres to 0.35 m first; measured over 600 test descents it lands 0.967 inside the
+0.75 m zone (0.957 with 0.45 m, 0.915 with 0.5 m)."""
+
+
+def body_offsets(offset: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """World-frame pad offsets (k, ≥2) in the drone's body frame (x forward, y left)."""
+    offset = np.atleast_2d(np.asarray(offset, np.float64))
+    yaw = np.atleast_1d(np.asarray(yaw, np.float64))
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.stack([c * offset[:, 0] + s * offset[:, 1], -s * offset[:, 0] + c * offset[:, 1]], 1)
+
+
+def expert_actions(task: str, offset: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """The expert's action for each row of ``offset`` (pad − drone, world) and ``yaw``."""
+    if task not in INNER_ZONE:
+        raise ValueError(f"no expert for task {task!r}; valid: {', '.join(INNER_ZONE)}")
+    body = body_offsets(offset, yaw)
+    along_x = np.abs(body[:, 0]) >= np.abs(body[:, 1])
+    move = np.where(
+        along_x,
+        np.where(body[:, 0] > 0, FORWARD, BACKWARD),
+        np.where(body[:, 1] > 0, LEFT, RIGHT),
+    )
+    inside = np.all(np.abs(body) <= INNER_ZONE[task], axis=1)
+    return np.where(inside, FINAL_ACTION, move).astype(np.int64)
+
+
+def expert_actions_from_infos(task: str, infos: dict) -> np.ndarray:
+    """The expert's actions from a vector env's ``infos`` (arrays with one row per env)."""
+    return expert_actions(task, infos["offset"], infos["uav_yaw"])
