@@ -6,4 +6,15 @@ __version__ = "0.1.0"
 
 register_envs()
 
-__all__ = ["ENV_IDS", "__version__"]
+
+def load_model(name: str, seed: int = 0):
+    """A shipped trained model (``"detection-marine"``, …) or a model file, as a ready agent.
+
+    Needs PyTorch (``pip install 'deckland[learn]'``); see ``deckland.agents.models``.
+    """
+    from deckland.agents.models import load_model as _load_model
+
+    return _load_model(name, seed=seed)
+
+
+__all__ = ["ENV_IDS", "__version__", "load_model"]

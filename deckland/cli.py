@@ -1,4 +1,5 @@
-"""Command line: ``deckland render | episode | train | eval | fly | marker-study | bench-speed``."""
+"""Command line: ``deckland render | episode | train | eval | fly | marker-study | bench-models
+| bench-speed``."""
 
 from __future__ import annotations
 
@@ -65,6 +66,16 @@ def _cmd_episode(args) -> int:
     return 0
 
 
+def _cmd_bench_models(args) -> int:
+    from deckland.bench.model_targets import evaluate_models, markdown, write_report
+
+    names = args.models.split(",") if args.models else None
+    rows = evaluate_models(names, episodes=args.episodes)
+    print(markdown(rows, args.episodes))
+    print(f"written: {write_report(rows, args.episodes, args.out)}")
+    return 0
+
+
 def _cmd_bench_speed(args) -> int:
     from deckland.bench.speed import bench_speed, format_speed
 
@@ -106,18 +117,23 @@ def _cmd_fly(args) -> int:
 
 
 def make_agent(name: str, env_id: str, seed: int = 0):
-    """A named agent for a task: ``random``, ``ar-tracker`` or a model file (``model.pt``)."""
+    """A named agent for a task: ``random``, ``ar-tracker``, a shipped model name
+    (``detection-multi``, …) or a model file (``runs/NAME/model.pt``)."""
     import gymnasium as gym
 
     from deckland.agents import RandomAgent
     from deckland.classic.ar_agent import ARTrackerAgent
 
-    if name.endswith(".pt") or Path(name).is_file():
-        from deckland.agents.dqn import DQNAgent
-        from deckland.agents.train import load_network
+    if name.endswith(".pt") or Path(name).is_file() or name in _shipped_models():
+        from deckland.agents.models import load_model
 
-        n_actions = gym.spec(env_id).make().action_space.n
-        return DQNAgent(load_network(name, n_actions), seed=seed)
+        agent = load_model(name, seed=seed)
+        if agent.env_id != env_id:
+            raise ValueError(
+                f"model {name!r} was trained for {agent.task} ({agent.env_id}), not {env_id}:"
+                f" pass --env {agent.env_id} or another model"
+            )
+        return agent
     if name == "random":
         return RandomAgent(gym.spec(env_id).make().action_space.n, seed=seed)
     if name == "ar-tracker":
@@ -128,10 +144,17 @@ def make_agent(name: str, env_id: str, seed: int = 0):
         if env_id not in tasks:
             raise ValueError(f"the ar-tracker plays {', '.join(tasks)}, not {env_id!r}")
         return ARTrackerAgent(tasks[env_id], seed=seed)
+    shipped = ", ".join(_shipped_models())
     raise ValueError(
-        f"unknown agent {name!r}; valid agents: random, ar-tracker, or a model"
-        " file such as runs/NAME/model.pt"
+        f"unknown agent {name!r}; valid agents: random, ar-tracker, a shipped model"
+        f" ({shipped or 'none shipped'}), or a model file such as runs/NAME/model.pt"
     )
+
+
+def _shipped_models() -> list[str]:
+    from deckland.agents.models import model_names
+
+    return model_names()
 
 
 def _cmd_eval(args) -> int:
@@ -176,6 +199,7 @@ def _cmd_train(args) -> int:
         steps=args.steps,
         seed=args.seed,
         num_envs=args.num_envs,
+        init_from=args.init_from,
     )
     state = train(config, args.out, resume=args.resume)
     print(
@@ -252,6 +276,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, default=None)
     p.add_argument("--num-envs", type=int, default=None)
     p.add_argument("--seed", type=int, default=None)
+    p.add_argument(
+        "--init-from", default=None, help="start from this model's weights (fine-tuning)"
+    )
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
     p.set_defaults(func=_cmd_train)
 
@@ -270,6 +297,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/marker_study")
     p.add_argument("--camera", default="ardrone")
     p.set_defaults(func=_cmd_marker_study)
+
+    p = sub.add_parser("bench-models", help="the shipped models on their held-out tests")
+    p.add_argument("--models", help="comma-separated names (default: all four)")
+    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--out", default="results/models")
+    p.set_defaults(func=_cmd_bench_models)
 
     p = sub.add_parser("bench-speed", help="simulator speed against QLaB")
     p.add_argument("--env", default="deckland/LandmarkDetection-v0")

@@ -236,12 +236,13 @@ def test_export_is_fp16_with_checksum(tmp_path):
 
 @pytest.mark.slow
 def test_learns_a_trivial_case(tmp_path):
-    """From a 2 m start square every trigger succeeds: a working learner finds that out."""
+    """From a 2 m start square every trigger succeeds: plain DQN (no expert, no auxiliary
+    loss, the thesis's RMSProp) finds that out from random exploration alone."""
     from deckland.agents.dqn import DQNAgent
     from deckland.bench.evaluate import evaluate
 
     config = config_from(
-        "cpu",
+        "thesis",
         steps=3_000,
         num_envs=8,
         prefill=500,
@@ -252,6 +253,7 @@ def test_learns_a_trivial_case(tmp_path):
         textures="single",
         start_box=2.0,
         replay_capacities=(2000, 2000, 8000),
+        torch_threads=2,
     )
     state = train(config, tmp_path, progress=False)
     result = evaluate(

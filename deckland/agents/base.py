@@ -17,6 +17,10 @@ class Agent(Protocol):
     def act(self, observation: np.ndarray) -> int:
         """The action to take now."""
 
+    # Optional: ``observe(info)``, called after every reset and step with the env's
+    # ``info``, for agents that read the drone's other sensors (the hierarchy reads the
+    # altimeter, ``height_above_deck``). Evaluation calls it when an agent has it.
+
 
 class RandomAgent:
     """Uniformly random actions (the thesis's lower baseline)."""

@@ -88,6 +88,9 @@ class TrainConfig:
     pad; the simulator knows). 0: none, as in the thesis."""
     optimizer: str = "rmsprop"
     """``rmsprop`` (the thesis: decay 0.99, ε 1e-6) or ``adam`` (ε 1.5e-4)."""
+    init_from: str | None = None
+    """A model file (or shipped model name) whose weights start the run (fine-tuning,
+    e.g. a marine model from the land one); None: Glorot initialisation."""
     update_every: int = 4
     """Macro-steps per gradient update."""
     replay: str = "partitioned"
@@ -241,6 +244,12 @@ def _new_state(config: TrainConfig) -> RunState:
     )
     obs, infos = envs.reset(seed=config.seed)
     learner = _make_learner(config, envs.single_action_space.n)
+    if config.init_from:
+        from deckland.agents.models import load_model
+
+        start = load_model(config.init_from).network
+        learner.online.load_state_dict(start.state_dict())
+        learner.sync_target()
     n = config.num_envs
     return RunState(
         config,
@@ -521,9 +530,12 @@ def export_model(network: QNetwork, config: TrainConfig, path: str | Path) -> Pa
     return path
 
 
-def load_network(path: str | Path, n_actions: int | None = None) -> QNetwork:
-    """Load an exported model, checking its checksum and (if given) its action count."""
-    path = Path(path)
+def model_task(path: str | Path) -> str:
+    """The task (``detection`` / ``descent``) an exported model was trained for."""
+    return _read_model(Path(path))[0]["task"]
+
+
+def _read_model(path: Path):
     if not path.is_file():
         raise ValueError(f"model file {str(path)!r} does not exist")
     try:
@@ -537,6 +549,13 @@ def load_network(path: str | Path, n_actions: int | None = None) -> QNetwork:
         raise ValueError(
             f"model file {str(path)!r} fails its checksum: it is corrupt; restore or re-export it"
         )
+    return meta, blob
+
+
+def load_network(path: str | Path, n_actions: int | None = None) -> QNetwork:
+    """Load an exported model, checking its checksum and (if given) its action count."""
+    path = Path(path)
+    meta, blob = _read_model(path)
     if n_actions is not None and meta["n_actions"] != n_actions:
         raise ValueError(
             f"model {str(path)!r} has {meta['n_actions']} actions but the task has"

@@ -22,10 +22,15 @@ def evaluate(
     ):
         obs, info = env.reset(seed=seed + k)
         agent.reset()
+        observe = getattr(agent, "observe", None)  # sensors besides the camera, if it reads any
+        if observe:
+            observe(info)
         steps = 0
         while True:
             obs, reward, terminated, truncated, info = env.step(agent.act(obs))
             steps += 1
+            if observe:
+                observe(info)
             if terminated or truncated:
                 break
         success = bool(info["success"])

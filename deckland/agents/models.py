@@ -1,0 +1,90 @@
+"""The trained models shipped inside the package, by name: ``load_model("detection-marine")``.
+
+Each model is an fp16 export (``deckland.agents.train.export_model``) in
+``deckland/models/``. ``MODELS.json`` beside them records, per name, the task, the
+SHA-256 of the whole file and how it was trained; a file that does not match its
+checksum is refused (the export's own checksum of the weights is checked as well).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+MODEL_DIR = Path(__file__).resolve().parent.parent / "models"
+REGISTRY = MODEL_DIR / "MODELS.json"
+
+TASK_ENVS = {"detection": "deckland/LandmarkDetection-v0", "descent": "deckland/VerticalDescent-v0"}
+N_ACTIONS = 5
+
+
+def registry() -> dict[str, dict]:
+    """Name → entry (``file``, ``task``, ``sha256``, training notes) of the shipped models."""
+    if not REGISTRY.is_file():
+        return {}
+    return json.loads(REGISTRY.read_text())
+
+
+def model_names() -> list[str]:
+    return sorted(registry())
+
+
+def model_path(name: str) -> Path:
+    """The verified file of shipped model ``name``."""
+    models = registry()
+    if name not in models:
+        valid = ", ".join(sorted(models)) or "none shipped"
+        raise ValueError(f"unknown model {name!r}; shipped models: {valid}")
+    entry = models[name]
+    path = MODEL_DIR / entry["file"]
+    if not path.is_file():
+        raise ValueError(
+            f"model {name!r}: {str(path)!r} is missing; reinstall deckland (pip install -e .)"
+        )
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    if digest != entry["sha256"]:
+        raise ValueError(
+            f"model {name!r}: {str(path)!r} fails its checksum ({digest[:12]}… instead of"
+            f" {entry['sha256'][:12]}…); it is corrupt or was replaced: restore it from git"
+        )
+    return path
+
+
+def load_model(name: str, seed: int = 0):
+    """A ready greedy agent (``act(observation) -> action``) for a shipped model name or a
+    model file path; ``agent.task`` and ``agent.env_id`` say which task it plays."""
+    from deckland.agents.dqn import DQNAgent
+    from deckland.agents.train import load_network, model_task
+
+    path = Path(name)
+    if name in registry():
+        path = model_path(name)
+    elif not path.is_file():
+        valid = ", ".join(model_names()) or "none shipped"
+        raise ValueError(
+            f"{name!r} is neither a shipped model ({valid}) nor a model file"
+        )
+    agent = DQNAgent(load_network(path, N_ACTIONS), seed=seed)
+    agent.task = model_task(path)
+    agent.env_id = TASK_ENVS[agent.task]
+    return agent
+
+
+def register(name: str, source: str | Path, notes: dict) -> Path:
+    """Copy exported model ``source`` into the package as ``name`` and record its checksum."""
+    from deckland.agents.train import model_task
+
+    source = Path(source)
+    target = MODEL_DIR / f"{name}.pt"
+    data = source.read_bytes()
+    target.write_bytes(data)
+    models = registry()
+    models[name] = {
+        "file": target.name,
+        "task": model_task(target),
+        "sha256": hashlib.sha256(data).hexdigest(),
+        **notes,
+    }
+    REGISTRY.write_text(json.dumps(dict(sorted(models.items())), indent=2) + "\n")
+    return target

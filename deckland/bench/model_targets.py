@@ -1,0 +1,113 @@
+"""The issue's acceptance tests of the shipped models, beside the thesis's figures.
+
+``deckland bench-models`` runs each shipped model on its held-out tests (100 episodes
+each, the same seeds for every model) and writes a markdown table: success rate, its
+standard deviation across textures, mean steps to success, the number of triggers or
+descents that ended off the target, the thesis's figure and our target.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+FLOATING = ("usv-static", "usv-roll", "usv-pitch", "usv-roll-pitch")
+
+# name → (env id, [(test label, env kwargs)], thesis overall, target overall, target per test)
+MODEL_TESTS = {
+    "detection-multi": (
+        "deckland/LandmarkDetection-v0",
+        [("static pad, 21 test textures", {"textures": "test", "platform": "static"})],
+        "0.91",
+        0.95,
+        None,
+    ),
+    "detection-marine": (
+        "deckland/LandmarkDetection-v0",
+        [(p, {"textures": "water-test", "platform": p}) for p in FLOATING],
+        "0.88 (roll-pitch 0.98)",
+        0.97,
+        0.95,
+    ),
+    "descent-multi": (
+        "deckland/VerticalDescent-v0",
+        [("static pad, 21 test textures", {"textures": "test", "platform": "static"})],
+        "0.89",
+        0.93,
+        None,
+    ),
+    "descent-marine": (
+        "deckland/VerticalDescent-v0",
+        [(p, {"textures": "water-test", "platform": p}) for p in FLOATING],
+        "0.81 (roll-pitch 0.79)",
+        0.92,
+        0.90,
+    ),
+}
+
+
+def evaluate_models(names=None, episodes: int = 100, seed: int = 0, progress: bool = True):
+    """Every test of every named model; returns one dict per model."""
+    from deckland.agents.models import load_model
+    from deckland.bench.evaluate import evaluate
+
+    rows = []
+    for name in names or MODEL_TESTS:
+        if name not in MODEL_TESTS:
+            raise ValueError(f"no acceptance tests for {name!r}; valid: {', '.join(MODEL_TESTS)}")
+        env_id, tests, thesis, target, per_test_target = MODEL_TESTS[name]
+        agent = load_model(name)
+        results = [
+            (label, evaluate(agent, env_id, episodes, seed=seed, progress=progress, **kwargs))
+            for label, kwargs in tests
+        ]
+        overall = sum(r["success_rate"] for _, r in results) / len(results)
+        met = overall >= target and (
+            per_test_target is None or all(r["success_rate"] >= per_test_target for _, r in results)
+        )
+        rows.append(
+            {
+                "model": name,
+                "overall": overall,
+                "thesis": thesis,
+                "target": target,
+                "per_test_target": per_test_target,
+                "met": met,
+                "tests": {label: r for label, r in results},
+            }
+        )
+    return rows
+
+
+def markdown(rows, episodes: int) -> str:
+    lines = [
+        f"Shipped models on their held-out tests ({episodes} episodes per test,"
+        " `deckland bench-models`).",
+        "",
+        "| model | test | success | std across textures | steps to success | ends off target |"
+        " thesis | target | met |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for row in rows:
+        tests = row["tests"]
+        for label, r in tests.items():
+            steps = r["mean_steps_to_success"]
+            lines.append(
+                f"| {row['model']} | {label} | {r['success_rate']:.2f} |"
+                f" {r['std_across_textures']:.2f} | {'–' if steps is None else f'{steps:.1f}'} |"
+                f" {r['off_target_ends']} | | {row['per_test_target'] or ''} | |"
+            )
+        lines.append(
+            f"| **{row['model']}** | **overall** | **{row['overall']:.2f}** | | | |"
+            f" {row['thesis']} | ≥ {row['target']} | {'yes' if row['met'] else 'no'} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def write_report(rows, episodes: int, out: str | Path) -> Path:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "models.json").write_text(json.dumps(rows, indent=2))
+    path = out / "models.md"
+    path.write_text(markdown(rows, episodes))
+    return path

@@ -1,0 +1,78 @@
+"""The hierarchy's state machine on the real Landing-v0, driven by scripted sub-agents."""
+
+import gymnasium as gym
+import numpy as np
+
+import deckland  # noqa: F401  (registers the envs)
+from deckland.agents.hierarchy import DESCEND, LAND, STOP, HierarchicalLandingAgent
+
+
+class Scripted:
+    """A sub-agent that plays a fixed list of actions, then repeats the last one."""
+
+    def __init__(self, actions):
+        self.actions = list(actions)
+
+    def reset(self):
+        self.k = 0
+
+    def act(self, observation):
+        self.k += 1
+        return self.actions[min(self.k, len(self.actions)) - 1]
+
+
+def _run(agent, env, options, max_steps=80):
+    obs, info = env.reset(seed=0, options=options)
+    agent.reset()
+    agent.observe(info)
+    trace = []
+    for _ in range(max_steps):
+        action = agent.act(obs)
+        trace.append((agent.phase, action, info["height_above_deck"]))
+        obs, _, terminated, truncated, info = env.step(action)
+        agent.observe(info)
+        if terminated or truncated:
+            break
+    return trace, info, terminated
+
+
+def _above_pad(env, dx=0.0, height=4.0):
+    _, info = env.reset(seed=0)
+    pad = info["pad_position"]
+    return {"uav_position": (pad[0] + dx, pad[1], pad[2] + height), "uav_yaw": 0.0}
+
+
+def test_trigger_starts_the_descent_and_1_5_m_starts_the_touchdown():
+    env = gym.make("deckland/Landing-v0", textures="single")
+    agent = HierarchicalLandingAgent(Scripted([2, 3, 4]), Scripted([4]))
+    trace, info, terminated = _run(agent, env, _above_pad(env))
+    phases = [phase for phase, _, _ in trace]
+    assert phases[:2] == ["detection", "detection"] and phases[2] == "descent"
+    assert trace[2][1] == DESCEND  # the trigger step already descends
+    assert [why for _, why in agent.events][:2] == ["trigger", "touchdown height"]
+    first_touchdown = phases.index("touchdown")
+    assert trace[first_touchdown][2] <= 1.5 < trace[first_touchdown - 1][2]
+    assert trace[-1][1] == LAND and terminated  # landing ends the episode: touchdown
+
+
+def test_lost_marker_goes_back_to_detection_then_aborts_without_landing():
+    env = gym.make("deckland/Landing-v0", textures="single")
+    # A descent network that searches (only lateral moves) has lost the pad.
+    searching = Scripted([0, 1] * 40)
+    agent = HierarchicalLandingAgent(Scripted([4]), searching, max_reacquisitions=1)
+    trace, info, _ = _run(agent, env, _above_pad(env, dx=14.0, height=12.0), max_steps=30)
+    reasons = [why for _, why in agent.events]
+    assert reasons[:3] == ["trigger", "marker lost", "trigger"]
+    assert reasons[3] == "marker lost: re-acquisitions used up"
+    assert agent.phase == "abort" and trace[-1][1] == STOP
+    assert all(action != LAND for _, action, _ in trace)  # it hovers, it never lands
+    assert not info["success"]
+
+
+def test_detection_time_out_aborts():
+    env = gym.make("deckland/Landing-v0", textures="single")
+    agent = HierarchicalLandingAgent(Scripted([0, 1]), Scripted([4]), max_detection_steps=5)
+    trace, _, _ = _run(agent, env, _above_pad(env, height=20.0), max_steps=10)
+    assert [p for p, _, _ in trace[:5]] == ["detection"] * 5
+    assert agent.phase == "abort" and agent.events[-1][1] == "time out: no trigger"
+    assert np.all([a == STOP for _, a, _ in trace[5:]])

@@ -1,0 +1,55 @@
+"""Shipped models: loading by name, checksums, sizes, and the task each one plays."""
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch", reason="the learning agents need PyTorch")
+
+import deckland  # noqa: E402
+from deckland.agents import models  # noqa: E402
+from deckland.agents.dqn import QNetwork  # noqa: E402
+from deckland.agents.train import TrainConfig, export_model  # noqa: E402
+
+EXPECTED = ("descent-marine", "descent-multi", "detection-marine", "detection-multi")
+
+
+@pytest.fixture
+def model_dir(tmp_path, monkeypatch):
+    monkeypatch.setattr(models, "MODEL_DIR", tmp_path)
+    monkeypatch.setattr(models, "REGISTRY", tmp_path / "MODELS.json")
+    return tmp_path
+
+
+def test_registered_model_loads_by_name_and_acts(model_dir, tmp_path):
+    exported = export_model(QNetwork(5), TrainConfig(task="descent"), tmp_path / "x.pt")
+    models.register("descent-test", exported, {"steps": 1})
+    agent = deckland.load_model("descent-test")
+    assert agent.task == "descent" and agent.env_id == "deckland/VerticalDescent-v0"
+    action = agent.act(np.zeros((4, 84, 84), np.uint8))
+    assert 0 <= action < 5
+
+
+def test_tampered_or_unknown_models_are_refused(model_dir, tmp_path):
+    exported = export_model(QNetwork(5), TrainConfig(), tmp_path / "x.pt")
+    target = models.register("detection-test", exported, {})
+    data = bytearray(target.read_bytes())
+    data[-10] ^= 0xFF
+    target.write_bytes(bytes(data))
+    with pytest.raises(ValueError, match="fails its checksum"):
+        deckland.load_model("detection-test")
+    with pytest.raises(ValueError, match="unknown model|neither a shipped model"):
+        deckland.load_model("detection-nonexistent")
+    target.unlink()
+    with pytest.raises(ValueError, match="missing"):
+        models.model_path("detection-test")
+
+
+def test_the_four_shipped_models_load_play_their_task_and_stay_small():
+    shipped = models.registry()
+    assert set(EXPECTED) <= set(shipped), f"shipped: {sorted(shipped)}"
+    total = sum((models.MODEL_DIR / shipped[name]["file"]).stat().st_size for name in shipped)
+    assert total < 40 * 2**20
+    for name in EXPECTED:
+        agent = deckland.load_model(name)
+        assert agent.task == name.split("-")[0]
+        assert shipped[name]["steps"] > 0 and shipped[name]["wall_clock_s"] > 0
