@@ -25,7 +25,7 @@ def _cmd_episode(args) -> int:
 
     if args.env not in deckland.ENV_IDS:
         raise SystemExit(f"unknown env {args.env!r}; valid: {', '.join(deckland.ENV_IDS)}")
-    agent = make_agent(args.agent, args.env, args.seed)
+    agent = _agent(args.agent, args.env, args.seed)
     kwargs = {
         "textures": args.textures,
         "platform": args.platform,
@@ -34,12 +34,18 @@ def _cmd_episode(args) -> int:
     }
     env = gym.make(args.env, render_mode="rgb_array", **kwargs)
     obs, info = env.reset(seed=args.seed)
+    agent.reset()
+    observe = getattr(agent, "observe", None)  # the hierarchy reads the altimeter
+    if observe:
+        observe(info)
     core = env.unwrapped.core
     views = [env.render()]
     total, steps = 0.0, 0
     while True:
         before = len(core.frames[0])
         obs, reward, terminated, truncated, info = env.step(agent.act(obs))
+        if observe:
+            observe(info)
         total += reward
         steps += 1
         # With frame_hz, the frames taken during the move become video frames too.
@@ -63,6 +69,38 @@ def _cmd_episode(args) -> int:
         "video": str(path),
     }
     print(json.dumps(summary))
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    from deckland.bench.report import write_report
+    from deckland.bench.suite import run_bench
+
+    agents = [a.strip() for a in args.agents.split(",") if a.strip()]
+    suites = [s.strip() for s in args.suite.split(",") if s.strip()]
+    results = run_bench(agents, suites, args.episodes, workers=args.workers, human=args.human)
+    path = write_report(results, args.episodes, args.out)
+    for r in results:
+        print(
+            f"{r['agent']:>18} | {r['suite']:>18} | {r['test']:<18} |"
+            f" success {r['success_rate']:.2f} | off target {r['off_target_ends']}"
+        )
+    print(f"report: {path}")
+    return 0
+
+
+def _cmd_play(args) -> int:
+    from deckland.bench.play import play
+
+    play(args.suite, args.test, args.episodes, args.out, keys=args.keys, window=args.window)
+    return 0
+
+
+def _cmd_demo(args) -> int:
+    from deckland.bench.demo import demo
+
+    path = demo(args.out, args.episodes, args.classic_flights, args.models)
+    print(f"demo report: {path}")
     return 0
 
 
@@ -116,45 +154,10 @@ def _cmd_fly(args) -> int:
     return 0
 
 
-def make_agent(name: str, env_id: str, seed: int = 0):
-    """A named agent for a task: ``random``, ``ar-tracker``, a shipped model name
-    (``detection-multi``, …) or a model file (``runs/NAME/model.pt``)."""
-    import gymnasium as gym
+def _agent(name: str, env_id: str, seed: int):
+    from deckland.bench.suite import make_agent
 
-    from deckland.agents import RandomAgent
-    from deckland.classic.ar_agent import ARTrackerAgent
-
-    if name.endswith(".pt") or Path(name).is_file() or name in _shipped_models():
-        from deckland.agents.models import load_model
-
-        agent = load_model(name, seed=seed)
-        if agent.env_id != env_id:
-            raise ValueError(
-                f"model {name!r} was trained for {agent.task} ({agent.env_id}), not {env_id}:"
-                f" pass --env {agent.env_id} or another model"
-            )
-        return agent
-    if name == "random":
-        return RandomAgent(gym.spec(env_id).make().action_space.n, seed=seed)
-    if name == "ar-tracker":
-        tasks = {
-            "deckland/LandmarkDetection-v0": "detection",
-            "deckland/VerticalDescent-v0": "descent",
-        }
-        if env_id not in tasks:
-            raise ValueError(f"the ar-tracker plays {', '.join(tasks)}, not {env_id!r}")
-        return ARTrackerAgent(tasks[env_id], seed=seed)
-    shipped = ", ".join(_shipped_models())
-    raise ValueError(
-        f"unknown agent {name!r}; valid agents: random, ar-tracker, a shipped model"
-        f" ({shipped or 'none shipped'}), or a model file such as runs/NAME/model.pt"
-    )
-
-
-def _shipped_models() -> list[str]:
-    from deckland.agents.models import model_names
-
-    return model_names()
+    return make_agent(name, env_id, seed=seed)
 
 
 def _cmd_eval(args) -> int:
@@ -163,7 +166,7 @@ def _cmd_eval(args) -> int:
 
     if args.env not in deckland.ENV_IDS:
         raise ValueError(f"unknown env {args.env!r}; valid: {', '.join(deckland.ENV_IDS)}")
-    agent = make_agent(args.agent, args.env, args.seed)
+    agent = _agent(args.agent, args.env, args.seed)
     result = evaluate(
         agent,
         args.env,
@@ -297,6 +300,38 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/marker_study")
     p.add_argument("--camera", default="ardrone")
     p.set_defaults(func=_cmd_marker_study)
+
+    p = sub.add_parser("bench", help="the evaluation protocol: agents x suites -> report")
+    p.add_argument(
+        "--agents",
+        default="random,ar-tracker,detection-multi,descent-multi,detection-marine,"
+        "descent-marine,hierarchy,hierarchy-marine",
+        help="comma-separated: random, ar-tracker, expert, a shipped model, a model file,"
+        " hierarchy[-marine], sb3:PATH.zip, module:callable, human",
+    )
+    p.add_argument("--suite", default="all", help="detection, descent, floating-detection,"
+                   " floating-descent, landing or all (comma-separated)")
+    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--workers", type=int, default=None, help="processes (default: the cores)")
+    p.add_argument("--human", help="folder of saved `deckland play` sessions")
+    p.add_argument("--out", default="results/bench")
+    p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("play", help="fly a benchmark test yourself from the keyboard")
+    p.add_argument("--suite", default="detection")
+    p.add_argument("--test", default="uniform textures")
+    p.add_argument("--episodes", type=int, default=5)
+    p.add_argument("--out", default="results/human")
+    p.add_argument("--keys", help="scripted key presses instead of the keyboard (testing)")
+    p.add_argument("--window", action="store_true", help="a matplotlib window, not the terminal")
+    p.set_defaults(func=_cmd_play)
+
+    p = sub.add_parser("demo", help="hierarchy and classic pipeline land on the rocking vessel")
+    p.add_argument("--out", default="results/demo")
+    p.add_argument("--episodes", type=int, default=20, help="hierarchy landings to score")
+    p.add_argument("--classic-flights", type=int, default=4)
+    p.add_argument("--models", default="marine", choices=["marine", "multi"])
+    p.set_defaults(func=_cmd_demo)
 
     p = sub.add_parser("bench-models", help="the shipped models on their held-out tests")
     p.add_argument("--models", help="comma-separated names (default: all four)")

@@ -1,0 +1,142 @@
+"""``deckland demo``: the shipped hierarchy and the classic tracker land on the rocking vessel.
+
+On built-in defaults: the hierarchy (detection DQN → descent DQN → touchdown, the marine
+models) flies ``episodes`` full landings (``deckland/Landing-v0``) on the rolling and
+pitching vessel over the sea test textures, and the classic vision + EKF + controller
+pipeline flies ``classic_flights`` landings on the same scenario. Writes
+``report.md`` with the success figures, trajectory plots and one video of each.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+SCENARIO = "usv-roll-pitch"
+ENV_KWARGS = {"textures": "water-test", "platform": SCENARIO}
+
+
+def _record_episode(agent, seed: int, path: Path):
+    """One filmed landing: video frames (camera + top view) and the 3-D trajectory."""
+    import gymnasium as gym
+
+    from deckland.bench.video import write_video
+
+    env = gym.make("deckland/Landing-v0", render_mode="rgb_array", frame_hz=2.0, **ENV_KWARGS)
+    obs, info = env.reset(seed=seed)
+    agent.reset()
+    agent.observe(info)
+    core = env.unwrapped.core
+    views, pads = [env.render()], [info["pad_position"]]
+    while True:
+        before = len(core.frames[0])
+        obs, _, terminated, truncated, info = env.step(agent.act(obs))
+        agent.observe(info)
+        for frame in core.frames[0][before:-1]:  # the frames taken during the move
+            saved = core.obs[0, -1].copy()
+            core.obs[0, -1] = frame
+            views.append(env.render())
+            core.obs[0, -1] = saved
+        views.append(env.render())
+        pads.append(info["pad_position"])
+        if terminated or truncated:
+            break
+    write_video(path, views, fps=6.0)
+    return np.asarray(core.trajectory[0]), np.asarray(pads), info, list(agent.events)
+
+
+def trajectory_plot(trajectory, pads, path: Path, title: str) -> Path:
+    """3-D path and top view of one landing, the pad's positions beside it."""
+    from deckland.bench.plots import _pyplot, _save
+
+    plt = _pyplot()
+    fig = plt.figure(figsize=(11, 4.5))
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    ax.plot(*trajectory.T, color="tab:blue", label="drone")
+    ax.scatter(*pads[-1], color="tab:red", s=40, label="pad at touchdown")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.legend(fontsize=8)
+    top = fig.add_subplot(1, 2, 2)
+    top.plot(trajectory[:, 0], trajectory[:, 1], color="tab:blue")
+    top.scatter(trajectory[0, 0], trajectory[0, 1], color="tab:green", label="start")
+    top.scatter(pads[:, 0], pads[:, 1], color="tab:red", s=8, label="pad")
+    top.set_aspect("equal")
+    top.set_xlabel("x (m)")
+    top.set_ylabel("y (m)")
+    top.legend(fontsize=8)
+    fig.suptitle(title)
+    return _save(plt, fig, path)
+
+
+def demo(
+    out: str | Path = "results/demo",
+    episodes: int = 20,
+    classic_flights: int = 4,
+    models: str = "marine",
+    progress: bool = True,
+) -> Path:
+    """Run the demo; returns the path of ``report.md``."""
+    from deckland.agents.hierarchy import HierarchicalLandingAgent
+    from deckland.agents.models import load_model
+    from deckland.bench.evaluate import evaluate
+    from deckland.bench.flights import run_flights
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    agent = HierarchicalLandingAgent(
+        load_model(f"detection-{models}"), load_model(f"descent-{models}")
+    )
+    steps = tqdm(total=3, desc="demo", unit="part", disable=not progress)
+    result = evaluate(agent, "deckland/Landing-v0", episodes, seed=0, progress=progress,
+                      **ENV_KWARGS)
+    steps.update()
+    trajectory, pads, info, events = _record_episode(agent, 0, out / "hierarchy.mp4")
+    trajectory_plot(trajectory, pads, out / "hierarchy_trajectory.png",
+                    f"hierarchy ({models} models) on {SCENARIO}:"
+                    f" {'landed on the pad' if info['success'] else 'missed'}")
+    steps.update()
+    classic = run_flights([SCENARIO], classic_flights, out / "classic", workers=2)[SCENARIO]
+    steps.update()
+    steps.close()
+    (out / "demo.json").write_text(
+        json.dumps({"hierarchy": result, "classic": classic, "events": events}, indent=2,
+                   default=str)
+    )
+    lines = [
+        f"# Landing demo: the rolling and pitching vessel ({SCENARIO})",
+        "",
+        "| pipeline | landings on the pad | tries | off the pad | notes |",
+        "|---|---|---|---|---|",
+        f"| hierarchy (detection-{models} → descent-{models} → touchdown),"
+        f" `Landing-v0` | {result['success_rate']:.2f} | {result['episodes']} |"
+        f" {result['off_target_ends']} | mean {result['mean_steps_to_success'] or 0:.1f}"
+        " macro-steps to touchdown |",
+        f"| classic (vision + EKF + damped spring), AR.Drone cameras |"
+        f" {classic['landed'] / classic['runs']:.2f} | {classic['runs']} |"
+        f" {classic['runs'] - classic['landed']} |"
+        f" mean touchdown error {classic['mean_touchdown_error_m'] or 0:.2f} m,"
+        f" {classic['mean_landing_time_s'] or 0:.1f} s from first sighting |",
+        "",
+        "## Hierarchy",
+        "",
+        f"One landing (seed 0), phase changes: {', '.join(f'step {s}: {w}' for s, w in events)}.",
+        "",
+        "![hierarchy trajectory](hierarchy_trajectory.png)",
+        "",
+        "Video: [hierarchy.mp4](hierarchy.mp4) (camera view beside a top view).",
+        "",
+        "## Classic pipeline",
+        "",
+        f"![classic trajectory](classic/{SCENARIO}/trajectory.png)",
+        "",
+        f"Video: [classic/{SCENARIO}/flight.mp4](classic/{SCENARIO}/flight.mp4);"
+        f" details: [classic/{SCENARIO}/summary.md](classic/{SCENARIO}/summary.md).",
+    ]
+    path = out / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path

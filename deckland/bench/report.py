@@ -1,0 +1,162 @@
+"""``deckland bench``'s report: thesis-style tables, per-test tables, bar charts, curves."""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from deckland.bench.suite import SUITES, TABLES, THESIS_NAME, THESIS_TESTS
+
+
+def _fmt(value) -> str:
+    return "–" if value is None else f"{value:.2f}"
+
+
+def _thesis(agent: str, figures: dict):
+    return figures.get(THESIS_NAME.get(agent, ""))
+
+
+def overall(results: list[dict], suite: str, tests) -> dict[str, tuple[float, float]]:
+    """Per agent: mean success over ``tests`` of ``suite`` and the std across textures."""
+    by_agent = defaultdict(list)
+    for r in results:
+        if r["suite"] == suite and r["test"] in tests:
+            by_agent[r["agent"]].append(r)
+    table = {}
+    for agent, rows in by_agent.items():
+        rates = [r["success_rate"] for r in rows]
+        textures = [v for r in rows for v in r["per_texture"].values()]
+        table[agent] = (float(np.mean(rates)), float(np.std(textures)))
+    return table
+
+
+def markdown(results: list[dict], episodes: int) -> str:
+    agents = list(dict.fromkeys(r["agent"] for r in results))
+    suites = [s for s in SUITES if any(r["suite"] == s for r in results)]
+    lines = [
+        "# deckland benchmark",
+        "",
+        f"{episodes} episodes per test, the same seeds for every agent. Success rate; the"
+        " thesis's figure in brackets where it reports one; ± is the standard deviation"
+        " across textures.",
+        "",
+    ]
+    for suite in suites:
+        if suite not in TABLES:
+            continue
+        title, tests, thesis = TABLES[suite]
+        table = overall(results, suite, tests)
+        lines += [f"## {title}", "", "| agent | ours | thesis |", "|---|---|---|"]
+        for agent in agents:
+            if agent in table:
+                mean, std = table[agent]
+                lines.append(
+                    f"| {agent} | {mean:.2f} ± {std:.2f} | {_fmt(_thesis(agent, thesis))} |"
+                )
+        lines.append("")
+    for suite in suites:
+        tests = [t.name for t in SUITES[suite]]
+        present = [a for a in agents if any(r["agent"] == a and r["suite"] == suite
+                                             for r in results)]
+        cell = {(r["agent"], r["test"]): r for r in results if r["suite"] == suite}
+        lines += [
+            f"## {suite}: per test",
+            "",
+            "Success (thesis); mean steps to success; ends off the target (triggers or"
+            " descents outside the zone, landings off the pad).",
+            "",
+            "| test | " + " | ".join(present) + " |",
+            "|---|" + "---|" * len(present),
+        ]
+        for test in tests:
+            row = [test]
+            for agent in present:
+                r = cell.get((agent, test))
+                if r is None:
+                    row.append("")
+                    continue
+                thesis = _thesis(agent, THESIS_TESTS.get(suite, {}).get(test, {}))
+                steps = r["mean_steps_to_success"]
+                row.append(
+                    f"{r['success_rate']:.2f}"
+                    + (f" ({thesis:.2f})" if thesis is not None else "")
+                    + f"; {'–' if steps is None else f'{steps:.1f}'}; {r['off_target_ends']}"
+                )
+            lines.append("| " + " | ".join(row) + " |")
+        lines.append("")
+        lines.append(f"![{suite}]({suite}.png)")
+        lines.append("")
+    return "\n".join(lines) + "\n"
+
+
+def bar_chart(results: list[dict], suite: str, path: Path) -> Path:
+    """Grouped bars (tests × agents) as thesis figures 5.13/5.14/5.16/5.18; thesis ticks."""
+    from deckland.bench.plots import _pyplot, _save
+
+    plt = _pyplot()
+    tests = [t.name for t in SUITES[suite]]
+    agents = list(dict.fromkeys(r["agent"] for r in results if r["suite"] == suite))
+    cell = {(r["agent"], r["test"]): r for r in results if r["suite"] == suite}
+    fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(tests)), 4))
+    width = 0.8 / max(1, len(agents))
+    for k, agent in enumerate(agents):
+        x = np.arange(len(tests)) + (k - (len(agents) - 1) / 2) * width
+        rates = [cell[(agent, t)]["success_rate"] if (agent, t) in cell else 0 for t in tests]
+        ax.bar(x, rates, width, label=agent)
+        thesis = [_thesis(agent, THESIS_TESTS.get(suite, {}).get(t, {})) for t in tests]
+        marked = [(xi, v) for xi, v in zip(x, thesis, strict=True) if v is not None]
+        if marked:
+            ax.scatter(*zip(*marked, strict=True), marker="_", s=300, color="black", zorder=3)
+    ax.set_xticks(np.arange(len(tests)), tests, rotation=15)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("success rate")
+    ax.set_title(f"{suite} (black ticks: the thesis's figure)")
+    ax.legend(fontsize=8, ncol=min(4, len(agents)))
+    return _save(plt, fig, path)
+
+
+def reward_curves(path: Path) -> Path | None:
+    """Episode reward and success against steps of the shipped models' training logs."""
+    from deckland.agents.models import MODEL_DIR, registry
+    from deckland.bench.plots import _pyplot, _save
+
+    curves = {}
+    for name in registry():
+        log = MODEL_DIR / f"{name}.curve.csv"
+        if log.is_file():
+            with log.open() as f:
+                rows = list(csv.DictReader(f))
+            curves[name] = rows
+    if not curves:
+        return None
+    plt = _pyplot()
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for name, rows in curves.items():
+        steps = [int(r["step"]) for r in rows]
+        top.plot(steps, [float(r["episode_reward"]) for r in rows], label=name)
+        bottom.plot(steps, [float(r["success_rate"]) for r in rows], label=name)
+    top.set_ylabel("episode reward (last 100)")
+    bottom.set_ylabel("training success (last 100)")
+    bottom.set_xlabel("macro-steps")
+    top.legend(fontsize=8)
+    top.set_title("training of the shipped models")
+    return _save(plt, fig, path)
+
+
+def write_report(results: list[dict], episodes: int, out: str | Path) -> Path:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps(results, indent=2))
+    text = markdown(results, episodes)
+    for suite in SUITES:
+        if any(r["suite"] == suite for r in results):
+            bar_chart(results, suite, out / f"{suite}.png")
+    if reward_curves(out / "reward_curves.png"):
+        text += "## Training curves of the shipped models\n\n![curves](reward_curves.png)\n"
+    path = out / "report.md"
+    path.write_text(text)
+    return path
