@@ -104,6 +104,14 @@ def _cmd_demo(args) -> int:
     return 0
 
 
+def _cmd_register_model(args) -> int:
+    from deckland.agents.models import register
+
+    path = register(args.name, args.run, json.loads(args.notes) if args.notes else None)
+    print(f"shipped {args.name}: {path} (checksum in {path.parent / 'MODELS.json'})")
+    return 0
+
+
 def _cmd_bench_models(args) -> int:
     from deckland.bench.model_targets import evaluate_models, markdown, write_report
 
@@ -203,6 +211,7 @@ def _cmd_train(args) -> int:
         seed=args.seed,
         num_envs=args.num_envs,
         init_from=args.init_from,
+        eval_textures=args.eval_textures,
     )
     state = train(config, args.out, resume=args.resume)
     print(
@@ -279,6 +288,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, default=None)
     p.add_argument("--num-envs", type=int, default=None)
     p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--eval-textures", default=None, help="held-out textures (default: test)")
     p.add_argument(
         "--init-from", default=None, help="start from this model's weights (fine-tuning)"
     )
@@ -332,6 +342,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--classic-flights", type=int, default=4)
     p.add_argument("--models", default="marine", choices=["marine", "multi"])
     p.set_defaults(func=_cmd_demo)
+
+    p = sub.add_parser("register-model", help="ship a training run's model inside the package")
+    p.add_argument("name", help="e.g. detection-marine")
+    p.add_argument("run", help="the run folder (with model.pt, summary.json, scalars.csv)")
+    p.add_argument("--notes", help="a JSON object of extra facts to record")
+    p.set_defaults(func=_cmd_register_model)
 
     p = sub.add_parser("bench-models", help="the shipped models on their held-out tests")
     p.add_argument("--models", help="comma-separated names (default: all four)")

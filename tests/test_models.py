@@ -21,8 +21,8 @@ def model_dir(tmp_path, monkeypatch):
 
 
 def test_registered_model_loads_by_name_and_acts(model_dir, tmp_path):
-    exported = export_model(QNetwork(5), TrainConfig(task="descent"), tmp_path / "x.pt")
-    models.register("descent-test", exported, {"steps": 1})
+    export_model(QNetwork(5), TrainConfig(task="descent"), tmp_path / "model.pt")
+    models.register("descent-test", tmp_path, {"steps": 1})
     agent = deckland.load_model("descent-test")
     assert agent.task == "descent" and agent.env_id == "deckland/VerticalDescent-v0"
     action = agent.act(np.zeros((4, 84, 84), np.uint8))
@@ -30,8 +30,8 @@ def test_registered_model_loads_by_name_and_acts(model_dir, tmp_path):
 
 
 def test_tampered_or_unknown_models_are_refused(model_dir, tmp_path):
-    exported = export_model(QNetwork(5), TrainConfig(), tmp_path / "x.pt")
-    target = models.register("detection-test", exported, {})
+    export_model(QNetwork(5), TrainConfig(), tmp_path / "model.pt")
+    target = models.register("detection-test", tmp_path)
     data = bytearray(target.read_bytes())
     data[-10] ^= 0xFF
     target.write_bytes(bytes(data))

@@ -88,6 +88,10 @@ def pad_cells(pad_pixel: np.ndarray, grid: int, image_size: int = 84) -> np.ndar
     return np.where(inside, cell[:, 1] * grid + cell[:, 0], -1)
 
 
+OFFSET_SCALE = 5.0
+"""Metres per unit of the offset regression (offsets of the tasks span about ±10 m)."""
+
+
 def td_targets(
     rewards: torch.Tensor,
     dones: torch.Tensor,
@@ -125,6 +129,7 @@ class UpdateStats:
     q_max: float
     expert_loss: float = 0.0
     pad_loss: float = 0.0
+    offset_loss: float = 0.0
 
 
 class DQNLearner:
@@ -135,7 +140,11 @@ class DQNLearner:
     ``pad_weight`` > 0 it adds an auxiliary task: a 1×1 conv on the last feature maps
     names the cell that holds the pad (cross-entropy over the cells). The pad is a 3–4 px
     blob from 20 m; without this dense signal the features collapse to the action prior
-    for thousands of updates. The auxiliary head is training-only: models leave it out.
+    for thousands of updates. With ``offset_weight`` > 0 a linear head on the 512 hidden
+    units regresses the pad's body-frame offset (m / ``OFFSET_SCALE``, Huber): the expert's
+    choice hangs on that offset to within a pixel (the 1.5 m zone is 3.7 px from 20 m),
+    finer than the 11 × 11 cells tell. Auxiliary heads are training-only: models leave
+    them out.
     ``optimizer``: ``rmsprop`` (the thesis's) or ``adam``.
     """
 
@@ -152,6 +161,7 @@ class DQNLearner:
         expert_margin: float = 0.8,
         pad_weight: float = 0.0,
         optimizer: str = "rmsprop",
+        offset_weight: float = 0.0,
     ) -> None:
         self.device = torch.device(device)
         self.online = QNetwork(n_actions, layout).to(self.device)
@@ -159,7 +169,12 @@ class DQNLearner:
         self.target.load_state_dict(self.online.state_dict())
         self.target.requires_grad_(False)
         self.pad_head = nn.Conv2d(self.online.feature_channels, 1, 1).to(self.device)
-        parameters = list(self.online.parameters()) + list(self.pad_head.parameters())
+        self.offset_head = nn.Linear(self.online.head[-1].in_features, 2).to(self.device)
+        parameters = [
+            *self.online.parameters(),
+            *self.pad_head.parameters(),
+            *self.offset_head.parameters(),
+        ]
         if optimizer == "rmsprop":
             self.optimizer = torch.optim.RMSprop(parameters, lr=lr, alpha=0.99, eps=1e-6)
         elif optimizer == "adam":
@@ -174,6 +189,7 @@ class DQNLearner:
         self.expert_weight = expert_weight
         self.expert_margin = expert_margin
         self.pad_weight = pad_weight
+        self.offset_weight = offset_weight
 
     def _autocast(self):
         return torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16)
@@ -195,7 +211,8 @@ class DQNLearner:
             targets = td_targets(rewards, dones, next_target, next_online, self.gamma)
         with self._autocast():
             maps = self.online.feature_maps(obs)
-            q = self.online.head(maps).float()
+            hidden = self.online.head[:-1](maps)
+            q = self.online.head[-1](hidden).float()
         chosen = q.gather(1, actions.unsqueeze(1)).squeeze(1)
         td_loss = nn.functional.smooth_l1_loss(chosen, targets)
         loss = td_loss
@@ -211,11 +228,24 @@ class DQNLearner:
                 logits = self.pad_head(maps).flatten(1).float()
             pad_loss = nn.functional.cross_entropy(logits, cells, ignore_index=-1)
             loss = loss + self.pad_weight * pad_loss
+        offset_loss = torch.zeros(())
+        if self.offset_weight > 0:
+            target = torch.as_tensor(batch.pad_offsets, device=self.device) / OFFSET_SCALE
+            known = torch.isfinite(target).all(dim=1)
+            if bool(known.any()):
+                with self._autocast():
+                    predicted = self.offset_head(hidden[known]).float()
+                offset_loss = nn.functional.smooth_l1_loss(predicted, target[known])
+                loss = loss + self.offset_weight * offset_loss
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         self.optimizer.step()
         return UpdateStats(
-            float(td_loss.detach()), float(q.detach().max()), float(expert_loss), float(pad_loss)
+            float(td_loss.detach()),
+            float(q.detach().max()),
+            float(expert_loss),
+            float(pad_loss),
+            float(offset_loss),
         )
 
     def sync_target(self) -> None:

@@ -71,20 +71,42 @@ def load_model(name: str, seed: int = 0):
     return agent
 
 
-def register(name: str, source: str | Path, notes: dict) -> Path:
-    """Copy exported model ``source`` into the package as ``name`` and record its checksum."""
+def register(name: str, run: str | Path, notes: dict | None = None) -> Path:
+    """Ship run folder ``run``'s exported model as ``name``: copy ``model.pt``, record its
+    checksum, the run's steps and wall-clock time (``summary.json``) and ``notes``, and
+    keep its training curve (``<name>.curve.csv``: step, episode reward, success)."""
+    import csv
+
     from deckland.agents.train import model_task
 
-    source = Path(source)
-    target = MODEL_DIR / f"{name}.pt"
+    run = Path(run)
+    source = run / "model.pt"
     data = source.read_bytes()
+    target = MODEL_DIR / f"{name}.pt"
     target.write_bytes(data)
+    summary = {}
+    if (run / "summary.json").is_file():
+        summary = json.loads((run / "summary.json").read_text())
+    if (run / "scalars.csv").is_file():
+        wanted = {"charts/episode_reward": "episode_reward", "charts/success_rate": "success_rate"}
+        rows: dict[int, dict] = {}
+        with (run / "scalars.csv").open() as f:
+            for row in csv.DictReader(f):
+                if row["name"] in wanted:
+                    rows.setdefault(int(row["step"]), {})[wanted[row["name"]]] = row["value"]
+        with (MODEL_DIR / f"{name}.curve.csv").open("w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow(["step", "episode_reward", "success_rate"])
+            for step, row in sorted(rows.items()):
+                if len(row) == 2:
+                    writer.writerow([step, row["episode_reward"], row["success_rate"]])
     models = registry()
     models[name] = {
         "file": target.name,
         "task": model_task(target),
         "sha256": hashlib.sha256(data).hexdigest(),
-        **notes,
+        **summary,
+        **(notes or {}),
     }
     REGISTRY.write_text(json.dumps(dict(sorted(models.items())), indent=2) + "\n")
     return target

@@ -31,6 +31,8 @@ class Batch:
     """The expert's action in ``obs`` (−1 where none was recorded)."""
     pad_cells: np.ndarray
     """The feature-map cell of the pad centre in ``obs``'s newest frame (−1: none)."""
+    pad_offsets: np.ndarray
+    """(n, 2) the pad's offset in the body frame (forward, left) in ``obs``, m (NaN: none)."""
 
 
 class ReplayBuffer:
@@ -61,6 +63,7 @@ class ReplayBuffer:
         self.dones = np.zeros(self.capacity, bool)
         self.expert_actions = np.full(self.capacity, -1, np.int64)
         self.pad_cells = np.full(self.capacity, -1, np.int64)
+        self.pad_offsets = np.full((self.capacity, 2), np.nan, np.float32)
         self.size = 0
         self.position = 0
         self.frames_added = 0
@@ -89,6 +92,7 @@ class ReplayBuffer:
         continues: bool | None = None,
         expert_action: int = -1,
         pad_cell: int = -1,
+        pad_offset=(np.nan, np.nan),
     ) -> None:
         """Store one transition; ``obs``/``next_obs`` are (4, H, W) stacks.
 
@@ -96,7 +100,8 @@ class ReplayBuffer:
         frames are one frame repeated). ``continues``: ``obs`` is the previous
         transition's ``next_obs`` (default: unless an episode starts).
         ``expert_action``: what the expert would do in ``obs`` (−1: unknown);
-        ``pad_cell``: where the pad is in ``obs`` (:func:`deckland.agents.dqn.pad_cells`).
+        ``pad_cell``: where the pad is in ``obs`` (:func:`deckland.agents.dqn.pad_cells`);
+        ``pad_offset``: the pad's body-frame offset in ``obs`` (m).
         """
         if continues is None:
             continues = not episode_start
@@ -119,6 +124,7 @@ class ReplayBuffer:
         self.dones[k] = done
         self.expert_actions[k] = expert_action
         self.pad_cells[k] = pad_cell
+        self.pad_offsets[k] = pad_offset
         self.position = (k + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
         if done:
@@ -161,6 +167,7 @@ class ReplayBuffer:
             self.dones[k].copy(),
             self.expert_actions[k].copy(),
             self.pad_cells[k].copy(),
+            self.pad_offsets[k].copy(),
         )
 
     def sample(self, rng: np.random.Generator, n: int) -> Batch:
@@ -233,7 +240,16 @@ class PartitionedReplay:
         return 2
 
     def add(
-        self, obs, action, reward, next_obs, done, episode_start, expert_action=-1, pad_cell=-1
+        self,
+        obs,
+        action,
+        reward,
+        next_obs,
+        done,
+        episode_start,
+        expert_action=-1,
+        pad_cell=-1,
+        pad_offset=(np.nan, np.nan),
     ) -> None:
         p = self.partition_of(reward)
         # Within a partition, a transition continues the episode only if that partition
@@ -248,6 +264,7 @@ class PartitionedReplay:
             continues=not episode_start and self._open == p,
             expert_action=expert_action,
             pad_cell=pad_cell,
+            pad_offset=pad_offset,
         )
         self._open = None if done else p
 
@@ -286,6 +303,7 @@ class PartitionedReplay:
                     "dones",
                     "expert_actions",
                     "pad_cells",
+                    "pad_offsets",
                 )
             )
         )

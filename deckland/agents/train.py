@@ -33,7 +33,7 @@ except ImportError:  # Python 3.10
 
 import deckland  # noqa: F401  (registers the envs)
 from deckland.agents.dqn import DQNAgent, DQNLearner, QNetwork, pad_cells
-from deckland.agents.expert import expert_actions_from_infos
+from deckland.agents.expert import body_offsets, expert_actions_from_infos
 from deckland.agents.replay import PartitionedReplay, ReplayBuffer
 from deckland.bench.evaluate import evaluate
 
@@ -88,6 +88,9 @@ class TrainConfig:
     pad; the simulator knows). 0: none, as in the thesis."""
     optimizer: str = "rmsprop"
     """``rmsprop`` (the thesis: decay 0.99, ε 1e-6) or ``adam`` (ε 1.5e-4)."""
+    offset_weight: float = 0.0
+    """Weight of the auxiliary regression of the pad's body-frame offset from the hidden
+    layer. 0: none, as in the thesis."""
     init_from: str | None = None
     """A model file (or shipped model name) whose weights start the run (fine-tuning,
     e.g. a marine model from the land one); None: Glorot initialisation."""
@@ -119,9 +122,13 @@ class TrainConfig:
             raise ValueError(
                 f"unknown prefill_policy {self.prefill_policy!r}; valid: random, expert"
             )
-        if not 0.0 <= self.expert_noise <= 1.0 or self.expert_weight < 0 or self.pad_weight < 0:
+        if (
+            not 0.0 <= self.expert_noise <= 1.0
+            or min(self.expert_weight, self.pad_weight, self.offset_weight) < 0
+        ):
             raise ValueError(
-                "expert_noise must lie in [0, 1], expert_weight and pad_weight be >= 0"
+                "expert_noise must lie in [0, 1]; expert_weight, pad_weight and"
+                " offset_weight must be >= 0"
             )
         if self.optimizer not in ("rmsprop", "adam"):
             raise ValueError(f"unknown optimizer {self.optimizer!r}; valid: rmsprop, adam")
@@ -163,6 +170,7 @@ PRESETS = {
         "expert_noise": 0.3,
         "expert_weight": 1.0,
         "pad_weight": 1.0,
+        "offset_weight": 1.0,
         "batch_size": 64,
         "update_every": 4,
         "num_envs": 16,
@@ -223,6 +231,10 @@ class RunState:
     """The expert's action in each env's current observation."""
     pad_cell: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     """The feature-map cell of the pad in each env's current observation (−1: none)."""
+    pad_offset: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    """The pad's body-frame offset (m) in each env's current observation."""
+    seconds: float = 0.0
+    """Wall-clock seconds of training so far, summed over resumed pieces."""
 
 
 def _make_replay(config: TrainConfig):
@@ -263,6 +275,7 @@ def _new_state(config: TrainConfig) -> RunState:
         returns=np.zeros(n),
         expert=expert_actions_from_infos(config.task, infos),
         pad_cell=pad_cells(infos["pad_pixel"], learner.online.grid),
+        pad_offset=body_offsets(infos["offset"], infos["uav_yaw"]),
     )
 
 
@@ -278,6 +291,7 @@ def _make_learner(config: TrainConfig, n_actions: int) -> DQNLearner:
         expert_margin=config.expert_margin,
         pad_weight=config.pad_weight,
         optimizer=config.optimizer,
+        offset_weight=config.offset_weight,
     )
 
 
@@ -311,6 +325,7 @@ def save_checkpoint(state: RunState, out: Path) -> Path:
         "online": state.learner.online.state_dict(),
         "target": state.learner.target.state_dict(),
         "pad_head": state.learner.pad_head.state_dict(),
+        "offset_head": state.learner.offset_head.state_dict(),
         "optimizer": state.learner.optimizer.state_dict(),
         "torch_rng": torch.get_rng_state(),
         "rest": pickle.dumps(
@@ -330,6 +345,8 @@ def save_checkpoint(state: RunState, out: Path) -> Path:
                     "recent",
                     "expert",
                     "pad_cell",
+                    "pad_offset",
+                    "seconds",
                 )
             }
         ),
@@ -367,6 +384,7 @@ def load_checkpoint(out: Path, config: TrainConfig) -> RunState:
     learner.online.load_state_dict(payload["online"])
     learner.target.load_state_dict(payload["target"])
     learner.pad_head.load_state_dict(payload["pad_head"])
+    learner.offset_head.load_state_dict(payload["offset_head"])
     learner.optimizer.load_state_dict(payload["optimizer"])
     torch.set_rng_state(payload["torch_rng"])
     return RunState(config=config, learner=learner, **rest)
@@ -421,6 +439,7 @@ def train(
         dynamic_ncols=True,
     )
     started, started_step = time.perf_counter(), state.step
+    seconds_before = state.seconds
     try:
         while state.step < config.steps:
             actions = _act(state)
@@ -437,6 +456,7 @@ def train(
                     bool(state.episode_start[i]),
                     expert_action=int(state.expert[i]),
                     pad_cell=int(state.pad_cell[i]),
+                    pad_offset=state.pad_offset[i],
                 )
             state.returns += np.where(state.skip, 0.0, rewards)
             ended = (terminated | truncated) & ~state.skip
@@ -451,6 +471,7 @@ def train(
             state.obs = next_obs
             state.expert = expert_actions_from_infos(config.task, infos)
             state.pad_cell = pad_cells(infos["pad_pixel"], state.learner.online.grid)
+            state.pad_offset = body_offsets(infos["offset"], infos["uav_yaw"])
             previous = state.step
             state.step += n
             # One update per `update_every` macro-steps after the pre-fill; counted from
@@ -466,6 +487,8 @@ def train(
                         log.add("losses/expert_loss", stats.expert_loss, state.step)
                     if config.pad_weight > 0:
                         log.add("losses/pad_loss", stats.pad_loss, state.step)
+                    if config.offset_weight > 0:
+                        log.add("losses/offset_loss", stats.offset_loss, state.step)
             if previous // config.target_sync != state.step // config.target_sync:
                 state.learner.sync_target()
             bar.update(n)
@@ -499,10 +522,23 @@ def train(
                 )
                 state.learner.online.train()
                 log.add("eval/success_rate", result["success_rate"], state.step)
+            state.seconds = seconds_before + time.perf_counter() - started
             if previous // config.checkpoint_every != state.step // config.checkpoint_every:
                 save_checkpoint(state, out)
         save_checkpoint(state, out)
         export_model(state.learner.online, config, out / "model.pt")
+        (out / "summary.json").write_text(
+            json.dumps(
+                {
+                    "steps": state.step,
+                    "updates": state.updates,
+                    "episodes": state.episodes,
+                    "wall_clock_s": round(state.seconds, 1),
+                    "init_from": config.init_from,
+                },
+                indent=2,
+            )
+        )
     finally:
         bar.close()
         log.close()
