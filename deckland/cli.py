@@ -134,6 +134,11 @@ def _cmd_bench_speed(args) -> int:
         threads=args.threads,
     )
     print(format_speed(result))
+    if args.updates:
+        from deckland.bench.speed import bench_updates, format_updates
+
+        result["updates"] = bench_updates(threads=args.torch_threads)
+        print(format_updates(result["updates"]))
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=2))
     return 0
@@ -362,6 +367,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--batch-steps", type=int, default=60, help="batched steps (each num-envs)")
     p.add_argument("--frames", type=int, default=2000)
     p.add_argument("--threads", type=int, default=1, help="OpenCV threads (1 = one core)")
+    p.add_argument("--updates", action="store_true", help="also time DQN training updates")
+    p.add_argument("--torch-threads", type=int, default=2)
     p.add_argument("--json", help="also write the figures to this file")
     p.set_defaults(func=_cmd_bench_speed)
     return parser

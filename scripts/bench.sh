@@ -4,4 +4,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh dev,learn
 .venv/bin/python -m pytest -q -m slow
-.venv/bin/deckland bench-speed
+.venv/bin/deckland bench-speed --updates

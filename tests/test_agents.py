@@ -46,11 +46,13 @@ def test_expert_moves_along_the_larger_body_offset_and_finishes_inside():
 
     # Yaw 90°: the body x axis points along world +y, body y along world −x.
     yaw = np.full(4, np.pi / 2)
-    offset = np.array([[0.0, 5.0], [0.0, -5.0], [-5.0, 0.0], [5.0, 0.0]])
+    offset = np.array([[0.0, 5.0, -20], [0.0, -5.0, -20], [-5.0, 0.0, -20], [5.0, 0.0, -20]])
     assert expert_actions("detection", offset, yaw).tolist() == [0, 1, 2, 3]
-    assert expert_actions("detection", [[0.5, -0.8]], [0.0]).tolist() == [4]
-    assert expert_actions("descent", [[0.3, -0.3]], [0.0]).tolist() == [4]
-    assert expert_actions("descent", [[0.8, 0.0]], [0.0]).tolist() == [0]
+    assert expert_actions("detection", [[0.5, -0.8, -20]], [0.0]).tolist() == [4]
+    assert expert_actions("descent", [[0.3, -0.3, -2]], [0.0]).tolist() == [4]
+    assert expert_actions("descent", [[0.8, 0.0, -2]], [0.0]).tolist() == [0]
+    # From 15 m up the descent tolerates 0.08 m per metre of height: 1.2 m.
+    assert expert_actions("descent", [[1.0, 0.0, -15]], [0.0]).tolist() == [4]
     with pytest.raises(ValueError, match="no expert for task"):
         expert_actions("landing", offset, yaw)
 

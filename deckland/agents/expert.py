@@ -18,9 +18,13 @@ FINAL_ACTION = 4
 INNER_ZONE = {"detection": 0.9, "descent": 0.35}
 """Half-side (m) inside which the expert finishes. Detection: well inside the 1.5 m zone,
 so that a ~1 m move that over- or undershoots by 20 % still ends inside. Descent: a
-descent step (6 s with the settle) drifts the drone up to ~0.4 m sideways, so the expert
-centres to 0.35 m first; measured over 600 test descents it lands 0.967 inside the
-0.75 m zone (0.957 with 0.45 m, 0.915 with 0.5 m)."""
+descent step (6 s with the settle) drifts the drone up to ~0.4 m sideways, so close to
+the end the expert centres to 0.35 m first."""
+DESCENT_ZONE_PER_METRE = 0.08
+"""Higher up the descent zone widens to 0.08 m per metre of height: a pixel there spans
+more ground, so demanding 0.35 m from 20 m (under a pixel) would teach a network to
+hover and search; the later, lower steps centre the drone anyway. Over 600 test
+descents the expert lands 0.983 inside the 0.75 m zone (0.967 with a fixed 0.35 m)."""
 
 
 def body_offsets(offset: np.ndarray, yaw: np.ndarray) -> np.ndarray:
@@ -32,7 +36,8 @@ def body_offsets(offset: np.ndarray, yaw: np.ndarray) -> np.ndarray:
 
 
 def expert_actions(task: str, offset: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    """The expert's action for each row of ``offset`` (pad − drone, world) and ``yaw``."""
+    """The expert's action for each row of ``offset`` (pad − drone, world; x, y, z) and
+    ``yaw``."""
     if task not in INNER_ZONE:
         raise ValueError(f"no expert for task {task!r}; valid: {', '.join(INNER_ZONE)}")
     body = body_offsets(offset, yaw)
@@ -42,7 +47,11 @@ def expert_actions(task: str, offset: np.ndarray, yaw: np.ndarray) -> np.ndarray
         np.where(body[:, 0] > 0, FORWARD, BACKWARD),
         np.where(body[:, 1] > 0, LEFT, RIGHT),
     )
-    inside = np.all(np.abs(body) <= INNER_ZONE[task], axis=1)
+    zone = np.full(len(body), INNER_ZONE[task])
+    if task == "descent":
+        height = -np.atleast_2d(np.asarray(offset, np.float64))[:, 2]
+        zone = np.maximum(zone, DESCENT_ZONE_PER_METRE * height)
+    inside = np.all(np.abs(body) <= zone[:, None], axis=1)
     return np.where(inside, FINAL_ACTION, move).astype(np.int64)
 
 

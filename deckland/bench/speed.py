@@ -157,3 +157,56 @@ def format_speed(r: dict) -> str:
     ]
     lines += [f"{name:42s} {value:12,.1f} {ratio:>16s}" for name, value, ratio in rows]
     return "\n".join(lines)
+
+
+def bench_updates(
+    batch_sizes=(32, 64, 128), threads: int = 2, repeats: int = 8, bf16: bool = True
+) -> list[dict]:
+    """Training updates of the QLaB network per second (double DQN + the cpu preset's
+    auxiliary losses), fp32 against bf16 autocast, channels-last or not, per batch size."""
+    import torch
+
+    from deckland.agents.dqn import DQNLearner
+    from deckland.agents.replay import Batch
+
+    torch.set_num_threads(threads)
+    rng = np.random.default_rng(0)
+    rows = []
+    variants = [("fp32", False, False), ("fp32 channels-last", False, True)]
+    if bf16:
+        variants.append(("bf16 autocast channels-last", True, True))
+    for batch_size in batch_sizes:
+        stacks = rng.integers(0, 255, (batch_size, 4, 84, 84), dtype=np.uint8)
+        batch = Batch(
+            stacks,
+            rng.integers(0, 5, batch_size),
+            rng.choice([-0.01, 1.0, -1.0], batch_size).astype(np.float32),
+            stacks,
+            rng.random(batch_size) < 0.1,
+            rng.integers(0, 5, batch_size),
+            rng.integers(0, 121, batch_size),
+            rng.normal(size=(batch_size, 2)).astype(np.float32),
+        )
+        for name, use_bf16, channels_last in variants:
+            learner = DQNLearner(5, bf16=use_bf16, expert_weight=1.0, pad_weight=1.0,
+                                 offset_weight=1.0, optimizer="adam")
+            if channels_last:
+                for net in (learner.online, learner.target):
+                    net.to(memory_format=torch.channels_last)
+            learner.update(batch)  # warm-up
+            start = time.perf_counter()
+            for _ in range(repeats):
+                learner.update(batch)
+            seconds = (time.perf_counter() - start) / repeats
+            rows.append({"batch": batch_size, "variant": name, "ms_per_update": 1000 * seconds,
+                         "samples_per_s": batch_size / seconds})
+    return rows
+
+
+def format_updates(rows: list[dict]) -> str:
+    lines = [f"{'batch':>5s}  {'variant':30s} {'ms/update':>10s} {'samples/s':>10s}"]
+    lines += [
+        f"{r['batch']:5d}  {r['variant']:30s} {r['ms_per_update']:10.0f} {r['samples_per_s']:10.0f}"
+        for r in rows
+    ]
+    return "\n".join(lines)
