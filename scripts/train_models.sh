@@ -1,25 +1,41 @@
 #!/usr/bin/env bash
-# Train the four shipped models on this CPU (cpu preset) and ship them into the package.
-# Each run resumes from its checkpoint if it was killed: rerun this script.
+# Train the four shipped models on this CPU (cpu preset) and ship them into the package,
+# exactly as the shipped ones were made (two runs in parallel, one torch thread each).
+# A killed run resumes from its checkpoint: rerun this script.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh learn
 d=.venv/bin/deckland
-resume() { [ -f "$1/checkpoint.pt" ] && echo --resume || true; }
-$d train detection --out runs/detection-multi --steps 60000 $(resume runs/detection-multi)
-$d register-model detection-multi runs/detection-multi
-# The descent starts from the detection network: its features already find the pad.
-$d train descent --out runs/descent-multi --steps 44000 \
-  --init-from runs/detection-multi/model.pt $(resume runs/descent-multi)
-$d register-model descent-multi runs/descent-multi
-# Marine models: the water training textures on a fixed deck (as the thesis), fine-tuned
-# from the land models.
-$d train detection --out runs/detection-marine --steps 32000 --textures water-train \
-  --eval-textures water-test --platform usv-static \
-  --init-from runs/detection-multi/model.pt $(resume runs/detection-marine)
+mkdir -p runs
+printf 'torch_threads = 1\n' > runs/one-thread.toml
+one=(--config runs/one-thread.toml)
+resume() { if [ -f "$1/checkpoint.pt" ]; then echo --resume; fi; }
+marine=(--textures water-train --eval-textures water-test --platform usv-static)
+
+# Stage 1 (2 threads): detection from scratch, without the offset head (added later).
+printf 'torch_threads = 2\noffset_weight = 0.0\n' > runs/stage1.toml
+$d train detection --out runs/detection-multi --steps 60000 --config runs/stage1.toml \
+  $(resume runs/detection-multi)
+# Stage 2, in parallel: detection continues; the descent starts from the detection net.
+# (The shipped descent-multi stage 2 ran with the expert's earlier fixed 0.35 m descent
+# zone; this script now uses the height-scaled one throughout.)
+$d train detection --out runs/detection-multi2 --steps 48000 "${one[@]}" \
+  --init-from runs/detection-multi/model.pt $(resume runs/detection-multi2) &
+$d train descent --out runs/descent-multi --steps 44000 "${one[@]}" \
+  --init-from runs/detection-multi/model.pt $(resume runs/descent-multi) &
+wait
+# Stage 3, in parallel: the marine detection (water textures, fixed deck) and the descent
+# again with the height-scaled expert.
+$d train detection --out runs/detection-marine --steps 30000 "${marine[@]}" "${one[@]}" \
+  --init-from runs/detection-multi2/model.pt $(resume runs/detection-marine) &
+$d train descent --out runs/descent-multi2 --steps 36000 "${one[@]}" \
+  --init-from runs/descent-multi/model.pt $(resume runs/descent-multi2) &
+wait
+# Stage 4: the marine descent.
+$d train descent --out runs/descent-marine --steps 26000 "${marine[@]}" \
+  --init-from runs/descent-multi2/model.pt $(resume runs/descent-marine)
+$d register-model detection-multi runs/detection-multi2
+$d register-model descent-multi runs/descent-multi2
 $d register-model detection-marine runs/detection-marine
-$d train descent --out runs/descent-marine --steps 32000 --textures water-train \
-  --eval-textures water-test --platform usv-static \
-  --init-from runs/descent-multi/model.pt $(resume runs/descent-marine)
 $d register-model descent-marine runs/descent-marine
 $d bench-models --out results/models

@@ -562,7 +562,9 @@ def export_model(network: QNetwork, config: TrainConfig, path: str | Path) -> Pa
         "sha256": hashlib.sha256(blob).hexdigest(),
     }
     path = Path(path)
-    torch.save({"meta": meta, "weights": blob}, path)
+    # Protocol 4 stores the bytes as they are; torch's default (2) pickles bytes as text,
+    # which made a 8.1 MB model a 12.2 MB file.
+    torch.save({"meta": meta, "weights": blob}, path, pickle_protocol=4)
     return path
 
 
