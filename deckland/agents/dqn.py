@@ -243,9 +243,9 @@ class DQNLearner:
         return UpdateStats(
             float(td_loss.detach()),
             float(q.detach().max()),
-            float(expert_loss),
-            float(pad_loss),
-            float(offset_loss),
+            float(expert_loss.detach()),
+            float(pad_loss.detach()),
+            float(offset_loss.detach()),
         )
 
     def sync_target(self) -> None:
