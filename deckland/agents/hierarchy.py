@@ -6,7 +6,8 @@ A small state machine over two trained networks and a closed-loop touchdown step
 ``descent`` — the descent DQN centres and descends until the altimeter reads
 ``touchdown_height`` (1.5 m) above the deck; then
 ``touchdown`` — closed loop on the camera: the descent DQN looks once more; while it
-asks for a move the drone makes it (at most ``max_corrections`` moves), and once it
+asks for a move the drone makes it (at most ``max_corrections`` moves: 2 gave 0.87
+landings on the pad on usv-roll-pitch, 4 gave 0.90, 6 and 10 no more), and once it
 asks to descend the drone lands (the env's ``land``: descend at 0.5 m/s until contact).
 
 Failure paths, never an exception:
@@ -50,7 +51,7 @@ class HierarchicalLandingAgent:
         lost_after: int = 6,
         max_reacquisitions: int = 2,
         max_detection_steps: int = 30,
-        max_corrections: int = 2,
+        max_corrections: int = 4,
     ) -> None:
         self.detection = detection
         self.descent = descent
