@@ -21,7 +21,7 @@ def _cmd_episode(args) -> int:
     import gymnasium as gym
 
     import deckland
-    from deckland.bench.video import write_video
+    from deckland.bench.video import film_episode, write_video
 
     if args.env not in deckland.ENV_IDS:
         raise SystemExit(f"unknown env {args.env!r}; valid: {', '.join(deckland.ENV_IDS)}")
@@ -33,31 +33,8 @@ def _cmd_episode(args) -> int:
         "frame_hz": args.frame_hz,
     }
     env = gym.make(args.env, render_mode="rgb_array", **kwargs)
-    obs, info = env.reset(seed=args.seed)
-    agent.reset()
-    observe = getattr(agent, "observe", None)  # the hierarchy reads the altimeter
-    if observe:
-        observe(info)
-    core = env.unwrapped.core
-    views = [env.render()]
-    total, steps = 0.0, 0
-    while True:
-        before = len(core.frames[0])
-        obs, reward, terminated, truncated, info = env.step(agent.act(obs))
-        if observe:
-            observe(info)
-        total += reward
-        steps += 1
-        # With frame_hz, the frames taken during the move become video frames too.
-        extra = core.frames[0][before:-1] if args.frame_hz else []
-        for frame in extra:
-            saved = core.obs[0, -1].copy()
-            core.obs[0, -1] = frame
-            views.append(env.render())
-            core.obs[0, -1] = saved
-        views.append(env.render())
-        if terminated or truncated:
-            break
+    views, infos, total = film_episode(env, agent, args.seed)
+    info, steps = infos[-1], len(infos) - 1
     path = write_video(args.video, views, fps=args.fps)
     summary = {
         "env": args.env,

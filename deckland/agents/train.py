@@ -273,10 +273,18 @@ def _new_state(config: TrainConfig) -> RunState:
         np.zeros(n, bool),
         np.random.default_rng(config.seed),
         returns=np.zeros(n),
-        expert=expert_actions_from_infos(config.task, infos),
-        pad_cell=pad_cells(infos["pad_pixel"], learner.online.grid),
-        pad_offset=body_offsets(infos["offset"], infos["uav_yaw"]),
+        **_labels(config.task, infos, learner.online.grid),
     )
+
+
+def _labels(task: str, infos: dict, grid: int) -> dict[str, np.ndarray]:
+    """What the simulator knows of each env's current observation, stored beside it: the
+    expert's action, the pad's feature-map cell and its body-frame offset."""
+    return {
+        "expert": expert_actions_from_infos(task, infos),
+        "pad_cell": pad_cells(infos["pad_pixel"], grid),
+        "pad_offset": body_offsets(infos["offset"], infos["uav_yaw"]),
+    }
 
 
 def _make_learner(config: TrainConfig, n_actions: int) -> DQNLearner:
@@ -469,9 +477,8 @@ def train(
             state.episode_start = state.skip.copy()
             state.skip = terminated | truncated
             state.obs = next_obs
-            state.expert = expert_actions_from_infos(config.task, infos)
-            state.pad_cell = pad_cells(infos["pad_pixel"], state.learner.online.grid)
-            state.pad_offset = body_offsets(infos["offset"], infos["uav_yaw"])
+            for name, value in _labels(config.task, infos, state.learner.online.grid).items():
+                setattr(state, name, value)
             previous = state.step
             state.step += n
             # One update per `update_every` macro-steps after the pre-fill; counted from

@@ -23,29 +23,14 @@ def _record_episode(agent, seed: int, path: Path):
     """One filmed landing: video frames (camera + top view) and the 3-D trajectory."""
     import gymnasium as gym
 
-    from deckland.bench.video import write_video
+    from deckland.bench.video import film_episode, write_video
 
     env = gym.make("deckland/Landing-v0", render_mode="rgb_array", frame_hz=2.0, **ENV_KWARGS)
-    obs, info = env.reset(seed=seed)
-    agent.reset()
-    agent.observe(info)
-    core = env.unwrapped.core
-    views, pads = [env.render()], [info["pad_position"]]
-    while True:
-        before = len(core.frames[0])
-        obs, _, terminated, truncated, info = env.step(agent.act(obs))
-        agent.observe(info)
-        for frame in core.frames[0][before:-1]:  # the frames taken during the move
-            saved = core.obs[0, -1].copy()
-            core.obs[0, -1] = frame
-            views.append(env.render())
-            core.obs[0, -1] = saved
-        views.append(env.render())
-        pads.append(info["pad_position"])
-        if terminated or truncated:
-            break
+    views, infos, _ = film_episode(env, agent, seed)
     write_video(path, views, fps=6.0)
-    return np.asarray(core.trajectory[0]), np.asarray(pads), info, list(agent.events)
+    trajectory = np.asarray(env.unwrapped.core.trajectory[0])
+    pads = np.asarray([info["pad_position"] for info in infos])
+    return trajectory, pads, infos[-1], list(agent.events)
 
 
 def trajectory_plot(trajectory, pads, path: Path, title: str) -> Path:

@@ -199,7 +199,7 @@ def agent_tasks(name: str) -> tuple[str, ...]:
     """The tasks agent ``name`` plays (which tests of a suite it is run on)."""
     from deckland.agents.models import registry
 
-    if name in ("random",):
+    if name == "random":
         return ("detection", "descent", "landing")
     if name in ("ar-tracker", "expert", "human"):
         return ("detection", "descent")
@@ -313,13 +313,6 @@ def _job(agent_name: str, suite: str, test: Test, episodes: int) -> dict:
     return {"agent": agent_name, "suite": suite, "test": test.name, **result}
 
 
-def human_results(folder: str | Path) -> list[dict]:
-    """Saved ``deckland play`` sessions, merged per (suite, test)."""
-    from deckland.bench.play import load_sessions
-
-    return load_sessions(folder)
-
-
 def run_bench(
     agents: list[str],
     suites: list[str],
@@ -366,8 +359,10 @@ def run_bench(
                 bar.update()
     bar.close()
     if human:
+        from deckland.bench.play import load_sessions
+
         wanted = {(s, t.name) for s in suites for t in SUITES[s]}
-        results += [r for r in human_results(human) if (r["suite"], r["test"]) in wanted]
+        results += [r for r in load_sessions(human) if (r["suite"], r["test"]) in wanted]
     order = {(a, s, t.name): k for k, (a, s, t) in enumerate(jobs)}
     results.sort(key=lambda r: order.get((r["agent"], r["suite"], r["test"]), 1 << 30))
     return results

@@ -33,3 +33,35 @@ def write_video(path: str | Path, frames: list[np.ndarray], fps: float = 4.0) ->
         writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
     writer.release()
     return path
+
+
+def film_episode(env, agent, seed: int):
+    """Play one episode of ``env`` (made with ``render_mode="rgb_array"``) with ``agent``.
+
+    Returns the rendered views (with ``frame_hz``, the frames taken during each move too),
+    the ``info`` after reset and after every step, and the episode's return. Agents with
+    an ``observe(info)`` method (the hierarchy reads the altimeter) get every ``info``.
+    """
+    obs, info = env.reset(seed=seed)
+    agent.reset()
+    observe = getattr(agent, "observe", None)
+    if observe:
+        observe(info)
+    core = env.unwrapped.core
+    views, infos, total = [env.render()], [info], 0.0
+    while True:
+        before = len(core.frames[0])
+        obs, reward, terminated, truncated, info = env.step(agent.act(obs))
+        if observe:
+            observe(info)
+        total += reward
+        infos.append(info)
+        # Show each frame taken during the move in place of the newest observation.
+        for frame in core.frames[0][before:-1] if core.frame_hz else []:
+            saved = core.obs[0, -1].copy()
+            core.obs[0, -1] = frame
+            views.append(env.render())
+            core.obs[0, -1] = saved
+        views.append(env.render())
+        if terminated or truncated:
+            return views, infos, total
