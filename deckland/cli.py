@@ -301,8 +301,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="comma-separated: random, ar-tracker, expert, a shipped model, a model file,"
         " hierarchy[-marine], sb3:PATH.zip, module:callable, human",
     )
-    p.add_argument("--suite", default="all", help="detection, descent, floating-detection,"
-                   " floating-descent, landing or all (comma-separated)")
+    p.add_argument(
+        "--suite",
+        default="all",
+        help="detection, descent, floating-detection,"
+        " floating-descent, landing or all (comma-separated)",
+    )
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--workers", type=int, default=None, help="processes (default: the cores)")
     p.add_argument("--human", help="folder of saved `deckland play` sessions")

@@ -51,8 +51,7 @@ def test_report_has_the_thesis_tables_per_test_tables_and_charts(tmp_path):
 
 def test_play_with_scripted_keys_saves_a_session_the_bench_can_use(tmp_path):
     keys = "w" * 25 + "x"  # 20 moves truncate episode 1; episode 2 ends on the trigger
-    path = play("detection", "uniform textures", episodes=2, out=tmp_path, keys=keys,
-                show=False)
+    path = play("detection", "uniform textures", episodes=2, out=tmp_path, keys=keys, show=False)
     session = json.loads(path.read_text())
     assert session["agent"] == "human" and len(session["episodes"]) == 2
     assert session["episodes"][0]["steps"] == 20 and not session["episodes"][0]["off_target"]

@@ -62,9 +62,7 @@ def load_model(name: str, seed: int = 0):
         path = model_path(name)
     elif not path.is_file():
         valid = ", ".join(model_names()) or "none shipped"
-        raise ValueError(
-            f"{name!r} is neither a shipped model ({valid}) nor a model file"
-        )
+        raise ValueError(f"{name!r} is neither a shipped model ({valid}) nor a model file")
     agent = DQNAgent(load_network(path, N_ACTIONS), seed=seed)
     agent.task = model_task(path)
     agent.env_id = TASK_ENVS[agent.task]

@@ -77,20 +77,26 @@ def demo(
         load_model(f"detection-{models}"), load_model(f"descent-{models}")
     )
     steps = tqdm(total=3, desc="demo", unit="part", disable=not progress)
-    result = evaluate(agent, "deckland/Landing-v0", episodes, seed=0, progress=progress,
-                      **ENV_KWARGS)
+    result = evaluate(
+        agent, "deckland/Landing-v0", episodes, seed=0, progress=progress, **ENV_KWARGS
+    )
     steps.update()
     trajectory, pads, info, events = _record_episode(agent, 0, out / "hierarchy.mp4")
-    trajectory_plot(trajectory, pads, out / "hierarchy_trajectory.png",
-                    f"hierarchy ({models} models) on {SCENARIO}:"
-                    f" {'landed on the pad' if info['success'] else 'missed'}")
+    trajectory_plot(
+        trajectory,
+        pads,
+        out / "hierarchy_trajectory.png",
+        f"hierarchy ({models} models) on {SCENARIO}:"
+        f" {'landed on the pad' if info['success'] else 'missed'}",
+    )
     steps.update()
     classic = run_flights([SCENARIO], classic_flights, out / "classic", workers=2)[SCENARIO]
     steps.update()
     steps.close()
     (out / "demo.json").write_text(
-        json.dumps({"hierarchy": result, "classic": classic, "events": events}, indent=2,
-                   default=str)
+        json.dumps(
+            {"hierarchy": result, "classic": classic, "events": events}, indent=2, default=str
+        )
     )
     lines = [
         f"# Landing demo: the rolling and pitching vessel ({SCENARIO})",

@@ -169,8 +169,14 @@ def play(
     path = out / f"session-{suite}-{test.replace(' ', '_')}-{time.strftime('%Y%m%d-%H%M%S')}.json"
     path.write_text(
         json.dumps(
-            {"agent": "human", "suite": suite, "test": test, "env": spec.env_id,
-             "env_kwargs": spec.kwargs, "episodes": records},
+            {
+                "agent": "human",
+                "suite": suite,
+                "test": test,
+                "env": spec.env_id,
+                "env_kwargs": spec.kwargs,
+                "episodes": records,
+            },
             indent=2,
         )
     )

@@ -60,8 +60,9 @@ def markdown(results: list[dict], episodes: int) -> str:
         lines.append("")
     for suite in suites:
         tests = [t.name for t in SUITES[suite]]
-        present = [a for a in agents if any(r["agent"] == a and r["suite"] == suite
-                                             for r in results)]
+        present = [
+            a for a in agents if any(r["agent"] == a and r["suite"] == suite for r in results)
+        ]
         cell = {(r["agent"], r["test"]): r for r in results if r["suite"] == suite}
         lines += [
             f"## {suite}: per test",

@@ -188,8 +188,14 @@ def bench_updates(
             rng.normal(size=(batch_size, 2)).astype(np.float32),
         )
         for name, use_bf16, channels_last in variants:
-            learner = DQNLearner(5, bf16=use_bf16, expert_weight=1.0, pad_weight=1.0,
-                                 offset_weight=1.0, optimizer="adam")
+            learner = DQNLearner(
+                5,
+                bf16=use_bf16,
+                expert_weight=1.0,
+                pad_weight=1.0,
+                offset_weight=1.0,
+                optimizer="adam",
+            )
             if channels_last:
                 for net in (learner.online, learner.target):
                     net.to(memory_format=torch.channels_last)
@@ -198,8 +204,14 @@ def bench_updates(
             for _ in range(repeats):
                 learner.update(batch)
             seconds = (time.perf_counter() - start) / repeats
-            rows.append({"batch": batch_size, "variant": name, "ms_per_update": 1000 * seconds,
-                         "samples_per_s": batch_size / seconds})
+            rows.append(
+                {
+                    "batch": batch_size,
+                    "variant": name,
+                    "ms_per_update": 1000 * seconds,
+                    "samples_per_s": batch_size / seconds,
+                }
+            )
     return rows
 
 

@@ -115,8 +115,13 @@ class PadDetector:
     ``threshold`` is the detection; its apparent size gives the height, h = f·S / size.
     """
 
-    def __init__(self, min_size: float = 3.0, max_size: float | None = None,
-                 threshold: float = 0.5, scales: int = 20) -> None:
+    def __init__(
+        self,
+        min_size: float = 3.0,
+        max_size: float | None = None,
+        threshold: float = 0.5,
+        scales: int = 20,
+    ) -> None:
         self.threshold = threshold
         self.min_size = min_size
         self.max_size = max_size
@@ -133,9 +138,18 @@ class PadDetector:
             sizes = np.geomspace(self.min_size, largest, self.scales)
             # Blurred as the renderer's (and a real lens's) filtering blurs a small pad.
             self._cache[key] = [
-                (float(size), cv2.GaussianBlur(
-                    cv2.resize(self._art, (int(round(size * 1.5)) | 1,) * 2,
-                               interpolation=cv2.INTER_AREA), (0, 0), 0.7))
+                (
+                    float(size),
+                    cv2.GaussianBlur(
+                        cv2.resize(
+                            self._art,
+                            (int(round(size * 1.5)) | 1,) * 2,
+                            interpolation=cv2.INTER_AREA,
+                        ),
+                        (0, 0),
+                        0.7,
+                    ),
+                )
                 for size in sizes
             ]
         return self._cache[key]
@@ -148,10 +162,11 @@ class PadDetector:
             if template.shape[0] > min(grey.shape):
                 continue
             ncc = np.abs(cv2.matchTemplate(grey, template, cv2.TM_CCOEFF_NORMED))
-            contrast = (cv2.GaussianBlur(grey, (0, 0), max(0.5, size / 3.0))
-                        - cv2.GaussianBlur(grey, (0, 0), 1.2 * size))
+            contrast = cv2.GaussianBlur(grey, (0, 0), max(0.5, size / 3.0)) - cv2.GaussianBlur(
+                grey, (0, 0), 1.2 * size
+            )
             half = (template.shape[0] - 1) // 2
-            blob = np.abs(contrast[half:half + ncc.shape[0], half:half + ncc.shape[1]])
+            blob = np.abs(contrast[half : half + ncc.shape[0], half : half + ncc.shape[1]])
             score = ncc * blob / (4.0 * contrast.std() + 1e-6)
             _, value, _, loc = cv2.minMaxLoc(score)
             if best is None or value > best.score:
