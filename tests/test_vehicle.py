@@ -55,6 +55,23 @@ def test_noise_is_reproducible_per_seed_and_batch_independent():
     assert not np.array_equal(batch.state[0], a.state[0])
 
 
+def test_noise_and_drift_have_zero_mean_so_a_hovering_drone_holds_its_place():
+    # A numba type promotion once made every draw negative: drones sank 0.025 m/s, drifted
+    # backwards and right and turned, all the same way. Over 64 drones and 120 s of hover
+    # the means must stay near zero (unbiased noise gives ~0.1 m; the bug gave -4.8 m).
+    n = 64
+    v = Vehicles(n, noise=True, drift=True)
+    v.reset(
+        np.arange(n), np.tile([0.0, 0.0, 20.0], (n, 1)), np.zeros(n), np.arange(n, dtype=np.uint64)
+    )
+    for _ in range(60):
+        v.advance(np.zeros((n, 4)), 2.0, np.zeros(n))
+    mean_shift = (v.position - [0.0, 0.0, 20.0]).mean(axis=0)
+    assert np.all(np.abs(mean_shift) < 0.5), mean_shift
+    assert abs(v.state[:, 8].mean()) < 0.2  # yaw
+    assert v.position[:, 2].std() > 0.05  # and the drift does move each drone
+
+
 def test_floor_contact_stops_the_drone():
     v = _drone()
     contact = v.advance(np.array([[0, 0, -0.5, 0]]), 30.0, np.full(1, 2.0))

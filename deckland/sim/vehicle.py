@@ -162,14 +162,20 @@ def integrate(
             if drift_amp > 0.0 and drift_clock[i] <= 0.0:
                 epoch = np.uint64(counters[i]) | np.uint64(1 << 62)
                 for a in range(4):
-                    drift[i, a] = drift_amp * _uniform(seeds[i], epoch * np.uint64(4) + a)
+                    drift[i, a] = drift_amp * _uniform(
+                        seeds[i], epoch * np.uint64(4) + np.uint64(a)
+                    )
                 drift_clock[i] = drift_period
             drift_clock[i] -= dt
             cmd = np.empty(4)
             for a in range(4):
                 c = command[i, a] + drift[i, a]
                 if noise_amp > 0.0:
-                    c += noise_amp * _uniform(seeds[i], np.uint64(counters[i]) * np.uint64(4) + a)
+                    # Every operand uint64: numba promotes uint64 + int64 to float64, and the
+                    # hash of a float counter drew from [-1, 0) only — a steady -0.025 m/s
+                    # sink and backward-right drift, and -0.04 rad/s of yaw, until fixed.
+                    key = np.uint64(counters[i]) * np.uint64(4) + np.uint64(a)
+                    c += noise_amp * _uniform(seeds[i], key)
                 cmd[a] = c
             counters[i] += 1
             cmd[0] = min(max(cmd[0], -vmax_xy), vmax_xy)
