@@ -1,5 +1,7 @@
 """Learning agents: targets, partitioned replay, train → save → load → evaluate, resume."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -26,6 +28,11 @@ def test_vanilla_and_double_targets_by_hand():
     # Vanilla: max of the target net. Double: the target net's value of the online argmax.
     assert torch.allclose(vanilla, torch.tensor([1.0, -0.01 + 0.9 * 3.0, -0.01 + 0.9 * 4.0]))
     assert torch.allclose(double, torch.tensor([1.0, -0.01 + 0.9 * 2.0, -0.01 + 0.9 * 0.5]))
+    # Bounded: the bootstrapped value is clamped to [-1, 1] before discounting.
+    bounded = td_targets(rewards, dones, next_target, next_online, 0.9, value_bound=1.0)
+    assert torch.allclose(bounded, torch.tensor([1.0, -0.01 + 0.9 * 1.0, -0.01 + 0.9 * 0.5]))
+    low = td_targets(rewards, dones, -next_target, None, 0.9, value_bound=1.0)
+    assert torch.allclose(low, torch.tensor([1.0, -0.01 - 0.9, -0.01 - 0.9 * 0.5]))
 
 
 def test_large_margin_loss_by_hand():
@@ -153,21 +160,20 @@ def test_uniform_buffer_never_samples_overwritten_frames():
 
 
 def _tiny(task="detection", steps=48, **kw):
-    return config_from(
-        "cpu",
-        task=task,
-        steps=steps,
-        num_envs=4,
-        prefill=16,
-        batch_size=8,
-        update_every=4,
-        target_sync=16,
-        eval_every=10**9,
-        checkpoint_every=24,
-        replay_capacities=(100, 100, 400),
-        textures="single",
-        **kw,
-    )
+    settings = {
+        "task": task,
+        "steps": steps,
+        "num_envs": 4,
+        "prefill": 16,
+        "batch_size": 8,
+        "update_every": 4,
+        "target_sync": 16,
+        "eval_every": 10**9,
+        "checkpoint_every": 24,
+        "replay_capacities": (100, 100, 400),
+        "textures": "single",
+    }
+    return config_from("cpu", **{**settings, **kw})
 
 
 @pytest.mark.parametrize("task", ["detection", "descent"])
@@ -204,7 +210,58 @@ def test_corrupt_or_mismatched_files_give_clear_errors(tmp_path):
 
 
 def _parameters(state):
-    return [p.detach().clone() for p in state.learner.online.parameters()]
+    networks = [state.learner.online]
+    if state.learner.average is not None:
+        networks.append(state.learner.average)
+    return [p.detach().clone() for net in networks for p in net.parameters()]
+
+
+def _random_batch(n=8, n_actions=5, seed=0):
+    from deckland.agents.replay import Batch
+
+    rng = np.random.default_rng(seed)
+    return Batch(
+        obs=rng.integers(0, 256, (n, 4, 84, 84), dtype=np.uint8),
+        actions=rng.integers(0, n_actions, n),
+        rewards=rng.uniform(-1, 1, n).astype(np.float32),
+        next_obs=rng.integers(0, 256, (n, 4, 84, 84), dtype=np.uint8),
+        dones=rng.random(n) < 0.3,
+        expert_actions=rng.integers(0, n_actions, n),
+        pad_cells=rng.integers(-1, 121, n),
+        pad_offsets=rng.normal(size=(n, 2)),
+    )
+
+
+def test_weight_average_moves_by_one_minus_decay_per_update():
+    from deckland.agents.dqn import DQNLearner
+
+    learner = DQNLearner(5, optimizer="adam", expert_weight=1.0, average_decay=0.75)
+    before = [p.detach().clone() for p in learner.online.parameters()]
+    learner.update(_random_batch())
+    after = [p.detach() for p in learner.online.parameters()]
+    assert any(not torch.equal(a, b) for a, b in zip(before, after, strict=True))
+    for mean, old, new in zip(learner.average.parameters(), before, after, strict=True):
+        torch.testing.assert_close(mean, 0.75 * old + 0.25 * new)
+    assert learner.policy_network is learner.average
+    plain = DQNLearner(5)
+    assert plain.average is None and plain.policy_network is plain.online
+    with pytest.raises(ValueError, match="average_decay"):
+        DQNLearner(5, average_decay=1.0)
+
+
+def test_model_is_the_best_evaluated_weights(tmp_path):
+    state = train(_tiny(steps=48, eval_every=16, eval_episodes=1), tmp_path, progress=False)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["model"] == "best.pt" and 0 < summary["best_step"] <= state.step
+    assert (tmp_path / "model.pt").read_bytes() == (tmp_path / "best.pt").read_bytes()
+    assert (tmp_path / "last.pt").is_file()
+    evaluations = [
+        line for line in (tmp_path / "scalars.csv").read_text().splitlines() if "eval/" in line
+    ]
+    assert len(evaluations) == 2  # at steps 32 and 48: none in the pre-fill (16 steps)
+    # Without evaluations the last weights are the model.
+    train(_tiny(steps=24), tmp_path / "none", progress=False)
+    assert (tmp_path / "none/model.pt").read_bytes() == (tmp_path / "none/last.pt").read_bytes()
 
 
 def test_killed_and_resumed_run_equals_an_unbroken_one(tmp_path):

@@ -98,13 +98,21 @@ def td_targets(
     next_q_target: torch.Tensor,
     next_q_online: torch.Tensor | None,
     gamma: float,
+    value_bound: float | None = None,
 ) -> torch.Tensor:
-    """r + γ·Q(s', a*; θ⁻)·(1 − done), a* = argmax Q(s'; θ) (double) or argmax Q(s'; θ⁻)."""
+    """r + γ·Q(s', a*; θ⁻)·(1 − done), a* = argmax Q(s'; θ) (double) or argmax Q(s'; θ⁻).
+
+    ``value_bound`` b: the bootstrapped Q(s', a*) is clamped to [−b, b], the range any
+    return of the task lies in (rewards ±1 at the end, −0.01 a step), so an overestimated
+    next state cannot lift its predecessors above what is achievable.
+    """
     if next_q_online is None:
         best = next_q_target.max(dim=1).values
     else:
         choice = next_q_online.argmax(dim=1, keepdim=True)
         best = next_q_target.gather(1, choice).squeeze(1)
+    if value_bound is not None:
+        best = best.clamp(-value_bound, value_bound)
     return rewards + gamma * best * (1.0 - dones.float())
 
 
@@ -146,6 +154,13 @@ class DQNLearner:
     finer than the 11 × 11 cells tell. Auxiliary heads are training-only: models leave
     them out.
     ``optimizer``: ``rmsprop`` (the thesis's) or ``adam``.
+
+    With ``average_decay`` d > 0 the learner also keeps ``average``, an exponential moving
+    average of the online weights (θ̄ ← d·θ̄ + (1 − d)·θ after every update; Polyak
+    averaging). The greedy policy of the raw weights churns: measured on the land descent,
+    evaluations 200 updates apart read 0.73, 0.13, 0.85, 0.44, because "descend" and "move"
+    sit within a few hundredths of each other and one update flips the choice everywhere.
+    The average moves slowly, so evaluations and exported models use it.
     """
 
     def __init__(
@@ -162,12 +177,23 @@ class DQNLearner:
         pad_weight: float = 0.0,
         optimizer: str = "rmsprop",
         offset_weight: float = 0.0,
+        average_decay: float = 0.0,
+        value_bound: float | None = None,
     ) -> None:
+        if not 0.0 <= average_decay < 1.0:
+            raise ValueError(f"average_decay must lie in [0, 1), got {average_decay}")
         self.device = torch.device(device)
         self.online = QNetwork(n_actions, layout).to(self.device)
         self.target = QNetwork(n_actions, layout).to(self.device)
         self.target.load_state_dict(self.online.state_dict())
         self.target.requires_grad_(False)
+        self.average_decay = average_decay
+        self.value_bound = value_bound
+        self.average = None
+        if average_decay > 0:
+            self.average = QNetwork(n_actions, layout).to(self.device)
+            self.average.load_state_dict(self.online.state_dict())
+            self.average.requires_grad_(False)
         self.pad_head = nn.Conv2d(self.online.feature_channels, 1, 1).to(self.device)
         self.offset_head = nn.Linear(self.online.head[-1].in_features, 2).to(self.device)
         parameters = [
@@ -208,7 +234,9 @@ class DQNLearner:
         with torch.no_grad(), self._autocast():
             next_target = self.target(next_obs).float()
             next_online = self.online(next_obs).float() if self.double else None
-            targets = td_targets(rewards, dones, next_target, next_online, self.gamma)
+            targets = td_targets(
+                rewards, dones, next_target, next_online, self.gamma, self.value_bound
+            )
         with self._autocast():
             maps = self.online.feature_maps(obs)
             hidden = self.online.head[:-1](maps)
@@ -240,6 +268,11 @@ class DQNLearner:
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         self.optimizer.step()
+        if self.average is not None:
+            with torch.no_grad():
+                pairs = zip(self.average.parameters(), self.online.parameters(), strict=True)
+                for mean, weight in pairs:
+                    mean.lerp_(weight, 1.0 - self.average_decay)
         return UpdateStats(
             float(td_loss.detach()),
             float(q.detach().max()),
@@ -250,6 +283,18 @@ class DQNLearner:
 
     def sync_target(self) -> None:
         self.target.load_state_dict(self.online.state_dict())
+
+    def reset_weights(self, state_dict: dict) -> None:
+        """Start from given weights: online, target and average alike (fine-tuning)."""
+        self.online.load_state_dict(state_dict)
+        self.sync_target()
+        if self.average is not None:
+            self.average.load_state_dict(state_dict)
+
+    @property
+    def policy_network(self) -> QNetwork:
+        """The weights to evaluate and export: the average when one is kept."""
+        return self.online if self.average is None else self.average
 
 
 class DQNAgent:

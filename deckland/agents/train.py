@@ -17,6 +17,7 @@ import json
 import math
 import os
 import pickle
+import shutil
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,6 +41,9 @@ from deckland.bench.evaluate import evaluate
 TASKS = {"detection": "deckland/LandmarkDetection-v0", "descent": "deckland/VerticalDescent-v0"}
 DESCEND_ACTION = 4
 CHECKPOINT = "checkpoint.pt"
+MODEL, BEST, LAST = "model.pt", "best.pt", "last.pt"
+"""A run's exported weights: ``model.pt`` (what to use: the best evaluated), ``best.pt``,
+``last.pt`` (the weights at the end)."""
 
 
 @dataclass(frozen=True)
@@ -50,8 +54,11 @@ class TrainConfig:
     """``detection`` or ``descent``."""
     textures: str = "train"
     """Training texture set (``train``, ``water-train``, ``single``, …)."""
-    eval_textures: str = "test"
-    """Held-out textures of the periodic evaluation."""
+    eval_textures: str | None = None
+    """Textures of the periodic evaluation, which also picks the exported weights
+    (``model.pt`` holds the best evaluated ones). None: the training textures from start
+    poses that training never draws (seeds 10 000+), a validation set, so the test
+    textures stay unseen until the benchmark."""
     platform: str = "static"
     """Platform during training (the thesis trained marine models on a fixed deck)."""
     marker: str = "mbzirc"
@@ -96,6 +103,12 @@ class TrainConfig:
     e.g. a marine model from the land one); None: Glorot initialisation."""
     update_every: int = 4
     """Macro-steps per gradient update."""
+    value_bound: float | None = None
+    """Clamp bootstrapped values to [−b, b] (the tasks' returns lie in [−1, 1]); None: no
+    clamp, as in the thesis (whose Q-max overshot 1 in the descent, its Fig. 5.4)."""
+    average_decay: float = 0.0
+    """d of the moving average of the weights that is evaluated and exported (θ̄ ← d·θ̄ +
+    (1 − d)·θ per update); 0: the raw online weights, as in the thesis."""
     replay: str = "partitioned"
     """``partitioned`` (positive / negative / neutral) or ``uniform``."""
     replay_capacities: tuple[int, int, int] = (20_000, 20_000, 160_000)
@@ -108,6 +121,7 @@ class TrainConfig:
     start_box: float | None = None
     """Side of the start square in m (None: the task's own; small for sanity checks)."""
     eval_every: int = 10_000
+    """Macro-steps between evaluations (and so between candidates for ``model.pt``)."""
     eval_episodes: int = 42
     checkpoint_every: int = 10_000
     bf16: bool = False
@@ -161,7 +175,11 @@ PRESETS = {
     # demonstrations (expert pre-fill, large-margin loss on the expert's action in every
     # stored state), an auxiliary pad-localisation loss, Adam, larger batches, a short ε
     # schedule (the expert has already explored), frequent target syncs. fp32 on both
-    # cores: bf16 autocast is ~9x slower on this AVX2-only CPU.
+    # cores: bf16 autocast is ~9x slower on this AVX2-only CPU. Against the greedy
+    # policy's churn and the overestimation the thesis saw: bootstrapped values bounded
+    # to the returns' range, a moving average of the weights, and the best evaluation
+    # kept (measured on the land descent, evaluations 200 updates apart: raw weights 0.73,
+    # 0.13, 0.85, 0.44; bounded and averaged 0.96, 0.96, 0.92, 0.92).
     "cpu": {
         "optimizer": "adam",
         "lr": 3e-4,
@@ -179,7 +197,10 @@ PRESETS = {
         "epsilon_decay_steps": 20_000,
         "target_sync": 2_000,
         "replay_capacities": (20_000, 20_000, 100_000),
-        "eval_every": 10_000,
+        "average_decay": 0.995,
+        "value_bound": 1.0,
+        "eval_every": 2_000,
+        "eval_episodes": 64,
         "checkpoint_every": 10_000,
         "torch_threads": 2,
     },
@@ -235,6 +256,9 @@ class RunState:
     """The pad's body-frame offset (m) in each env's current observation."""
     seconds: float = 0.0
     """Wall-clock seconds of training so far, summed over resumed pieces."""
+    best_success: float = -1.0
+    """The best periodic evaluation so far (its weights are ``best.pt``); −1: none yet."""
+    best_step: int = 0
 
 
 def _make_replay(config: TrainConfig):
@@ -259,9 +283,7 @@ def _new_state(config: TrainConfig) -> RunState:
     if config.init_from:
         from deckland.agents.models import load_model
 
-        start = load_model(config.init_from).network
-        learner.online.load_state_dict(start.state_dict())
-        learner.sync_target()
+        learner.reset_weights(load_model(config.init_from).network.state_dict())
     n = config.num_envs
     return RunState(
         config,
@@ -300,6 +322,8 @@ def _make_learner(config: TrainConfig, n_actions: int) -> DQNLearner:
         pad_weight=config.pad_weight,
         optimizer=config.optimizer,
         offset_weight=config.offset_weight,
+        average_decay=config.average_decay,
+        value_bound=config.value_bound,
     )
 
 
@@ -334,6 +358,7 @@ def save_checkpoint(state: RunState, out: Path) -> Path:
         "target": state.learner.target.state_dict(),
         "pad_head": state.learner.pad_head.state_dict(),
         "offset_head": state.learner.offset_head.state_dict(),
+        "average": None if state.learner.average is None else state.learner.average.state_dict(),
         "optimizer": state.learner.optimizer.state_dict(),
         "torch_rng": torch.get_rng_state(),
         "rest": pickle.dumps(
@@ -355,6 +380,8 @@ def save_checkpoint(state: RunState, out: Path) -> Path:
                     "pad_cell",
                     "pad_offset",
                     "seconds",
+                    "best_success",
+                    "best_step",
                 )
             }
         ),
@@ -393,6 +420,8 @@ def load_checkpoint(out: Path, config: TrainConfig) -> RunState:
     learner.target.load_state_dict(payload["target"])
     learner.pad_head.load_state_dict(payload["pad_head"])
     learner.offset_head.load_state_dict(payload["offset_head"])
+    if learner.average is not None:
+        learner.average.load_state_dict(payload["average"])
     learner.optimizer.load_state_dict(payload["optimizer"])
     torch.set_rng_state(payload["torch_rng"])
     return RunState(config=config, learner=learner, **rest)
@@ -435,6 +464,8 @@ def train(
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(config.torch_threads)
     state = load_checkpoint(out, config) if resume else _new_state(config)
+    if not resume:
+        (out / BEST).unlink(missing_ok=True)  # a fresh run: an old best is not its own
     (out / "config.json").write_text(json.dumps(dataclasses.asdict(config), indent=2))
     log = ScalarLog(out)
     n = config.num_envs
@@ -516,24 +547,38 @@ def train(
                 )
                 log.add("charts/SPS", rate, state.step)
                 bar.set_postfix(success=f"{np.mean([s for _, s in state.recent]):.2f}")
-            if previous // config.eval_every != state.step // config.eval_every:
+            # Evaluations start with the learning: during the pre-fill the weights stand still.
+            if (
+                previous // config.eval_every != state.step // config.eval_every
+                and state.updates > 0
+            ):
+                policy = state.learner.policy_network
                 result = evaluate(
-                    DQNAgent(state.learner.online),
+                    DQNAgent(policy),
                     config.env_id,
                     config.eval_episodes,
                     seed=10_000,
                     progress=False,
-                    textures=config.eval_textures,
+                    textures=config.eval_textures or config.textures,
                     platform=config.platform,
                     marker=config.marker,
                 )
-                state.learner.online.train()
+                policy.train()
                 log.add("eval/success_rate", result["success_rate"], state.step)
+                # Ties go to the later weights: as good, and trained on more data.
+                if result["success_rate"] >= state.best_success:
+                    state.best_success, state.best_step = result["success_rate"], state.step
+                    export_model(policy, config, out / BEST)
+                    bar.write(f"step {state.step}: evaluation {result['success_rate']:.3f} (best)")
             state.seconds = seconds_before + time.perf_counter() - started
             if previous // config.checkpoint_every != state.step // config.checkpoint_every:
                 save_checkpoint(state, out)
         save_checkpoint(state, out)
-        export_model(state.learner.online, config, out / "model.pt")
+        export_model(state.learner.policy_network, config, out / LAST)
+        # model.pt: the best evaluated weights (a checkpoint-selection rule, as SB3's
+        # EvalCallback keeps best_model); the last ones when no evaluation ran.
+        chosen = out / (BEST if (out / BEST).is_file() else LAST)
+        shutil.copyfile(chosen, out / MODEL)
         (out / "summary.json").write_text(
             json.dumps(
                 {
@@ -542,6 +587,9 @@ def train(
                     "episodes": state.episodes,
                     "wall_clock_s": round(state.seconds, 1),
                     "init_from": config.init_from,
+                    "model": chosen.name,
+                    "best_step": state.best_step if chosen.name == BEST else state.step,
+                    "best_evaluation": state.best_success if chosen.name == BEST else None,
                 },
                 indent=2,
             )
