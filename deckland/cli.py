@@ -261,7 +261,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_fly)
 
     p = sub.add_parser("train", help="train a DQN on the detection or descent task")
-    p.add_argument("task", choices=["detection", "descent"])
+    p.add_argument("task", choices=["detection", "descent", "landing"])
     p.add_argument("--out", required=True, help="run folder (config, scalars, checkpoint)")
     p.add_argument("--preset", default="cpu", help="cpu or thesis")
     p.add_argument("--config", help="TOML file of TrainConfig fields")

@@ -60,11 +60,15 @@ def test_expert_moves_along_the_larger_body_offset_and_finishes_inside():
     assert expert_actions("descent", [[0.8, 0.0, -2]], [0.0]).tolist() == [0]
     # From 15 m up the descent tolerates 0.08 m per metre of height: 1.2 m.
     assert expert_actions("descent", [[1.0, 0.0, -15]], [0.0]).tolist() == [4]
+    # Landing: descend as in the descent above 1.5 m, land within 0.5 m below it.
+    assert expert_actions("landing", [[1.0, 0.0, -15]], [0.0]).tolist() == [5]
+    assert expert_actions("landing", [[0.4, 0.2, -1.2]], [0.0]).tolist() == [6]
+    assert expert_actions("landing", [[0.7, 0.0, -1.2]], [0.0]).tolist() == [0]
     with pytest.raises(ValueError, match="no expert for task"):
-        expert_actions("landing", offset, yaw)
+        expert_actions("hover", offset, yaw)
 
 
-@pytest.mark.parametrize("task", ["detection", "descent"])
+@pytest.mark.parametrize("task", ["detection", "descent", "landing"])
 def test_expert_solves_its_task_from_the_true_offsets(task):
     import gymnasium as gym
 
@@ -75,14 +79,15 @@ def test_expert_solves_its_task_from_the_true_offsets(task):
     _, infos = envs.reset(seed=3)
     ended = np.zeros(16, bool)
     success = np.zeros(16, bool)
-    for _ in range(40):
+    for _ in range(80):
         _, _, terminated, truncated, infos = envs.step(expert_actions_from_infos(task, infos))
         finished = (terminated | truncated) & ~ended
         success |= finished & infos["success"]
         ended |= finished
         if ended.all():
             break
-    assert ended.all() and success.mean() >= 0.9
+    # Landing starts up to 15 m off: some runs use up the 80 steps before touching down.
+    assert ended.all() and success.mean() >= (0.8 if task == "landing" else 0.9)
 
 
 def test_qnetwork_layouts_and_initialisation():

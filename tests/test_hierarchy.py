@@ -76,3 +76,33 @@ def test_detection_time_out_aborts():
     assert [p for p, _, _ in trace[:5]] == ["detection"] * 5
     assert agent.phase == "abort" and agent.events[-1][1] == "time out: no trigger"
     assert np.all([a == STOP for _, a, _ in trace[5:]])
+
+
+def test_touchdown_measures_the_pad_offset_and_sees_no_pad_over_bare_ground():
+    from deckland.agents.expert import body_offsets
+    from deckland.agents.hierarchy import PadTouchdown
+
+    env = gym.make("deckland/Landing-v0", textures="test")
+    touchdown = PadTouchdown()
+    for k, (dx, dy) in enumerate([(0.0, 0.0), (0.6, -0.3), (-0.4, 0.7), (7.0, 6.0)]):
+        options = _above_pad(env, height=1.5)
+        x, y, z = options["uav_position"]
+        options["uav_position"] = (x + dx, y + dy, z)
+        obs, info = env.reset(seed=k, options=options)
+        found = touchdown.offset(obs[-1], info["height_above_deck"])
+        if dx > 5:
+            assert found is None, touchdown.score
+        else:
+            true = body_offsets(info["offset"], info["uav_yaw"])[0]
+            assert found is not None and np.all(np.abs(found - true) < 0.1), (found, true)
+
+
+def test_a_descent_onto_bare_ground_aborts_instead_of_landing():
+    env = gym.make("deckland/Landing-v0", textures="test")
+    # A wrong trigger 8 m from the pad, and a descent network that just descends.
+    agent = HierarchicalLandingAgent(Scripted([4]), Scripted([4]))
+    trace, info, _ = _run(agent, env, _above_pad(env, dx=8.0, height=5.0))
+    reasons = [why for _, why in agent.events]
+    assert reasons == ["trigger", "marker not confirmed in the descent"]
+    assert trace[-1][2] > 2.0  # it hovers where the check failed, well above the ground
+    assert all(action != LAND for _, action, _ in trace) and not info["success"]

@@ -15,7 +15,7 @@ FORWARD, BACKWARD, LEFT, RIGHT = 0, 1, 2, 3
 FINAL_ACTION = 4
 """Trigger (detection) or descend (descent): both tasks put it at index 4."""
 
-INNER_ZONE = {"detection": 0.9, "descent": 0.35}
+INNER_ZONE = {"detection": 0.9, "descent": 0.35, "landing": 0.35}
 """Half-side (m) inside which the expert finishes. Detection: well inside the 1.5 m zone,
 so that a ~1 m move that over- or undershoots by 20 % still ends inside. Descent: a
 descent step (6 s with the settle) drifts the drone up to ~0.4 m sideways, so close to
@@ -25,6 +25,13 @@ DESCENT_ZONE_PER_METRE = 0.08
 more ground, so demanding 0.35 m from 20 m (under a pixel) would teach a network to
 hover and search; the later, lower steps centre the drone anyway. Over 600 test
 descents the expert lands 0.983 inside the 0.75 m zone (0.967 with a fixed 0.35 m)."""
+
+
+LANDING_DESCEND, LANDING_LAND = 5, 6
+LANDING_TOUCHDOWN_HEIGHT = 1.5
+LANDING_LAND_WITHIN = 0.5
+"""Landing: below 1.5 m the expert lands within 0.5 m of the centre (the pad's half-side
+is 0.74 m; the 3 s of the landing drift the drone a little)."""
 
 
 def body_offsets(offset: np.ndarray, yaw: np.ndarray) -> np.ndarray:
@@ -51,6 +58,15 @@ def expert_actions(task: str, offset: np.ndarray, yaw: np.ndarray) -> np.ndarray
     if task == "descent":
         height = -np.atleast_2d(np.asarray(offset, np.float64))[:, 2]
         zone = np.maximum(zone, DESCENT_ZONE_PER_METRE * height)
+    if task == "landing":
+        # The whole landing (Landing-v0: 4 stop, 5 descend, 6 land): descend as in the
+        # descent task down to 1.5 m, then land once within 0.5 m of the pad's centre.
+        height = -np.atleast_2d(np.asarray(offset, np.float64))[:, 2]
+        low = height <= LANDING_TOUCHDOWN_HEIGHT
+        zone = np.where(low, LANDING_LAND_WITHIN, np.maximum(zone, DESCENT_ZONE_PER_METRE * height))
+        inside = np.all(np.abs(body) <= zone[:, None], axis=1)
+        final = np.where(low, LANDING_LAND, LANDING_DESCEND)
+        return np.where(inside, final, move).astype(np.int64)
     inside = np.all(np.abs(body) <= zone[:, None], axis=1)
     return np.where(inside, FINAL_ACTION, move).astype(np.int64)
 

@@ -5,31 +5,42 @@ A small state machine over two trained networks and a closed-loop touchdown step
 ``detection`` — the detection DQN moves the drone at 20 m until it triggers; then
 ``descent`` — the descent DQN centres and descends until the altimeter reads
 ``touchdown_height`` (1.5 m) above the deck; then
-``touchdown`` — closed loop on the camera: the descent DQN looks once more; while it
-asks for a move the drone makes it (at most ``max_corrections`` moves: 2 gave 0.87
-landings on the pad on usv-roll-pitch, 4 gave 0.90, 6 and 10 no more), and once it
-asks to descend the drone lands (the env's ``land``: descend at 0.5 m/s until contact).
+``touchdown`` — closed loop on the camera (:class:`PadTouchdown`): from 1.5 m the pad
+fills half the image and its size is known from the altimeter, so a template match at
+that one scale both confirms that the pad is there and measures the drone's offset from
+it. While the offset exceeds ``land_within`` (0.5 m, the pad's half-side is 0.74 m) the
+drone makes the ~1 m move towards it (at most ``max_corrections``); once centred it lands
+(the env's ``land``: descend at 0.5 m/s until contact).
 
-Failure paths, never an exception:
+Failure paths, never an exception, and none of them lands off the pad:
 
 * marker lost — in the descent the descent DQN asks for ``lost_after`` (6) lateral
   moves in a row without descending: it is searching, not centring (a centred drone
-  descends every one or two steps). Back to ``detection`` (the detection DQN re-acquires the pad and
-  triggers again), at most ``max_reacquisitions`` times;
+  descends every one or two steps). Back to ``detection`` (the detection DQN re-acquires
+  the pad and triggers again), at most ``max_reacquisitions`` times;
+* marker not confirmed — the pad is not found in two frames in a row once the descent
+  is below ``confirm_height`` (3 m; a wrong trigger: the descent came down on bare
+  ground), or at the touchdown height, or the corrections are used up without
+  centring: ``abort``. The check is made at 3 m, not at 1.5 m, because a hovering drone
+  wanders vertically with the drift (σ ≈ 0.7 m over the rest of an episode): from 3 m it
+  never reaches the ground, from 1.5 m it sometimes would;
 * time out — more than ``max_detection_steps`` in one detection phase, or the
-  re-acquisitions used up: ``abort``, the drone hovers (``stop``) and never lands, so
-  the episode ends as a timeout, not as a landing off the pad.
+  re-acquisitions used up: ``abort``.
 
-The agent reads the drone's altimeter through :meth:`observe` (``height_above_deck``
-of the env's ``info``, what a downward range sensor measures); everything else it
-decides from the camera frames. (The template pad detector of the classic pipeline was
-tried as the lost-marker test and rejected: at 84 × 84 its scores on bare texture and
-on the pad overlap, so it declared the marker lost over the pad.)
+``abort``: the drone hovers (``stop``) and never lands, so the episode ends as a timeout,
+not as a landing off the pad. The agent reads the drone's altimeter through
+:meth:`observe` (``height_above_deck`` of the env's ``info``, what a downward range
+sensor measures); everything else it decides from the camera frames.
 """
 
 from __future__ import annotations
 
+import math
+
+import cv2
 import numpy as np
+
+from deckland.sim.markers import PAD_SIZE
 
 # Landing-v0's actions.
 MOVES = (0, 1, 2, 3)
@@ -38,6 +49,89 @@ STOP, DESCEND, LAND = 4, 5, 6
 TRIGGER = SUB_DESCEND = 4
 
 PHASES = ("detection", "descent", "touchdown", "abort")
+FORWARD, BACKWARD, LEFT, RIGHT = MOVES
+
+
+class PadTouchdown:
+    """The pad's offset from the drone (forward, left; m) in a bottom-camera frame taken
+    ``height`` m above the deck, or None when the pad is not in it.
+
+    From 1.5 m the pad is ~50 px of the 84 px frame and its black ring is the feature to
+    match: round, so the pad's yaw does not matter, and its size is fixed by the
+    altimeter (f·S/h px; ±12 % searched, for the deck's tilt and the altimeter's
+    error). The template is the ring with white bands either side, neutral grey
+    elsewhere (the cross turns with the pad); normalised cross-correlation over the frame
+    padded by half a template, so that a pad half out of view is still found. Offsets
+    follow from the pinhole model and the measured height; image up is body forward,
+    image left is body left. Measured from 1.5 m over the test textures (static pad and
+    rolling deck, 200 frames, drone up to 0.9 m off the pad's centre or 4–10 m away): on
+    the pad the best match scores 0.33–0.9 and the offset is within 3 cm; over bare ground
+    it scores at most 0.27 — hence ``threshold`` 0.3; from 3 m 0.48–0.9 on the pad, at
+    most 0.35 off it — hence 0.42 there (``threshold_per_metre`` 0.08; from 4 m the two
+    overlap). (The small-blob score of the classic ``PadDetector`` reads
+    0.01–0.17 here on the pad and off it alike: it was made for a pad a few pixels wide.)
+    """
+
+    RING = (0.647, 0.816)
+    """Inner and outer diameter of the pad's ring, in pad sides (``mbzirc_pad``)."""
+
+    def __init__(
+        self,
+        hfov_deg: float = 81.0,
+        image_size: int = 84,
+        pad_size: float = PAD_SIZE,
+        threshold: float = 0.3,
+        threshold_per_metre: float = 0.08,
+    ) -> None:
+        self.f = (image_size / 2) / math.tan(math.radians(hfov_deg) / 2)
+        self.centre = (image_size - 1) / 2
+        self.pad_size = pad_size
+        self.threshold = threshold
+        self.threshold_per_metre = threshold_per_metre
+        self.score = 0.0
+        """The best match of the last call (for diagnostics)."""
+        self._templates: dict[int, list[np.ndarray]] = {}
+
+    def threshold_at(self, height: float) -> float:
+        """The match score that means "pad": ``threshold`` at 1.5 m, rising with height
+        (a smaller template finds more chance matches in bare ground)."""
+        return self.threshold + self.threshold_per_metre * max(0.0, height - 1.5)
+
+    def _ring_templates(self, side: float) -> list[np.ndarray]:
+        key = int(round(side * 4))  # quarter-pixel steps of pad size share templates
+        if key not in self._templates:
+            templates = []
+            for scale in (0.88, 1.0, 1.12):
+                size = side * scale
+                n = int(math.ceil(size * 0.98)) | 1
+                y, x = np.mgrid[0:n, 0:n].astype(np.float32) - (n - 1) / 2
+                r = np.hypot(x, y) / size  # in pad sides
+                inner, outer = self.RING[0] / 2, self.RING[1] / 2
+                t = np.full((n, n), 128.0, np.float32)
+                t[(r >= inner - 0.06) & (r < inner)] = 255.0
+                t[(r >= outer) & (r < 0.49)] = 255.0
+                t[(r >= inner) & (r <= outer)] = 0.0
+                templates.append(cv2.GaussianBlur(t, (0, 0), 0.7))
+            self._templates[key] = templates
+        return self._templates[key]
+
+    def offset(self, frame: np.ndarray, height: float) -> np.ndarray | None:
+        side = self.f * self.pad_size / max(height, 0.3)
+        grey = frame.astype(np.float32)
+        best, where = -1.0, None
+        for template in self._ring_templates(side):
+            half = template.shape[0] // 2
+            padded = cv2.copyMakeBorder(grey, half, half, half, half, cv2.BORDER_REPLICATE)
+            ncc = cv2.matchTemplate(padded, template, cv2.TM_CCOEFF_NORMED)
+            _, value, _, loc = cv2.minMaxLoc(ncc)
+            if value > best:
+                best, where = value, loc  # top-left in padded = centre in the frame
+        self.score = float(best)
+        if where is None or best < self.threshold_at(height):
+            return None
+        forward = (self.centre - where[1]) * height / self.f
+        left = (self.centre - where[0]) * height / self.f
+        return np.array([forward, left])
 
 
 class HierarchicalLandingAgent:
@@ -52,6 +146,9 @@ class HierarchicalLandingAgent:
         max_reacquisitions: int = 2,
         max_detection_steps: int = 30,
         max_corrections: int = 4,
+        land_within: float = 0.5,
+        confirm_height: float = 3.0,
+        touchdown: PadTouchdown | None = None,
     ) -> None:
         self.detection = detection
         self.descent = descent
@@ -60,6 +157,9 @@ class HierarchicalLandingAgent:
         self.max_reacquisitions = max_reacquisitions
         self.max_detection_steps = max_detection_steps
         self.max_corrections = max_corrections
+        self.land_within = land_within
+        self.confirm_height = confirm_height
+        self.touchdown = touchdown or PadTouchdown()
         self.reset()
 
     def reset(self) -> None:
@@ -70,6 +170,10 @@ class HierarchicalLandingAgent:
         self.unseen = 0
         self.reacquisitions = 0
         self.corrections = 0
+        self.unconfirmed = 0
+        self.confirmed = False
+        self.last_offset: np.ndarray | None = None
+        """The pad offset the touchdown measured last (forward, left; m)."""
         self.events: list[tuple[int, str]] = []
         self.detection.reset()
         self.descent.reset()
@@ -99,10 +203,20 @@ class HierarchicalLandingAgent:
                     return STOP
                 return action
             self._enter("descent", "trigger")
+            self.confirmed, self.unconfirmed = False, 0
         if self.phase == "descent":
             if self.height is not None and self.height <= self.touchdown_height:
                 self._enter("touchdown", "touchdown height")
             else:
+                if not self.confirmed and self.height is not None:
+                    if self.height <= self.confirm_height:
+                        if self.touchdown.offset(observation[-1], self.height) is not None:
+                            self.confirmed = True
+                        else:
+                            self.unconfirmed += 1
+                            if self.unconfirmed >= 2:
+                                self._enter("abort", "marker not confirmed in the descent")
+                            return STOP  # hold the height and look again
                 action = int(self.descent.act(observation))
                 self.unseen = 0 if action == SUB_DESCEND else self.unseen + 1
                 if self.unseen >= self.lost_after:
@@ -114,10 +228,22 @@ class HierarchicalLandingAgent:
                     return STOP
                 return DESCEND if action == SUB_DESCEND else action
         if self.phase == "touchdown":
-            action = int(self.descent.act(observation))
-            if action == SUB_DESCEND or self.corrections >= self.max_corrections:
+            offset = self.touchdown.offset(observation[-1], self.height)
+            if offset is None:
+                self.unconfirmed += 1
+                if self.unconfirmed >= 2:
+                    self._enter("abort", "marker not confirmed at touchdown")
+                return STOP  # look again: a rolling deck may have tipped the pad away
+            self.unconfirmed = 0
+            self.last_offset = offset
+            if np.all(np.abs(offset) <= self.land_within):
                 self.events.append((self.steps, "land"))
                 return LAND
+            if self.corrections >= self.max_corrections:
+                self._enter("abort", "not centred: corrections used up")
+                return STOP
             self.corrections += 1
-            return action
+            if abs(offset[0]) >= abs(offset[1]):
+                return FORWARD if offset[0] > 0 else BACKWARD
+            return LEFT if offset[1] > 0 else RIGHT
         return STOP  # abort: hover until the episode times out

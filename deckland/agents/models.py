@@ -15,8 +15,12 @@ from pathlib import Path
 MODEL_DIR = Path(__file__).resolve().parent.parent / "models"
 REGISTRY = MODEL_DIR / "MODELS.json"
 
-TASK_ENVS = {"detection": "deckland/LandmarkDetection-v0", "descent": "deckland/VerticalDescent-v0"}
-N_ACTIONS = 5
+TASK_ENVS = {
+    "detection": "deckland/LandmarkDetection-v0",
+    "descent": "deckland/VerticalDescent-v0",
+    "landing": "deckland/Landing-v0",
+}
+N_ACTIONS = {"detection": 5, "descent": 5, "landing": 7}
 
 
 def registry() -> dict[str, dict]:
@@ -63,9 +67,10 @@ def load_model(name: str, seed: int = 0):
     elif not path.is_file():
         valid = ", ".join(model_names()) or "none shipped"
         raise ValueError(f"{name!r} is neither a shipped model ({valid}) nor a model file")
-    agent = DQNAgent(load_network(path, N_ACTIONS), seed=seed)
-    agent.task = model_task(path)
-    agent.env_id = TASK_ENVS[agent.task]
+    task = model_task(path)
+    agent = DQNAgent(load_network(path, N_ACTIONS[task]), seed=seed)
+    agent.task = task
+    agent.env_id = TASK_ENVS[task]
     return agent
 
 

@@ -38,8 +38,13 @@ from deckland.agents.expert import body_offsets, expert_actions_from_infos
 from deckland.agents.replay import PartitionedReplay, ReplayBuffer
 from deckland.bench.evaluate import evaluate
 
-TASKS = {"detection": "deckland/LandmarkDetection-v0", "descent": "deckland/VerticalDescent-v0"}
-DESCEND_ACTION = 4
+TASKS = {
+    "detection": "deckland/LandmarkDetection-v0",
+    "descent": "deckland/VerticalDescent-v0",
+    "landing": "deckland/Landing-v0",  # the thesis's single-DQN baseline: all in one net
+}
+DESCEND_ACTIONS = {"detection": 4, "descent": 4, "landing": 5}
+"""The action exploration's bias ρ favours (the descent's "descend"; detection: trigger)."""
 CHECKPOINT = "checkpoint.pt"
 MODEL, BEST, LAST = "model.pt", "best.pt", "last.pt"
 """A run's exported weights: ``model.pt`` (what to use: the best evaluated), ``best.pt``,
@@ -51,7 +56,7 @@ class TrainConfig:
     """Every setting of a training run (saved as ``config.json`` beside it)."""
 
     task: str = "detection"
-    """``detection`` or ``descent``."""
+    """``detection``, ``descent`` or ``landing`` (one network for the whole landing)."""
     textures: str = "train"
     """Training texture set (``train``, ``water-train``, ``single``, …)."""
     eval_textures: str | None = None
@@ -331,9 +336,10 @@ def _explore(state: RunState, n_actions: int, k: int) -> np.ndarray:
     bias = state.config.descend_bias
     if bias <= 0:
         return state.rng.integers(0, n_actions, k)
-    others = [a for a in range(n_actions) if a != DESCEND_ACTION]
+    favoured = DESCEND_ACTIONS[state.config.task]
+    others = [a for a in range(n_actions) if a != favoured]
     pick = state.rng.random(k) < bias
-    return np.where(pick, DESCEND_ACTION, state.rng.choice(others, k))
+    return np.where(pick, favoured, state.rng.choice(others, k))
 
 
 def _act(state: RunState) -> np.ndarray:

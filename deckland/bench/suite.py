@@ -231,7 +231,9 @@ def agent_tasks(name: str) -> tuple[str, ...]:
 
     if name == "random":
         return ("detection", "descent", "landing")
-    if name in ("ar-tracker", "expert", "human"):
+    if name == "expert":
+        return ("detection", "descent", "landing")
+    if name in ("ar-tracker", "human"):
         return ("detection", "descent")
     if name.startswith("hierarchy"):
         return ("landing",)
