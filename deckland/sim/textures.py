@@ -498,7 +498,11 @@ def mosaic(k: int = 1, pixels: int = 256) -> Texture:
         for p in picks
     ]
     rows = [np.concatenate(tiles[r * 5 : (r + 1) * 5], axis=1) for r in range(5)]
-    return Texture(f"mosaic-{k}", np.concatenate(rows, axis=0), TILE_METRES / pixels)
+    # The texture's corner lies at the world origin, under the pad: unshifted, the pad
+    # always sat where four patches meet. Shift the seams so it lies 2-8 m into a patch.
+    shift = rng.integers(pixels // 5, 4 * pixels // 5, 2)
+    image = np.roll(np.concatenate(rows, axis=0), tuple(int(v) for v in shift), axis=(0, 1))
+    return Texture(f"mosaic-{k}", image, TILE_METRES / pixels)
 
 
 def _white_lookalike(rng, img, centre, size):
