@@ -181,15 +181,16 @@ def _tiny(task="detection", steps=48, **kw):
     return config_from("cpu", **{**settings, **kw})
 
 
-@pytest.mark.parametrize("task", ["detection", "descent"])
+@pytest.mark.parametrize("task", ["detection", "descent", "landing"])
 def test_train_save_load_evaluate(tmp_path, task):
     from deckland.agents.dqn import DQNAgent
+    from deckland.agents.models import N_ACTIONS
     from deckland.bench.evaluate import evaluate
 
     config = _tiny(task)
     state = train(config, tmp_path, progress=False)
     assert state.step >= config.steps and state.updates > 0
-    network = load_network(tmp_path / "model.pt", n_actions=5)
+    network = load_network(tmp_path / "model.pt", n_actions=N_ACTIONS[task])
     result = evaluate(DQNAgent(network), config.env_id, 2, progress=False, textures="single")
     assert 0.0 <= result["success_rate"] <= 1.0
     assert (tmp_path / "scalars.csv").read_text().startswith("step,name,value")
