@@ -20,8 +20,9 @@ Failure paths, never an exception, and none of them lands off the pad:
   the pad and triggers again), at most ``max_reacquisitions`` times;
 * marker not confirmed — the pad is not found in two frames in a row once the descent
   is below ``confirm_height`` (3 m; a wrong trigger: the descent came down on bare
-  ground), or at the touchdown height, or the corrections are used up without
-  centring: ``abort``. The check is made at 3 m, not at 1.5 m, because a hovering drone
+  ground), or in three at the touchdown height (between them the descent DQN may
+  centre on the part in view), or the corrections are used up without centring:
+  ``abort``. The check is made at 3 m, not at 1.5 m, because a hovering drone
   wanders vertically with the drift (σ ≈ 0.7 m over the rest of an episode): from 3 m it
   never reaches the ground, from 1.5 m it sometimes would;
 * time out — more than ``max_detection_steps`` in one detection phase, or the
@@ -148,6 +149,7 @@ class HierarchicalLandingAgent:
         max_corrections: int = 4,
         land_within: float = 0.5,
         confirm_height: float = 3.0,
+        ring_min_height: float = 1.0,
         touchdown: PadTouchdown | None = None,
     ) -> None:
         self.detection = detection
@@ -159,6 +161,7 @@ class HierarchicalLandingAgent:
         self.max_corrections = max_corrections
         self.land_within = land_within
         self.confirm_height = confirm_height
+        self.ring_min_height = ring_min_height
         self.touchdown = touchdown or PadTouchdown()
         self.reset()
 
@@ -228,12 +231,29 @@ class HierarchicalLandingAgent:
                     return STOP
                 return DESCEND if action == SUB_DESCEND else action
         if self.phase == "touchdown":
+            if self.height < self.ring_min_height:
+                # The last descent step overshot (from 1.6 m it ends near 0.5 m): the pad
+                # overfills the frame and its ring is not whole. It was confirmed below
+                # 3 m; the descent DQN centres on what it sees, as in the thesis.
+                action = int(self.descent.act(observation))
+                if action == SUB_DESCEND or self.corrections >= self.max_corrections:
+                    self.events.append((self.steps, "land"))
+                    return LAND
+                self.corrections += 1
+                return action
             offset = self.touchdown.offset(observation[-1], self.height)
             if offset is None:
+                # Not in view: a rolling deck may have tipped it away, or the descent
+                # ended up to 0.75 m off and part of the pad lies outside the frame.
                 self.unconfirmed += 1
-                if self.unconfirmed >= 2:
+                if self.unconfirmed >= 3:
                     self._enter("abort", "marker not confirmed at touchdown")
-                return STOP  # look again: a rolling deck may have tipped the pad away
+                    return STOP
+                action = int(self.descent.act(observation))
+                if action != SUB_DESCEND and self.corrections < self.max_corrections:
+                    self.corrections += 1
+                    return action  # the descent DQN sees the part in view: centre on it
+                return STOP  # look again
             self.unconfirmed = 0
             self.last_offset = offset
             if np.all(np.abs(offset) <= self.land_within):
