@@ -42,7 +42,7 @@ def _above_pad(env, dx=0.0, height=4.0):
     return {"uav_position": (pad[0] + dx, pad[1], pad[2] + height), "uav_yaw": 0.0}
 
 
-def test_trigger_starts_the_descent_and_1_5_m_starts_the_touchdown():
+def test_trigger_starts_the_descent_and_2_5_m_starts_the_touchdown():
     env = gym.make("deckland/Landing-v0", textures="single")
     agent = HierarchicalLandingAgent(Scripted([2, 3, 4]), Scripted([4]))
     trace, info, terminated = _run(agent, env, _above_pad(env))
@@ -51,7 +51,7 @@ def test_trigger_starts_the_descent_and_1_5_m_starts_the_touchdown():
     assert trace[2][1] == DESCEND  # the trigger step already descends
     assert [why for _, why in agent.events][:2] == ["trigger", "touchdown height"]
     first_touchdown = phases.index("touchdown")
-    assert trace[first_touchdown][2] <= 1.5 < trace[first_touchdown - 1][2]
+    assert trace[first_touchdown][2] <= 2.5 < trace[first_touchdown - 1][2]
     assert trace[-1][1] == LAND and terminated  # landing ends the episode: touchdown
 
 
@@ -103,6 +103,7 @@ def test_a_descent_onto_bare_ground_aborts_instead_of_landing():
     agent = HierarchicalLandingAgent(Scripted([4]), Scripted([4]))
     trace, info, _ = _run(agent, env, _above_pad(env, dx=8.0, height=5.0))
     reasons = [why for _, why in agent.events]
-    assert reasons == ["trigger", "marker not confirmed in the descent"]
+    assert reasons[0] == "trigger" and reasons[-1].startswith("marker not confirmed")
+    assert agent.phase == "abort"
     assert trace[-1][2] > 2.0  # it hovers where the check failed, well above the ground
     assert all(action != LAND for _, action, _ in trace) and not info["success"]

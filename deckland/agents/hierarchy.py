@@ -4,11 +4,13 @@ A small state machine over two trained networks and a closed-loop touchdown step
 
 ``detection`` — the detection DQN moves the drone at 20 m until it triggers; then
 ``descent`` — the descent DQN centres and descends until the altimeter reads
-``touchdown_height`` (1.5 m) above the deck; then
-``touchdown`` — closed loop on the camera (:class:`PadTouchdown`): from 1.5 m the pad
-fills half the image and its size is known from the altimeter, so a template match at
-that one scale both confirms that the pad is there and measures the drone's offset from
-it. While the offset exceeds ``land_within`` (0.5 m, the pad's half-side is 0.74 m) the
+``touchdown_height`` (2.5 m) or less above the deck; then
+``touchdown`` — closed loop on the camera (:class:`PadTouchdown`): from 1.5–2.5 m the
+pad fills a third to a half of the image and its size is known from the altimeter, so a
+template match at that one scale both confirms that the pad is there and measures the
+drone's offset from it. (The thesis hands over at 1.5 m, but a ~1 m descent step from
+1.6 m ends near 0.5 m, where the pad overfills the frame: measured, 3 of 100 static
+landings then came down blind, off the pad. From ≤ 2.5 m the last step ends ≥ 1.3 m.) While the offset exceeds ``land_within`` (0.5 m, the pad's half-side is 0.74 m) the
 drone makes the ~1 m move towards it (at most ``max_corrections``); once centred it lands
 (the env's ``land``: descend at 0.5 m/s until contact).
 
@@ -21,10 +23,11 @@ Failure paths, never an exception, and none of them lands off the pad:
 * marker not confirmed — the pad is not found in two frames in a row once the descent
   is below ``confirm_height`` (3 m; a wrong trigger: the descent came down on bare
   ground), or in three at the touchdown height (between them the descent DQN may
-  centre on the part in view), or the corrections are used up without centring:
-  ``abort``. The check is made at 3 m, not at 1.5 m, because a hovering drone
-  wanders vertically with the drift (σ ≈ 0.7 m over the rest of an episode): from 3 m it
-  never reaches the ground, from 1.5 m it sometimes would;
+  centre on the part in view), or the corrections are used up without centring, or a
+  drifting hover has taken the drone below ``ring_min_height`` (1 m): ``abort``. Checks
+  are made from 2.5–3 m, not at 1.5 m, because a hovering drone wanders vertically with
+  the drift (σ ≈ 0.7 m over the rest of an episode): from there it never reaches the
+  ground, from 1.5 m it sometimes would;
 * time out — more than ``max_detection_steps`` in one detection phase, or the
   re-acquisitions used up: ``abort``.
 
@@ -136,13 +139,13 @@ class PadTouchdown:
 
 
 class HierarchicalLandingAgent:
-    """detection DQN → (trigger) → descent DQN → (1.5 m) → touchdown; see the module."""
+    """detection DQN → (trigger) → descent DQN → (2.5 m) → touchdown; see the module."""
 
     def __init__(
         self,
         detection,
         descent,
-        touchdown_height: float = 1.5,
+        touchdown_height: float = 2.5,
         lost_after: int = 6,
         max_reacquisitions: int = 2,
         max_detection_steps: int = 30,
@@ -221,7 +224,10 @@ class HierarchicalLandingAgent:
                                 self._enter("abort", "marker not confirmed in the descent")
                             return STOP  # hold the height and look again
                 action = int(self.descent.act(observation))
-                self.unseen = 0 if action == SUB_DESCEND else self.unseen + 1
+                # Lateral moves mean "searching" only while the pad is unconfirmed: once
+                # the camera has found it below 3 m they are the rocking deck's sway.
+                searching = action != SUB_DESCEND and not self.confirmed
+                self.unseen = self.unseen + 1 if searching else 0
                 if self.unseen >= self.lost_after:
                     if self.reacquisitions >= self.max_reacquisitions:
                         self._enter("abort", "marker lost: re-acquisitions used up")
@@ -232,15 +238,10 @@ class HierarchicalLandingAgent:
                 return DESCEND if action == SUB_DESCEND else action
         if self.phase == "touchdown":
             if self.height < self.ring_min_height:
-                # The last descent step overshot (from 1.6 m it ends near 0.5 m): the pad
-                # overfills the frame and its ring is not whole. It was confirmed below
-                # 3 m; the descent DQN centres on what it sees, as in the thesis.
-                action = int(self.descent.act(observation))
-                if action == SUB_DESCEND or self.corrections >= self.max_corrections:
-                    self.events.append((self.steps, "land"))
-                    return LAND
-                self.corrections += 1
-                return action
+                # Only a drifting hover gets this low; the pad overfills the frame and its
+                # ring is not whole, and landing unseen is what must never happen.
+                self._enter("abort", "too low to see the pad whole")
+                return STOP
             offset = self.touchdown.offset(observation[-1], self.height)
             if offset is None:
                 # Not in view: a rolling deck may have tipped it away, or the descent
