@@ -10,9 +10,10 @@ pad fills a third to a half of the image and its size is known from the altimete
 template match at that one scale both confirms that the pad is there and measures the
 drone's offset from it. (The thesis hands over at 1.5 m, but a ~1 m descent step from
 1.6 m ends near 0.5 m, where the pad overfills the frame: measured, 3 of 100 static
-landings then came down blind, off the pad. From ≤ 2.5 m the last step ends ≥ 1.3 m.) While the offset exceeds
-``land_within`` (0.5 m, the pad's half-side is 0.74 m) the drone makes the ~1 m move towards it (at most ``max_corrections``); once centred it lands
-(the env's ``land``: descend at 0.5 m/s until contact).
+landings then came down blind, off the pad. From ≤ 2.5 m the last step ends ≥ 1.3 m.)
+While the offset exceeds ``land_within`` (0.5 m, the pad's half-side is 0.74 m) the
+drone makes the ~1 m move towards it (at most ``max_corrections``); once centred it
+lands (the env's ``land``: descend at 0.5 m/s until contact).
 
 Failure paths, never an exception, and none of them lands off the pad:
 
