@@ -1,9 +1,13 @@
 """The thesis's "AR-tracker" on the discrete tasks: template matching drives the moves.
 
 It sees what a DQN sees (the last 84 × 84 frame) and turns the pad's image position into
-metres with the pinhole model: the pad's apparent size gives the height
-(h = f·S / size) and offsets follow as pixels × h / f. Image up is body forward, image
-right is body right.
+metres with the pinhole model: offsets are pixels × h / f. Image up is body forward,
+image right is body right. The height h: in the detection task the task's altitude; in
+the descent the altimeter (``observe(info)``, the AR.Drone's ultrasound), which also
+fixes the pad's apparent size, so the match searches that size only — the blob template
+from above 3 m, the pad's ring (:class:`~deckland.agents.hierarchy.PadTouchdown`) below.
+(Searching all sizes and reading the height from the best one's size, the tracker took
+small blobs for the pad and misjudged its offsets 4–6×: 0.00 on the descent.)
 """
 
 from __future__ import annotations
@@ -12,12 +16,15 @@ import math
 
 import numpy as np
 
+from deckland.agents.hierarchy import PadTouchdown
 from deckland.classic.detector import PadDetector
 from deckland.envs.descent import DESCENT_ZONE
 from deckland.envs.detection import DETECTION_ZONE
 from deckland.sim.markers import PAD_SIZE
 
 FORWARD, BACKWARD, LEFT, RIGHT = 0, 1, 2, 3
+RING_BELOW = 3.0
+"""Below this height (m) the pad's ring is matched; above it the blob template."""
 TRIGGER = DESCEND = 4
 
 
@@ -42,24 +49,39 @@ class ARTrackerAgent:
         self.pad_size = pad_size
         zone = DETECTION_ZONE if task == "detection" else DESCENT_ZONE
         self.zone = zone * margin
-        if task == "detection":
-            # The height is known (the altimeter, the task's altitude): search that scale.
-            expected = self.f * pad_size / altitude
-            self.detector = PadDetector(min_size=0.85 * expected, max_size=1.2 * expected, scales=3)
-        else:
-            self.detector = PadDetector()
+        self.altitude = altitude
+        self._detectors: dict[int, PadDetector] = {}
+        self._ring = PadTouchdown(hfov_deg, image_size, pad_size)
         self.rng = np.random.default_rng(seed)
         self.reset()
 
     def reset(self) -> None:
         self.last_offset: np.ndarray | None = None
+        self.height = self.altitude
+
+    def observe(self, info: dict) -> None:
+        """The altimeter (descent task); detection flies at the task's altitude."""
+        if self.task == "descent":
+            self.height = float(info["height_above_deck"])
+
+    def _blob_detector(self, height: float) -> PadDetector:
+        expected = self.f * self.pad_size / height
+        key = int(round(expected * 4))
+        if key not in self._detectors:
+            self._detectors[key] = PadDetector(
+                min_size=0.85 * expected, max_size=1.2 * expected, scales=3
+            )
+        return self._detectors[key]
 
     def offset(self, frame: np.ndarray) -> np.ndarray | None:
         """Pad minus drone (forward, right) in metres, or None when no pad is found."""
-        found = self.detector.detect(frame)
+        height = self.height
+        if height <= RING_BELOW:
+            found = self._ring.offset(frame, height)
+            return None if found is None else np.array([found[0], -found[1]])
+        found = self._blob_detector(height).detect(frame)
         if found is None:
             return None
-        height = self.f * self.pad_size / found.size
         forward = (self.centre - found.centre[1]) * height / self.f
         right = (found.centre[0] - self.centre) * height / self.f
         return np.array([forward, right])
