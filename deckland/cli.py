@@ -270,7 +270,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, default=None)
     p.add_argument("--num-envs", type=int, default=None)
     p.add_argument("--seed", type=int, default=None)
-    p.add_argument("--eval-textures", default=None, help="held-out textures (default: test)")
+    p.add_argument(
+        "--eval-textures",
+        default=None,
+        help="textures of the periodic evaluation that picks model.pt (default: the"
+        " training textures from unseen start poses)",
+    )
     p.add_argument(
         "--init-from", default=None, help="start from this model's weights (fine-tuning)"
     )

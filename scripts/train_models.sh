@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # Train the four shipped models on this CPU (cpu preset) and ship them into the package,
 # exactly as the shipped ones were made (two runs in parallel, one torch thread each).
+# Stages 1-4 of the shipped models ran before the simulator's noise fix (2026-12-13),
+# and before the bounded values / weight average / best-evaluation selection, so a rerun
+# gives other (not worse, by the stage-5 measurements) figures.
 # A killed run resumes from its checkpoint: rerun this script.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -34,8 +37,14 @@ wait
 # Stage 4: the marine descent.
 $d train descent --out runs/descent-marine --steps 26000 "${marine[@]}" \
   --init-from runs/descent-multi2/model.pt $(resume runs/descent-marine)
+# Stage 5: the land descent again, from the marine one (it scored 0.82-0.87 on land
+# unseen), with a small learning rate and frequent evaluations; model.pt is the best one
+# (land descent training collapses after ~1000 updates: the selection keeps the peak).
+printf 'torch_threads = 1\nlr = 1e-4\nprefill = 8000\neval_every = 800\n' > runs/descent-finetune.toml
+$d train descent --out runs/descent-multi5 --steps 10400 --config runs/descent-finetune.toml \
+  --init-from runs/descent-marine/model.pt $(resume runs/descent-multi5)
 $d register-model detection-multi runs/detection-multi2
-$d register-model descent-multi runs/descent-multi2
+$d register-model descent-multi runs/descent-multi5
 $d register-model detection-marine runs/detection-marine
 $d register-model descent-marine runs/descent-marine
 $d bench-models --out results/models
