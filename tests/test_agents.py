@@ -330,3 +330,13 @@ def test_learns_a_trivial_case(tmp_path):
         start_box=2.0,
     )
     assert result["success_rate"] >= 0.9, result
+
+
+def test_start_box_reaches_the_training_envs():
+    from deckland.agents.train import _new_state
+
+    state = _new_state(_tiny(start_box=2.0, num_envs=16))
+    # Body-frame offsets of the first observations: within the 2 m square (half-diagonal 1.42).
+    assert np.all(np.hypot(*state.pad_offset.T) <= 1.42)
+    wide = _new_state(_tiny(num_envs=16))
+    assert np.hypot(*wide.pad_offset.T).max() > 1.5

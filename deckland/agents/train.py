@@ -282,6 +282,7 @@ def _new_state(config: TrainConfig) -> RunState:
         platform=config.platform,
         marker=config.marker,
         texture_every=config.texture_every,
+        start_box=config.start_box,
     )
     obs, infos = envs.reset(seed=config.seed)
     learner = _make_learner(config, envs.single_action_space.n)
@@ -568,6 +569,7 @@ def train(
                     textures=config.eval_textures or config.textures,
                     platform=config.platform,
                     marker=config.marker,
+                    start_box=config.start_box,
                 )
                 policy.train()
                 log.add("eval/success_rate", result["success_rate"], state.step)
