@@ -312,6 +312,10 @@ def test_learns_a_trivial_case(tmp_path):
         num_envs=8,
         prefill=500,
         epsilon_decay_steps=1_500,
+        # γ 0.9: triggering now is worth 1, after one more move 0.89. With the thesis's
+        # 0.99 the gap is 0.02 and the greedy choice flips with every few updates
+        # (measured here: 0.8 after 3k steps, 0.5 after 6k).
+        gamma=0.9,
         target_sync=500,
         eval_every=10**9,
         checkpoint_every=10**9,
