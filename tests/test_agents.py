@@ -344,3 +344,13 @@ def test_start_box_reaches_the_training_envs():
     assert np.all(np.hypot(*state.pad_offset.T) <= 1.42)
     wide = _new_state(_tiny(num_envs=16))
     assert np.hypot(*wide.pad_offset.T).max() > 1.5
+
+
+def test_time_outs_bootstrap_unless_configured_terminal():
+    from deckland.agents.train import TrainConfig, stored_done
+
+    thesis, finite = TrainConfig(), TrainConfig(terminal_timeouts=True)
+    assert stored_done(thesis, True, False) and stored_done(finite, True, False)
+    assert not stored_done(thesis, False, True)  # a time-out bootstraps (the thesis)
+    assert stored_done(finite, False, True)
+    assert not stored_done(finite, False, False)

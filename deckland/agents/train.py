@@ -111,6 +111,11 @@ class TrainConfig:
     value_bound: float | None = None
     """Clamp bootstrapped values to [−b, b] (the tasks' returns lie in [−1, 1]); None: no
     clamp, as in the thesis (whose Q-max overshot 1 in the descent, its Fig. 5.4)."""
+    terminal_timeouts: bool = False
+    """Store a time-out as a terminal transition (no bootstrap), so that hovering until the
+    step limit is worth its step costs, not the values of the states it hovers over.
+    False: bootstrap through time-outs, as the thesis does (the time limit is not part
+    of the state)."""
     average_decay: float = 0.0
     """d of the moving average of the weights that is evaluated and exported (θ̄ ← d·θ̄ +
     (1 − d)·θ per update); 0: the raw online weights, as in the thesis."""
@@ -264,6 +269,11 @@ class RunState:
     best_success: float = -1.0
     """The best periodic evaluation so far (its weights are ``best.pt``); −1: none yet."""
     best_step: int = 0
+
+
+def stored_done(config: TrainConfig, terminated: bool, truncated: bool) -> bool:
+    """Whether a transition is stored as terminal (its target does not bootstrap)."""
+    return terminated or (config.terminal_timeouts and truncated)
 
 
 def _make_replay(config: TrainConfig):
@@ -498,7 +508,7 @@ def train(
                     int(actions[i]),
                     float(rewards[i]),
                     next_obs[i],
-                    bool(terminated[i]),
+                    stored_done(config, bool(terminated[i]), bool(truncated[i])),
                     bool(state.episode_start[i]),
                     expert_action=int(state.expert[i]),
                     pad_cell=int(state.pad_cell[i]),
