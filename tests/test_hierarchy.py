@@ -80,10 +80,10 @@ def test_detection_time_out_aborts():
 
 def test_touchdown_measures_the_pad_offset_and_sees_no_pad_over_bare_ground():
     from deckland.agents.expert import body_offsets
-    from deckland.agents.hierarchy import PadTouchdown
+    from deckland.classic.detector import PadRingDetector
 
     env = gym.make("deckland/Landing-v0", textures="test")
-    touchdown = PadTouchdown()
+    touchdown = PadRingDetector()
     for k, (dx, dy) in enumerate([(0.0, 0.0), (0.6, -0.3), (-0.4, 0.7), (7.0, 6.0)]):
         options = _above_pad(env, height=1.5)
         x, y, z = options["uav_position"]

@@ -54,21 +54,19 @@ def expert_actions(task: str, offset: np.ndarray, yaw: np.ndarray) -> np.ndarray
         np.where(body[:, 0] > 0, FORWARD, BACKWARD),
         np.where(body[:, 1] > 0, LEFT, RIGHT),
     )
+    height = -np.atleast_2d(np.asarray(offset, np.float64))[:, 2]
     zone = np.full(len(body), INNER_ZONE[task])
-    if task == "descent":
-        height = -np.atleast_2d(np.asarray(offset, np.float64))[:, 2]
+    if task != "detection":
         zone = np.maximum(zone, DESCENT_ZONE_PER_METRE * height)
+    final = np.full(len(body), FINAL_ACTION)
     if task == "landing":
         # The whole landing (Landing-v0: 4 stop, 5 descend, 6 land): descend as in the
         # descent task down to 1.5 m, then land once within 0.5 m of the pad's centre.
-        height = -np.atleast_2d(np.asarray(offset, np.float64))[:, 2]
         low = height <= LANDING_TOUCHDOWN_HEIGHT
-        zone = np.where(low, LANDING_LAND_WITHIN, np.maximum(zone, DESCENT_ZONE_PER_METRE * height))
-        inside = np.all(np.abs(body) <= zone[:, None], axis=1)
+        zone = np.where(low, LANDING_LAND_WITHIN, zone)
         final = np.where(low, LANDING_LAND, LANDING_DESCEND)
-        return np.where(inside, final, move).astype(np.int64)
     inside = np.all(np.abs(body) <= zone[:, None], axis=1)
-    return np.where(inside, FINAL_ACTION, move).astype(np.int64)
+    return np.where(inside, final, move).astype(np.int64)
 
 
 def expert_actions_from_infos(task: str, infos: dict) -> np.ndarray:

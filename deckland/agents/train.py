@@ -35,14 +35,12 @@ except ImportError:  # Python 3.10
 import deckland  # noqa: F401  (registers the envs)
 from deckland.agents.dqn import DQNAgent, DQNLearner, QNetwork, pad_cells
 from deckland.agents.expert import body_offsets, expert_actions_from_infos
+from deckland.agents.models import TASK_ENVS
 from deckland.agents.replay import PartitionedReplay, ReplayBuffer
 from deckland.bench.evaluate import evaluate
 
-TASKS = {
-    "detection": "deckland/LandmarkDetection-v0",
-    "descent": "deckland/VerticalDescent-v0",
-    "landing": "deckland/Landing-v0",  # the thesis's single-DQN baseline: all in one net
-}
+TASKS = TASK_ENVS
+"""Task name → env id (``landing``: the thesis's single-DQN baseline, all in one net)."""
 DESCEND_ACTIONS = {"detection": 4, "descent": 4, "landing": 5}
 """The action exploration's bias ρ favours (the descent's "descend"; detection: trigger)."""
 CHECKPOINT = "checkpoint.pt"

@@ -5,7 +5,7 @@ metres with the pinhole model: offsets are pixels × h / f. Image up is body for
 image right is body right. The height h: in the detection task the task's altitude; in
 the descent the altimeter (``observe(info)``, the AR.Drone's ultrasound), which also
 fixes the pad's apparent size, so the match searches that size only — the blob template
-from above 3 m, the pad's ring (:class:`~deckland.agents.hierarchy.PadTouchdown`) below.
+from above 3 m, the pad's ring (:class:`~deckland.classic.detector.PadRingDetector`) below.
 (Searching all sizes and reading the height from the best one's size, the tracker took
 small blobs for the pad and misjudged its offsets 4–6×: 0.00 on the descent.)
 """
@@ -16,8 +16,7 @@ import math
 
 import numpy as np
 
-from deckland.agents.hierarchy import PadTouchdown
-from deckland.classic.detector import PadDetector
+from deckland.classic.detector import PadDetector, PadRingDetector
 from deckland.envs.descent import DESCENT_ZONE
 from deckland.envs.detection import DETECTION_ZONE
 from deckland.sim.markers import PAD_SIZE
@@ -51,7 +50,7 @@ class ARTrackerAgent:
         self.zone = zone * margin
         self.altitude = altitude
         self._detectors: dict[int, PadDetector] = {}
-        self._ring = PadTouchdown(hfov_deg, image_size, pad_size)
+        self._ring = PadRingDetector(hfov_deg, image_size, pad_size)
         self.rng = np.random.default_rng(seed)
         self.reset()
 

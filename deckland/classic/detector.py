@@ -4,7 +4,8 @@
 with the camera's intrinsics, giving the marker's 6-DOF pose. ``PadDetector``: the
 "AR-tracker" of the thesis's benchmark for the MBZIRC pad — normalised cross-correlation
 template matching over a range of scales (and so, as in the thesis, easily defeated by a
-dust-covered pad).
+dust-covered pad). ``PadRingDetector``: the pad's ring at the one size a known height
+fixes, for the last metres (the hierarchy's touchdown, the AR-tracker's low descent).
 """
 
 from __future__ import annotations
@@ -16,7 +17,13 @@ import cv2
 import numpy as np
 
 from deckland.sim.camera import CameraConfig
-from deckland.sim.markers import APRILTAG_DICTIONARY, ARUCO_DICTIONARY, MARKER_ID, mbzirc_pad
+from deckland.sim.markers import (
+    APRILTAG_DICTIONARY,
+    ARUCO_DICTIONARY,
+    MARKER_ID,
+    PAD_SIZE,
+    mbzirc_pad,
+)
 
 
 @dataclass
@@ -174,3 +181,85 @@ class PadDetector:
         if best is None or best.score < self.threshold:
             return None
         return best
+
+
+class PadRingDetector:
+    """The pad's offset from the drone (forward, left; m) in a bottom-camera frame taken
+    ``height`` m above the deck, or None when the pad is not in it.
+
+    From 1.5 m the pad is ~50 px of the 84 px frame and its black ring is the feature to
+    match: round, so the pad's yaw does not matter, and its size is fixed by the
+    altimeter (f·S/h px; ±12 % searched, for the deck's tilt and the altimeter's
+    error). The template is the ring with white bands either side, neutral grey
+    elsewhere (the cross turns with the pad); normalised cross-correlation over the frame
+    padded by half a template, so that a pad half out of view is still found. Offsets
+    follow from the pinhole model and the measured height; image up is body forward,
+    image left is body left. Measured from 1.5 m over the test textures (static pad and
+    rolling deck, 200 frames, drone up to 0.9 m off the pad's centre or 4–10 m away): on
+    the pad the best match scores 0.33–0.9 and the offset is within 3 cm; over bare ground
+    it scores at most 0.27 — hence ``threshold`` 0.3; from 3 m 0.48–0.9 on the pad, at
+    most 0.35 off it — hence 0.42 there (``threshold_per_metre`` 0.08; from 4 m the two
+    overlap). (The small-blob score of the classic ``PadDetector`` reads
+    0.01–0.17 here on the pad and off it alike: it was made for a pad a few pixels wide.)
+    """
+
+    RING = (0.647, 0.816)
+    """Inner and outer diameter of the pad's ring, in pad sides (``mbzirc_pad``)."""
+
+    def __init__(
+        self,
+        hfov_deg: float = 81.0,
+        image_size: int = 84,
+        pad_size: float = PAD_SIZE,
+        threshold: float = 0.3,
+        threshold_per_metre: float = 0.08,
+    ) -> None:
+        self.f = (image_size / 2) / math.tan(math.radians(hfov_deg) / 2)
+        self.centre = (image_size - 1) / 2
+        self.pad_size = pad_size
+        self.threshold = threshold
+        self.threshold_per_metre = threshold_per_metre
+        self.score = 0.0
+        """The best match of the last call (for diagnostics)."""
+        self._templates: dict[int, list[np.ndarray]] = {}
+
+    def threshold_at(self, height: float) -> float:
+        """The match score that means "pad": ``threshold`` at 1.5 m, rising with height
+        (a smaller template finds more chance matches in bare ground)."""
+        return self.threshold + self.threshold_per_metre * max(0.0, height - 1.5)
+
+    def _ring_templates(self, side: float) -> list[np.ndarray]:
+        key = int(round(side * 4))  # quarter-pixel steps of pad size share templates
+        if key not in self._templates:
+            templates = []
+            for scale in (0.88, 1.0, 1.12):
+                size = side * scale
+                n = int(math.ceil(size * 0.98)) | 1
+                y, x = np.mgrid[0:n, 0:n].astype(np.float32) - (n - 1) / 2
+                r = np.hypot(x, y) / size  # in pad sides
+                inner, outer = self.RING[0] / 2, self.RING[1] / 2
+                t = np.full((n, n), 128.0, np.float32)
+                t[(r >= inner - 0.06) & (r < inner)] = 255.0
+                t[(r >= outer) & (r < 0.49)] = 255.0
+                t[(r >= inner) & (r <= outer)] = 0.0
+                templates.append(cv2.GaussianBlur(t, (0, 0), 0.7))
+            self._templates[key] = templates
+        return self._templates[key]
+
+    def offset(self, frame: np.ndarray, height: float) -> np.ndarray | None:
+        side = self.f * self.pad_size / max(height, 0.3)
+        grey = frame.astype(np.float32)
+        best, where = -1.0, None
+        for template in self._ring_templates(side):
+            half = template.shape[0] // 2
+            padded = cv2.copyMakeBorder(grey, half, half, half, half, cv2.BORDER_REPLICATE)
+            ncc = cv2.matchTemplate(padded, template, cv2.TM_CCOEFF_NORMED)
+            _, value, _, loc = cv2.minMaxLoc(ncc)
+            if value > best:
+                best, where = value, loc  # top-left in padded = centre in the frame
+        self.score = float(best)
+        if where is None or best < self.threshold_at(height):
+            return None
+        forward = (self.centre - where[1]) * height / self.f
+        left = (self.centre - where[0]) * height / self.f
+        return np.array([forward, left])
