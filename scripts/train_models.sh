@@ -43,7 +43,13 @@ $d train descent --out runs/descent-marine --steps 26000 "${marine[@]}" \
 printf 'torch_threads = 1\nlr = 1e-4\nprefill = 8000\neval_every = 800\n' > runs/descent-finetune.toml
 $d train descent --out runs/descent-multi5 --steps 10400 --config runs/descent-finetune.toml \
   --init-from runs/descent-marine/model.pt $(resume runs/descent-multi5)
-$d register-model detection-multi runs/detection-multi2
+# Stage 6: the land detection again, with DQfD's pre-training: a 150k-step expert
+# pre-fill, 10k updates on those demonstrations alone, then 20k steps of DQN; from the
+# stage-2 net (DQN alone had plateaued at 0.75-0.80 on validation after the noise fix).
+printf 'prefill = 150000\npretrain_updates = 10000\nreplay_capacities = [40000, 20000, 160000]\ntorch_threads = 2\n' > runs/detection-pretrain.toml
+$d train detection --out runs/detection-multi7 --steps 170000 --config runs/detection-pretrain.toml \
+  --init-from runs/detection-multi2/model.pt $(resume runs/detection-multi7)
+$d register-model detection-multi runs/detection-multi7
 $d register-model descent-multi runs/descent-multi5
 $d register-model detection-marine runs/detection-marine
 $d register-model descent-marine runs/descent-marine

@@ -354,3 +354,51 @@ def test_time_outs_bootstrap_unless_configured_terminal():
     assert not stored_done(thesis, False, True)  # a time-out bootstraps (the thesis)
     assert stored_done(finite, False, True)
     assert not stored_done(finite, False, False)
+
+
+def test_pretraining_learns_from_the_prefill_before_acting(tmp_path):
+    """DQfD pre-training: after the expert pre-fill, `pretrain_updates` updates happen
+    before the first greedy step; the replay then holds only the pre-fill."""
+    from deckland.agents import train as train_module
+
+    seen = []
+    original = train_module._pretrain
+
+    def spy(state, out, log, progress):
+        seen.append((state.step, len(state.replay)))
+        original(state, out, log, progress)
+
+    train_module._pretrain = spy
+    try:
+        state = train(_tiny(steps=24, pretrain_updates=5), tmp_path, progress=False)
+    finally:
+        train_module._pretrain = original
+    assert seen == [(16, seen[0][1])] and 0 < seen[0][1] <= 16
+    assert state.pretrained == 5 and state.updates == (24 - 16) // 4
+    logged = (tmp_path / "scalars.csv").read_text()
+    assert "pretrain/eval_success_rate" in logged  # the pre-trained policy is a candidate
+    with pytest.raises(ValueError, match="prefill_policy"):
+        _tiny(pretrain_updates=5, prefill_policy="random")
+
+
+def test_run_killed_in_pretraining_resumes_exactly(tmp_path, monkeypatch):
+    from deckland.agents.dqn import DQNLearner
+
+    config = _tiny(steps=24, pretrain_updates=6, checkpoint_every=8)  # a checkpoint / 2
+    full = train(config, tmp_path / "full", progress=False)
+    original, calls = DQNLearner.update, []
+
+    def dies_at_the_fifth(self, batch):
+        calls.append(1)
+        if len(calls) == 5:
+            raise KeyboardInterrupt
+        return original(self, batch)
+
+    monkeypatch.setattr(DQNLearner, "update", dies_at_the_fifth)
+    with pytest.raises(KeyboardInterrupt):
+        train(config, tmp_path / "broken", progress=False)
+    monkeypatch.setattr(DQNLearner, "update", original)
+    resumed = train(config, tmp_path / "broken", resume=True, progress=False)
+    assert resumed.pretrained == full.pretrained == 6
+    for a, b in zip(_parameters(full), _parameters(resumed), strict=True):
+        assert torch.equal(a, b)

@@ -93,6 +93,10 @@ class TrainConfig:
     the expert in the states it visits itself."""
     expert_margin: float = 0.8
     """The margin of that loss (DQfD: 0.8)."""
+    pretrain_updates: int = 0
+    """DQfD's pre-training phase: once the expert pre-fill is in the replay, this many
+    updates (the whole loss: TD, large margin, auxiliaries) on those demonstrations alone,
+    before the agent first acts. 0: none. Needs ``prefill_policy = "expert"``."""
     pad_weight: float = 0.0
     """Weight of the auxiliary pad-localisation loss (which feature-map cell holds the
     pad; the simulator knows). 0: none, as in the thesis."""
@@ -151,6 +155,13 @@ class TrainConfig:
             raise ValueError(
                 "expert_noise must lie in [0, 1]; expert_weight, pad_weight and"
                 " offset_weight must be >= 0"
+            )
+        if self.pretrain_updates < 0 or (
+            self.pretrain_updates > 0 and self.prefill_policy != "expert"
+        ):
+            raise ValueError(
+                f"pretrain_updates={self.pretrain_updates} needs to be >= 0, and > 0 only with"
+                ' prefill_policy = "expert" (it learns from the demonstrations in the pre-fill)'
             )
         if self.optimizer not in ("rmsprop", "adam"):
             raise ValueError(f"unknown optimizer {self.optimizer!r}; valid: rmsprop, adam")
@@ -267,6 +278,8 @@ class RunState:
     best_success: float = -1.0
     """The best periodic evaluation so far (its weights are ``best.pt``); −1: none yet."""
     best_step: int = 0
+    pretrained: int = 0
+    """Pre-training updates done (``TrainConfig.pretrain_updates``)."""
 
 
 def stored_done(config: TrainConfig, terminated: bool, truncated: bool) -> bool:
@@ -397,6 +410,7 @@ def save_checkpoint(state: RunState, out: Path) -> Path:
                     "seconds",
                     "best_success",
                     "best_step",
+                    "pretrained",
                 )
             }
         ),
@@ -471,6 +485,85 @@ class ScalarLog:
             self.tb.close()
 
 
+def _evaluate_and_keep_best(state: RunState, out: Path, log, write, pretraining: bool = False):
+    """Evaluate the policy weights; keep them as ``best.pt`` if no earlier evaluation beat
+    them."""
+    config = state.config
+    policy = state.learner.policy_network
+    result = evaluate(
+        DQNAgent(policy),
+        config.env_id,
+        config.eval_episodes,
+        seed=10_000,
+        progress=False,
+        textures=config.eval_textures or config.textures,
+        platform=config.platform,
+        marker=config.marker,
+        start_box=config.start_box,
+    )
+    policy.train()
+    success = result["success_rate"]
+    if pretraining:
+        log.add("pretrain/eval_success_rate", success, state.pretrained)
+    else:
+        log.add("eval/success_rate", success, state.step)
+    # Ties go to the later weights: as good, and trained on more data.
+    if success >= state.best_success:
+        state.best_success, state.best_step = success, state.step
+        export_model(policy, config, out / BEST)
+        when = f"pre-training update {state.pretrained}" if pretraining else f"step {state.step}"
+        write(f"{when}: evaluation {success:.3f} (best)")
+
+
+def _pretrain(state: RunState, out: Path, log, progress: bool) -> None:
+    """DQfD's pre-training phase: updates on the demonstrations of the pre-fill alone.
+
+    Measured on the land detection (runs of the supervised part of this loss on 150k
+    expert frames): 5,000 updates from scratch reached the closed-loop success that DQN
+    training had reached in 12,000; learning from the agent's own visits is slow while the
+    features cannot yet find a 4-pixel pad. Target syncs, evaluations and checkpoints
+    keep the main loop's spacing, counted in updates (one per ``update_every`` steps).
+    """
+    config = state.config
+    per = max(1, config.update_every)
+    sync_every = max(1, config.target_sync // per)
+    eval_every = max(1, config.eval_every // per)
+    checkpoint_every = max(1, config.checkpoint_every // per)
+    bar = tqdm(
+        total=config.pretrain_updates,
+        initial=state.pretrained,
+        desc=f"pre-train {config.task}",
+        unit="update",
+        disable=not progress,
+        dynamic_ncols=True,
+    )
+    started, seconds_before = time.perf_counter(), state.seconds
+    try:
+        while state.pretrained < config.pretrain_updates:
+            stats = state.learner.update(state.replay.sample(state.rng, config.batch_size))
+            state.pretrained += 1
+            if state.pretrained % 100 == 0:
+                for name, value in (
+                    ("td_loss", stats.loss),
+                    ("q_max", stats.q_max),
+                    ("expert_loss", stats.expert_loss),
+                    ("pad_loss", stats.pad_loss),
+                    ("offset_loss", stats.offset_loss),
+                ):
+                    log.add(f"pretrain/{name}", value, state.pretrained)
+            if state.pretrained % sync_every == 0:
+                state.learner.sync_target()
+            done = state.pretrained == config.pretrain_updates
+            if state.pretrained % eval_every == 0 or done:
+                _evaluate_and_keep_best(state, out, log, bar.write, pretraining=True)
+            bar.update(1)
+            state.seconds = seconds_before + time.perf_counter() - started
+            if state.pretrained % checkpoint_every == 0 or done:
+                save_checkpoint(state, out)
+    finally:
+        bar.close()
+
+
 def train(
     config: TrainConfig, out: str | Path, resume: bool = False, progress: bool = True
 ) -> RunState:
@@ -496,6 +589,8 @@ def train(
     seconds_before = state.seconds
     try:
         while state.step < config.steps:
+            if state.step >= config.prefill and state.pretrained < config.pretrain_updates:
+                _pretrain(state, out, log, progress)
             actions = _act(state)
             next_obs, rewards, terminated, truncated, infos = state.envs.step(actions)
             for i in range(n):
@@ -567,25 +662,7 @@ def train(
                 previous // config.eval_every != state.step // config.eval_every
                 and state.updates > 0
             ):
-                policy = state.learner.policy_network
-                result = evaluate(
-                    DQNAgent(policy),
-                    config.env_id,
-                    config.eval_episodes,
-                    seed=10_000,
-                    progress=False,
-                    textures=config.eval_textures or config.textures,
-                    platform=config.platform,
-                    marker=config.marker,
-                    start_box=config.start_box,
-                )
-                policy.train()
-                log.add("eval/success_rate", result["success_rate"], state.step)
-                # Ties go to the later weights: as good, and trained on more data.
-                if result["success_rate"] >= state.best_success:
-                    state.best_success, state.best_step = result["success_rate"], state.step
-                    export_model(policy, config, out / BEST)
-                    bar.write(f"step {state.step}: evaluation {result['success_rate']:.3f} (best)")
+                _evaluate_and_keep_best(state, out, log, bar.write)
             state.seconds = seconds_before + time.perf_counter() - started
             if previous // config.checkpoint_every != state.step // config.checkpoint_every:
                 save_checkpoint(state, out)
