@@ -485,6 +485,12 @@ class ScalarLog:
             self.tb.close()
 
 
+def _progress_bar(total: int, initial: int, desc: str, unit: str, show: bool) -> tqdm:
+    return tqdm(
+        total=total, initial=initial, desc=desc, unit=unit, disable=not show, dynamic_ncols=True
+    )
+
+
 def _evaluate_and_keep_best(state: RunState, out: Path, log, write, pretraining: bool = False):
     """Evaluate the policy weights; keep them as ``best.pt`` if no earlier evaluation beat
     them."""
@@ -529,13 +535,8 @@ def _pretrain(state: RunState, out: Path, log, progress: bool) -> None:
     sync_every = max(1, config.target_sync // per)
     eval_every = max(1, config.eval_every // per)
     checkpoint_every = max(1, config.checkpoint_every // per)
-    bar = tqdm(
-        total=config.pretrain_updates,
-        initial=state.pretrained,
-        desc=f"pre-train {config.task}",
-        unit="update",
-        disable=not progress,
-        dynamic_ncols=True,
+    bar = _progress_bar(
+        config.pretrain_updates, state.pretrained, f"pre-train {config.task}", "update", progress
     )
     started, seconds_before = time.perf_counter(), state.seconds
     try:
@@ -577,14 +578,7 @@ def train(
     (out / "config.json").write_text(json.dumps(dataclasses.asdict(config), indent=2))
     log = ScalarLog(out)
     n = config.num_envs
-    bar = tqdm(
-        total=config.steps,
-        initial=state.step,
-        desc=f"train {config.task}",
-        unit="step",
-        disable=not progress,
-        dynamic_ncols=True,
-    )
+    bar = _progress_bar(config.steps, state.step, f"train {config.task}", "step", progress)
     started, started_step = time.perf_counter(), state.step
     seconds_before = state.seconds
     try:
