@@ -220,6 +220,20 @@ def _cmd_marker_study(args) -> int:
     return 0
 
 
+def _cmd_pad_visibility(args) -> int:
+    from deckland.bench.visibility import LOW_VISIBILITY, visibility_table
+
+    table = visibility_table(args.textures, args.altitude)
+    if args.json:
+        print(json.dumps(table, indent=2))
+        return 0
+    print(f"pad visibility from {args.altitude:g} m (contrast / ground spread at the pad's size)")
+    for name, value in sorted(table.items(), key=lambda item: item[1]):
+        flag = "  <- the pad hardly stands out" if value < LOW_VISIBILITY else ""
+        print(f"{name:24s} {value:6.2f}{flag}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="deckland", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -297,6 +311,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/marker_study")
     p.add_argument("--camera", default="ardrone")
     p.set_defaults(func=_cmd_marker_study)
+
+    p = sub.add_parser("pad-visibility", help="how well the pad stands out from each texture")
+    p.add_argument("--textures", default="test", help="an env textures argument (default test)")
+    p.add_argument("--altitude", type=float, default=20.0, help="camera height in m")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_pad_visibility)
 
     p = sub.add_parser("bench", help="the evaluation protocol: agents x suites -> report")
     p.add_argument(

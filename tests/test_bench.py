@@ -80,3 +80,20 @@ def test_demo_runs_end_to_end_on_a_tiny_budget(tmp_path):
     assert (tmp_path / "classic" / "usv-roll-pitch" / "flight.mp4").is_file()
     result = json.loads((tmp_path / "demo.json").read_text())
     assert result["hierarchy"]["episodes"] == 1 and result["classic"]["runs"] == 1
+
+
+def test_pad_visibility_separates_a_visible_pad_from_a_hidden_one(capsys):
+    """The pad stands out over dark asphalt and vanishes into bright sand of its own mean
+    brightness; the figure follows the pad's contrast, not the ground alone."""
+    from deckland.bench.visibility import LOW_VISIBILITY, pad_pixels_across, pad_visibility
+    from deckland.cli import main
+
+    assert pad_visibility("asphalt-12") > 5 * LOW_VISIBILITY
+    assert pad_visibility("sand-12") < LOW_VISIBILITY
+    # From 10 m the pad spans twice the pixels: sand-12 is no longer hopeless.
+    assert pad_visibility("sand-12", altitude=10.0) > pad_visibility("sand-12")
+    assert 3.5 < pad_pixels_across(20.0, 81.0, 84) < 3.8
+    assert main(["pad-visibility", "--textures", "sand-12"]) == 0
+    assert "hardly stands out" in capsys.readouterr().out
+    with pytest.raises(ValueError, match="unknown texture"):
+        pad_visibility("nonsense-3")
