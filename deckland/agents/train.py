@@ -524,11 +524,13 @@ def _evaluate_and_keep_best(state: RunState, out: Path, log, write, pretraining:
 def _pretrain(state: RunState, out: Path, log, progress: bool) -> None:
     """DQfD's pre-training phase: updates on the demonstrations of the pre-fill alone.
 
-    Measured on the land detection (runs of the supervised part of this loss on 150k
-    expert frames): 5,000 updates from scratch reached the closed-loop success that DQN
-    training had reached in 12,000; learning from the agent's own visits is slow while the
-    features cannot yet find a 4-pixel pad. Target syncs, evaluations and checkpoints
-    keep the main loop's spacing, counted in updates (one per ``update_every`` steps).
+    Why: on the land detection, DQN training had plateaued (validation 0.70-0.80 over
+    the old net's 17,000 updates and in two fine-tunes after them). Supervised updates on 150k expert frames (margin and
+    auxiliary losses only, an experiment) matched those 17,000 updates' closed-loop
+    success in 5,000 from scratch; with this phase from the plateaued net, then DQN, the
+    test success rose from 0.79 to 0.83 (see the README). Target syncs, evaluations and
+    checkpoints keep the main loop's spacing, counted in updates (one per
+    ``update_every`` steps).
     """
     config = state.config
     per = max(1, config.update_every)
@@ -671,6 +673,7 @@ def train(
                 {
                     "steps": state.step,
                     "updates": state.updates,
+                    "pretrain_updates": state.pretrained,
                     "episodes": state.episodes,
                     "wall_clock_s": round(state.seconds, 1),
                     "init_from": config.init_from,
