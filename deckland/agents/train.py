@@ -525,10 +525,11 @@ def _pretrain(state: RunState, out: Path, log, progress: bool) -> None:
     """DQfD's pre-training phase: updates on the demonstrations of the pre-fill alone.
 
     Why: on the land detection, DQN training had plateaued (validation 0.70-0.80 over
-    the old net's 17,000 updates and in two fine-tunes after them). Supervised updates on 150k expert frames (margin and
-    auxiliary losses only, an experiment) matched those 17,000 updates' closed-loop
-    success in 5,000 from scratch; with this phase from the plateaued net, then DQN, the
-    test success rose from 0.79 to 0.83 (see the README). Target syncs, evaluations and
+    the old net's 17,000 updates and in two fine-tunes after them). Supervised updates
+    on 150k expert frames (margin and auxiliary losses only, an experiment) matched
+    those 17,000 updates' closed-loop success in 5,000 from scratch; with this phase
+    from the plateaued net, then DQN, the test success rose from 0.79 to 0.83 (see the
+    README). Target syncs, evaluations and
     checkpoints keep the main loop's spacing, counted in updates (one per
     ``update_every`` steps).
     """
