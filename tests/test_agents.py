@@ -402,3 +402,40 @@ def test_run_killed_in_pretraining_resumes_exactly(tmp_path, monkeypatch):
     assert resumed.pretrained == full.pretrained == 6
     for a, b in zip(_parameters(full), _parameters(resumed), strict=True):
         assert torch.equal(a, b)
+
+
+def test_killed_run_resumes_its_log_without_the_rows_after_the_checkpoint(tmp_path, monkeypatch):
+    """A run killed after its checkpoint wrote evaluations the resumed run writes again:
+    the log keeps each once, as an unbroken run's; a fresh run starts the log anew."""
+    from deckland.agents.dqn import DQNLearner
+
+    config = _tiny(steps=48, eval_every=8, eval_episodes=1, checkpoint_every=24)
+
+    def evaluations(folder):
+        lines = (folder / "scalars.csv").read_text().splitlines()
+        return [line for line in lines if line.split(",")[1].startswith("eval/")]
+
+    train(config, tmp_path / "full", progress=False)
+    original, calls = DQNLearner.update, []
+
+    def dies_after_step_40(self, batch):
+        calls.append(1)
+        if len(calls) == 7:  # the update due at step 44; evaluations at 32 and 40 are out
+            raise KeyboardInterrupt
+        return original(self, batch)
+
+    monkeypatch.setattr(DQNLearner, "update", dies_after_step_40)
+    with pytest.raises(KeyboardInterrupt):
+        train(config, tmp_path / "broken", progress=False)
+    monkeypatch.setattr(DQNLearner, "update", original)
+    assert len(evaluations(tmp_path / "broken")) == 3  # steps 24, 32, 40
+    train(config, tmp_path / "broken", resume=True, progress=False)
+    assert evaluations(tmp_path / "broken") == evaluations(tmp_path / "full")
+    assert [line.split(",")[0] for line in evaluations(tmp_path / "full")] == [
+        "24",
+        "32",
+        "40",
+        "48",
+    ]
+    train(config, tmp_path / "full", progress=False)  # again from scratch, same folder
+    assert len(evaluations(tmp_path / "full")) == 4

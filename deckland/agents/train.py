@@ -459,13 +459,22 @@ def load_checkpoint(out: Path, config: TrainConfig) -> RunState:
 class ScalarLog:
     """Namespaced scalars to ``scalars.csv`` (and TensorBoard when it is installed)."""
 
-    def __init__(self, out: Path) -> None:
+    def __init__(self, out: Path, resumed_at: tuple[int, int] | None = None) -> None:
+        """A fresh run starts the file again. A resumed run (``resumed_at``: the
+        checkpoint's step and pre-training updates) keeps the rows up to there and drops
+        the ones a killed run wrote after it, which the resumed run writes again."""
         self.path = out / "scalars.csv"
-        self.new = not self.path.exists()
-        self.file = self.path.open("a", newline="")
+        kept = []
+        if resumed_at is not None and self.path.is_file():
+            step, pretrained = resumed_at
+            with self.path.open(newline="") as old:
+                for row in list(csv.reader(old))[1:]:
+                    limit = pretrained if row[1].startswith("pretrain/") else step
+                    if int(row[0]) <= limit:
+                        kept.append(row)
+        self.file = self.path.open("w", newline="")
         self.writer = csv.writer(self.file)
-        if self.new:
-            self.writer.writerow(["step", "name", "value"])
+        self.writer.writerows([["step", "name", "value"], *kept])
         try:
             from torch.utils.tensorboard import SummaryWriter
 
@@ -579,7 +588,7 @@ def train(
     if not resume:
         (out / BEST).unlink(missing_ok=True)  # a fresh run: an old best is not its own
     (out / "config.json").write_text(json.dumps(dataclasses.asdict(config), indent=2))
-    log = ScalarLog(out)
+    log = ScalarLog(out, (state.step, state.pretrained) if resume else None)
     n = config.num_envs
     bar = _progress_bar(config.steps, state.step, f"train {config.task}", "step", progress)
     started, started_step = time.perf_counter(), state.step
