@@ -381,23 +381,29 @@ def test_pretraining_learns_from_the_prefill_before_acting(tmp_path):
         _tiny(pretrain_updates=5, prefill_policy="random")
 
 
-def test_run_killed_in_pretraining_resumes_exactly(tmp_path, monkeypatch):
+def _train_killed_at_update(monkeypatch, config, out, n):
+    """Train into ``out`` until the ``n``-th learner update, which is "killed"."""
     from deckland.agents.dqn import DQNLearner
 
-    config = _tiny(steps=24, pretrain_updates=6, checkpoint_every=8)  # a checkpoint / 2
-    full = train(config, tmp_path / "full", progress=False)
     original, calls = DQNLearner.update, []
 
-    def dies_at_the_fifth(self, batch):
+    def dies(self, batch):
         calls.append(1)
-        if len(calls) == 5:
+        if len(calls) == n:
             raise KeyboardInterrupt
         return original(self, batch)
 
-    monkeypatch.setattr(DQNLearner, "update", dies_at_the_fifth)
+    monkeypatch.setattr(DQNLearner, "update", dies)
     with pytest.raises(KeyboardInterrupt):
-        train(config, tmp_path / "broken", progress=False)
+        train(config, out, progress=False)
     monkeypatch.setattr(DQNLearner, "update", original)
+
+
+def test_run_killed_in_pretraining_resumes_exactly(tmp_path, monkeypatch):
+
+    config = _tiny(steps=24, pretrain_updates=6, checkpoint_every=8)  # a checkpoint / 2
+    full = train(config, tmp_path / "full", progress=False)
+    _train_killed_at_update(monkeypatch, config, tmp_path / "broken", 5)
     resumed = train(config, tmp_path / "broken", resume=True, progress=False)
     assert resumed.pretrained == full.pretrained == 6
     for a, b in zip(_parameters(full), _parameters(resumed), strict=True):
@@ -407,7 +413,6 @@ def test_run_killed_in_pretraining_resumes_exactly(tmp_path, monkeypatch):
 def test_killed_run_resumes_its_log_without_the_rows_after_the_checkpoint(tmp_path, monkeypatch):
     """A run killed after its checkpoint wrote evaluations the resumed run writes again:
     the log keeps each once, as an unbroken run's; a fresh run starts the log anew."""
-    from deckland.agents.dqn import DQNLearner
 
     config = _tiny(steps=48, eval_every=8, eval_episodes=1, checkpoint_every=24)
 
@@ -416,18 +421,8 @@ def test_killed_run_resumes_its_log_without_the_rows_after_the_checkpoint(tmp_pa
         return [line for line in lines if line.split(",")[1].startswith("eval/")]
 
     train(config, tmp_path / "full", progress=False)
-    original, calls = DQNLearner.update, []
-
-    def dies_after_step_40(self, batch):
-        calls.append(1)
-        if len(calls) == 7:  # the update due at step 44; evaluations at 32 and 40 are out
-            raise KeyboardInterrupt
-        return original(self, batch)
-
-    monkeypatch.setattr(DQNLearner, "update", dies_after_step_40)
-    with pytest.raises(KeyboardInterrupt):
-        train(config, tmp_path / "broken", progress=False)
-    monkeypatch.setattr(DQNLearner, "update", original)
+    # Killed at the update due at step 44: the evaluations at 32 and 40 are written.
+    _train_killed_at_update(monkeypatch, config, tmp_path / "broken", 7)
     assert len(evaluations(tmp_path / "broken")) == 3  # steps 24, 32, 40
     train(config, tmp_path / "broken", resume=True, progress=False)
     assert evaluations(tmp_path / "broken") == evaluations(tmp_path / "full")
