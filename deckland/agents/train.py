@@ -500,6 +500,19 @@ def _progress_bar(total: int, initial: int, desc: str, unit: str, show: bool) ->
     )
 
 
+def _log_losses(log, config: TrainConfig, stats, prefix: str, x: int) -> None:
+    """One update's losses as ``prefix/NAME``; the auxiliary ones only when weighted."""
+    log.add(f"{prefix}/td_loss", stats.loss, x)
+    log.add(f"{prefix}/q_max", stats.q_max, x)
+    for name, weight in (
+        ("expert_loss", config.expert_weight),
+        ("pad_loss", config.pad_weight),
+        ("offset_loss", config.offset_weight),
+    ):
+        if weight > 0:
+            log.add(f"{prefix}/{name}", getattr(stats, name), x)
+
+
 def _evaluate_and_keep_best(state: RunState, out: Path, log, write, pretraining: bool = False):
     """Evaluate the policy weights; keep them as ``best.pt`` if no earlier evaluation beat
     them."""
@@ -538,9 +551,8 @@ def _pretrain(state: RunState, out: Path, log, progress: bool) -> None:
     on 150k expert frames (margin and auxiliary losses only, an experiment) matched
     those 17,000 updates' closed-loop success in 5,000 from scratch; with this phase
     from the plateaued net, then DQN, the test success rose from 0.79 to 0.83 (see the
-    README). Target syncs, evaluations and
-    checkpoints keep the main loop's spacing, counted in updates (one per
-    ``update_every`` steps).
+    README). Target syncs, evaluations and checkpoints keep the main loop's spacing,
+    counted in updates (one per ``update_every`` steps).
     """
     config = state.config
     per = max(1, config.update_every)
@@ -556,14 +568,7 @@ def _pretrain(state: RunState, out: Path, log, progress: bool) -> None:
             stats = state.learner.update(state.replay.sample(state.rng, config.batch_size))
             state.pretrained += 1
             if state.pretrained % 100 == 0:
-                for name, value in (
-                    ("td_loss", stats.loss),
-                    ("q_max", stats.q_max),
-                    ("expert_loss", stats.expert_loss),
-                    ("pad_loss", stats.pad_loss),
-                    ("offset_loss", stats.offset_loss),
-                ):
-                    log.add(f"pretrain/{name}", value, state.pretrained)
+                _log_losses(log, config, stats, "pretrain", state.pretrained)
             if state.pretrained % sync_every == 0:
                 state.learner.sync_target()
             done = state.pretrained == config.pretrain_updates
@@ -635,14 +640,7 @@ def train(
                 stats = state.learner.update(state.replay.sample(state.rng, config.batch_size))
                 state.updates += 1
                 if state.updates % 100 == 0:
-                    log.add("losses/td_loss", stats.loss, state.step)
-                    log.add("losses/q_max", stats.q_max, state.step)
-                    if config.expert_weight > 0:
-                        log.add("losses/expert_loss", stats.expert_loss, state.step)
-                    if config.pad_weight > 0:
-                        log.add("losses/pad_loss", stats.pad_loss, state.step)
-                    if config.offset_weight > 0:
-                        log.add("losses/offset_loss", stats.offset_loss, state.step)
+                    _log_losses(log, config, stats, "losses", state.step)
             if previous // config.target_sync != state.step // config.target_sync:
                 state.learner.sync_target()
             bar.update(n)

@@ -6,8 +6,8 @@ by is how much that blob's brightness differs from the ground around it. The fig
 is that difference divided by the spread of pad-sized patches of the same ground
 elsewhere in the image — a signal-to-noise ratio. Measured with the land detection net
 (detection-multi, 280 validation episodes on the training textures): on the 14 training
-textures below 1.5 it succeeds 0.22 of the time, on the 52 above 0.95; the five test
-textures below 1.5 (sand-12 at 0.2) are the five it fails most on. Use it to check a
+textures below 1.5 it succeeds 0.41 of the time, on the 52 above 0.96; on the five test
+textures below 1.5 (sand-12 at 0.2) 0.46, on the other 16 0.97. Use it to check a
 texture set before training on it, or to read a benchmark's per-texture figures:
 ``deckland pad-visibility --textures test``.
 """
