@@ -164,7 +164,8 @@ def test_uniform_buffer_never_samples_overwritten_frames():
     assert np.all(batch.next_obs[:, :3] == batch.obs[:, 1:])
 
 
-def _tiny(task="detection", steps=48, **kw):
+def _tiny(task="detection", steps=48, toml=None, **kw):
+    """A run small enough for a test; ``toml``: a config file that sets the textures."""
     settings = {
         "task": task,
         "steps": steps,
@@ -176,9 +177,9 @@ def _tiny(task="detection", steps=48, **kw):
         "eval_every": 10**9,
         "checkpoint_every": 24,
         "replay_capacities": (100, 100, 400),
-        "textures": "single",
+        "textures": None if toml else "single",
     }
-    return config_from("cpu", **{**settings, **kw})
+    return config_from("cpu", toml, **{**settings, **kw})
 
 
 @pytest.mark.parametrize("task", ["detection", "descent", "landing"])
@@ -277,6 +278,23 @@ def test_killed_and_resumed_run_equals_an_unbroken_one(tmp_path):
     assert resumed.step == full.step and resumed.updates == full.updates
     for a, b in zip(_parameters(full), _parameters(resumed), strict=True):
         assert torch.equal(a, b)
+
+
+def test_run_on_a_weighted_texture_list_from_toml_resumes(tmp_path):
+    """A TOML list of textures (a hard ground listed twice) trains and resumes: the
+    config saved in the checkpoint compares equal to the one read again from TOML."""
+    toml = tmp_path / "weighted.toml"
+    toml.write_text('textures = ["grass-1", "sand-7", "sand-7"]\n')
+    config = _tiny(steps=24, toml=str(toml))
+    assert config.textures == ("grass-1", "sand-7", "sand-7")
+    train(config, tmp_path / "run", progress=False)
+    resumed = train(_tiny(steps=48, toml=str(toml)), tmp_path / "run", resume=True, progress=False)
+    assert resumed.step >= 48
+    assert json.loads((tmp_path / "run" / "config.json").read_text())["textures"] == [
+        "grass-1",
+        "sand-7",
+        "sand-7",
+    ]
 
 
 def test_same_seed_same_parameters(tmp_path):

@@ -114,3 +114,15 @@ def test_vector_env_is_deterministic():
         return out
 
     assert _equal(run(), run())
+
+
+def test_a_texture_listed_twice_is_drawn_twice_as_often():
+    """Training weights hard grounds by listing them again (TrainConfig.textures)."""
+    env = gym.make(
+        "deckland/LandmarkDetection-v0", textures=["grass-1", "sand-3", "sand-3"], texture_every=1
+    )
+    drawn = [env.reset(seed=0 if k == 0 else None)[1]["texture"] for k in range(300)]
+    env.close()
+    share = drawn.count("sand-3") / len(drawn)
+    # 2/3 expected; 300 draws give a standard deviation of 0.027.
+    assert 0.58 < share < 0.75, share

@@ -55,8 +55,10 @@ class TrainConfig:
 
     task: str = "detection"
     """``detection``, ``descent`` or ``landing`` (one network for the whole landing)."""
-    textures: str = "train"
-    """Training texture set (``train``, ``water-train``, ``single``, …)."""
+    textures: str | tuple[str, ...] = "train"
+    """Training texture set (``train``, ``water-train``, ``single``, …) or a list of
+    texture names, drawn uniformly: a name listed k times is drawn k times as often (to
+    weight the grounds where the pad is hard to see, ``deckland pad-visibility``)."""
     eval_textures: str | None = None
     """Textures of the periodic evaluation, which also picks the exported weights
     (``model.pt`` holds the best evaluated ones). None: the training textures from start
@@ -142,6 +144,11 @@ class TrainConfig:
     seed: int = 0
 
     def __post_init__(self) -> None:
+        # TOML and config.json give lists; tuples keep a config comparable with the one
+        # saved in a checkpoint (resume checks that they are equal) and hashable.
+        for name in ("textures", "eval_textures", "replay_capacities", "replay_fractions"):
+            if isinstance(getattr(self, name), list):
+                object.__setattr__(self, name, tuple(getattr(self, name)))
         if self.task not in TASKS:
             raise ValueError(f"unknown task {self.task!r}; valid: {', '.join(TASKS)}")
         if self.prefill_policy not in ("random", "expert"):
@@ -244,9 +251,6 @@ def config_from(preset: str = "cpu", toml_path: str | None = None, **overrides) 
     if unknown:
         valid = ", ".join(sorted(names))
         raise ValueError(f"unknown config keys {sorted(unknown)}; valid: {valid}")
-    for key in ("replay_capacities", "replay_fractions"):
-        if key in values:
-            values[key] = tuple(values[key])
     return TrainConfig(**values)
 
 
@@ -435,9 +439,7 @@ def load_checkpoint(out: Path, config: TrainConfig) -> RunState:
         ) from error
     if payload.get("format") != "deckland-checkpoint-1":
         raise ValueError(f"{str(path)!r} is not a deckland training checkpoint")
-    saved = TrainConfig(
-        **{k: tuple(v) if isinstance(v, list) else v for k, v in payload["config"].items()}
-    )
+    saved = TrainConfig(**payload["config"])
     if dataclasses.replace(saved, steps=config.steps) != config:
         raise ValueError(
             f"checkpoint {str(path)!r} was made with another config; resume with"
