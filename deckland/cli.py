@@ -170,10 +170,11 @@ def _cmd_eval(args) -> int:
         print(json.dumps(result, indent=2))
     else:
         steps = result["mean_steps_to_success"]
+        low, high = result["success_ci95"]
         print(
             f"{args.agent} on {args.env} ({args.textures}, {args.platform}, {args.marker}): "
-            f"success {result['success_rate']:.2f} ± {result['std_across_textures']:.2f} "
-            f"(std across textures), mean steps to success "
+            f"success {result['success_rate']:.2f} (95 % interval {low:.2f}–{high:.2f}) ±"
+            f" {result['std_across_textures']:.2f} (std across textures), mean steps to success "
             f"{'–' if steps is None else f'{steps:.1f}'}, "
             f"ends off the target {result['off_target_ends']} of {result['episodes']}"
         )

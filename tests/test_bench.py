@@ -4,6 +4,7 @@ import json
 
 import pytest
 
+from deckland.bench.evaluate import wilson_interval
 from deckland.bench.play import load_sessions, play, terminal_image
 from deckland.bench.report import write_report
 from deckland.bench.suite import SUITES, run_bench
@@ -46,7 +47,19 @@ def test_report_has_the_thesis_tables_per_test_tables_and_charts(tmp_path):
     # uniform textures, 0.00 with the corrupted marker.
     assert "| ar-tracker |" in text and "| 0.92 |" in text
     assert "(0.95)" in text and "(0.00)" in text
+    # Each per-test figure carries its 95 % interval (1 episode: [0.00–0.79] on a miss).
+    assert "[0.00–0.79]" in text
     assert json.loads((tmp_path / "results.json").read_text()) == results
+
+
+def test_wilson_interval_matches_hand_computed_values():
+    # 83 of 100: centre (0.83 + 1.96²/200) / (1 + 1.96²/100) = 0.8178, half-width 0.0733.
+    low, high = wilson_interval(83, 100)
+    assert low == pytest.approx(0.7445, abs=5e-4) and high == pytest.approx(0.8911, abs=5e-4)
+    assert wilson_interval(0, 10)[0] == 0.0 and wilson_interval(10, 10)[1] == 1.0
+    assert 0.0 < wilson_interval(10, 10)[0] < 1.0  # never empty at the edges
+    with pytest.raises(ValueError, match="successes <= trials"):
+        wilson_interval(5, 4)
 
 
 def test_play_with_scripted_keys_saves_a_session_the_bench_can_use(tmp_path):

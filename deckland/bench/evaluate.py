@@ -2,11 +2,28 @@
 
 from __future__ import annotations
 
+import math
 from collections import defaultdict
 
 import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
+
+
+def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval of a success rate (95 % for z = 1.96).
+
+    With 100 episodes a rate near 0.85 is known only to about ±0.07, so two agents (or two
+    trainings) 0.04 apart on one benchmark run are not told apart; the interval says so.
+    Unlike the normal approximation it stays inside [0, 1] and is not empty at 0 or 1.
+    """
+    if trials < 1 or not 0 <= successes <= trials:
+        raise ValueError(f"need 0 <= successes <= trials and trials >= 1, got {successes}/{trials}")
+    p = successes / trials
+    scale = 1 + z * z / trials
+    centre = (p + z * z / (2 * trials)) / scale
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / scale
+    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def evaluate(
@@ -45,6 +62,7 @@ def evaluate(
         "env": env_id,
         "episodes": episodes,
         "success_rate": float(np.mean(total)),
+        "success_ci95": list(wilson_interval(sum(total), len(total))),
         "std_across_textures": float(np.std(rates)),
         "mean_steps_to_success": float(np.mean(steps_to_success)) if steps_to_success else None,
         "off_target_ends": misses,

@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from deckland.bench.evaluate import wilson_interval
+
 KEYS = {"w": 0, "s": 1, "a": 2, "d": 3, " ": 4, "t": 4, "x": 4}
 QUIT = "q"
 
@@ -217,6 +219,9 @@ def load_sessions(folder: str | Path) -> list[dict]:
                 "env": meta[(suite, test)]["env"],
                 "episodes": len(episodes),
                 "success_rate": float(np.mean([e["success"] for e in episodes])),
+                "success_ci95": list(
+                    wilson_interval(sum(bool(e["success"]) for e in episodes), len(episodes))
+                ),
                 "std_across_textures": float(np.std(rates)),
                 "mean_steps_to_success": float(np.mean(steps)) if steps else None,
                 "off_target_ends": sum(e["off_target"] for e in episodes),

@@ -67,8 +67,8 @@ def markdown(results: list[dict], episodes: int) -> str:
         lines += [
             f"## {suite}: per test",
             "",
-            "Success (thesis); mean steps to success; ends off the target (triggers or"
-            " descents outside the zone, landings off the pad).",
+            "Success [its 95 % Wilson interval] (thesis); mean steps to success; ends off"
+            " the target (triggers or descents outside the zone, landings off the pad).",
             "",
             "| test | " + " | ".join(present) + " |",
             "|---|" + "---|" * len(present),
@@ -82,8 +82,9 @@ def markdown(results: list[dict], episodes: int) -> str:
                     continue
                 thesis = _thesis(agent, THESIS_TESTS.get(suite, {}).get(test, {}))
                 steps = r["mean_steps_to_success"]
+                low, high = r["success_ci95"]
                 row.append(
-                    f"{r['success_rate']:.2f}"
+                    f"{r['success_rate']:.2f} [{low:.2f}–{high:.2f}]"
                     + (f" ({thesis:.2f})" if thesis is not None else "")
                     + f"; {'–' if steps is None else f'{steps:.1f}'}; {r['off_target_ends']}"
                 )
