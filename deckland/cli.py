@@ -228,10 +228,15 @@ def _cmd_pad_visibility(args) -> int:
     if args.json:
         print(json.dumps(table, indent=2))
         return 0
-    print(f"pad visibility from {args.altitude:g} m (contrast / ground spread at the pad's size)")
-    for name, value in sorted(table.items(), key=lambda item: item[1]):
-        flag = "  <- the pad hardly stands out" if value < LOW_VISIBILITY else ""
-        print(f"{name:24s} {value:6.2f}{flag}")
+    print(
+        f"the pad from {args.altitude:g} m: visibility (its contrast over the ground's spread"
+        " at its size) and found (share of single frames in which a matched filter that"
+        " knows its look on that ground finds it)"
+    )
+    print(f"{'texture':24s} {'visibility':>10s} {'found':>6s}")
+    for name, row in sorted(table.items(), key=lambda item: item[1]["visibility"]):
+        flag = "  <- the pad hardly stands out" if row["visibility"] < LOW_VISIBILITY else ""
+        print(f"{name:24s} {row['visibility']:10.2f} {row['found']:6.2f}{flag}")
     return 0
 
 

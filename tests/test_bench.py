@@ -110,3 +110,13 @@ def test_pad_visibility_separates_a_visible_pad_from_a_hidden_one(capsys):
     assert "hardly stands out" in capsys.readouterr().out
     with pytest.raises(ValueError, match="unknown texture"):
         pad_visibility("nonsense-3")
+
+
+def test_a_matched_filter_finds_the_pad_where_its_contrast_is_lost_but_not_everywhere():
+    """sand-12 hides the pad's mean brightness, not its ring-and-cross pattern: a filter
+    that knows that pattern finds it in most single frames. Over pavement-9's paving
+    pattern it does not, so the figure is not a foregone 1.0."""
+    from deckland.bench.visibility import pad_findability
+
+    assert pad_findability("sand-12", template_views=30, views=40) > 0.8
+    assert pad_findability("pavement-9", template_views=30, views=40) < 0.3
