@@ -47,6 +47,10 @@ def test_report_has_the_thesis_tables_per_test_tables_and_charts(tmp_path):
     # uniform textures, 0.00 with the corrupted marker.
     assert "| ar-tracker |" in text and "| 0.92 |" in text
     assert "(0.95)" in text and "(0.00)" in text
+    # Where agents fail: the 21 land test textures get a per-texture table (one episode
+    # ran, on sand-12 by the protocol's seed; the others have no figure).
+    assert "### detection, uniform textures: per texture" in text
+    assert "| sand-13 | – | – |" in text
     # Each per-test figure carries its 95 % interval (1 episode: [0.00–0.79] on a miss).
     assert "[0.00–0.79]" in text
     assert json.loads((tmp_path / "results.json").read_text()) == results

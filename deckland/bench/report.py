@@ -10,6 +10,10 @@ from pathlib import Path
 import numpy as np
 
 from deckland.bench.suite import SUITES, TABLES, THESIS_NAME, THESIS_TESTS
+from deckland.sim.textures import texture_names
+
+MANY_TEXTURES = 6
+"""Tests drawn over at least this many grounds get a per-texture table."""
 
 
 def _fmt(value) -> str:
@@ -92,7 +96,44 @@ def markdown(results: list[dict], episodes: int) -> str:
         lines.append("")
         lines.append(f"![{suite}]({suite}.png)")
         lines.append("")
+        lines += _per_texture_tables(suite, tests, present, cell)
     return "\n".join(lines) + "\n"
+
+
+def _per_texture_tables(suite: str, tests, agents, cell) -> list[str]:
+    """Per texture, for the suite's first test drawn over many grounds (its headline test:
+    uniform textures, the static pad): where each agent fails, to read beside ``deckland
+    pad-visibility``. One table per suite keeps the report short."""
+    lines = []
+    for test in tests:
+        rows = [cell[(a, test)] for a in agents if (a, test) in cell]
+        # The test's grounds, not only those its episodes happened to draw.
+        textures = (
+            sorted(
+                set(texture_names(rows[0]["env_kwargs"].get("textures", "test")))
+                | {t for r in rows for t in r["per_texture"]}
+            )
+            if rows
+            else []
+        )
+        if len(textures) < MANY_TEXTURES:
+            continue
+        episodes = max(r["episodes"] for r in rows)
+        lines += [
+            f"### {suite}, {test}: per texture",
+            "",
+            f"Success on each ground (about {episodes / len(textures):.0f} episodes each, so"
+            " read large gaps only).",
+            "",
+            "| texture | " + " | ".join(agents) + " |",
+            "|---|" + "---|" * len(agents),
+        ]
+        for texture in textures:
+            values = [cell.get((a, test), {}).get("per_texture", {}).get(texture) for a in agents]
+            lines.append(f"| {texture} | " + " | ".join(_fmt(v) for v in values) + " |")
+        lines.append("")
+        break
+    return lines
 
 
 def bar_chart(results: list[dict], suite: str, path: Path) -> Path:
