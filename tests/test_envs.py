@@ -126,3 +126,24 @@ def test_a_texture_listed_twice_is_drawn_twice_as_often():
     share = drawn.count("sand-3") / len(drawn)
     # 2/3 expected; 300 draws give a standard deviation of 0.027.
     assert 0.58 < share < 0.75, share
+
+
+def _pad_and_ground_means(env, seed):
+    obs, info = env.reset(seed=seed, options={"uav_position": (0.0, 0.0, 10.0), "uav_yaw": 0.0})
+    frame = obs[-1].astype(float)
+    column, row = (int(round(v)) for v in info["pad_pixel"])
+    return frame[row - 3 : row + 4, column - 3 : column + 4].mean(), frame[:10, :10].mean()
+
+
+def test_pad_shading_varies_the_pad_not_the_ground_and_is_off_by_default():
+    """Training's pad shading changes the pad's brightness from episode to episode and
+    leaves the ground as it was; without it every episode shows the same pad."""
+    kwargs = {"textures": "asphalt-3", "drift": False, "command_noise": False}
+    plain = gym.make("deckland/LandmarkDetection-v0", **kwargs)
+    shaded = gym.make("deckland/LandmarkDetection-v0", pad_shading=True, **kwargs)
+    plain_pads = {round(_pad_and_ground_means(plain, s)[0], 3) for s in range(4)}
+    assert len(plain_pads) == 1
+    pads, grounds = zip(*(_pad_and_ground_means(shaded, s) for s in range(4)), strict=True)
+    assert max(pads) - min(pads) > 20  # grey levels
+    assert max(grounds) - min(grounds) < 1
+    assert _pad_and_ground_means(plain, 0)[1] == pytest.approx(grounds[0])

@@ -132,6 +132,10 @@ class TrainConfig:
     """ρ: probability of "descend" among exploratory actions (descent task)."""
     texture_every: int = 50
     """Episodes between texture changes (thesis: 50)."""
+    pad_shading: bool = False
+    """Training envs shade the deck at random each episode (``ImageEffects.
+    random_pad_shading``), so that the pad's brightness against the ground is no cue;
+    evaluations see it unshaded, as the benchmark does."""
     start_box: float | None = None
     """Side of the start square in m (None: the task's own; small for sanity checks)."""
     eval_every: int = 10_000
@@ -308,6 +312,7 @@ def _new_state(config: TrainConfig) -> RunState:
         marker=config.marker,
         texture_every=config.texture_every,
         start_box=config.start_box,
+        pad_shading=config.pad_shading,
     )
     obs, infos = envs.reset(seed=config.seed)
     learner = _make_learner(config, envs.single_action_space.n)

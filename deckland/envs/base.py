@@ -9,7 +9,7 @@ the physics); :class:`TaskEnv` is the gymnasium env over a core of one, and
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import gymnasium as gym
 import numpy as np
@@ -71,6 +71,7 @@ class TaskCore:
         command_noise: bool = True,
         camera: str = "qlab",
         randomize_images: bool = False,
+        pad_shading: bool = False,
         settle_seconds: float = 2.0,
         physics_hz: float = 100.0,
         frame_hz: float | None = None,
@@ -100,6 +101,7 @@ class TaskCore:
         self.altitude = float(altitude)
         self.settle_seconds = float(settle_seconds)
         self.randomize_images = randomize_images
+        self.pad_shading = bool(pad_shading)
         self.frame_hz = frame_hz
         self.world = World(
             n,
@@ -175,6 +177,14 @@ class TaskCore:
             get_texture(name)  # raises ValueError naming valid textures
         return options
 
+    def _draw_effects(self, rng: np.random.Generator) -> ImageEffects | None:
+        """One episode's image effects; None (and no random draw) when both are off, so
+        the default envs' episodes do not depend on these options."""
+        effects = ImageEffects.random(rng) if self.randomize_images else ImageEffects()
+        if self.pad_shading:
+            effects = replace(effects, **ImageEffects.random_pad_shading(rng))
+        return None if effects.identity else effects
+
     def reset(
         self, index: np.ndarray, rng: np.random.Generator, options: dict | None = None
     ) -> None:
@@ -188,7 +198,7 @@ class TaskCore:
             for i in index:
                 self.texture[i] = options["texture"]
         self.episodes[index] += 1
-        effects = [ImageEffects.random(rng) if self.randomize_images else None for _ in index]
+        effects = [self._draw_effects(rng) for _ in index]
         yaw = rng.uniform(-math.pi, math.pi, k)
         if "uav_yaw" in options:
             yaw[:] = float(options["uav_yaw"])

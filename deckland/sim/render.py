@@ -48,13 +48,31 @@ class ImageEffects:
     """Standard deviation of additive Gaussian sensor noise, in grey levels."""
     blur_sigma: float = 0.0
     """Gaussian blur (defocus/motion) in output pixels."""
+    pad_gain: float = 1.0
+    """The deck plate's grey levels, pad included, times this (shade, dust, exposure)."""
+    pad_offset: float = 0.0
+    """…plus this, in grey levels (applied where the plate covers the pixel)."""
 
     def __post_init__(self) -> None:
-        for name in ("brightness", "contrast", "gamma", "noise_std", "blur_sigma"):
+        for name in (
+            "brightness",
+            "contrast",
+            "gamma",
+            "noise_std",
+            "blur_sigma",
+            "pad_gain",
+            "pad_offset",
+        ):
             value = getattr(self, name)
             if not math.isfinite(value):
                 raise ValueError(f"ImageEffects.{name} must be finite, got {value}")
-        if self.contrast < 0 or self.gamma <= 0 or self.noise_std < 0 or self.blur_sigma < 0:
+        if (
+            self.contrast < 0
+            or self.gamma <= 0
+            or self.noise_std < 0
+            or self.blur_sigma < 0
+            or self.pad_gain < 0
+        ):
             raise ValueError(f"ImageEffects out of range: {self}")
 
     @property
@@ -71,6 +89,19 @@ class ImageEffects:
             noise_std=float(rng.uniform(0.0, 6.0)),
             blur_sigma=float(rng.choice([0.0, 0.0, rng.uniform(0.3, 1.0)])),
         )
+
+    @staticmethod
+    def random_pad_shading(rng: np.random.Generator) -> dict[str, float]:
+        """A draw of the deck's own shading, for training only: the pad's mean grey then
+        ranges over the grounds' (~65–250), so that its brightness against the ground is
+        no cue and a net must learn its ring-and-cross pattern (whose contrast stays ≥ 90
+        grey levels). Measured before: the land detection net fails where the pad's mean
+        matches the ground's, though a matched filter finds the pattern there."""
+        return {"pad_gain": float(rng.uniform(0.35, 1.0)), "pad_offset": float(rng.uniform(0, 90))}
+
+    @property
+    def shades_pad(self) -> bool:
+        return (self.pad_gain, self.pad_offset) != (1.0, 0.0)
 
     def apply(self, image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         if self.identity:
@@ -139,7 +170,7 @@ class Renderer:
         image = self._ground(centre, world_to_cam, ground, time, ground_height, grey)
         if deck is not None:
             self._hull(image, centre, world_to_cam, deck, grey)
-            self._deck(image, centre, world_to_cam, deck, grey)
+            self._deck(image, centre, world_to_cam, deck, grey, effects)
         if self.ss > 1:
             image = cv2.resize(
                 image, (self.camera.width, self.camera.height), interpolation=cv2.INTER_AREA
@@ -434,7 +465,7 @@ class Renderer:
                 image, np.round(pix * 16).astype(np.int32), colour, cv2.LINE_AA, shift=4
             )
 
-    def _deck(self, image, centre, world_to_cam, deck: DeckView, grey):
+    def _deck(self, image, centre, world_to_cam, deck: DeckView, grey, effects=None):
         tex = deck.texture
         w, h = self.size
         status, x0, y0, x1, y1 = _deck_window(
@@ -473,6 +504,12 @@ class Renderer:
             # Pixels whose rays miss the deck plane in front of the camera see no deck.
             in_front = self.pixels @ self._ray_dot(world_to_cam, deck.rotation[:, 2]) < 0
             bgra = bgra * in_front[..., None].astype(np.uint8)
+        if effects is not None and effects.shades_pad:
+            # The colours are premultiplied by the coverage (alpha), so the offset is too.
+            shaded = bgra.astype(np.float32)
+            coverage = shaded[..., 3:] / 255.0
+            shaded[..., :3] = shaded[..., :3] * effects.pad_gain + effects.pad_offset * coverage
+            bgra = np.clip(shaded, 0, 255).astype(np.uint8)
         target = image[y0 : y0 + roi[3], x0 : x0 + roi[2]]
         _composite(target.reshape(target.shape[:2] + (-1,)), bgra)
 
