@@ -147,3 +147,14 @@ def test_pad_shading_varies_the_pad_not_the_ground_and_is_off_by_default():
     assert max(pads) - min(pads) > 20  # grey levels
     assert max(grounds) - min(grounds) < 1
     assert _pad_and_ground_means(plain, 0)[1] == pytest.approx(grounds[0])
+
+
+def test_envs_pickled_before_pad_shading_existed_still_reset():
+    """Training checkpoints pickle the envs: one written before the option must resume."""
+    env = gym.make("deckland/LandmarkDetection-v0", textures="single")
+    env.reset(seed=0)
+    core = env.unwrapped.core
+    del core.__dict__["pad_shading"]  # as an older checkpoint's envs have it
+    old = pickle.loads(pickle.dumps(env.unwrapped))
+    obs, _ = old.reset(seed=1)
+    assert obs.shape == (4, 84, 84)

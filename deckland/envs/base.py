@@ -56,6 +56,9 @@ class TaskCore:
     max_steps: int = 20
     start_box: float = 15.0
     """Side of the square, centred on the pad, in which episodes start (m)."""
+    pad_shading: bool = False
+    """Class default too, so that envs pickled in a training checkpoint before the option
+    existed still resume."""
 
     def __init__(
         self,
