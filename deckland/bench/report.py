@@ -104,36 +104,33 @@ def _per_texture_tables(suite: str, tests, agents, cell) -> list[str]:
     """Per texture, for the suite's first test drawn over many grounds (its headline test:
     uniform textures, the static pad): where each agent fails, to read beside ``deckland
     pad-visibility``. One table per suite keeps the report short."""
-    lines = []
     for test in tests:
         rows = [cell[(a, test)] for a in agents if (a, test) in cell]
-        # The test's grounds, not only those its episodes happened to draw.
-        textures = (
-            sorted(
-                set(texture_names(rows[0]["env_kwargs"].get("textures", "test")))
-                | {t for r in rows for t in r["per_texture"]}
-            )
-            if rows
-            else []
-        )
-        if len(textures) < MANY_TEXTURES:
+        if not rows:
             continue
-        episodes = max(r["episodes"] for r in rows)
-        lines += [
-            f"### {suite}, {test}: per texture",
-            "",
-            f"Success on each ground (about {episodes / len(textures):.0f} episodes each, so"
-            " read large gaps only).",
-            "",
-            "| texture | " + " | ".join(agents) + " |",
-            "|---|" + "---|" * len(agents),
-        ]
-        for texture in textures:
-            values = [cell.get((a, test), {}).get("per_texture", {}).get(texture) for a in agents]
-            lines.append(f"| {texture} | " + " | ".join(_fmt(v) for v in values) + " |")
-        lines.append("")
-        break
-    return lines
+        # The test's grounds, not only those its episodes happened to draw.
+        textures = sorted(
+            set(texture_names(rows[0]["env_kwargs"].get("textures", "test")))
+            | {t for r in rows for t in r["per_texture"]}
+        )
+        if len(textures) >= MANY_TEXTURES:
+            break
+    else:
+        return []
+    episodes = max(r["episodes"] for r in rows)
+    lines = [
+        f"### {suite}, {test}: per texture",
+        "",
+        f"Success on each ground (about {episodes / len(textures):.0f} episodes each, so"
+        " read large gaps only).",
+        "",
+        "| texture | " + " | ".join(agents) + " |",
+        "|---|" + "---|" * len(agents),
+    ]
+    for texture in textures:
+        values = [cell.get((a, test), {}).get("per_texture", {}).get(texture) for a in agents]
+        lines.append(f"| {texture} | " + " | ".join(_fmt(v) for v in values) + " |")
+    return lines + [""]
 
 
 def bar_chart(results: list[dict], suite: str, path: Path) -> Path:

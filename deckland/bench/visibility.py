@@ -29,11 +29,10 @@ import gymnasium as gym
 import numpy as np
 
 import deckland  # noqa: F401  (registers the envs)
+from deckland.envs.detection import DETECTION_ZONE
 from deckland.sim.markers import PAD_SIZE
 from deckland.sim.textures import texture_names
 
-TRIGGER_ZONE = 1.5
-"""The detection task's success zone: a trigger within 1.5 m of the pad in x and y."""
 LOW_VISIBILITY = 1.5
 """Below this the land detection net mostly fails (see the module)."""
 
@@ -99,15 +98,18 @@ def pad_findability(
 
     The template is the mean high-passed patch around the pad over ``template_views``
     frames of the task's own start poses (random yaws, so the cross averages out); on
-    ``views`` other frames the normalised cross-correlation's peak counts as found when it
-    lies within the trigger zone (1.5 m) of the pad. One frame, no motion, no learning:
-    an upper reference for what a single frame shows, and so for the detection task's
-    success on that ground (the net sees four frames, but from the same spot).
+    ``views`` other frames the (unnormalised: a faint patch that merely has the pad's shape
+    should not win) cross-correlation's peak counts as found when it lies within 1.5 m of
+    the pad — the trigger zone's half-side as a radius, a little stricter than the zone.
+    One frame, no motion, no learning: an upper reference for what a single frame shows,
+    and so for the detection task's success on that ground (the net sees four frames, but
+    from the same spot).
     """
     env = gym.make("deckland/LandmarkDetection-v0", textures=[texture], altitude=altitude)
     camera = env.unwrapped.core.world.cameras["bottom"]
-    pixels_per_metre = pad_pixels_across(altitude, camera.hfov_deg, camera.width) / PAD_SIZE
-    half = max(2, math.ceil(pad_pixels_across(altitude, camera.hfov_deg, camera.width)))
+    pad_pixels = pad_pixels_across(altitude, camera.hfov_deg, camera.width)
+    pixels_per_metre = pad_pixels / PAD_SIZE
+    half = max(2, math.ceil(pad_pixels))
 
     def frames(count: int, first_seed: int):
         for k in range(count):
@@ -127,7 +129,7 @@ def pad_findability(
         score = cv2.matchTemplate(frame, template, cv2.TM_CCOEFF)
         row, column = np.unravel_index(int(np.argmax(score)), score.shape)
         distance = np.hypot(column + half - pad[0], row + half - pad[1]) / pixels_per_metre
-        found += distance <= TRIGGER_ZONE
+        found += distance <= DETECTION_ZONE
     env.close()
     return found / views
 
