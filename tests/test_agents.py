@@ -7,9 +7,10 @@ import pytest
 
 torch = pytest.importorskip("torch", reason="the learning agents need the 'learn' extra")
 
-from deckland.agents.dqn import QNetwork, td_targets  # noqa: E402
+from deckland.agents.dqn import QNetwork, standardise_frames, td_targets  # noqa: E402
 from deckland.agents.replay import PartitionedReplay, ReplayBuffer  # noqa: E402
 from deckland.agents.train import (  # noqa: E402
+    TrainConfig,
     config_from,
     export_model,
     load_checkpoint,
@@ -101,6 +102,44 @@ def test_qnetwork_layouts_and_initialisation():
         assert all(torch.count_nonzero(b) == 0 for b in biases)
     with pytest.raises(ValueError, match="qlab"):
         QNetwork(5, "resnet")
+
+
+def test_frame_input_norm_ignores_ground_brightness_and_restores_contrast():
+    """input_norm="frame": a brighter copy of a scene reaches the layers as the scene does
+    (with input_norm="unit", the SPEC's, it is another input), and a fainter one is
+    stretched back to the same contrast."""
+    rng = np.random.default_rng(0)
+    scene = rng.integers(0, 160, (1, 4, 84, 84))
+    brighter = scene + 60
+    fainter = np.round(scene * 0.5 + 60)  # half the contrast as well
+    inputs = [torch.as_tensor(x.astype(np.uint8)) for x in (scene, brighter, fainter)]
+    torch.manual_seed(0)
+    frame = QNetwork(5, input_norm="frame")
+    unit = QNetwork(5)
+    unit.load_state_dict(frame.state_dict())
+    with torch.no_grad():
+        assert torch.allclose(frame(inputs[0]), frame(inputs[1]), atol=1e-5)
+        assert not torch.allclose(unit(inputs[0]), unit(inputs[1]), atol=1e-3)
+    # Contrast: every frame leaves with standard deviation 0.25, less where the 0.02 floor
+    # damps a nearly flat one.
+    standardised = standardise_frames(inputs[2].float() / 255)
+    assert torch.allclose(standardised.mean(dim=(2, 3)), torch.tensor(0.5), atol=1e-5)
+    std = inputs[2].float().div(255).std(dim=(2, 3))
+    expected = 0.25 * std / (std + 0.02)
+    assert torch.allclose(standardised.std(dim=(2, 3)), expected, rtol=1e-4)
+    with pytest.raises(ValueError, match="input_norm"):
+        QNetwork(5, input_norm="zscore")
+    with pytest.raises(ValueError, match="input_norm"):
+        TrainConfig(input_norm="zscore")
+
+
+def test_exported_model_keeps_its_input_norm(tmp_path):
+    net = QNetwork(5, input_norm="frame")
+    path = export_model(net, TrainConfig(input_norm="frame"), tmp_path / "m.pt")
+    loaded = load_network(path, 5)
+    assert loaded.input_norm == "frame"
+    obs = torch.as_tensor(np.random.default_rng(1).integers(0, 255, (2, 4, 84, 84), np.uint8))
+    assert torch.allclose(loaded(obs), net(obs), atol=1e-2)
 
 
 def _episodes(buffer, n_episodes, length=5, final_reward=lambda e: 1.0):

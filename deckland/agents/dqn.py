@@ -26,6 +26,32 @@ LAYOUTS = {
     "thesis": ((32, 4, 2), (64, 4, 2), (64, 3, 1)),
 }
 
+INPUT_NORMS = ("unit", "frame")
+"""How the uint8 frames enter the network. ``unit``: scaled to [0, 1] (SPEC, QLaB).
+``frame``: each frame standardised to mean 0.5 and standard deviation 0.25 (see
+:func:`standardise_frames`)."""
+
+FRAME_STD_FLOOR = 0.02
+"""Added to a frame's standard deviation (in [0, 1] units) so that a nearly flat frame is
+not blown up into noise."""
+
+
+def standardise_frames(x: torch.Tensor) -> torch.Tensor:
+    """(n, frames, h, w) in [0, 1] → each frame at mean 0.5, standard deviation 0.25.
+
+    Why: from 20 m the pad is ~4 pixels across, and on smooth, bright grounds (sand,
+    paving) its mean brightness matches the ground's, so all that shows is a faint pattern
+    a few grey levels deep. With [0, 1] inputs that pattern is as faint for the first
+    layer; standardised, it has the same amplitude on a smooth ground as on a busy one.
+    Measured: trained on the same 40k expert-labelled frames of the 14 low-visibility
+    training grounds (4000 supervised updates, from scratch), the pad's feature-map cell
+    is found in 17 % of the frames of the five low-visibility test grounds with
+    standardised frames against 3 % with [0, 1] frames (chance 0.8 %).
+    """
+    mean = x.mean(dim=(2, 3), keepdim=True)
+    std = x.std(dim=(2, 3), keepdim=True)
+    return (x - mean) / (std + FRAME_STD_FLOOR) * 0.25 + 0.5
+
 
 def _same_padding(size: int, kernel: int, stride: int) -> tuple[int, int, int]:
     """TensorFlow's SAME padding (as QLaB used): output size and (before, after) padding."""
@@ -38,13 +64,21 @@ class QNetwork(nn.Module):
     """(4, 84, 84) uint8 → one Q-value per action. Glorot-uniform weights, zero biases."""
 
     def __init__(
-        self, n_actions: int, layout: str = "qlab", frames: int = 4, size: int = 84
+        self,
+        n_actions: int,
+        layout: str = "qlab",
+        frames: int = 4,
+        size: int = 84,
+        input_norm: str = "unit",
     ) -> None:
         super().__init__()
         if layout not in LAYOUTS:
             raise ValueError(f"unknown network layout {layout!r}; valid: {', '.join(LAYOUTS)}")
+        if input_norm not in INPUT_NORMS:
+            raise ValueError(f"unknown input_norm {input_norm!r}; valid: {', '.join(INPUT_NORMS)}")
         self.n_actions = n_actions
         self.layout = layout
+        self.input_norm = input_norm
         layers: list[nn.Module] = []
         channels = frames
         for out_channels, kernel, stride in LAYOUTS[layout]:
@@ -72,7 +106,10 @@ class QNetwork(nn.Module):
 
     def feature_maps(self, obs: torch.Tensor) -> torch.Tensor:
         """The last conv layer's maps (n, C, grid, grid) of uint8 observations."""
-        return self.features(obs.float() * (1.0 / 255.0))
+        x = obs.float() * (1.0 / 255.0)
+        if self.input_norm == "frame":
+            x = standardise_frames(x)
+        return self.features(x)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         return self.head(self.feature_maps(obs))
@@ -179,19 +216,20 @@ class DQNLearner:
         offset_weight: float = 0.0,
         average_decay: float = 0.0,
         value_bound: float | None = None,
+        input_norm: str = "unit",
     ) -> None:
         if not 0.0 <= average_decay < 1.0:
             raise ValueError(f"average_decay must lie in [0, 1), got {average_decay}")
         self.device = torch.device(device)
-        self.online = QNetwork(n_actions, layout).to(self.device)
-        self.target = QNetwork(n_actions, layout).to(self.device)
+        self.online = QNetwork(n_actions, layout, input_norm=input_norm).to(self.device)
+        self.target = QNetwork(n_actions, layout, input_norm=input_norm).to(self.device)
         self.target.load_state_dict(self.online.state_dict())
         self.target.requires_grad_(False)
         self.average_decay = average_decay
         self.value_bound = value_bound
         self.average = None
         if average_decay > 0:
-            self.average = QNetwork(n_actions, layout).to(self.device)
+            self.average = QNetwork(n_actions, layout, input_norm=input_norm).to(self.device)
             self.average.load_state_dict(self.online.state_dict())
             self.average.requires_grad_(False)
         self.pad_head = nn.Conv2d(self.online.feature_channels, 1, 1).to(self.device)

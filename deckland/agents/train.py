@@ -33,7 +33,7 @@ except ImportError:  # Python 3.10
     import tomli as tomllib
 
 import deckland  # noqa: F401  (registers the envs)
-from deckland.agents.dqn import DQNAgent, DQNLearner, QNetwork, pad_cells
+from deckland.agents.dqn import INPUT_NORMS, DQNAgent, DQNLearner, QNetwork, pad_cells
 from deckland.agents.expert import body_offsets, expert_actions_from_infos
 from deckland.agents.models import TASK_ENVS
 from deckland.agents.replay import PartitionedReplay, ReplayBuffer
@@ -73,6 +73,10 @@ class TrainConfig:
     """Envs acting in one batch (one forward pass for all)."""
     layout: str = "qlab"
     """Q-network layout: ``qlab`` or ``thesis``."""
+    input_norm: str = "unit"
+    """How frames enter the network: ``unit`` ([0, 1], the SPEC's) or ``frame`` (each
+    frame standardised, so that a faint pad on a smooth ground is not faint to the
+    network; ``deckland.agents.dqn.standardise_frames``)."""
     double: bool = True
     """Double-DQN targets."""
     lr: float = 2.5e-4
@@ -173,6 +177,10 @@ class TrainConfig:
             raise ValueError(
                 f"pretrain_updates={self.pretrain_updates} needs to be >= 0, and > 0 only with"
                 ' prefill_policy = "expert" (it learns from the demonstrations in the pre-fill)'
+            )
+        if self.input_norm not in INPUT_NORMS:
+            raise ValueError(
+                f"unknown input_norm {self.input_norm!r}; valid: {', '.join(INPUT_NORMS)}"
             )
         if self.optimizer not in ("rmsprop", "adam"):
             raise ValueError(f"unknown optimizer {self.optimizer!r}; valid: rmsprop, adam")
@@ -360,6 +368,7 @@ def _make_learner(config: TrainConfig, n_actions: int) -> DQNLearner:
         offset_weight=config.offset_weight,
         average_decay=config.average_decay,
         value_bound=config.value_bound,
+        input_norm=config.input_norm,
     )
 
 
@@ -718,6 +727,7 @@ def export_model(network: QNetwork, config: TrainConfig, path: str | Path) -> Pa
         "format": "deckland-model-1",
         "task": config.task,
         "layout": network.layout,
+        "input_norm": network.input_norm,
         "n_actions": network.n_actions,
         "sha256": hashlib.sha256(blob).hexdigest(),
     }
@@ -759,7 +769,8 @@ def load_network(path: str | Path, n_actions: int | None = None) -> QNetwork:
             f"model {str(path)!r} has {meta['n_actions']} actions but the task has"
             f" {n_actions}: it was trained for another task"
         )
-    network = QNetwork(meta["n_actions"], meta["layout"])
+    # Models exported before the option existed all took [0, 1] frames.
+    network = QNetwork(meta["n_actions"], meta["layout"], input_norm=meta.get("input_norm", "unit"))
     weights = torch.load(io.BytesIO(blob), weights_only=True)
     network.load_state_dict({k: v.float() for k, v in weights.items()})
     return network.eval()
