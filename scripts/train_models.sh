@@ -56,7 +56,7 @@ $d register-model descent-marine runs/descent-marine
 $d bench-models --out results/models
 # The thesis's negative baseline, one DQN for the whole landing (not shipped; README table).
 printf 'torch_threads = 1\neval_every = 4000\neval_episodes = 32\n' > runs/landing.toml
-$d train landing --out runs/landing-single --steps 78000 --config runs/landing.toml \
+$d train landing --out runs/landing-single --steps 118000 --config runs/landing.toml \
   $(resume runs/landing-single)
 $d bench --agents hierarchy,hierarchy-marine,runs/landing-single/model.pt --suite landing \
   --episodes 100 --out results/bench-landing
