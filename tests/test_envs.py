@@ -149,12 +149,31 @@ def test_pad_shading_varies_the_pad_not_the_ground_and_is_off_by_default():
     assert _pad_and_ground_means(plain, 0)[1] == pytest.approx(grounds[0])
 
 
-def test_envs_pickled_before_pad_shading_existed_still_reset():
+def test_altitude_low_draws_start_heights_and_default_envs_start_at_altitude():
+    """Training's altitude_low spreads the detection's start heights over [low, altitude];
+    without it every episode starts at the altitude, with the same poses as before."""
+    heights = {}
+    for low in (None, 10.0):
+        env = gym.make("deckland/LandmarkDetection-v0", textures="single", altitude_low=low)
+        heights[low] = []
+        for seed in range(12):
+            env.reset(seed=seed)
+            core = env.unwrapped.core
+            heights[low].append(float(core.world.offset()[0, 2]))
+    assert np.allclose(np.abs(heights[None]), 20.0, atol=0.3)
+    spread = np.abs(heights[10.0])
+    assert spread.min() >= 9.7 and spread.max() <= 20.3 and spread.max() - spread.min() > 4
+    with pytest.raises(ValueError, match="altitude_low"):
+        gym.make("deckland/LandmarkDetection-v0", altitude_low=25.0)
+
+
+def test_envs_pickled_before_the_training_options_existed_still_reset():
     """Training checkpoints pickle the envs: one written before the option must resume."""
     env = gym.make("deckland/LandmarkDetection-v0", textures="single")
     env.reset(seed=0)
     core = env.unwrapped.core
-    del core.__dict__["pad_shading"]  # as an older checkpoint's envs have it
+    # as an older checkpoint's envs have them
+    del core.__dict__["pad_shading"], core.__dict__["altitude_low"]
     old = pickle.loads(pickle.dumps(env.unwrapped))
     obs, _ = old.reset(seed=1)
     assert obs.shape == (4, 84, 84)

@@ -140,6 +140,10 @@ class TrainConfig:
     """Training envs shade the deck at random each episode (``ImageEffects.
     random_pad_shading``), so that the pad's brightness against the ground is no cue;
     evaluations see it unshaded, as the benchmark does."""
+    altitude_low: float | None = None
+    """Set: training episodes start at a height drawn in [altitude_low, 20 m] (detection),
+    so that the net also finds the pad from lower down; evaluations start at 20 m, as the
+    headline test does."""
     start_box: float | None = None
     """Side of the start square in m (None: the task's own; small for sanity checks)."""
     eval_every: int = 10_000
@@ -321,6 +325,7 @@ def _new_state(config: TrainConfig) -> RunState:
         texture_every=config.texture_every,
         start_box=config.start_box,
         pad_shading=config.pad_shading,
+        altitude_low=config.altitude_low,
     )
     obs, infos = envs.reset(seed=config.seed)
     learner = _make_learner(config, envs.single_action_space.n)

@@ -59,6 +59,10 @@ class TaskCore:
     pad_shading: bool = False
     """Class default too, so that envs pickled in a training checkpoint before the option
     existed still resume."""
+    altitude_low: float | None = None
+    """Set: episodes start at a height drawn uniformly in [altitude_low, altitude] above the
+    pad instead of at ``altitude`` (training a detection for several search heights).
+    Class default for the same reason as ``pad_shading``."""
 
     def __init__(
         self,
@@ -75,6 +79,7 @@ class TaskCore:
         camera: str = "qlab",
         randomize_images: bool = False,
         pad_shading: bool = False,
+        altitude_low: float | None = None,
         settle_seconds: float = 2.0,
         physics_hz: float = 100.0,
         frame_hz: float | None = None,
@@ -93,6 +98,12 @@ class TaskCore:
                 raise ValueError(f"{name} must be a finite number, got {value!r}")
         if not 1.5 < altitude <= 45.0:
             raise ValueError(f"altitude={altitude} m is out of range; use a value in (1.5, 45]")
+        if altitude_low is not None and not (
+            isinstance(altitude_low, (int, float)) and 1.5 < altitude_low <= altitude
+        ):
+            raise ValueError(
+                f"altitude_low={altitude_low!r} must be a height in (1.5, altitude={altitude}]"
+            )
         if settle_seconds < 0:
             raise ValueError(f"settle_seconds={settle_seconds} must be >= 0")
         if not isinstance(texture_every, int) or texture_every < 1:
@@ -105,6 +116,7 @@ class TaskCore:
         self.settle_seconds = float(settle_seconds)
         self.randomize_images = randomize_images
         self.pad_shading = bool(pad_shading)
+        self.altitude_low = None if altitude_low is None else float(altitude_low)
         self.frame_hz = frame_hz
         self.world = World(
             n,
@@ -140,7 +152,10 @@ class TaskCore:
         """Drone start positions (k, 3) for pads at ``pad`` (k, 3)."""
         half = self.start_box / 2
         xy = pad[:, :2] + rng.uniform(-half, half, (k, 2))
-        return np.column_stack([xy, pad[:, 2] + self.altitude])
+        height = self.altitude
+        if self.altitude_low is not None:  # drawn only then: default envs draw nothing new
+            height = rng.uniform(self.altitude_low, self.altitude, k)
+        return np.column_stack([xy, pad[:, 2] + height])
 
     def outcome(self, index: np.ndarray, actions: np.ndarray, contact: np.ndarray):
         """Reward (k,), terminated (k,), success (k,) after ``actions`` ran for ``index``."""

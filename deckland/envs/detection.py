@@ -74,7 +74,8 @@ class LandmarkDetectionEnv(TaskEnv):
     (``mbzirc``, ``mbzirc-corrupted``, ``aruco``, ``apriltag``), ``marker_size``,
     ``altitude``, ``drift``, ``command_noise``, ``camera`` (profile), ``randomize_images``
     (brightness, contrast, gamma, noise, blur per episode), ``pad_shading`` (a random gain
-    and offset of the deck's grey levels per episode, for training), ``settle_seconds``,
+    and offset of the deck's grey levels per episode, for training), ``altitude_low``
+    (start heights drawn in [altitude_low, altitude], for training), ``settle_seconds``,
     ``physics_hz``, ``frame_hz`` (extra frames during moves, for videos), ``start_box``
     (side of the start square, m: 15 here, 3 for the descent), ``render_mode``.
 
