@@ -49,7 +49,15 @@ $d train descent --out runs/descent-multi5 --steps 10400 --config runs/descent-f
 printf 'prefill = 150000\npretrain_updates = 10000\nreplay_capacities = [40000, 20000, 160000]\ntorch_threads = 2\n' > runs/detection-pretrain.toml
 $d train detection --out runs/detection-multi7 --steps 170000 --config runs/detection-pretrain.toml \
   --init-from runs/detection-multi2/model.pt $(resume runs/detection-multi7)
-$d register-model detection-multi runs/detection-multi7
+# Stage 7: the 14 training grounds where the pad hardly stands out from 20 m listed three
+# times (configs/detection-hard.toml), a fresh pre-fill and pre-training, from stage 6.
+$d train detection --out runs/detection-multi8 --steps 170000 --config configs/detection-hard.toml \
+  --init-from runs/detection-multi7/model.pt $(resume runs/detection-multi8)
+# Stage 8: the same with standardised frames (input_norm = "frame"), from stage 7; shipped
+# with a trigger margin of 0.3 (chosen on validation episodes of the training grounds).
+$d train detection --out runs/detection-multi10 --steps 170000 --config configs/detection-frame.toml \
+  --init-from runs/detection-multi8/model.pt $(resume runs/detection-multi10)
+$d register-model detection-multi runs/detection-multi10 --notes "$(cat configs/detection-multi.notes.json)"
 $d register-model descent-multi runs/descent-multi5
 $d register-model detection-marine runs/detection-marine
 $d register-model descent-marine runs/descent-marine

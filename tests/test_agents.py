@@ -7,7 +7,7 @@ import pytest
 
 torch = pytest.importorskip("torch", reason="the learning agents need the 'learn' extra")
 
-from deckland.agents.dqn import QNetwork, standardise_frames, td_targets  # noqa: E402
+from deckland.agents.dqn import DQNAgent, QNetwork, standardise_frames, td_targets  # noqa: E402
 from deckland.agents.replay import PartitionedReplay, ReplayBuffer  # noqa: E402
 from deckland.agents.train import (  # noqa: E402
     TrainConfig,
@@ -223,7 +223,6 @@ def _tiny(task="detection", steps=48, toml=None, **kw):
 
 @pytest.mark.parametrize("task", ["detection", "descent", "landing"])
 def test_train_save_load_evaluate(tmp_path, task):
-    from deckland.agents.dqn import DQNAgent
     from deckland.agents.models import N_ACTIONS
     from deckland.bench.evaluate import evaluate
 
@@ -491,3 +490,19 @@ def test_killed_run_resumes_its_log_without_the_rows_after_the_checkpoint(tmp_pa
     ]
     train(config, tmp_path / "full", progress=False)  # again from scratch, same folder
     assert len(evaluations(tmp_path / "full")) == 4
+
+
+def test_final_margin_holds_back_a_trigger_the_net_is_not_sure_of():
+    """With final_margin the last action (the trigger) needs a Q-value lead of at least the
+    margin over the best other action; without it the agent is plainly greedy."""
+    net = QNetwork(5)
+    last = net.head[-1]
+    with torch.no_grad():
+        last.weight.zero_()
+        last.bias.copy_(torch.tensor([0.5, 0.1, 0.0, 0.0, 0.7]))  # trigger leads by 0.2
+    obs = np.zeros((4, 84, 84), np.uint8)
+    assert DQNAgent(net).act(obs) == 4
+    assert DQNAgent(net, final_margin=0.1).act(obs) == 4
+    assert DQNAgent(net, final_margin=0.3).act(obs) == 0  # the best move instead
+    with pytest.raises(ValueError, match="final_margin"):
+        DQNAgent(net, final_margin=-1.0)

@@ -29,6 +29,15 @@ def test_registered_model_loads_by_name_and_acts(model_dir, tmp_path):
     assert 0 <= action < 5
 
 
+def test_a_shipped_models_final_margin_reaches_its_agent(model_dir, tmp_path):
+    """The registry's final_margin (chosen on validation) is applied when the model is
+    loaded by name; the same file loaded by path plays plainly greedy."""
+    export_model(QNetwork(5), TrainConfig(), tmp_path / "model.pt")
+    target = models.register("detection-test", tmp_path, {"final_margin": 0.3})
+    assert deckland.load_model("detection-test").final_margin == 0.3
+    assert deckland.load_model(str(target)).final_margin == 0.0
+
+
 def test_tampered_or_unknown_models_are_refused(model_dir, tmp_path):
     export_model(QNetwork(5), TrainConfig(), tmp_path / "model.pt")
     target = models.register("detection-test", tmp_path)

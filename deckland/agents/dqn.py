@@ -336,11 +336,23 @@ class DQNLearner:
 
 
 class DQNAgent:
-    """A trained Q-network behind the common ``Agent`` interface (greedy, or ε-greedy)."""
+    """A trained Q-network behind the common ``Agent`` interface (greedy, or ε-greedy).
 
-    def __init__(self, network: QNetwork, epsilon: float = 0.0, seed: int = 0) -> None:
+    ``final_margin``: the task's last action (detection's trigger, descent's descend,
+    Landing-v0's land) is taken only when its Q-value beats the best other action's by at
+    least this much, else that other action. Why: a trigger ends the episode, and a wrong
+    one is a failure, while one more move costs 0.01; the greedy choice triggers as soon
+    as the net is slightly more sure than not. 0 is the plain greedy policy.
+    """
+
+    def __init__(
+        self, network: QNetwork, epsilon: float = 0.0, seed: int = 0, final_margin: float = 0.0
+    ) -> None:
+        if not (math.isfinite(final_margin) and final_margin >= 0):
+            raise ValueError(f"final_margin must be a finite number >= 0, got {final_margin}")
         self.network = network.eval()
         self.epsilon = epsilon
+        self.final_margin = final_margin
         self.rng = np.random.default_rng(seed)
 
     def reset(self) -> None:
@@ -350,5 +362,11 @@ class DQNAgent:
         if self.epsilon > 0 and self.rng.random() < self.epsilon:
             return int(self.rng.integers(self.network.n_actions))
         with torch.no_grad():
-            q = self.network(torch.as_tensor(observation[None]))
-        return int(q.argmax(dim=1)[0])
+            q = self.network(torch.as_tensor(observation[None]))[0]
+        action = int(q.argmax())
+        final = self.network.n_actions - 1
+        if action == final and self.final_margin > 0:
+            best_other = int(q[:final].argmax())
+            if q[final] - q[best_other] < self.final_margin:
+                return best_other
+        return action

@@ -57,18 +57,22 @@ def model_path(name: str) -> Path:
 
 def load_model(name: str, seed: int = 0):
     """A ready greedy agent (``act(observation) -> action``) for a shipped model name or a
-    model file path; ``agent.task`` and ``agent.env_id`` say which task it plays."""
+    model file path; ``agent.task`` and ``agent.env_id`` say which task it plays. A shipped
+    model's entry may set ``final_margin`` (see ``DQNAgent``; chosen on validation
+    episodes of the training textures); a model file is played plainly greedy."""
     from deckland.agents.dqn import DQNAgent
     from deckland.agents.train import load_network, model_task
 
     path = Path(name)
+    final_margin = 0.0
     if name in registry():
         path = model_path(name)
+        final_margin = float(registry()[name].get("final_margin", 0.0))
     elif not path.is_file():
         valid = ", ".join(model_names()) or "none shipped"
         raise ValueError(f"{name!r} is neither a shipped model ({valid}) nor a model file")
     task = model_task(path)
-    agent = DQNAgent(load_network(path, N_ACTIONS[task]), seed=seed)
+    agent = DQNAgent(load_network(path, N_ACTIONS[task]), seed=seed, final_margin=final_margin)
     agent.task = task
     agent.env_id = TASK_ENVS[task]
     return agent
