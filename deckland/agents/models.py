@@ -64,14 +64,14 @@ def load_model(name: str, seed: int = 0):
     from deckland.agents.train import load_network, model_task
 
     path = Path(name)
-    final_margin = 0.0
-    if name in registry():
+    entry = registry().get(name)
+    if entry is not None:
         path = model_path(name)
-        final_margin = float(registry()[name].get("final_margin", 0.0))
     elif not path.is_file():
         valid = ", ".join(model_names()) or "none shipped"
         raise ValueError(f"{name!r} is neither a shipped model ({valid}) nor a model file")
     task = model_task(path)
+    final_margin = float(entry.get("final_margin", 0.0)) if entry else 0.0
     agent = DQNAgent(load_network(path, N_ACTIONS[task]), seed=seed, final_margin=final_margin)
     agent.task = task
     agent.env_id = TASK_ENVS[task]
