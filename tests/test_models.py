@@ -29,13 +29,16 @@ def test_registered_model_loads_by_name_and_acts(model_dir, tmp_path):
     assert 0 <= action < 5
 
 
-def test_a_shipped_models_final_margin_reaches_its_agent(model_dir, tmp_path):
-    """The registry's final_margin (chosen on validation) is applied when the model is
-    loaded by name; the same file loaded by path plays plainly greedy."""
+def test_a_shipped_models_margin_and_symmetry_reach_its_agent(model_dir, tmp_path):
+    """The registry's final_margin and symmetry (chosen on validation) are applied when the
+    model is loaded by name; the same file loaded by path plays the net alone, greedy."""
     export_model(QNetwork(5), TrainConfig(), tmp_path / "model.pt")
-    target = models.register("detection-test", tmp_path, {"final_margin": 0.3})
-    assert deckland.load_model("detection-test").final_margin == 0.3
-    assert deckland.load_model(str(target)).final_margin == 0.0
+    notes = {"final_margin": 0.3, "symmetry": "dihedral"}
+    target = models.register("detection-test", tmp_path, notes)
+    by_name = deckland.load_model("detection-test")
+    assert (by_name.final_margin, by_name.symmetry) == (0.3, "dihedral")
+    by_path = deckland.load_model(str(target))
+    assert (by_path.final_margin, by_path.symmetry) == (0.0, "none")
 
 
 def test_tampered_or_unknown_models_are_refused(model_dir, tmp_path):

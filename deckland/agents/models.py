@@ -58,8 +58,8 @@ def model_path(name: str) -> Path:
 def load_model(name: str, seed: int = 0):
     """A ready greedy agent (``act(observation) -> action``) for a shipped model name or a
     model file path; ``agent.task`` and ``agent.env_id`` say which task it plays. A shipped
-    model's entry may set ``final_margin`` (see ``DQNAgent``; chosen on validation
-    episodes of the training textures); a model file is played plainly greedy."""
+    model's entry may set ``final_margin`` and ``symmetry`` (see ``DQNAgent``; chosen on
+    validation episodes of the training textures); a model file is played plainly greedy."""
     from deckland.agents.dqn import DQNAgent
     from deckland.agents.train import load_network, model_task
 
@@ -71,8 +71,13 @@ def load_model(name: str, seed: int = 0):
         valid = ", ".join(model_names()) or "none shipped"
         raise ValueError(f"{name!r} is neither a shipped model ({valid}) nor a model file")
     task = model_task(path)
-    final_margin = float(entry.get("final_margin", 0.0)) if entry else 0.0
-    agent = DQNAgent(load_network(path, N_ACTIONS[task]), seed=seed, final_margin=final_margin)
+    entry = entry or {}
+    agent = DQNAgent(
+        load_network(path, N_ACTIONS[task]),
+        seed=seed,
+        final_margin=float(entry.get("final_margin", 0.0)),
+        symmetry=entry.get("symmetry", "none"),
+    )
     agent.task = task
     agent.env_id = TASK_ENVS[task]
     return agent
