@@ -58,9 +58,9 @@ $d train detection --out runs/detection-multi8 --steps 170000 --config configs/d
 $d train detection --out runs/detection-multi10 --steps 170000 --config configs/detection-frame.toml \
   --init-from runs/detection-multi8/model.pt $(resume runs/detection-multi10)
 $d register-model detection-multi runs/detection-multi10 --notes "$(cat configs/detection-multi.notes.json)"
-$d register-model descent-multi runs/descent-multi5
-$d register-model detection-marine runs/detection-marine
-$d register-model descent-marine runs/descent-marine
+$d register-model descent-multi runs/descent-multi5 --notes "$(cat configs/descent-multi.notes.json)"
+$d register-model detection-marine runs/detection-marine --notes "$(cat configs/detection-marine.notes.json)"
+$d register-model descent-marine runs/descent-marine --notes "$(cat configs/descent-marine.notes.json)"
 $d bench-models --out results/models
 # The thesis's negative baseline, one DQN for the whole landing (not shipped; README table).
 printf 'torch_threads = 1\neval_every = 4000\neval_episodes = 32\n' > runs/landing.toml
