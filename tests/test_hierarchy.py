@@ -2,6 +2,7 @@
 
 import gymnasium as gym
 import numpy as np
+import pytest
 
 import deckland  # noqa: F401  (registers the envs)
 from deckland.agents.hierarchy import DESCEND, LAND, STOP, HierarchicalLandingAgent
@@ -107,3 +108,18 @@ def test_a_descent_onto_bare_ground_aborts_instead_of_landing():
     assert agent.phase == "abort"
     assert trace[-1][2] > 2.0  # it hovers where the check failed, well above the ground
     assert all(action != LAND for _, action, _ in trace) and not info["success"]
+
+
+def test_shipped_hierarchy_flies_its_descent_net_alone():
+    """The benchmark's and the demo's hierarchy: the detection net as shipped (its
+    registry symmetry and trigger margin), the descent net without symmetry averaging
+    (HIERARCHY_DESCENT_SYMMETRY, measured better in the whole landing)."""
+    pytest.importorskip("torch")
+    from deckland.agents.hierarchy import shipped_hierarchy
+    from deckland.agents.models import registry
+
+    agent = shipped_hierarchy("multi")
+    shipped = registry()["detection-multi"]
+    assert agent.detection.symmetry == shipped.get("symmetry", "none")
+    assert agent.detection.final_margin == shipped.get("final_margin", 0.0)
+    assert agent.descent.symmetry == "none"

@@ -181,3 +181,22 @@ class HierarchicalLandingAgent:
                 return FORWARD if offset[0] > 0 else BACKWARD
             return LEFT if offset[1] > 0 else RIGHT
         return STOP  # abort: hover until the episode times out
+
+
+HIERARCHY_DESCENT_SYMMETRY = "none"
+"""The hierarchy flies its descent net alone, not averaged over the frame's quarter turns
+as ``load_model`` does for the descent task. Measured on validation landings (100 each,
+training textures): averaged, the descent centres more carefully high up, and its runs of
+lateral moves read as a lost marker; the drone then searches from too low and times out.
+Multi models, static pad 0.92 alone vs 0.85 averaged, usv-roll-pitch 0.99 vs 0.96; marine
+models, usv-roll-pitch 0.94 vs 0.85. The detection net keeps its shipped symmetry (static
+0.92 vs 0.90 alone)."""
+
+
+def shipped_hierarchy(models: str = "multi", seed: int = 0) -> HierarchicalLandingAgent:
+    """The hierarchy over the shipped ``detection-<models>`` and ``descent-<models>``."""
+    from deckland.agents.models import load_model
+
+    descent = load_model(f"descent-{models}", seed=seed)
+    descent.symmetry = HIERARCHY_DESCENT_SYMMETRY
+    return HierarchicalLandingAgent(load_model(f"detection-{models}", seed=seed), descent)

@@ -66,16 +66,13 @@ def demo(
     progress: bool = True,
 ) -> Path:
     """Run the demo; returns the path of ``report.md``."""
-    from deckland.agents.hierarchy import HierarchicalLandingAgent
-    from deckland.agents.models import load_model
+    from deckland.agents.hierarchy import shipped_hierarchy
     from deckland.bench.evaluate import evaluate
     from deckland.bench.flights import run_flights
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    agent = HierarchicalLandingAgent(
-        load_model(f"detection-{models}"), load_model(f"descent-{models}")
-    )
+    agent = shipped_hierarchy(models)
     steps = tqdm(total=3, desc="demo", unit="part", disable=not progress)
     result = evaluate(
         agent, "deckland/Landing-v0", episodes, seed=0, progress=progress, **ENV_KWARGS

@@ -250,13 +250,9 @@ def agent_tasks(name: str) -> tuple[str, ...]:
 def make_agent(name: str, env_id: str, seed: int = 0):
     """Build agent ``name`` for ``env_id`` (see the module docstring for the names)."""
     if name.startswith("hierarchy"):
-        from deckland.agents.hierarchy import HierarchicalLandingAgent
-        from deckland.agents.models import load_model
+        from deckland.agents.hierarchy import shipped_hierarchy
 
-        kind = "marine" if name == "hierarchy-marine" else "multi"
-        return HierarchicalLandingAgent(
-            load_model(f"detection-{kind}", seed=seed), load_model(f"descent-{kind}", seed=seed)
-        )
+        return shipped_hierarchy("marine" if name == "hierarchy-marine" else "multi", seed)
     if name == "expert":
         return ExpertAgent(TASK_OF_ENV[env_id])
     if name.startswith("sb3:"):
