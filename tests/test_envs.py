@@ -167,6 +167,24 @@ def test_altitude_low_draws_start_heights_and_default_envs_start_at_altitude():
         gym.make("deckland/LandmarkDetection-v0", altitude_low=25.0)
 
 
+def test_altitude_low_share_keeps_the_rest_of_the_episodes_at_altitude():
+    env = gym.make(
+        "deckland/LandmarkDetection-v0",
+        textures="single",
+        altitude_low=10.0,
+        altitude_low_share=0.3,
+    )
+    heights = []
+    for seed in range(60):
+        env.reset(seed=seed)
+        heights.append(abs(float(env.unwrapped.core.world.offset()[0, 2])))
+    at_altitude = np.mean(np.isclose(heights, 20.0, atol=0.3))
+    assert 0.5 < at_altitude < 0.9  # 0.7 expected, plus the few drawn near 20 m
+    assert min(heights) < 15
+    with pytest.raises(ValueError, match="altitude_low_share"):
+        gym.make("deckland/LandmarkDetection-v0", altitude_low=10.0, altitude_low_share=0.0)
+
+
 def test_envs_pickled_before_the_training_options_existed_still_reset():
     """Training checkpoints pickle the envs: one written before the option must resume."""
     env = gym.make("deckland/LandmarkDetection-v0", textures="single")

@@ -144,6 +144,11 @@ class TrainConfig:
     """Set: training episodes start at a height drawn in [altitude_low, 20 m] (detection),
     so that the net also finds the pad from lower down; evaluations start at 20 m, as the
     headline test does."""
+    altitude_low_share: float = 1.0
+    """With ``altitude_low``: the share of training episodes that draw their start height
+    (the rest start at 20 m). Measured: with every episode drawn in 10-20 m the land
+    detection learnt 10 m (0.94) but fell from 0.98 to 0.86 at 20 m within 4.5k
+    pre-training updates."""
     start_box: float | None = None
     """Side of the start square in m (None: the task's own; small for sanity checks)."""
     eval_every: int = 10_000
@@ -196,6 +201,10 @@ class TrainConfig:
                 raise ValueError(f"TrainConfig.{f.name} must be finite, got {value}")
         if self.steps < 1 or self.num_envs < 1 or self.batch_size < 1:
             raise ValueError("steps, num_envs and batch_size must be >= 1")
+        if not 0.0 < self.altitude_low_share <= 1.0:
+            raise ValueError(
+                f"altitude_low_share must lie in (0, 1], got {self.altitude_low_share}"
+            )
         if not 0.0 <= self.descend_bias < 1.0:
             raise ValueError(f"descend_bias must lie in [0, 1), got {self.descend_bias}")
 
@@ -326,6 +335,7 @@ def _new_state(config: TrainConfig) -> RunState:
         start_box=config.start_box,
         pad_shading=config.pad_shading,
         altitude_low=config.altitude_low,
+        altitude_low_share=config.altitude_low_share,
     )
     obs, infos = envs.reset(seed=config.seed)
     learner = _make_learner(config, envs.single_action_space.n)

@@ -63,6 +63,9 @@ class TaskCore:
     """Set: episodes start at a height drawn uniformly in [altitude_low, altitude] above the
     pad instead of at ``altitude`` (training a detection for several search heights).
     Class default for the same reason as ``pad_shading``."""
+    altitude_low_share: float = 1.0
+    """With ``altitude_low``: the share of episodes that draw their start height; the rest
+    start at ``altitude`` (so a net trained for lower heights keeps seeing its main one)."""
 
     def __init__(
         self,
@@ -80,6 +83,7 @@ class TaskCore:
         randomize_images: bool = False,
         pad_shading: bool = False,
         altitude_low: float | None = None,
+        altitude_low_share: float = 1.0,
         settle_seconds: float = 2.0,
         physics_hz: float = 100.0,
         frame_hz: float | None = None,
@@ -104,6 +108,8 @@ class TaskCore:
             raise ValueError(
                 f"altitude_low={altitude_low!r} must be a height in (1.5, altitude={altitude}]"
             )
+        if not (isinstance(altitude_low_share, (int, float)) and 0 < altitude_low_share <= 1):
+            raise ValueError(f"altitude_low_share={altitude_low_share!r} must be a share in (0, 1]")
         if settle_seconds < 0:
             raise ValueError(f"settle_seconds={settle_seconds} must be >= 0")
         if not isinstance(texture_every, int) or texture_every < 1:
@@ -117,6 +123,7 @@ class TaskCore:
         self.randomize_images = randomize_images
         self.pad_shading = bool(pad_shading)
         self.altitude_low = None if altitude_low is None else float(altitude_low)
+        self.altitude_low_share = float(altitude_low_share)
         self.frame_hz = frame_hz
         self.world = World(
             n,
@@ -155,6 +162,8 @@ class TaskCore:
         height = self.altitude
         if self.altitude_low is not None:  # drawn only then: default envs draw nothing new
             height = rng.uniform(self.altitude_low, self.altitude, k)
+            if self.altitude_low_share < 1:
+                height = np.where(rng.random(k) < self.altitude_low_share, height, self.altitude)
         return np.column_stack([xy, pad[:, 2] + height])
 
     def outcome(self, index: np.ndarray, actions: np.ndarray, contact: np.ndarray):
