@@ -53,11 +53,14 @@ $d train detection --out runs/detection-multi7 --steps 170000 --config runs/dete
 # times (configs/detection-hard.toml), a fresh pre-fill and pre-training, from stage 6.
 $d train detection --out runs/detection-multi8 --steps 170000 --config configs/detection-hard.toml \
   --init-from runs/detection-multi7/model.pt $(resume runs/detection-multi8)
-# Stage 8: the same with standardised frames (input_norm = "frame"), from stage 7; shipped
-# with a trigger margin of 0.3 (chosen on validation episodes of the training grounds).
+# Stage 8: the same with standardised frames (input_norm = "frame"), from stage 7.
 $d train detection --out runs/detection-multi10 --steps 170000 --config configs/detection-frame.toml \
   --init-from runs/detection-multi8/model.pt $(resume runs/detection-multi10)
-$d register-model detection-multi runs/detection-multi10 --notes "$(cat configs/detection-multi.notes.json)"
+# Stage 9: 30 % of the episodes start at 10-20 m (configs/detection-heights.toml), from
+# stage 8; shipped with the 0.3 trigger margin and the eight-view symmetry averaging.
+$d train detection --out runs/detection-multi14 --steps 110000 --config configs/detection-heights.toml \
+  --init-from runs/detection-multi10/model.pt $(resume runs/detection-multi14)
+$d register-model detection-multi runs/detection-multi14 --notes "$(cat configs/detection-multi.notes.json)"
 $d register-model descent-multi runs/descent-multi5 --notes "$(cat configs/descent-multi.notes.json)"
 $d register-model detection-marine runs/detection-marine --notes "$(cat configs/detection-marine.notes.json)"
 $d register-model descent-marine runs/descent-marine --notes "$(cat configs/descent-marine.notes.json)"
