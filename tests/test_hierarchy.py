@@ -123,3 +123,20 @@ def test_shipped_hierarchy_flies_its_descent_net_alone():
     assert agent.detection.symmetry == shipped.get("symmetry", "none")
     assert agent.detection.final_margin == shipped.get("final_margin", 0.0)
     assert agent.descent.symmetry == "none"
+    assert agent.detection_centres_above == 12.0
+
+
+def test_above_the_set_height_the_detection_net_centres_the_descent():
+    """detection_centres_above: high in the descent the detection net's moves are flown
+    and its trigger descends; below, the descent net takes over."""
+    env = gym.make("deckland/Landing-v0", textures="single")
+    detection = Scripted([4, 2, 4, 3, 4])  # trigger, then left / right between descents
+    agent = HierarchicalLandingAgent(detection, Scripted([4]), detection_centres_above=17.0)
+    trace, _, _ = _run(agent, env, _above_pad(env, height=20.0), max_steps=12)
+    descent = [(action, height) for phase, action, height in trace if phase == "descent"]
+    high = [action for action, height in descent if height > 17.0]
+    low = [action for action, height in descent if height <= 17.0]
+    # The trigger step asks the detection net again (a real net answers the same frame the
+    # same way, here the script's next action); then the script, its trigger → descend.
+    assert high[:4] == [2, DESCEND, 3, DESCEND]
+    assert low and all(action == DESCEND for action in low)  # the descent script

@@ -3,7 +3,8 @@
 A small state machine over two trained networks and a closed-loop touchdown step:
 
 ``detection`` — the detection DQN moves the drone at 20 m until it triggers; then
-``descent`` — the descent DQN centres and descends until the altimeter reads
+``descent`` — the descent DQN (above ``detection_centres_above``, if set, the detection
+DQN, its trigger read as "descend") centres and descends until the altimeter reads
 ``touchdown_height`` (2.5 m) or less above the deck; then
 ``touchdown`` — closed loop on the camera (:class:`PadRingDetector`): from 1.5–2.5 m the
 pad fills a third to a half of the image and its size is known from the altimeter, so a
@@ -70,6 +71,7 @@ class HierarchicalLandingAgent:
         confirm_height: float = 3.0,
         ring_min_height: float = 1.0,
         touchdown: PadRingDetector | None = None,
+        detection_centres_above: float | None = None,
     ) -> None:
         self.detection = detection
         self.descent = descent
@@ -82,6 +84,7 @@ class HierarchicalLandingAgent:
         self.confirm_height = confirm_height
         self.ring_min_height = ring_min_height
         self.touchdown = touchdown or PadRingDetector()
+        self.detection_centres_above = detection_centres_above
         self.reset()
 
     def reset(self) -> None:
@@ -112,6 +115,15 @@ class HierarchicalLandingAgent:
             self.descent.reset()
             self.unseen = 0
 
+    def _descent_action(self, observation: np.ndarray) -> int:
+        """The descent's move or descend. Above ``detection_centres_above`` the detection
+        net chooses, its trigger meaning "centred: descend" (see ``shipped_hierarchy``)."""
+        high = self.detection_centres_above is not None and self.height is not None
+        if high and self.height > self.detection_centres_above:
+            action = int(self.detection.act(observation))
+            return SUB_DESCEND if action == TRIGGER else action
+        return int(self.descent.act(observation))
+
     def act(self, observation: np.ndarray) -> int:
         self.steps += 1
         self.phase_steps += 1
@@ -137,7 +149,7 @@ class HierarchicalLandingAgent:
                             if self.unconfirmed >= 2:
                                 self._enter("abort", "marker not confirmed in the descent")
                             return STOP  # hold the height and look again
-                action = int(self.descent.act(observation))
+                action = self._descent_action(observation)
                 # Lateral moves mean "searching" only while the pad is unconfirmed: once
                 # the camera has found it below 3 m they are the rocking deck's sway.
                 searching = action != SUB_DESCEND and not self.confirmed
@@ -193,10 +205,24 @@ models, usv-roll-pitch 0.94 vs 0.85. The detection net keeps its shipped symmetr
 0.92 vs 0.90 alone)."""
 
 
+DETECTION_CENTRES_ABOVE = {"multi": 12.0}
+"""Per model set: the height above which the detection net, not the descent net, centres
+the drone in the descent. Only the land detection learnt to find the pad from 10-20 m
+(stage 9, ``altitude_low``); there, from 20 m, the descent net drifted off the pad over a
+few grounds. Measured on 300 validation landings (training textures, seeds 60000+, static
+pad): 0.900 with the descent net alone, 0.920 with the detection net above 12 m (misses
+after the descent 16 → 8), 0.903 above 8 m (the detection net then loses the pad more
+often); usv-roll-pitch 0.99 either way (100)."""
+
+
 def shipped_hierarchy(models: str = "multi", seed: int = 0) -> HierarchicalLandingAgent:
     """The hierarchy over the shipped ``detection-<models>`` and ``descent-<models>``."""
     from deckland.agents.models import load_model
 
     descent = load_model(f"descent-{models}", seed=seed)
     descent.symmetry = HIERARCHY_DESCENT_SYMMETRY
-    return HierarchicalLandingAgent(load_model(f"detection-{models}", seed=seed), descent)
+    return HierarchicalLandingAgent(
+        load_model(f"detection-{models}", seed=seed),
+        descent,
+        detection_centres_above=DETECTION_CENTRES_ABOVE.get(models),
+    )
