@@ -6,6 +6,7 @@ module without it raises an ImportError that says so.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -374,6 +375,15 @@ def _move_permutation(transform: tuple[bool, bool, bool], n_actions: int) -> np.
     return np.array(permutation)
 
 
+@functools.cache
+def _view_permutations(symmetry: str, n_actions: int) -> torch.Tensor:
+    """(views, actions): row k is :func:`_move_permutation` of the group's k-th view,
+    built once per group, not at every step."""
+    return torch.as_tensor(
+        np.stack([_move_permutation(t, n_actions) for t in SYMMETRIES[symmetry]])
+    )
+
+
 def _transform_frames(frames: torch.Tensor, transform: tuple[bool, bool, bool]) -> torch.Tensor:
     transpose, flip_rows, flip_columns = transform
     if transpose:
@@ -400,12 +410,10 @@ def symmetric_q(network: nn.Module, obs: torch.Tensor, symmetry: str = "none") -
         return network(obs)
     n = obs.shape[0]
     q = network(torch.cat([_transform_frames(obs, t) for t in transforms]))
-    n_actions = q.shape[1]
-    views = [
-        q[k * n : (k + 1) * n][:, torch.as_tensor(_move_permutation(t, n_actions))]
-        for k, t in enumerate(transforms)
-    ]
-    return torch.stack(views).mean(0)
+    q = q.view(len(transforms), n, -1)  # (views, n, actions)
+    permutations = _view_permutations(symmetry, q.shape[-1])
+    index = permutations[:, None, :].expand(-1, n, -1)
+    return torch.gather(q, 2, index).mean(0)
 
 
 class DQNAgent:
