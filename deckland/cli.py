@@ -1,5 +1,12 @@
-"""Command line: ``deckland render | episode | train | eval | fly | marker-study | bench-models
-| bench-speed``."""
+"""The ``deckland`` command (also ``python -m deckland``).
+
+Simulator: ``render`` (camera views), ``episode`` (one episode as a video),
+``pad-visibility`` (how well the pad stands out from each ground), ``bench-speed``.
+Agents: ``train``, ``eval``, ``register-model`` (ship a run's model), ``bench-models``
+(the shipped models on their acceptance tests). Benchmark: ``bench`` (agents × suites →
+report), ``play`` (fly a test yourself). Classic pipeline: ``fly``, ``marker-study``.
+The landing demo: ``demo``. ``deckland COMMAND --help`` tells each one's options.
+"""
 
 from __future__ import annotations
 
@@ -8,9 +15,16 @@ import json
 import sys
 from pathlib import Path
 
+from deckland.envs.tasks import DISCRETE_TASKS, ENV_IDS, TASKS, task_of_env
+
+WORLD_OPTIONS = ("textures", "platform", "marker")
+"""The env arguments every command that builds an env takes (one parent parser)."""
+DETECTION_ENV = TASKS["detection"].env_id
+
 
 def _cmd_render(args) -> int:
-    from deckland.bench.gallery import render_gallery
+    """PNGs of every camera view and a contact sheet."""
+    from deckland.studies.gallery import render_gallery
 
     sheet = render_gallery(args.out)
     print(f"wrote {sheet} and one PNG per view in {args.out}")
@@ -18,21 +32,15 @@ def _cmd_render(args) -> int:
 
 
 def _cmd_episode(args) -> int:
+    """One episode of an agent as a video, and its summary as JSON."""
     import gymnasium as gym
 
-    import deckland
-    from deckland.bench.video import film_episode, write_video
+    from deckland.agents.factory import make_agent
+    from deckland.viz.video import film_episode, write_video
 
-    if args.env not in deckland.ENV_IDS:
-        raise SystemExit(f"unknown env {args.env!r}; valid: {', '.join(deckland.ENV_IDS)}")
-    agent = _agent(args.agent, args.env, args.seed)
-    kwargs = {
-        "textures": args.textures,
-        "platform": args.platform,
-        "marker": args.marker,
-        "frame_hz": args.frame_hz,
-    }
-    env = gym.make(args.env, render_mode="rgb_array", **kwargs)
+    task_of_env(args.env)
+    agent = make_agent(args.agent, args.env, seed=args.seed)
+    env = gym.make(args.env, render_mode="rgb_array", frame_hz=args.frame_hz, **_world(args))
     views, infos, total = film_episode(env, agent, args.seed)
     info, steps = infos[-1], len(infos) - 1
     path = write_video(args.video, views, fps=args.fps)
@@ -50,8 +58,9 @@ def _cmd_episode(args) -> int:
 
 
 def _cmd_bench(args) -> int:
+    """The benchmark: agents × suites, then the report."""
     from deckland.bench.report import write_report
-    from deckland.bench.suite import run_bench
+    from deckland.bench.runner import run_bench
 
     agents = [a.strip() for a in args.agents.split(",") if a.strip()]
     suites = [s.strip() for s in args.suite.split(",") if s.strip()]
@@ -67,14 +76,16 @@ def _cmd_bench(args) -> int:
 
 
 def _cmd_play(args) -> int:
-    from deckland.bench.play import play
+    """A person flies a benchmark test from the keyboard."""
+    from deckland.bench.human import play
 
     play(args.suite, args.test, args.episodes, args.out, keys=args.keys, window=args.window)
     return 0
 
 
 def _cmd_demo(args) -> int:
-    from deckland.bench.demo import demo
+    """The landing demo (the main job of ``scripts/demo.sh``)."""
+    from deckland.studies.demo import demo
 
     path = demo(args.out, args.episodes, args.classic_flights, args.models)
     print(f"demo report: {path}")
@@ -82,7 +93,8 @@ def _cmd_demo(args) -> int:
 
 
 def _cmd_register_model(args) -> int:
-    from deckland.agents.models import register
+    """Ship a training run's model inside the package."""
+    from deckland.training.ship import register
 
     path = register(args.name, args.run, json.loads(args.notes) if args.notes else None)
     print(f"shipped {args.name}: {path} (checksum in {path.parent / 'MODELS.json'})")
@@ -90,6 +102,7 @@ def _cmd_register_model(args) -> int:
 
 
 def _cmd_bench_models(args) -> int:
+    """The shipped models on their acceptance tests."""
     from deckland.bench.model_targets import evaluate_models, markdown, write_report
 
     names = args.models.split(",") if args.models else None
@@ -100,7 +113,8 @@ def _cmd_bench_models(args) -> int:
 
 
 def _cmd_bench_speed(args) -> int:
-    from deckland.bench.speed import bench_speed, format_speed
+    """Simulator (and optionally update) speed, as figures to compare side by side."""
+    from deckland.studies.speed import bench_speed, format_speed
 
     result = bench_speed(
         args.env,
@@ -112,7 +126,7 @@ def _cmd_bench_speed(args) -> int:
     )
     print(format_speed(result))
     if args.updates:
-        from deckland.bench.speed import bench_updates, format_updates
+        from deckland.studies.speed import bench_updates, format_updates
 
         result["updates"] = bench_updates(threads=args.torch_threads)
         print(format_updates(result["updates"]))
@@ -122,9 +136,10 @@ def _cmd_bench_speed(args) -> int:
 
 
 def _cmd_fly(args) -> int:
-    from deckland.bench.flights import flights_table, run_flights
+    """Classic-pipeline landings with plots, metrics and videos."""
     from deckland.classic.scenario import SCENARIOS, FlightConfig
     from deckland.classic.tracker import PipelineConfig
+    from deckland.studies.flights import flights_table, run_flights
 
     scenarios = list(SCENARIOS) if args.scenario == "all" else [args.scenario]
     for scenario in scenarios:
@@ -144,35 +159,27 @@ def _cmd_fly(args) -> int:
     return 0
 
 
-def _agent(name: str, env_id: str, seed: int):
-    from deckland.bench.suite import make_agent
-
-    return make_agent(name, env_id, seed=seed)
+def _world(args) -> dict:
+    """The env arguments given on the command line (the shared ``world`` options)."""
+    return {name: getattr(args, name) for name in WORLD_OPTIONS if getattr(args, name) is not None}
 
 
 def _cmd_eval(args) -> int:
-    import deckland
-    from deckland.bench.evaluate import evaluate
+    """One agent's success rate on one env, with its 95 % interval."""
+    from deckland.agents.factory import make_agent
+    from deckland.evaluation import evaluate
 
-    if args.env not in deckland.ENV_IDS:
-        raise ValueError(f"unknown env {args.env!r}; valid: {', '.join(deckland.ENV_IDS)}")
-    agent = _agent(args.agent, args.env, args.seed)
-    result = evaluate(
-        agent,
-        args.env,
-        episodes=args.episodes,
-        seed=args.seed,
-        textures=args.textures,
-        platform=args.platform,
-        marker=args.marker,
-    )
+    task_of_env(args.env)
+    agent = make_agent(args.agent, args.env, seed=args.seed)
+    result = evaluate(agent, args.env, episodes=args.episodes, seed=args.seed, **_world(args))
     if args.json:
         print(json.dumps(result, indent=2))
     else:
         steps = result["mean_steps_to_success"]
         low, high = result["success_ci95"]
         print(
-            f"{args.agent} on {args.env} ({args.textures}, {args.platform}, {args.marker}): "
+            f"{args.agent} on {args.env} ({args.textures}, {args.platform or 'static'},"
+            f" {args.marker or 'mbzirc'}): "
             f"success {result['success_rate']:.2f} (95 % interval {low:.2f}–{high:.2f}) ±"
             f" {result['std_across_textures']:.2f} (std across textures), mean steps to success "
             f"{'–' if steps is None else f'{steps:.1f}'}, "
@@ -182,14 +189,16 @@ def _cmd_eval(args) -> int:
 
 
 def _cmd_train(args) -> int:
-    from deckland.agents.train import config_from, train
+    """Train (or resume) a DQN run from a preset, a TOML file and the options."""
+    from deckland.training.config import config_from
+    from deckland.training.loop import train
 
     config = config_from(
         args.preset,
         args.config,
         task=args.task,
-        textures=args.textures,
-        platform=args.platform,
+        task_required=True,
+        **_world(args),
         steps=args.steps,
         seed=args.seed,
         num_envs=args.num_envs,
@@ -205,8 +214,9 @@ def _cmd_train(args) -> int:
 
 
 def _cmd_marker_study(args) -> int:
-    from deckland.bench.marker_study import THESIS_TABLE_4_1, marker_study, marker_table
-    from deckland.bench.plots import marker_study_plot
+    """The largest detection distance against marker size (thesis table 4.1)."""
+    from deckland.studies.marker_study import THESIS_TABLE_4_1, marker_study, marker_table
+    from deckland.viz.plots import marker_study_plot
 
     result = marker_study(camera=args.camera)
     out = Path(args.out)
@@ -222,7 +232,8 @@ def _cmd_marker_study(args) -> int:
 
 
 def _cmd_pad_visibility(args) -> int:
-    from deckland.bench.visibility import LOW_VISIBILITY, visibility_table
+    """How well the pad stands out from each ground of a texture set."""
+    from deckland.studies.visibility import LOW_VISIBILITY, visibility_table
 
     table = visibility_table(args.textures, args.altitude)
     if args.json:
@@ -240,22 +251,53 @@ def _cmd_pad_visibility(args) -> int:
     return 0
 
 
+def _world_parser() -> argparse.ArgumentParser:
+    """The world options (textures, platform, marker): None leaves a command's default."""
+    world = argparse.ArgumentParser(add_help=False)
+    group = world.add_argument_group("world")
+    group.add_argument(
+        "--textures",
+        default=None,
+        help="train, test, water-train, water-test, mosaic, cluttered, single, a folder of"
+        " photographs, or comma-free texture names",
+    )
+    group.add_argument("--platform", default=None, help="static, usv-roll-pitch, … (env docs)")
+    group.add_argument("--marker", default=None, help="mbzirc, mbzirc-corrupted, aruco, apriltag")
+    return world
+
+
+def _env_parser(world, env_id) -> argparse.ArgumentParser:
+    """``--env``, ``--seed`` and the world options, for the commands that run one env."""
+    env = argparse.ArgumentParser(add_help=False, parents=[world, env_id])
+    env.add_argument("--seed", type=int, default=0)
+    return env
+
+
+def _env_id_parser() -> argparse.ArgumentParser:
+    """``--env``, shared by the commands that name an env."""
+    env_id = argparse.ArgumentParser(add_help=False)
+    env_id.add_argument("--env", default=DETECTION_ENV, help=f"one of {', '.join(ENV_IDS)}")
+    return env_id
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="deckland", description=__doc__)
+    """The ``deckland`` parser: one sub-command per job, the env options shared."""
+    parser = argparse.ArgumentParser(
+        prog="deckland", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     sub = parser.add_subparsers(dest="command", required=True)
+    world = _world_parser()
+    env_id = _env_id_parser()
+    env = _env_parser(world, env_id)
 
     p = sub.add_parser("render", help="PNGs of what the cameras see, and a contact sheet")
     p.add_argument("--out", default="results/render", help="output folder")
     p.set_defaults(func=_cmd_render)
 
-    p = sub.add_parser("episode", help="run one episode and write a video")
-    p.add_argument("--env", default="deckland/LandmarkDetection-v0")
+    p = sub.add_parser("episode", parents=[env], help="run one episode and write a video")
+    p.set_defaults(textures="test")
     p.add_argument("--agent", default="random")
     p.add_argument("--video", default="results/episode.mp4", help=".mp4 or .gif")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--textures", default="test")
-    p.add_argument("--platform", default="static")
-    p.add_argument("--marker", default="mbzirc")
     p.add_argument(
         "--frame-hz",
         type=float,
@@ -280,13 +322,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-video", action="store_true")
     p.set_defaults(func=_cmd_fly)
 
-    p = sub.add_parser("train", help="train a DQN on the detection or descent task")
-    p.add_argument("task", choices=["detection", "descent", "landing"])
+    p = sub.add_parser(
+        "train", parents=[world], help="train a DQN on the detection, descent or landing task"
+    )
+    p.add_argument(
+        "task", nargs="?", choices=DISCRETE_TASKS, help="(default: the config file's task)"
+    )
     p.add_argument("--out", required=True, help="run folder (config, scalars, checkpoint)")
     p.add_argument("--preset", default="cpu", help="cpu or thesis")
     p.add_argument("--config", help="TOML file of TrainConfig fields")
-    p.add_argument("--textures", default=None)
-    p.add_argument("--platform", default=None)
     p.add_argument("--steps", type=int, default=None)
     p.add_argument("--num-envs", type=int, default=None)
     p.add_argument("--seed", type=int, default=None)
@@ -302,14 +346,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
     p.set_defaults(func=_cmd_train)
 
-    p = sub.add_parser("eval", help="success rate of an agent on a task")
-    p.add_argument("agent", help="random, ar-tracker, or a model file (runs/NAME/model.pt)")
-    p.add_argument("--env", default="deckland/LandmarkDetection-v0")
+    p = sub.add_parser("eval", parents=[env], help="success rate of an agent on a task")
+    p.set_defaults(textures="test")
+    p.add_argument(
+        "agent",
+        help="random, ar-tracker, expert, a shipped model or a model file (runs/NAME/model.pt)",
+    )
     p.add_argument("--episodes", type=int, default=100)
-    p.add_argument("--textures", default="test")
-    p.add_argument("--platform", default="static")
-    p.add_argument("--marker", default="mbzirc")
-    p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true", help="print the full result as JSON")
     p.set_defaults(func=_cmd_eval)
 
@@ -372,8 +415,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/models")
     p.set_defaults(func=_cmd_bench_models)
 
-    p = sub.add_parser("bench-speed", help="simulator speed against QLaB")
-    p.add_argument("--env", default="deckland/LandmarkDetection-v0")
+    p = sub.add_parser("bench-speed", parents=[env_id], help="simulator speed against QLaB")
     p.add_argument("--steps", type=int, default=2000, help="macro-steps for the single env")
     p.add_argument("--num-envs", type=int, default=64)
     p.add_argument("--batch-steps", type=int, default=60, help="batched steps (each num-envs)")
@@ -387,12 +429,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; a ValueError (bad input) is one line on stderr and exit code 2."""
     args = build_parser().parse_args(argv)
     if getattr(args, "frame_hz", None) == 0:
         args.frame_hz = None
     try:
         return args.func(args)
-    except ValueError as error:
+    except (ValueError, ImportError) as error:
+        # Bad input, or an extra that is not installed: one line that names the fix.
         print(f"deckland: error: {error}", file=sys.stderr)
         return 2
 

@@ -1,11 +1,31 @@
-"""Smoke tests of the commands a user runs."""
+"""The commands a user runs: smoke tests of each, and their shared options."""
 
 import json
+import subprocess
+import sys
+from types import SimpleNamespace
 
 import cv2
+import pytest
 from PIL import Image
 
-from deckland.cli import main
+from deckland.cli import build_parser, main
+
+COMMANDS = (
+    "render",
+    "episode",
+    "fly",
+    "train",
+    "eval",
+    "marker-study",
+    "pad-visibility",
+    "bench",
+    "play",
+    "demo",
+    "register-model",
+    "bench-models",
+    "bench-speed",
+)
 
 
 def test_render_writes_views_and_contact_sheet(tmp_path):
@@ -75,8 +95,6 @@ def test_eval_prints_machine_readable_figures(capsys):
 
 
 def test_train_then_eval_a_model_from_the_command_line(tmp_path, capsys):
-    import pytest
-
     pytest.importorskip("torch", reason="the learning agents need the 'learn' extra")
     toml = tmp_path / "tiny.toml"
     toml.write_text(
@@ -124,3 +142,49 @@ def test_fly_writes_plots_metrics_and_video(tmp_path, capsys):
 def test_fly_rejects_an_unknown_scenario(tmp_path, capsys):
     assert main(["fly", "--scenario", "aircraft-carrier", "--out", str(tmp_path)]) == 2
     assert "usv-roll-pitch" in capsys.readouterr().err
+
+
+def test_python_m_deckland_help_lists_the_commands():
+    done = subprocess.run(
+        [sys.executable, "-m", "deckland", "--help"], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr
+    for command in COMMANDS:
+        assert command in done.stdout, command
+
+
+def test_world_options_are_shared_by_episode_eval_and_train():
+    parser = build_parser()
+    world = ["--textures", "grass-1", "--platform", "usv-roll", "--marker", "aruco"]
+    for command in (["episode"], ["eval", "random"], ["train", "detection", "--out", "run"]):
+        args = parser.parse_args([*command, *world])
+        assert (args.textures, args.platform, args.marker) == ("grass-1", "usv-roll", "aruco")
+
+
+def test_train_takes_the_task_from_the_config_file_or_says_how_to_name_it(
+    tmp_path, capsys, monkeypatch
+):
+    """The task argument may be left to --config's ``task``; with neither, a clear error."""
+    pytest.importorskip("torch", reason="the learning agents need the 'learn' extra")
+    from deckland.training import loop
+
+    trained = []
+
+    def fake_train(config, out, resume=False, progress=True):
+        trained.append(config)
+        return SimpleNamespace(step=0, updates=0, episodes=0)
+
+    monkeypatch.setattr(loop, "train", fake_train)
+    tasked = tmp_path / "descent.toml"
+    tasked.write_text('task = "descent"\nsteps = 16\n')
+    out = str(tmp_path / "run")
+    assert main(["train", "--out", out, "--config", str(tasked), "--textures", "single"]) == 0
+    assert [(c.task, c.steps, c.textures) for c in trained] == [("descent", 16, "single")]
+    untasked = tmp_path / "untasked.toml"
+    untasked.write_text("steps = 16\n")
+    capsys.readouterr()
+    for config in (["--config", str(untasked)], []):
+        assert main(["train", "--out", out, *config]) == 2
+        error = capsys.readouterr().err
+        assert "name the task" in error and "task = " in error, error
+    assert len(trained) == 1

@@ -6,7 +6,6 @@ module without it raises an ImportError that says so.
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
@@ -20,6 +19,9 @@ except ImportError as error:  # pragma: no cover - exercised only without the ex
         "the learning agents need PyTorch: pip install 'deckland[learn]'"
         " (bash scripts/setup.sh learn installs the CPU build)"
     ) from error
+
+from deckland.agents.symmetry import SYMMETRIES, symmetric_q
+from deckland.envs.tasks import get_task
 
 LAYOUTS = {
     # (out channels, kernel, stride) per conv layer.
@@ -44,10 +46,6 @@ def standardise_frames(x: torch.Tensor) -> torch.Tensor:
     paving) its mean brightness matches the ground's, so all that shows is a faint pattern
     a few grey levels deep. With [0, 1] inputs that pattern is as faint for the first
     layer; standardised, it has the same amplitude on a smooth ground as on a busy one.
-    Measured: trained on the same 40k expert-labelled frames of the 14 low-visibility
-    training grounds (4000 supervised updates, from scratch), the pad's feature-map cell
-    is found in 17 % of the frames of the five low-visibility test grounds with
-    standardised frames against 3 % with [0, 1] frames (chance 0.8 %).
     """
     mean = x.mean(dim=(2, 3), keepdim=True)
     std = x.std(dim=(2, 3), keepdim=True)
@@ -195,10 +193,9 @@ class DQNLearner:
 
     With ``average_decay`` d > 0 the learner also keeps ``average``, an exponential moving
     average of the online weights (θ̄ ← d·θ̄ + (1 − d)·θ after every update; Polyak
-    averaging). The greedy policy of the raw weights churns: measured on the land descent,
-    evaluations 200 updates apart read 0.73, 0.13, 0.85, 0.44, because "descend" and "move"
-    sit within a few hundredths of each other and one update flips the choice everywhere.
-    The average moves slowly, so evaluations and exported models use it.
+    averaging). The greedy policy of the raw weights churns, because "descend" and "move"
+    sit within a few hundredths of each other and one update flips the choice everywhere;
+    the average moves slowly, so evaluations and exported models use it.
     """
 
     def __init__(
@@ -336,112 +333,45 @@ class DQNLearner:
         return self.online if self.average is None else self.average
 
 
-MOVE_DIRECTIONS = ((-1, 0), (1, 0), (0, -1), (0, 1))
-"""Image direction (row, column) of moves 0-3 (forward, backward, left, right) in every
-task: the bottom camera's rows run along body backward and its columns along body right
-(``deckland.sim.camera``), so a forward move brings the ground at the top of the frame to
-its centre. The other actions (trigger, stop, descend, land) do not move sideways."""
-
-SYMMETRIES = {
-    # (transpose, flip rows, flip columns), applied in that order.
-    "none": ((False, False, False),),
-    "rotations": (
-        (False, False, False),
-        (True, False, True),
-        (False, True, True),
-        (True, True, False),
-    ),
-    "dihedral": tuple(
-        (t, r, c) for t in (False, True) for r in (False, True) for c in (False, True)
-    ),
-}
-"""Groups of image symmetries for :func:`symmetric_q`: the identity alone, the four
-quarter turns, or those and their mirror images (the square frame's eight symmetries)."""
-
-
-def _move_permutation(transform: tuple[bool, bool, bool], n_actions: int) -> np.ndarray:
-    """``p[a]``: the action in the transformed frame that does what ``a`` does in the
-    original one."""
-    transpose, flip_rows, flip_columns = transform
-    permutation = list(range(n_actions))
-    for action, (row, column) in enumerate(MOVE_DIRECTIONS):
-        if transpose:
-            row, column = column, row
-        if flip_rows:
-            row = -row
-        if flip_columns:
-            column = -column
-        permutation[action] = MOVE_DIRECTIONS.index((row, column))
-    return np.array(permutation)
-
-
-@functools.cache
-def _view_permutations(symmetry: str, n_actions: int) -> torch.Tensor:
-    """(views, actions): row k is :func:`_move_permutation` of the group's k-th view,
-    built once per group, not at every step."""
-    return torch.as_tensor(
-        np.stack([_move_permutation(t, n_actions) for t in SYMMETRIES[symmetry]])
-    )
-
-
-def _transform_frames(frames: torch.Tensor, transform: tuple[bool, bool, bool]) -> torch.Tensor:
-    transpose, flip_rows, flip_columns = transform
-    if transpose:
-        frames = frames.transpose(-1, -2)
-    dims = [d for d, flip in ((-2, flip_rows), (-1, flip_columns)) if flip]
-    return frames.flip(dims) if dims else frames
-
-
-def symmetric_q(network: nn.Module, obs: torch.Tensor, symmetry: str = "none") -> torch.Tensor:
-    """Q-values (n, actions) of ``obs`` (n, frames, h, w) averaged over the frame's
-    ``symmetry`` group: each transformed frame's Q-values are mapped back to the original
-    frame's actions (a left move in a mirrored frame is a right move here).
-
-    Why: the tasks look the same turned or mirrored (random pad yaw and drone start,
-    moves the same along both body axes), so the true Q-function is invariant in this
-    way, but a trained net is only roughly so. Averaging its eight views is a free
-    ensemble: measured on land detection (500 validation episodes on the training
-    textures), success 0.912 → 0.944 with the trigger margin, and a third of the wrong
-    triggers."""
-    if symmetry not in SYMMETRIES:
-        raise ValueError(f"unknown symmetry {symmetry!r}; valid: {', '.join(SYMMETRIES)}")
-    transforms = SYMMETRIES[symmetry]
-    if len(transforms) == 1:
-        return network(obs)
-    n = obs.shape[0]
-    q = network(torch.cat([_transform_frames(obs, t) for t in transforms]))
-    q = q.view(len(transforms), n, -1)  # (views, n, actions)
-    permutations = _view_permutations(symmetry, q.shape[-1])
-    index = permutations[:, None, :].expand(-1, n, -1)
-    return torch.gather(q, 2, index).mean(0)
-
-
 class DQNAgent:
     """A trained Q-network behind the common ``Agent`` interface (greedy, or ε-greedy).
 
-    ``final_margin``: the task's last action (detection's trigger, descent's descend,
+    ``task``: the task the network plays (``detection``, ``descent``, ``landing``); it
+    names the env (``env_id``) and the action that ends the task.
+
+    ``final_margin``: that final action (detection's trigger, descent's descend,
     Landing-v0's land) is taken only when its Q-value beats the best other action's by at
     least this much, else that other action. Why: a trigger ends the episode, and a wrong
     one is a failure, while one more move costs 0.01; the greedy choice triggers as soon
     as the net is slightly more sure than not. 0 is the plain greedy policy.
 
     ``symmetry``: act on the Q-values averaged over the frame's turns and mirror images
-    (see :func:`symmetric_q`); ``none`` is the net alone.
+    (see :func:`deckland.agents.symmetry.symmetric_q`); ``none`` is the net alone.
     """
 
     def __init__(
         self,
         network: QNetwork,
+        task: str,
         epsilon: float = 0.0,
         seed: int = 0,
         final_margin: float = 0.0,
         symmetry: str = "none",
     ) -> None:
+        spec = get_task(task, discrete=True)
+        if network.n_actions != spec.n_actions:
+            raise ValueError(
+                f"the network has {network.n_actions} actions but task {task!r} has"
+                f" {spec.n_actions}: it was trained for another task"
+            )
         if not (math.isfinite(final_margin) and final_margin >= 0):
             raise ValueError(f"final_margin must be a finite number >= 0, got {final_margin}")
         if symmetry not in SYMMETRIES:
             raise ValueError(f"unknown symmetry {symmetry!r}; valid: {', '.join(SYMMETRIES)}")
         self.network = network.eval()
+        self.task = task
+        self.env_id = spec.env_id
+        self.final_action = int(spec.final_action)
         self.epsilon = epsilon
         self.final_margin = final_margin
         self.symmetry = symmetry
@@ -456,9 +386,10 @@ class DQNAgent:
         with torch.no_grad():
             q = symmetric_q(self.network, torch.as_tensor(observation[None]), self.symmetry)[0]
         action = int(q.argmax())
-        final = self.network.n_actions - 1
-        if action == final and self.final_margin > 0:
-            best_other = int(q[:final].argmax())
-            if q[final] - q[best_other] < self.final_margin:
+        if action == self.final_action and self.final_margin > 0:
+            others = q.clone()
+            others[self.final_action] = -math.inf
+            best_other = int(others.argmax())
+            if q[self.final_action] - q[best_other] < self.final_margin:
                 return best_other
         return action

@@ -11,23 +11,19 @@ from __future__ import annotations
 
 import numpy as np
 
-FORWARD, BACKWARD, LEFT, RIGHT = 0, 1, 2, 3
-FINAL_ACTION = 4
-"""Trigger (detection) or descend (descent): both tasks put it at index 4."""
+from deckland.envs.tasks import TASKS, LandingAction
+from deckland.envs.tasks import DetectionAction as Move
 
 INNER_ZONE = {"detection": 0.9, "descent": 0.35, "landing": 0.35}
 """Half-side (m) inside which the expert finishes. Detection: well inside the 1.5 m zone,
 so that a ~1 m move that over- or undershoots by 20 % still ends inside. Descent: a
 descent step (6 s with the settle) drifts the drone up to ~0.4 m sideways, so close to
-the end the expert centres to 0.35 m first."""
+the end the expert centres to 0.35 m first. The landing descends as the descent does."""
 DESCENT_ZONE_PER_METRE = 0.08
 """Higher up the descent zone widens to 0.08 m per metre of height: a pixel there spans
 more ground, so demanding 0.35 m from 20 m (under a pixel) would teach a network to
-hover and search; the later, lower steps centre the drone anyway. Over 600 test
-descents the expert lands 0.983 inside the 0.75 m zone (0.967 with a fixed 0.35 m)."""
+hover and search; the later, lower steps centre the drone anyway."""
 
-
-LANDING_DESCEND, LANDING_LAND = 5, 6
 LANDING_TOUCHDOWN_HEIGHT = 1.5
 LANDING_LAND_WITHIN = 0.5
 """Landing: below 1.5 m the expert lands within 0.5 m of the centre (the pad's half-side
@@ -51,20 +47,20 @@ def expert_actions(task: str, offset: np.ndarray, yaw: np.ndarray) -> np.ndarray
     along_x = np.abs(body[:, 0]) >= np.abs(body[:, 1])
     move = np.where(
         along_x,
-        np.where(body[:, 0] > 0, FORWARD, BACKWARD),
-        np.where(body[:, 1] > 0, LEFT, RIGHT),
+        np.where(body[:, 0] > 0, Move.FORWARD, Move.BACKWARD),
+        np.where(body[:, 1] > 0, Move.LEFT, Move.RIGHT),
     )
     height = -np.atleast_2d(np.asarray(offset, np.float64))[:, 2]
     zone = np.full(len(body), INNER_ZONE[task])
     if task != "detection":
         zone = np.maximum(zone, DESCENT_ZONE_PER_METRE * height)
-    final = np.full(len(body), FINAL_ACTION)
+    final = np.full(len(body), TASKS[task].final_action)
     if task == "landing":
-        # The whole landing (Landing-v0: 4 stop, 5 descend, 6 land): descend as in the
-        # descent task down to 1.5 m, then land once within 0.5 m of the pad's centre.
+        # The whole landing: descend as in the descent task down to 1.5 m, then land once
+        # within 0.5 m of the pad's centre.
         low = height <= LANDING_TOUCHDOWN_HEIGHT
         zone = np.where(low, LANDING_LAND_WITHIN, zone)
-        final = np.where(low, LANDING_LAND, LANDING_DESCEND)
+        final = np.where(low, LandingAction.LAND, LandingAction.DESCEND)
     inside = np.all(np.abs(body) <= zone[:, None], axis=1)
     return np.where(inside, final, move).astype(np.int64)
 
@@ -72,3 +68,23 @@ def expert_actions(task: str, offset: np.ndarray, yaw: np.ndarray) -> np.ndarray
 def expert_actions_from_infos(task: str, infos: dict) -> np.ndarray:
     """The expert's actions from a vector env's ``infos`` (arrays with one row per env)."""
     return expert_actions(task, infos["offset"], infos["uav_yaw"])
+
+
+class ExpertAgent:
+    """The privileged expert (true offsets from ``info``) behind the ``Agent`` interface:
+    an upper reference in the benchmark, not a pilot (no real drone knows the offsets)."""
+
+    def __init__(self, task: str) -> None:
+        if task not in INNER_ZONE:
+            raise ValueError(f"no expert for task {task!r}; valid: {', '.join(INNER_ZONE)}")
+        self.task = task
+        self.info = None
+
+    def reset(self) -> None:
+        self.info = None
+
+    def observe(self, info: dict) -> None:
+        self.info = info
+
+    def act(self, observation) -> int:
+        return int(expert_actions(self.task, self.info["offset"][None], [self.info["uav_yaw"]])[0])

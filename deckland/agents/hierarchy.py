@@ -10,8 +10,8 @@ DQN, its trigger read as "descend") centres and descends until the altimeter rea
 pad fills a third to a half of the image and its size is known from the altimeter, so a
 template match at that one scale both confirms that the pad is there and measures the
 drone's offset from it. (The thesis hands over at 1.5 m, but a ~1 m descent step from
-1.6 m ends near 0.5 m, where the pad overfills the frame: measured, 3 of 100 static
-landings then came down blind, off the pad. From ≤ 2.5 m the last step ends ≥ 1.3 m.)
+1.6 m ends near 0.5 m, where the pad overfills the frame and a landing comes down blind.
+From ≤ 2.5 m the last step ends ≥ 1.3 m.)
 While the offset exceeds ``land_within`` (0.5 m, the pad's half-side is 0.74 m) the
 drone makes the ~1 m move towards it (at most ``max_corrections``); once centred it
 lands (the env's ``land``: descend at 0.5 m/s until contact).
@@ -28,8 +28,7 @@ Failure paths, never an exception, and none of them lands off the pad:
   centre on the part in view), or the corrections are used up without centring, or a
   drifting hover has taken the drone below ``ring_min_height`` (1 m): ``abort``. Checks
   are made from 2.5–3 m, not at 1.5 m, because a hovering drone wanders vertically with
-  the drift (σ ≈ 0.7 m over the rest of an episode): from there it never reaches the
-  ground, from 1.5 m it sometimes would;
+  the drift: from there it never reaches the ground, from 1.5 m it sometimes would;
 * time out — more than ``max_detection_steps`` in one detection phase, or the
   re-acquisitions used up: ``abort``.
 
@@ -44,15 +43,13 @@ from __future__ import annotations
 import numpy as np
 
 from deckland.classic.detector import PadRingDetector
-
-# Landing-v0's actions.
-MOVES = (0, 1, 2, 3)
-STOP, DESCEND, LAND = 4, 5, 6
-# The detection and descent tasks' own last action.
-TRIGGER = SUB_DESCEND = 4
+from deckland.envs.tasks import DescentAction, DetectionAction
+from deckland.envs.tasks import LandingAction as Landing
 
 PHASES = ("detection", "descent", "touchdown", "abort")
-FORWARD, BACKWARD, LEFT, RIGHT = MOVES
+TRIGGER = DetectionAction.TRIGGER
+SUB_DESCEND = DescentAction.DESCEND
+"""The sub-tasks' own last actions; their moves 0-3 are Landing-v0's moves."""
 
 
 class HierarchicalLandingAgent:
@@ -132,7 +129,7 @@ class HierarchicalLandingAgent:
             if action != TRIGGER:
                 if self.phase_steps > self.max_detection_steps:
                     self._enter("abort", "time out: no trigger")
-                    return STOP
+                    return Landing.STOP
                 return action
             self._enter("descent", "trigger")
             self.confirmed, self.unconfirmed = False, 0
@@ -148,7 +145,7 @@ class HierarchicalLandingAgent:
                             self.unconfirmed += 1
                             if self.unconfirmed >= 2:
                                 self._enter("abort", "marker not confirmed in the descent")
-                            return STOP  # hold the height and look again
+                            return Landing.STOP  # hold the height and look again
                 action = self._descent_action(observation)
                 # Lateral moves mean "searching" only while the pad is unconfirmed: once
                 # the camera has found it below 3 m they are the rocking deck's sway.
@@ -157,17 +154,17 @@ class HierarchicalLandingAgent:
                 if self.unseen >= self.lost_after:
                     if self.reacquisitions >= self.max_reacquisitions:
                         self._enter("abort", "marker lost: re-acquisitions used up")
-                        return STOP
+                        return Landing.STOP
                     self.reacquisitions += 1
                     self._enter("detection", "marker lost")
-                    return STOP
-                return DESCEND if action == SUB_DESCEND else action
+                    return Landing.STOP
+                return Landing.DESCEND if action == SUB_DESCEND else action
         if self.phase == "touchdown":
             if self.height < self.ring_min_height:
                 # Only a drifting hover gets this low; the pad overfills the frame and its
                 # ring is not whole, and landing unseen is what must never happen.
                 self._enter("abort", "too low to see the pad whole")
-                return STOP
+                return Landing.STOP
             offset = self.touchdown.offset(observation[-1], self.height)
             if offset is None:
                 # Not in view: a rolling deck may have tipped it away, or the descent
@@ -175,54 +172,46 @@ class HierarchicalLandingAgent:
                 self.unconfirmed += 1
                 if self.unconfirmed >= 3:
                     self._enter("abort", "marker not confirmed at touchdown")
-                    return STOP
+                    return Landing.STOP
                 action = int(self.descent.act(observation))
                 if action != SUB_DESCEND and self.corrections < self.max_corrections:
                     self.corrections += 1
                     return action  # the descent DQN sees the part in view: centre on it
-                return STOP  # look again
+                return Landing.STOP  # look again
             self.unconfirmed = 0
             if np.all(np.abs(offset) <= self.land_within):
                 self.events.append((self.steps, "land"))
-                return LAND
+                return Landing.LAND
             if self.corrections >= self.max_corrections:
                 self._enter("abort", "not centred: corrections used up")
-                return STOP
+                return Landing.STOP
             self.corrections += 1
             if abs(offset[0]) >= abs(offset[1]):
-                return FORWARD if offset[0] > 0 else BACKWARD
-            return LEFT if offset[1] > 0 else RIGHT
-        return STOP  # abort: hover until the episode times out
+                return Landing.FORWARD if offset[0] > 0 else Landing.BACKWARD
+            return Landing.LEFT if offset[1] > 0 else Landing.RIGHT
+        return Landing.STOP  # abort: hover until the episode times out
 
 
 HIERARCHY_DESCENT_SYMMETRY = "none"
 """The hierarchy flies its descent net alone, not averaged over the frame's quarter turns
-as ``load_model`` does for the descent task. Measured on validation landings (100 each,
-training textures): averaged, the descent centres more carefully high up, and its runs of
-lateral moves read as a lost marker; the drone then searches from too low and times out.
-Multi models, static pad 0.92 alone vs 0.85 averaged, usv-roll-pitch 0.99 vs 0.96; marine
-models, usv-roll-pitch 0.94 vs 0.85. The detection net keeps its shipped symmetry (static
-0.92 vs 0.90 alone)."""
+as ``load_model`` does for the descent task: averaged, the descent centres more carefully
+high up, and its runs of lateral moves read as a lost marker. Chosen on validation
+landings (training textures); the figures are in the docs (models page)."""
 
 
 DETECTION_CENTRES_ABOVE = {"multi": 12.0}
 """Per model set: the height above which the detection net, not the descent net, centres
-the drone in the descent. Only the land detection learnt to find the pad from 10-20 m
-(stage 9, ``altitude_low``); there, from 20 m, the descent net drifted off the pad over a
-few grounds. Measured on 300 validation landings (training textures, seeds 60000+, static
-pad): 0.900 with the descent net alone, 0.920 with the detection net above 12 m (misses
-after the descent 16 → 8), 0.903 above 8 m (the detection net then loses the pad more
-often); usv-roll-pitch 0.99 either way (100)."""
+the drone in the descent. Only the land detection learnt to find the pad from 10-20 m;
+there, from 20 m, the descent net drifted off the pad over a few grounds. Chosen on
+validation landings (training textures, seeds 60000+); the figures are in the docs."""
 
 
 def shipped_hierarchy(models: str = "multi", seed: int = 0) -> HierarchicalLandingAgent:
     """The hierarchy over the shipped ``detection-<models>`` and ``descent-<models>``."""
-    from deckland.agents.models import load_model
+    from deckland.agents.zoo import load_model
 
-    descent = load_model(f"descent-{models}", seed=seed)
-    descent.symmetry = HIERARCHY_DESCENT_SYMMETRY
     return HierarchicalLandingAgent(
         load_model(f"detection-{models}", seed=seed),
-        descent,
+        load_model(f"descent-{models}", seed=seed, symmetry=HIERARCHY_DESCENT_SYMMETRY),
         detection_centres_above=DETECTION_CENTRES_ABOVE.get(models),
     )

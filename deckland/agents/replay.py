@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-FRAMES = 4
+from deckland.envs.base import FRAMES
 
 
 @dataclass

@@ -1,4 +1,4 @@
-"""The issue's acceptance tests of the shipped models, beside the thesis's figures.
+"""The acceptance tests of the shipped models, beside the thesis's figures.
 
 ``deckland bench-models`` runs each shipped model on its held-out tests (100 episodes
 each, the same seeds for every model) and writes a markdown table: success rate, its
@@ -11,33 +11,36 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-FLOATING = ("usv-static", "usv-roll", "usv-pitch", "usv-roll-pitch")
+from deckland.agents.zoo import load_model
+from deckland.bench.suites import FLOATING
+from deckland.envs.tasks import TASKS
+from deckland.evaluation import evaluate
 
 # name → (env id, [(test label, env kwargs)], thesis overall, target overall, target per test)
 MODEL_TESTS = {
     "detection-multi": (
-        "deckland/LandmarkDetection-v0",
+        TASKS["detection"].env_id,
         [("static pad, 21 test textures", {"textures": "test", "platform": "static"})],
         "0.91",
         0.95,
         None,
     ),
     "detection-marine": (
-        "deckland/LandmarkDetection-v0",
+        TASKS["detection"].env_id,
         [(p, {"textures": "water-test", "platform": p}) for p in FLOATING],
         "0.88 (roll-pitch 0.98)",
         0.97,
         0.95,
     ),
     "descent-multi": (
-        "deckland/VerticalDescent-v0",
+        TASKS["descent"].env_id,
         [("static pad, 21 test textures", {"textures": "test", "platform": "static"})],
         "0.89",
         0.93,
         None,
     ),
     "descent-marine": (
-        "deckland/VerticalDescent-v0",
+        TASKS["descent"].env_id,
         [(p, {"textures": "water-test", "platform": p}) for p in FLOATING],
         "0.81 (roll-pitch 0.79)",
         0.92,
@@ -48,9 +51,6 @@ MODEL_TESTS = {
 
 def evaluate_models(names=None, episodes: int = 100, seed: int = 0, progress: bool = True):
     """Every test of every named model; returns one dict per model."""
-    from deckland.agents.models import load_model
-    from deckland.bench.evaluate import evaluate
-
     rows = []
     for name in names or MODEL_TESTS:
         if name not in MODEL_TESTS:

@@ -9,18 +9,23 @@ from pathlib import Path
 
 import numpy as np
 
-from deckland.bench.suite import SUITES, TABLES, THESIS_NAME, THESIS_TESTS
+from deckland.agents.zoo import MODEL_DIR, registry
+from deckland.bench.suites import SUITES
+from deckland.bench.thesis import TABLES, THESIS_NAME, THESIS_TESTS
 from deckland.sim.textures import texture_names
+from deckland.viz.plots import pyplot, save
 
 MANY_TEXTURES = 6
 """Tests drawn over at least this many grounds get a per-texture table."""
 
 
 def _fmt(value) -> str:
+    """A figure for a table, or – when there is none."""
     return "–" if value is None else f"{value:.2f}"
 
 
 def _thesis(agent: str, figures: dict):
+    """The thesis's figure for our agent, if it reports one."""
     return figures.get(THESIS_NAME.get(agent, ""))
 
 
@@ -39,6 +44,7 @@ def overall(results: list[dict], suite: str, tests) -> dict[str, tuple[float, fl
 
 
 def markdown(results: list[dict], episodes: int) -> str:
+    """The report's text: the thesis tables, per-test tables and per-texture tables."""
     agents = list(dict.fromkeys(r["agent"] for r in results))
     suites = [s for s in SUITES if any(r["suite"] == s for r in results)]
     lines = [
@@ -135,9 +141,7 @@ def _per_texture_tables(suite: str, tests, agents, cell) -> list[str]:
 
 def bar_chart(results: list[dict], suite: str, path: Path) -> Path:
     """Grouped bars (tests × agents) as thesis figures 5.13/5.14/5.16/5.18; thesis ticks."""
-    from deckland.bench.plots import _pyplot, _save
-
-    plt = _pyplot()
+    plt = pyplot()
     tests = [t.name for t in SUITES[suite]]
     agents = list(dict.fromkeys(r["agent"] for r in results if r["suite"] == suite))
     cell = {(r["agent"], r["test"]): r for r in results if r["suite"] == suite}
@@ -156,14 +160,11 @@ def bar_chart(results: list[dict], suite: str, path: Path) -> Path:
     ax.set_ylabel("success rate")
     ax.set_title(f"{suite} (black ticks: the thesis's figure)")
     ax.legend(fontsize=8, ncol=min(4, len(agents)))
-    return _save(plt, fig, path)
+    return save(plt, fig, path)
 
 
 def reward_curves(path: Path) -> Path | None:
     """Episode reward and success against steps of the shipped models' training logs."""
-    from deckland.agents.models import MODEL_DIR, registry
-    from deckland.bench.plots import _pyplot, _save
-
     curves = {}
     for name in registry():
         log = MODEL_DIR / f"{name}.curve.csv"
@@ -173,7 +174,7 @@ def reward_curves(path: Path) -> Path | None:
             curves[name] = rows
     if not curves:
         return None
-    plt = _pyplot()
+    plt = pyplot()
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for name, rows in curves.items():
         steps = [int(r["step"]) for r in rows]
@@ -184,10 +185,11 @@ def reward_curves(path: Path) -> Path | None:
     bottom.set_xlabel("macro-steps")
     top.legend(fontsize=8)
     top.set_title("training of the shipped models")
-    return _save(plt, fig, path)
+    return save(plt, fig, path)
 
 
 def write_report(results: list[dict], episodes: int, out: str | Path) -> Path:
+    """Write ``results.json``, the bar charts and ``report.md`` into ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "results.json").write_text(json.dumps(results, indent=2))

@@ -194,13 +194,11 @@ class PadRingDetector:
     elsewhere (the cross turns with the pad); normalised cross-correlation over the frame
     padded by half a template, so that a pad half out of view is still found. Offsets
     follow from the pinhole model and the measured height; image up is body forward,
-    image left is body left. Measured from 1.5 m over the test textures (static pad and
-    rolling deck, 200 frames, drone up to 0.9 m off the pad's centre or 4–10 m away): on
-    the pad the best match scores 0.33–0.9 and the offset is within 3 cm; over bare ground
-    it scores at most 0.27 — hence ``threshold`` 0.3; from 3 m 0.48–0.9 on the pad, at
-    most 0.35 off it — hence 0.42 there (``threshold_per_metre`` 0.08; from 4 m the two
-    overlap). (The small-blob score of the classic ``PadDetector`` reads
-    0.01–0.17 here on the pad and off it alike: it was made for a pad a few pixels wide.)
+    image left is body left. ``threshold`` and ``threshold_per_metre`` separate the
+    best match's score on the pad from its score over bare ground at each height; how
+    they were set, and the scores, are in the docs (classic pipeline). The small-blob
+    score of the classic ``PadDetector`` does not separate them here: it was made for a
+    pad a few pixels wide.
     """
 
     RING = (0.647, 0.816)

@@ -8,37 +8,48 @@ from deckland.envs.continuous import LandingContinuousEnv, LandingContinuousVect
 from deckland.envs.descent import VerticalDescentEnv, VerticalDescentVectorEnv
 from deckland.envs.detection import LandmarkDetectionEnv, LandmarkDetectionVectorEnv
 from deckland.envs.landing import LandingEnv, LandingVectorEnv
-
-ENV_IDS = {
-    "deckland/LandmarkDetection-v0": ("detection", LandmarkDetectionEnv, 20),
-    "deckland/VerticalDescent-v0": ("descent", VerticalDescentEnv, 40),
-    "deckland/Landing-v0": ("landing", LandingEnv, 80),
-    "deckland/LandingContinuous-v0": ("continuous", LandingContinuousEnv, 80),
-}
+from deckland.envs.tasks import (
+    ENV_IDS,
+    TASKS,
+    DescentAction,
+    DetectionAction,
+    LandingAction,
+    Task,
+    get_task,
+    task_of_env,
+)
 
 
 def register_envs() -> None:
-    for env_id, (module, cls, steps) in ENV_IDS.items():
-        if env_id in gym.registry:
+    """Register every task of :data:`TASKS` with gymnasium (once)."""
+    for task in TASKS.values():
+        if task.env_id in gym.registry:
             continue
-        vector = cls.__name__.replace("Env", "VectorEnv")
+        vector = task.env_class.replace("Env", "VectorEnv")
         gym.register(
-            id=env_id,
-            entry_point=f"deckland.envs.{module}:{cls.__name__}",
-            vector_entry_point=f"deckland.envs.{module}:{vector}",
-            max_episode_steps=steps,
+            id=task.env_id,
+            entry_point=f"deckland.envs.{task.module}:{task.env_class}",
+            vector_entry_point=f"deckland.envs.{task.module}:{vector}",
+            max_episode_steps=task.max_steps,
         )
 
 
 __all__ = [
     "ENV_IDS",
+    "TASKS",
+    "DescentAction",
+    "DetectionAction",
+    "LandingAction",
     "LandingContinuousEnv",
     "LandingContinuousVectorEnv",
     "LandingEnv",
     "LandingVectorEnv",
     "LandmarkDetectionEnv",
     "LandmarkDetectionVectorEnv",
+    "Task",
     "VerticalDescentEnv",
     "VerticalDescentVectorEnv",
+    "get_task",
     "register_envs",
+    "task_of_env",
 ]

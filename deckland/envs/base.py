@@ -56,16 +56,6 @@ class TaskCore:
     max_steps: int = 20
     start_box: float = 15.0
     """Side of the square, centred on the pad, in which episodes start (m)."""
-    pad_shading: bool = False
-    """Class default too, so that envs pickled in a training checkpoint before the option
-    existed still resume."""
-    altitude_low: float | None = None
-    """Set: episodes start at a height drawn uniformly in [altitude_low, altitude] above the
-    pad instead of at ``altitude`` (training a detection for several search heights).
-    Class default for the same reason as ``pad_shading``."""
-    altitude_low_share: float = 1.0
-    """With ``altitude_low``: the share of episodes that draw their start height; the rest
-    start at ``altitude`` (so a net trained for lower heights keeps seeing its main one)."""
 
     def __init__(
         self,
@@ -152,6 +142,35 @@ class TaskCore:
         self.trajectory: list[list[np.ndarray]] = [[] for _ in range(n)]
         self.frames: list[list[np.ndarray]] = [[] for _ in range(n)]
         self.last_reward = np.zeros(n)
+
+    # ------------------------------------------------------------------ saved state
+
+    STATE = ("obs", "steps", "episodes", "success", "last_reward")
+
+    def get_state(self) -> dict:
+        """The episodes' state as plain data (arrays, names), to continue exactly with
+        :meth:`set_state` on a core built with the same arguments. A training checkpoint
+        keeps this, not the pickled env, so a new env option needs nothing for old ones."""
+        return {
+            **{name: getattr(self, name).copy() for name in self.STATE},
+            "texture": list(self.texture),
+            "trajectory": [[p.copy() for p in t] for t in self.trajectory],
+            "frames": [[f.copy() for f in frames] for frames in self.frames],
+            "world": self.world.get_state(),
+        }
+
+    def set_state(self, state: dict) -> None:
+        if len(state["texture"]) != self.n:
+            raise ValueError(
+                f"the saved state holds {len(state['texture'])} envs, this core {self.n}:"
+                " restore it into envs made with the same arguments"
+            )
+        for name in self.STATE:
+            getattr(self, name)[...] = state[name]
+        self.texture = list(state["texture"])
+        self.trajectory = [[p.copy() for p in t] for t in state["trajectory"]]
+        self.frames = [[f.copy() for f in frames] for frames in state["frames"]]
+        self.world.set_state(state["world"])
 
     # ------------------------------------------------------------------ task rules
 
@@ -480,6 +499,24 @@ class TaskVectorEnv(VectorEnv):
         for key in list(infos):
             infos[f"_{key}"] = np.ones(len(index), bool)
         return infos
+
+    def get_state(self) -> dict:
+        """The whole batch's state as plain data: the random generator, the pending
+        autoresets and the core's episodes (see :meth:`TaskCore.get_state`)."""
+        return {
+            "np_random": self.np_random.bit_generator.state,
+            "autoreset": self._autoreset.copy(),
+            "core": self.core.get_state(),
+        }
+
+    def set_state(self, state: dict) -> None:
+        """Continue from :meth:`get_state` of an env made with the same arguments."""
+        saved = state["np_random"]
+        generator = getattr(np.random, saved["bit_generator"])()
+        generator.state = saved
+        self._np_random = np.random.Generator(generator)
+        self._autoreset[...] = state["autoreset"]
+        self.core.set_state(state["core"])
 
     def render(self):
         if self.render_mode != "rgb_array":

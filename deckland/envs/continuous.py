@@ -48,7 +48,7 @@ class LandingContinuousEnv(TaskEnv):
     both terminate. Otherwise −0.01; truncated after 80 steps.
 
     ## Start, arguments and info
-    As :class:`~deckland.envs.landing.LandingEnv`.
+    As `LandingEnv` (`deckland/Landing-v0`).
 
     ## Version history
     v0: first version.

@@ -6,6 +6,7 @@ import numpy as np
 
 from deckland.envs.base import MacroAction, TaskCore, TaskEnv, TaskVectorEnv
 from deckland.envs.detection import planar_moves
+from deckland.envs.tasks import TASKS
 
 DESCENT_ZONE = 0.75
 """Half-side of the target zone at the end of the descent, in m."""
@@ -21,7 +22,7 @@ def descend_action() -> MacroAction:
 
 class DescentCore(TaskCore):
     actions = (*planar_moves(), descend_action())
-    max_steps = 40
+    max_steps = TASKS["descent"].max_steps
     start_box = 3.0
     zone = DESCENT_ZONE
 
@@ -47,7 +48,7 @@ class VerticalDescentEnv(TaskEnv):
     ## Observation
     ``uint8`` array ``(4, 84, 84)``, the last four bottom-camera frames.
 
-    ## Actions (``Discrete(5)``)
+    ## Actions (``Discrete(5)``, ``DescentAction``)
     | index | action | macro-action |
     |---|---|---|
     | 0 | forward | 0.5 m/s along body x for 2 s (≈ 1 m), then settle |
@@ -67,7 +68,7 @@ class VerticalDescentEnv(TaskEnv):
     ``reset(options=...)``: ``uav_position``, ``uav_yaw``, ``texture``.
 
     ## Arguments and info
-    As :class:`~deckland.envs.detection.LandmarkDetectionEnv`.
+    As `LandmarkDetectionEnv` (`deckland/LandmarkDetection-v0`).
 
     ## Version history
     v0: first version (QLaB vertical descent, thesis §5.3.3).

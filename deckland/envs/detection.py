@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from deckland.envs.base import MacroAction, TaskCore, TaskEnv, TaskVectorEnv
+from deckland.envs.tasks import TASKS, DetectionAction
 
 DETECTION_ZONE = 1.5
 """Half-side of the target zone around the pad centre, in m."""
@@ -25,15 +26,14 @@ def planar_moves() -> tuple[MacroAction, ...]:
 
 class DetectionCore(TaskCore):
     actions = (*planar_moves(), MacroAction("trigger", (0.0, 0.0, 0.0, 0.0), 0.0))
-    max_steps = 20
+    max_steps = TASKS["detection"].max_steps
     start_box = 15.0
-    TRIGGER = 4
     zone = DETECTION_ZONE
 
     def outcome(self, index, actions, contact):
         offset = self.world.offset()[index]
         inside = np.all(np.abs(offset[:, :2]) <= DETECTION_ZONE, axis=1)
-        trigger = actions == self.TRIGGER
+        trigger = actions == DetectionAction.TRIGGER
         reward = np.where(trigger, np.where(inside, 1.0, -1.0), -0.01)
         return reward, trigger, trigger & inside
 
@@ -45,7 +45,7 @@ class LandmarkDetectionEnv(TaskEnv):
     ``uint8`` array ``(4, 84, 84)``: the last four frames of the bottom camera (grey,
     81° FOV, tilting with the drone), the first frame repeated at reset.
 
-    ## Actions (``Discrete(5)``)
+    ## Actions (``Discrete(5)``, ``DetectionAction``)
     | index | action | macro-action |
     |---|---|---|
     | 0 | forward | 0.5 m/s along body x for 2 s (≈ 1 m), then settle |

@@ -7,6 +7,7 @@ import numpy as np
 from deckland.envs.base import MacroAction, TaskCore, TaskEnv, TaskVectorEnv
 from deckland.envs.descent import descend_action
 from deckland.envs.detection import MOVE_SECONDS, planar_moves
+from deckland.envs.tasks import TASKS
 
 LAND_SPEED = 0.5
 LAND_MAX_SECONDS = 120.0
@@ -20,9 +21,8 @@ class LandingCore(TaskCore):
         descend_action(),
         MacroAction("land", (0.0, 0.0, -LAND_SPEED, 0.0), 0.0),
     )
-    max_steps = 80
+    max_steps = TASKS["landing"].max_steps
     start_box = 15.0
-    LAND = 6
 
     def run(self, index, command, seconds):
         contact = super().run(index, command, seconds)
@@ -54,7 +54,7 @@ class LandingEnv(TaskEnv):
     ## Observation
     ``uint8`` array ``(4, 84, 84)``, the last four bottom-camera frames.
 
-    ## Actions (``Discrete(7)``)
+    ## Actions (``Discrete(7)``, ``LandingAction``)
     | index | action | macro-action |
     |---|---|---|
     | 0–3 | forward, backward, left, right | 0.5 m/s for 2 s (≈ 1 m), then settle |
@@ -69,7 +69,7 @@ class LandingEnv(TaskEnv):
     (a timeout is a failure).
 
     ## Start, arguments and info
-    As :class:`~deckland.envs.detection.LandmarkDetectionEnv`.
+    As `LandmarkDetectionEnv` (`deckland/LandmarkDetection-v0`).
 
     ## Version history
     v0: first version.

@@ -43,6 +43,8 @@ class Platform:
 
     shape: PlatformShape
     floating: bool = False
+    STATE: tuple[str, ...] = ("origin", "heading")
+    """The per-episode arrays drawn in ``reset`` (the rest follows from the constructor)."""
 
     def __init__(self, n: int, deck_size: tuple[float, float]) -> None:
         self.n = n
@@ -52,6 +54,25 @@ class Platform:
 
     def make_shape(self, deck_size: tuple[float, float]) -> PlatformShape:
         return PlatformShape(deck_size, 0.0, ())
+
+    def get_state(self) -> dict:
+        """Copies of the arrays of :attr:`STATE`, to continue exactly with :meth:`set_state`."""
+        state = {}
+        for name in self.STATE:
+            value = getattr(self, name)
+            state[name] = (
+                {k: v.copy() for k, v in value.items()} if isinstance(value, dict) else value.copy()
+            )
+        return state
+
+    def set_state(self, state: dict) -> None:
+        for name in self.STATE:
+            value = getattr(self, name)
+            if isinstance(value, dict):
+                for key in value:
+                    value[key][...] = state[name][key]
+            else:
+                value[...] = state[name]
 
     def reset(self, index: np.ndarray, rng: np.random.Generator) -> None:
         self.origin[index] = 0.0
@@ -92,6 +113,8 @@ class GroundRobot(Platform):
     ``ugv-straight`` drives at ``speed`` along a random heading; ``ugv-rotate`` alternates
     straight segments with turns on the spot.
     """
+
+    STATE = (*Platform.STATE, "turn_sign")
 
     def __init__(
         self,
@@ -169,6 +192,8 @@ class SurfaceVessel(Platform):
     """
 
     floating = True
+
+    STATE = (*Platform.STATE, "phases")
 
     def __init__(
         self,

@@ -172,8 +172,7 @@ def integrate(
                 c = command[i, a] + drift[i, a]
                 if noise_amp > 0.0:
                     # Every operand uint64: numba promotes uint64 + int64 to float64, and the
-                    # hash of a float counter drew from [-1, 0) only — a steady -0.025 m/s
-                    # sink and backward-right drift, and -0.04 rad/s of yaw, until fixed.
+                    # hash of a float counter drew from [-1, 0) only (docs: changelog).
                     key = np.uint64(counters[i]) * np.uint64(4) + np.uint64(a)
                     c += noise_amp * _uniform(seeds[i], key)
                 cmd[a] = c
@@ -256,6 +255,17 @@ class Vehicles:
         self.motors = np.ones(n, dtype=np.bool_)
         """Whether each drone's rotors run; switched off for a touchdown."""
         self._no_record = np.zeros((n, 0, 6))
+
+    STATE = ("state", "seeds", "counters", "drift", "drift_clock", "motors")
+    """The arrays that change as the drones fly (the rest follows from the config)."""
+
+    def get_state(self) -> dict[str, np.ndarray]:
+        """Copies of the arrays of :attr:`STATE`, to continue exactly with :meth:`set_state`."""
+        return {name: getattr(self, name).copy() for name in self.STATE}
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        for name in self.STATE:
+            getattr(self, name)[...] = state[name]
 
     def reset(
         self, index: np.ndarray, position: np.ndarray, yaw: np.ndarray, seeds: np.ndarray

@@ -7,7 +7,7 @@ rewards or agents.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -81,6 +81,8 @@ class World:
         self.time = np.zeros(n)
         self._pad_cache = None
         self.textures: list[Texture | None] = [None] * n
+        self.texture_names: list[str | None] = [None] * n
+        """The names ``reset`` was given (``get_texture`` rebuilds each texture from it)."""
         self.effects: list[ImageEffects | None] = [None] * n
         self.image_rngs = [np.random.default_rng(i) for i in range(n)]
 
@@ -104,8 +106,34 @@ class World:
         self.vehicles.reset(index, uav_position, uav_yaw, seeds)
         for k, i in enumerate(index):
             self.textures[i] = get_texture(textures[k])
+            self.texture_names[i] = textures[k]
             self.effects[i] = effects[k]
             self.image_rngs[i] = np.random.default_rng(int(rng.integers(0, 2**63)))
+
+    def get_state(self) -> dict:
+        """Everything that changes as the worlds run, as plain data (arrays, names,
+        numbers), so that a saved run continues exactly and does not depend on these
+        classes' pickled layout."""
+        return {
+            "time": self.time.copy(),
+            "vehicles": self.vehicles.get_state(),
+            "platform": self.platform.get_state(),
+            "textures": list(self.texture_names),
+            "effects": [None if e is None else asdict(e) for e in self.effects],
+            "image_rngs": [rng.bit_generator.state for rng in self.image_rngs],
+        }
+
+    def set_state(self, state: dict) -> None:
+        """Continue from :meth:`get_state` of a world with the same configuration."""
+        self.time[...] = state["time"]
+        self.vehicles.set_state(state["vehicles"])
+        self.platform.set_state(state["platform"])
+        self.texture_names = list(state["textures"])
+        self.textures = [None if name is None else get_texture(name) for name in self.texture_names]
+        self.effects = [None if e is None else ImageEffects(**e) for e in state["effects"]]
+        for rng, saved in zip(self.image_rngs, state["image_rngs"], strict=True):
+            rng.bit_generator.state = saved
+        self._pad_cache = None
 
     def advance(
         self,

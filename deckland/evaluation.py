@@ -1,0 +1,97 @@
+"""Evaluation of an agent on a task: one ``evaluate``, one ``summarise``, the Wilson interval.
+
+Every figure deckland reports (training's periodic evaluation, the benchmark, the demo,
+human sessions) goes through :func:`summarise`, so they all mean the same thing.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+
+import gymnasium as gym
+import numpy as np
+from tqdm import tqdm
+
+
+def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval of a success rate (95 % for z = 1.96).
+
+    Unlike the normal approximation it stays inside [0, 1] and is not empty at 0 or 1, and
+    it shows when two agents a few points apart on one run are not told apart.
+    """
+    if trials < 1 or not 0 <= successes <= trials:
+        raise ValueError(f"need 0 <= successes <= trials and trials >= 1, got {successes}/{trials}")
+    p = successes / trials
+    scale = 1 + z * z / trials
+    centre = (p + z * z / (2 * trials)) / scale
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / scale
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def summarise(episodes: list[dict], env_id: str, env_kwargs: dict | None = None) -> dict:
+    """The result of a set of episodes, each ``{"texture", "success", "steps",
+    "off_target"}``: success rate and its 95 % interval, spread across textures, mean steps
+    to success, ends off the target (a trigger, descent end or landing outside it)."""
+    if not episodes:
+        raise ValueError(f"no episodes to summarise for {env_id}")
+    by_texture = defaultdict(list)
+    for episode in episodes:
+        by_texture[episode["texture"]].append(bool(episode["success"]))
+    rates = [float(np.mean(v)) for v in by_texture.values()]
+    total = [s for v in by_texture.values() for s in v]
+    steps = [e["steps"] for e in episodes if e["success"]]
+    return {
+        "env": env_id,
+        "episodes": len(episodes),
+        "success_rate": float(np.mean(total)),
+        "success_ci95": list(wilson_interval(sum(total), len(total))),
+        "std_across_textures": float(np.std(rates)),
+        "mean_steps_to_success": float(np.mean(steps)) if steps else None,
+        "off_target_ends": sum(bool(e["off_target"]) for e in episodes),
+        "per_texture": {t: float(np.mean(v)) for t, v in sorted(by_texture.items())},
+        "env_kwargs": {
+            k: (v if isinstance(v, (int, float, str, bool)) or v is None else str(v))
+            for k, v in (env_kwargs or {}).items()
+        },
+    }
+
+
+def run_episode(agent, env, seed: int) -> dict:
+    """One episode of ``agent`` on ``env`` from ``reset(seed=seed)``; its record for
+    :func:`summarise`. Agents with ``observe(info)`` get every ``info`` (the altimeter)."""
+    obs, info = env.reset(seed=seed)
+    agent.reset()
+    observe = getattr(agent, "observe", None)
+    if observe:
+        observe(info)
+    steps = 0
+    while True:
+        obs, _, terminated, truncated, info = env.step(agent.act(obs))
+        steps += 1
+        if observe:
+            observe(info)
+        if terminated or truncated:
+            break
+    success = bool(info["success"])
+    return {
+        "seed": seed,
+        "texture": info["texture"],
+        "success": success,
+        "steps": steps,
+        "off_target": bool(terminated and not success),
+    }
+
+
+def evaluate(
+    agent, env_id: str, episodes: int = 100, seed: int = 0, progress: bool = True, **env_kwargs
+) -> dict:
+    """Run ``episodes`` episodes with seeds ``seed, seed+1, …``; every agent gets the same cases."""
+    env = gym.make(env_id, **env_kwargs)
+    records = [
+        run_episode(agent, env, seed + k)
+        for k in tqdm(
+            range(episodes), desc=f"eval {env_id.split('/')[-1]}", unit="ep", disable=not progress
+        )
+    ]
+    return summarise(records, env_id, env_kwargs)

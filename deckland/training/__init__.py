@@ -1,0 +1,1 @@
+"""Training the learning agents: settings, the loop, checkpoints, logs, shipping a model."""

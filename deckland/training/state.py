@@ -1,0 +1,134 @@
+"""A training run's state (``RunState``) and how a fresh one is built.
+
+``RunState`` holds everything a run needs to continue exactly: networks, optimiser,
+replay, the envs and every random generator (``deckland.training.checkpoint`` saves it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+from deckland.agents.dqn import DQNLearner, pad_cells
+from deckland.agents.expert import body_offsets, expert_actions_from_infos
+from deckland.agents.replay import PartitionedReplay, ReplayBuffer
+from deckland.envs.tasks import TASKS
+from deckland.training.config import TrainConfig
+
+
+@dataclass
+class RunState:
+    """Everything a run needs to continue exactly where it stopped."""
+
+    config: TrainConfig
+    learner: DQNLearner
+    replay: object
+    envs: object
+    obs: np.ndarray
+    episode_start: np.ndarray
+    skip: np.ndarray
+    rng: np.random.Generator
+    step: int = 0
+    updates: int = 0
+    episodes: int = 0
+    returns: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    recent: list = field(default_factory=list)
+    expert: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    """The expert's action in each env's current observation."""
+    pad_cell: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    """The feature-map cell of the pad in each env's current observation (−1: none)."""
+    pad_offset: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    """The pad's body-frame offset (m) in each env's current observation."""
+    seconds: float = 0.0
+    """Wall-clock seconds of training so far, summed over resumed pieces."""
+    best_success: float = -1.0
+    """The best periodic evaluation so far (its weights are ``best.pt``); −1: none yet."""
+    best_step: int = 0
+    pretrained: int = 0
+    """Pre-training updates done (``TrainConfig.pretrain_updates``)."""
+
+
+def stored_done(config: TrainConfig, terminated: bool, truncated: bool) -> bool:
+    """Whether a transition is stored as terminal (its target does not bootstrap)."""
+    return terminated or (config.terminal_timeouts and truncated)
+
+
+def make_replay(config: TrainConfig):
+    if config.replay == "partitioned":
+        return PartitionedReplay(config.replay_capacities, config.replay_fractions)
+    return ReplayBuffer(config.uniform_capacity)
+
+
+def make_envs(config: TrainConfig):
+    """The run's native vector env (its arguments come from the config alone, so a
+    resumed run rebuilds it and restores its saved state)."""
+    return gym.make_vec(
+        config.env_id,
+        num_envs=config.num_envs,
+        vectorization_mode="vector_entry_point",
+        textures=config.training_textures(),
+        platform=config.platform,
+        marker=config.marker,
+        texture_every=config.texture_every,
+        start_box=config.start_box,
+        pad_shading=config.pad_shading,
+        altitude_low=config.altitude_low,
+        altitude_low_share=config.altitude_low_share,
+    )
+
+
+def new_state(config: TrainConfig) -> RunState:
+    """A fresh run: seeded networks and envs, an empty replay."""
+    torch.manual_seed(config.seed)
+    envs = make_envs(config)
+    obs, infos = envs.reset(seed=config.seed)
+    learner = make_learner(config)
+    if config.init_from:
+        from deckland.agents.zoo import load_model
+
+        learner.reset_weights(load_model(config.init_from).network.state_dict())
+    n = config.num_envs
+    return RunState(
+        config,
+        learner,
+        make_replay(config),
+        envs,
+        obs,
+        np.ones(n, bool),
+        np.zeros(n, bool),
+        np.random.default_rng(config.seed),
+        returns=np.zeros(n),
+        **labels(config.task, infos, learner.online.grid),
+    )
+
+
+def labels(task: str, infos: dict, grid: int) -> dict[str, np.ndarray]:
+    """What the simulator knows of each env's current observation, stored beside it: the
+    expert's action, the pad's feature-map cell and its body-frame offset."""
+    return {
+        "expert": expert_actions_from_infos(task, infos),
+        "pad_cell": pad_cells(infos["pad_pixel"], grid),
+        "pad_offset": body_offsets(infos["offset"], infos["uav_yaw"]),
+    }
+
+
+def make_learner(config: TrainConfig) -> DQNLearner:
+    return DQNLearner(
+        TASKS[config.task].n_actions,
+        config.layout,
+        config.lr,
+        config.gamma,
+        config.double,
+        config.bf16,
+        expert_weight=config.expert_weight,
+        expert_margin=config.expert_margin,
+        pad_weight=config.pad_weight,
+        optimizer=config.optimizer,
+        offset_weight=config.offset_weight,
+        average_decay=config.average_decay,
+        value_bound=config.value_bound,
+        input_norm=config.input_norm,
+    )

@@ -1,0 +1,1 @@
+"""Pictures of results: videos of episodes and plots of flights, runs and studies."""

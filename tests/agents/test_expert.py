@@ -1,0 +1,52 @@
+"""The privileged expert: its action from the true offset, and that it solves each task."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import deckland  # noqa: F401  (registers the envs)
+from deckland.agents.expert import expert_actions, expert_actions_from_infos
+from deckland.envs.tasks import TASKS, DescentAction, DetectionAction, LandingAction
+
+
+def test_expert_moves_along_the_larger_body_offset_and_finishes_inside():
+    # Yaw 90°: the body x axis points along world +y, body y along world −x.
+    yaw = np.full(4, np.pi / 2)
+    offset = np.array([[0.0, 5.0, -20], [0.0, -5.0, -20], [-5.0, 0.0, -20], [5.0, 0.0, -20]])
+    moves = [
+        DetectionAction.FORWARD,
+        DetectionAction.BACKWARD,
+        DetectionAction.LEFT,
+        DetectionAction.RIGHT,
+    ]
+    assert expert_actions("detection", offset, yaw).tolist() == moves
+    assert expert_actions("detection", [[0.5, -0.8, -20]], [0.0]).tolist() == [
+        DetectionAction.TRIGGER
+    ]
+    assert expert_actions("descent", [[0.3, -0.3, -2]], [0.0]).tolist() == [DescentAction.DESCEND]
+    assert expert_actions("descent", [[0.8, 0.0, -2]], [0.0]).tolist() == [DescentAction.FORWARD]
+    # From 15 m up the descent tolerates 0.08 m per metre of height: 1.2 m.
+    assert expert_actions("descent", [[1.0, 0.0, -15]], [0.0]).tolist() == [DescentAction.DESCEND]
+    # Landing: descend as in the descent above 1.5 m, land within 0.5 m below it.
+    assert expert_actions("landing", [[1.0, 0.0, -15]], [0.0]).tolist() == [LandingAction.DESCEND]
+    assert expert_actions("landing", [[0.4, 0.2, -1.2]], [0.0]).tolist() == [LandingAction.LAND]
+    assert expert_actions("landing", [[0.7, 0.0, -1.2]], [0.0]).tolist() == [LandingAction.FORWARD]
+    with pytest.raises(ValueError, match="no expert for task"):
+        expert_actions("hover", offset, yaw)
+
+
+@pytest.mark.parametrize("task", ["detection", "descent", "landing"])
+def test_expert_solves_its_task_from_the_true_offsets(task):
+    envs = gym.make_vec(TASKS[task].env_id, num_envs=16, vectorization_mode="vector_entry_point")
+    _, infos = envs.reset(seed=3)
+    ended = np.zeros(16, bool)
+    success = np.zeros(16, bool)
+    for _ in range(80):
+        _, _, terminated, truncated, infos = envs.step(expert_actions_from_infos(task, infos))
+        finished = (terminated | truncated) & ~ended
+        success |= finished & infos["success"]
+        ended |= finished
+        if ended.all():
+            break
+    # Landing starts up to 15 m off: some runs use up the 80 steps before touching down.
+    assert ended.all() and success.mean() >= (0.8 if task == "landing" else 0.9)

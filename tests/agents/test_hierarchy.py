@@ -1,0 +1,166 @@
+"""The hierarchy's state machine on the real Landing-v0, driven by scripted sub-agents."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import deckland  # noqa: F401  (registers the envs)
+from deckland.agents.hierarchy import HierarchicalLandingAgent
+from deckland.envs.tasks import DescentAction as Descent
+from deckland.envs.tasks import DetectionAction as Detection
+from deckland.envs.tasks import LandingAction as Landing
+
+
+class Scripted:
+    """A sub-agent that plays a fixed list of actions, then repeats the last one."""
+
+    def __init__(self, actions):
+        self.actions = list(actions)
+
+    def reset(self):
+        self.k = 0
+
+    def act(self, observation):
+        self.k += 1
+        return self.actions[min(self.k, len(self.actions)) - 1]
+
+
+def _run(agent, env, options, max_steps=80):
+    obs, info = env.reset(seed=0, options=options)
+    agent.reset()
+    agent.observe(info)
+    trace = []
+    for _ in range(max_steps):
+        action = agent.act(obs)
+        trace.append((agent.phase, action, info["height_above_deck"]))
+        obs, _, terminated, truncated, info = env.step(action)
+        agent.observe(info)
+        if terminated or truncated:
+            break
+    return trace, info, terminated
+
+
+def _above_pad(env, dx=0.0, height=4.0):
+    _, info = env.reset(seed=0)
+    pad = info["pad_position"]
+    return {"uav_position": (pad[0] + dx, pad[1], pad[2] + height), "uav_yaw": 0.0}
+
+
+def test_trigger_starts_the_descent_and_2_5_m_starts_the_touchdown():
+    env = gym.make("deckland/Landing-v0", textures="single")
+    agent = HierarchicalLandingAgent(
+        Scripted([Detection.LEFT, Detection.RIGHT, Detection.TRIGGER]),
+        Scripted([Descent.DESCEND]),
+    )
+    trace, info, terminated = _run(agent, env, _above_pad(env))
+    phases = [phase for phase, _, _ in trace]
+    assert phases[:2] == ["detection", "detection"] and phases[2] == "descent"
+    assert trace[2][1] == Landing.DESCEND  # the trigger step already descends
+    assert [why for _, why in agent.events][:2] == ["trigger", "touchdown height"]
+    first_touchdown = phases.index("touchdown")
+    assert trace[first_touchdown][2] <= 2.5 < trace[first_touchdown - 1][2]
+    assert trace[-1][1] == Landing.LAND and terminated  # landing ends the episode: touchdown
+
+
+def test_lost_marker_goes_back_to_detection_then_aborts_without_landing():
+    env = gym.make("deckland/Landing-v0", textures="single")
+    # A descent network that searches (only lateral moves) has lost the pad.
+    searching = Scripted([Descent.FORWARD, Descent.BACKWARD] * 40)
+    agent = HierarchicalLandingAgent(Scripted([Detection.TRIGGER]), searching, max_reacquisitions=1)
+    trace, info, _ = _run(agent, env, _above_pad(env, dx=14.0, height=12.0), max_steps=30)
+    reasons = [why for _, why in agent.events]
+    assert reasons[:3] == ["trigger", "marker lost", "trigger"]
+    assert reasons[3] == "marker lost: re-acquisitions used up"
+    assert agent.phase == "abort" and trace[-1][1] == Landing.STOP
+    assert all(action != Landing.LAND for _, action, _ in trace)  # it hovers, it never lands
+    assert not info["success"]
+
+
+def test_detection_time_out_aborts():
+    env = gym.make("deckland/Landing-v0", textures="single")
+    agent = HierarchicalLandingAgent(
+        Scripted([Detection.FORWARD, Detection.BACKWARD]),
+        Scripted([Descent.DESCEND]),
+        max_detection_steps=5,
+    )
+    trace, _, _ = _run(agent, env, _above_pad(env, height=20.0), max_steps=10)
+    assert [p for p, _, _ in trace[:5]] == ["detection"] * 5
+    assert agent.phase == "abort" and agent.events[-1][1] == "time out: no trigger"
+    assert np.all([a == Landing.STOP for _, a, _ in trace[5:]])
+
+
+def test_touchdown_measures_the_pad_offset_and_sees_no_pad_over_bare_ground():
+    from deckland.agents.expert import body_offsets
+    from deckland.classic.detector import PadRingDetector
+
+    env = gym.make("deckland/Landing-v0", textures="test")
+    touchdown = PadRingDetector()
+    for k, (dx, dy) in enumerate([(0.0, 0.0), (0.6, -0.3), (-0.4, 0.7), (7.0, 6.0)]):
+        options = _above_pad(env, height=1.5)
+        x, y, z = options["uav_position"]
+        options["uav_position"] = (x + dx, y + dy, z)
+        obs, info = env.reset(seed=k, options=options)
+        found = touchdown.offset(obs[-1], info["height_above_deck"])
+        if dx > 5:
+            assert found is None, touchdown.score
+        else:
+            true = body_offsets(info["offset"], info["uav_yaw"])[0]
+            assert found is not None and np.all(np.abs(found - true) < 0.1), (found, true)
+
+
+def test_a_descent_onto_bare_ground_aborts_instead_of_landing():
+    env = gym.make("deckland/Landing-v0", textures="test")
+    # A wrong trigger 8 m from the pad, and a descent network that just descends.
+    agent = HierarchicalLandingAgent(Scripted([Detection.TRIGGER]), Scripted([Descent.DESCEND]))
+    trace, info, _ = _run(agent, env, _above_pad(env, dx=8.0, height=5.0))
+    reasons = [why for _, why in agent.events]
+    assert reasons[0] == "trigger" and reasons[-1].startswith("marker not confirmed")
+    assert agent.phase == "abort"
+    assert trace[-1][2] > 2.0  # it hovers where the check failed, well above the ground
+    assert all(action != Landing.LAND for _, action, _ in trace) and not info["success"]
+
+
+def test_shipped_hierarchy_flies_its_descent_net_alone(monkeypatch):
+    """The benchmark's and the demo's hierarchy: the detection net as shipped (its
+    registry symmetry and trigger margin), the descent net without symmetry averaging
+    (HIERARCHY_DESCENT_SYMMETRY, measured better in the whole landing), asked of
+    ``load_model`` rather than set on the agent afterwards."""
+    pytest.importorskip("torch")
+    from deckland.agents import zoo
+    from deckland.agents.hierarchy import HIERARCHY_DESCENT_SYMMETRY, shipped_hierarchy
+
+    asked, load_model = [], zoo.load_model
+
+    def spy(name, *args, **kwargs):
+        asked.append((name, kwargs.get("symmetry")))
+        return load_model(name, *args, **kwargs)
+
+    monkeypatch.setattr(zoo, "load_model", spy)
+    agent = shipped_hierarchy("multi")
+    assert asked == [("detection-multi", None), ("descent-multi", HIERARCHY_DESCENT_SYMMETRY)]
+    shipped = zoo.registry()["detection-multi"]
+    assert agent.detection.symmetry == shipped.get("symmetry", "none")
+    assert agent.detection.final_margin == shipped.get("final_margin", 0.0)
+    assert agent.descent.symmetry == HIERARCHY_DESCENT_SYMMETRY == "none"
+    assert agent.detection_centres_above == 12.0
+
+
+def test_above_the_set_height_the_detection_net_centres_the_descent():
+    """detection_centres_above: high in the descent the detection net's moves are flown
+    and its trigger descends; below, the descent net takes over."""
+    env = gym.make("deckland/Landing-v0", textures="single")
+    # Trigger, then left / right between descents.
+    detection = Scripted(
+        [Detection.TRIGGER, Detection.LEFT, Detection.TRIGGER, Detection.RIGHT, Detection.TRIGGER]
+    )
+    agent = HierarchicalLandingAgent(
+        detection, Scripted([Descent.DESCEND]), detection_centres_above=17.0
+    )
+    trace, _, _ = _run(agent, env, _above_pad(env, height=20.0), max_steps=12)
+    descent = [(action, height) for phase, action, height in trace if phase == "descent"]
+    high = [action for action, height in descent if height > 17.0]
+    low = [action for action, height in descent if height <= 17.0]
+    # The trigger step asks the detection net again (a real net answers the same frame the
+    # same way, here the script's next action); then the script, its trigger → descend.
+    assert high[:4] == [Landing.LEFT, Landing.DESCEND, Landing.RIGHT, Landing.DESCEND]
+    assert low and all(action == Landing.DESCEND for action in low)  # the descent script

@@ -1,0 +1,30 @@
+"""The benchmark report: the thesis's tables beside ours, per-test tables with intervals,
+per-texture tables and charts."""
+
+import json
+
+from deckland.bench.report import write_report
+from deckland.bench.runner import run_bench
+
+
+def test_report_has_the_thesis_tables_per_test_tables_and_charts(tmp_path):
+    suites = ["detection", "descent", "floating-detection", "floating-descent"]
+    results = run_bench(["random", "ar-tracker"], suites, episodes=1, progress=False)
+    path = write_report(results, 1, tmp_path)
+    text = path.read_text()
+    for table in ("Table 5.2", "Table 5.3", "Table 5.5", "Table 5.6"):
+        assert table in text
+    for suite in suites:
+        assert f"## {suite}: per test" in text
+        assert (tmp_path / f"{suite}.png").stat().st_size > 1000
+    # The thesis's figures beside ours: AR-tracker 0.92 overall (table 5.2), 0.95 on
+    # uniform textures, 0.00 with the corrupted marker.
+    assert "| ar-tracker |" in text and "| 0.92 |" in text
+    assert "(0.95)" in text and "(0.00)" in text
+    # Where agents fail: the 21 land test textures get a per-texture table (one episode
+    # ran, on sand-12 by the protocol's seed; the others have no figure).
+    assert "### detection, uniform textures: per texture" in text
+    assert "| sand-13 | – | – |" in text
+    # Each per-test figure carries its 95 % interval (1 episode: [0.00–0.79] on a miss).
+    assert "[0.00–0.79]" in text
+    assert json.loads((tmp_path / "results.json").read_text()) == results

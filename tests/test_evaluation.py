@@ -1,0 +1,46 @@
+"""Evaluation: the Wilson interval by hand, summarise's figures, evaluate's same cases for
+every agent."""
+
+import pytest
+
+import deckland  # noqa: F401  (registers the envs)
+from deckland.agents.base import RandomAgent
+from deckland.envs.tasks import TASKS
+from deckland.evaluation import evaluate, summarise, wilson_interval
+
+
+def test_wilson_interval_matches_hand_computed_values():
+    # 83 of 100: centre (0.83 + 1.96²/200) / (1 + 1.96²/100) = 0.8178, half-width 0.0733.
+    low, high = wilson_interval(83, 100)
+    assert low == pytest.approx(0.7445, abs=5e-4) and high == pytest.approx(0.8911, abs=5e-4)
+    assert wilson_interval(0, 10)[0] == 0.0 and wilson_interval(10, 10)[1] == 1.0
+    assert 0.0 < wilson_interval(10, 10)[0] < 1.0  # never empty at the edges
+    with pytest.raises(ValueError, match="successes <= trials"):
+        wilson_interval(5, 4)
+
+
+def test_summarise_by_hand_and_evaluate_repeats_its_cases():
+    episodes = [
+        {"texture": "grass-1", "success": True, "steps": 4, "off_target": False},
+        {"texture": "grass-1", "success": False, "steps": 20, "off_target": False},
+        {"texture": "sand-3", "success": True, "steps": 6, "off_target": False},
+        {"texture": "sand-3", "success": True, "steps": 8, "off_target": False},
+        {"texture": "sand-3", "success": False, "steps": 3, "off_target": True},
+    ]
+    detection = TASKS["detection"].env_id
+    result = summarise(episodes, detection, {"textures": ["grass-1", "sand-3"], "altitude": 20.0})
+    assert result["episodes"] == 5 and result["success_rate"] == pytest.approx(0.6)
+    assert result["success_ci95"] == pytest.approx(list(wilson_interval(3, 5)))
+    assert result["per_texture"] == pytest.approx({"grass-1": 0.5, "sand-3": 2 / 3})
+    assert result["std_across_textures"] == pytest.approx(1 / 12)
+    assert result["mean_steps_to_success"] == pytest.approx(6.0)
+    assert result["off_target_ends"] == 1
+    # Env arguments that are not plain numbers or names are written as text.
+    assert result["env_kwargs"] == {"textures": "['grass-1', 'sand-3']", "altitude": 20.0}
+    with pytest.raises(ValueError, match="no episodes"):
+        summarise([], detection)
+    n = TASKS["detection"].n_actions
+    first = evaluate(RandomAgent(n, seed=1), detection, 3, seed=5, progress=False, textures="test")
+    again = evaluate(RandomAgent(n, seed=1), detection, 3, seed=5, progress=False, textures="test")
+    assert first == again and first["episodes"] == 3 and first["env"] == detection
+    assert first["env_kwargs"] == {"textures": "test"}

@@ -1,0 +1,68 @@
+"""Training settings: presets and TOML files, texture weights, start box and time-outs
+reaching the run."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("torch", reason="training needs the 'learn' extra")
+
+from deckland.sim.textures import texture_names  # noqa: E402
+from deckland.training.config import TrainConfig, config_from  # noqa: E402
+from deckland.training.state import new_state, stored_done  # noqa: E402
+
+from .runs import tiny  # noqa: E402
+
+
+def test_start_box_reaches_the_training_envs():
+    state = new_state(tiny(start_box=2.0, num_envs=16))
+    # Body-frame offsets of the first observations: within the 2 m square (half-diagonal 1.42).
+    assert np.all(np.hypot(*state.pad_offset.T) <= 1.42)
+    wide = new_state(tiny(num_envs=16))
+    assert np.hypot(*wide.pad_offset.T).max() > 1.5
+
+
+def test_time_outs_bootstrap_unless_configured_terminal():
+    thesis, finite = TrainConfig(), TrainConfig(terminal_timeouts=True)
+    assert stored_done(thesis, True, False) and stored_done(finite, True, False)
+    assert not stored_done(thesis, False, True)  # a time-out bootstraps (the thesis)
+    assert stored_done(finite, False, True)
+    assert not stored_done(finite, False, False)
+
+
+def test_texture_weights_repeat_names_in_rounds_of_the_set_order(tmp_path):
+    """texture_weights k: a name is drawn k times as often. training_textures() is the set,
+    then round r (r = 1, 2, …) adds the names of weight > r in the set's order."""
+    train = texture_names("train")
+    assert len(train) == 70
+    config = TrainConfig(textures="train", texture_weights={"sand-4": 3, "brick-1": 2})
+    assert list(config.training_textures()) == [*train, "brick-1", "sand-4", "sand-4"]
+    assert TrainConfig(textures="train").training_textures() == "train"
+    # From a TOML table, as a stage file under configs/ gives it.
+    toml = tmp_path / "weighted.toml"
+    toml.write_text('textures = "train"\n\n[texture_weights]\nsand-4 = 3\nbrick-1 = 2\n')
+    assert config_from("cpu", str(toml)).training_textures() == config.training_textures()
+    for weights, named in (
+        ({"sand-4": 0}, "sand-4"),
+        ({"brick-1": 2, "sand-4": 1.5}, "sand-4"),
+        ({"sand-4": 2, "asphalt-11": 2}, "asphalt-11"),  # a test texture, not in the set
+    ):
+        with pytest.raises(ValueError, match=named):
+            TrainConfig(textures="train", texture_weights=weights)
+
+
+def test_config_from_takes_the_task_from_toml_or_requires_one(tmp_path):
+    """``deckland train`` may leave the task to the config file, but one of them names it."""
+    toml = tmp_path / "descent.toml"
+    toml.write_text('task = "descent"\nsteps = 100\n')
+    config = config_from("cpu", str(toml), task_required=True)
+    assert (config.task, config.steps) == ("descent", 100)
+    assert config_from("cpu", str(toml), task="landing", task_required=True).task == "landing"
+    untasked = tmp_path / "untasked.toml"
+    untasked.write_text("steps = 100\n")
+    with pytest.raises(ValueError, match="name the task"):
+        config_from("cpu", str(untasked), task_required=True)
+    assert config_from("cpu", str(untasked)).task == "detection"  # the library's default
+    with pytest.raises(ValueError, match="unknown config keys"):
+        config_from("cpu", task="detection", stepz=3)
+    with pytest.raises(ValueError, match="unknown preset"):
+        config_from("gpu")
