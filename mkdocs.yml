@@ -3,7 +3,7 @@ site_description: >-
   Fast simulator, benchmark and agents for vision-based drone landing on the moving deck
   of an unmanned surface vessel
 docs_dir: docs
-# Build outside the repository (no site/ in the tree): mkdocs build --strict -d /tmp/site
+# scripts/test.sh builds into build/site (ignored by git): mkdocs build --strict --site-dir build/site
 
 theme:
   name: material

@@ -20,6 +20,8 @@ from deckland.envs.tasks import DISCRETE_TASKS, ENV_IDS, TASKS, task_of_env
 WORLD_OPTIONS = ("textures", "platform", "marker")
 """The env arguments every command that builds an env takes (one parent parser)."""
 DETECTION_ENV = TASKS["detection"].env_id
+OPTIONAL_MODULES = {"torch": "learn", "stable_baselines3": "sb3"}
+"""Optional dependencies → the extra that installs them (pyproject.toml)."""
 
 
 def _cmd_render(args) -> int:
@@ -96,7 +98,15 @@ def _cmd_register_model(args) -> int:
     """Ship a training run's model inside the package."""
     from deckland.training.ship import register
 
-    path = register(args.name, args.run, json.loads(args.notes) if args.notes else None)
+    notes = None
+    if args.notes:
+        try:
+            notes = json.loads(args.notes)
+        except json.JSONDecodeError as error:
+            raise ValueError(f"--notes must be a JSON object ({error})") from error
+        if not isinstance(notes, dict):
+            raise ValueError('--notes must be a JSON object, like {"recipe": "..."}')
+    path = register(args.name, args.run, notes)
     print(f"shipped {args.name}: {path} (checksum in {path.parent / 'MODELS.json'})")
     return 0
 
@@ -435,9 +445,18 @@ def main(argv: list[str] | None = None) -> int:
         args.frame_hz = None
     try:
         return args.func(args)
-    except (ValueError, ImportError) as error:
-        # Bad input, or an extra that is not installed: one line that names the fix.
+    except ValueError as error:
         print(f"deckland: error: {error}", file=sys.stderr)
+        return 2
+    except ModuleNotFoundError as error:
+        extra = OPTIONAL_MODULES.get((error.name or "").split(".")[0])
+        if extra is None:
+            raise
+        print(
+            f"deckland: error: {args.command} needs {error.name}, which is not installed:"
+            f" pip install 'deckland[{extra}]' (or bash scripts/setup.sh {extra})",
+            file=sys.stderr,
+        )
         return 2
 
 

@@ -20,3 +20,17 @@ def plain_data_problems(value, path: str = "state") -> list[str]:
     if value is None or isinstance(value, (str, int, float, bool)):
         return []
     return [f"{path}: {type(value).__module__}.{type(value).__qualname__}"]
+
+
+NO_TORCH = """
+import sys
+
+class NoTorch:
+    def find_spec(self, name, path=None, target=None):
+        if name == "torch" or name.startswith("torch."):
+            raise ImportError(f"torch is blocked in this test: import {name}")
+        return None
+
+sys.meta_path.insert(0, NoTorch())
+"""
+"""Python source that makes torch unimportable, as in a venv without the 'learn' extra."""

@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+import textwrap
 from types import SimpleNamespace
 
 import cv2
@@ -10,6 +11,8 @@ import pytest
 from PIL import Image
 
 from deckland.cli import build_parser, main
+
+from .helpers import NO_TORCH
 
 COMMANDS = (
     "render",
@@ -188,3 +191,22 @@ def test_train_takes_the_task_from_the_config_file_or_says_how_to_name_it(
         error = capsys.readouterr().err
         assert "name the task" in error and "task = " in error, error
     assert len(trained) == 1
+
+
+def test_a_command_that_needs_a_missing_extra_says_which_in_one_line():
+    script = NO_TORCH + textwrap.dedent(
+        """
+        from deckland.cli import main
+
+        sys.exit(main(["eval", "detection-multi", "--episodes", "1"]))
+        """
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert done.returncode == 2
+    assert done.stderr.strip().count("\n") == 0, done.stderr
+    assert "pip install 'deckland[learn]'" in done.stderr
+
+
+def test_register_model_refuses_bad_notes(tmp_path, capsys):
+    assert main(["register-model", "x", str(tmp_path), "--notes", "{not json"]) == 2
+    assert "--notes must be a JSON object" in capsys.readouterr().err

@@ -38,7 +38,9 @@ def _imports(path: Path, modules: dict[str, Path]) -> set[str]:
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Import):
             names = [alias.name for alias in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+        elif isinstance(node, ast.ImportFrom) and node.level > 0:
+            raise AssertionError(f"{path}: a relative import; deckland imports absolutely")
+        elif isinstance(node, ast.ImportFrom) and node.module:
             # ``from deckland.agents import zoo`` imports the module deckland.agents.zoo.
             names = [f"{node.module}.{alias.name}" for alias in node.names] + [node.module]
         else:
@@ -144,3 +146,10 @@ def test_every_import_is_seen(tmp_path):
         "deckland.agents.zoo",
         "deckland.sim.world",
     }
+
+
+def test_a_relative_import_is_refused_not_skipped(tmp_path):
+    source = tmp_path / "m.py"
+    source.write_text("from . import zoo\n")
+    with pytest.raises(AssertionError, match="relative import"):
+        _imports(source, {})

@@ -30,6 +30,9 @@ RING_BELOW = 3.0
 class ARTrackerAgent:
     """``task`` is ``detection`` (trigger above the pad) or ``descent`` (descend onto it)."""
 
+    PLAYS = ("detection", "descent")
+    """The tasks it plays (it has no touchdown of its own)."""
+
     def __init__(
         self,
         task: str,
@@ -40,8 +43,8 @@ class ARTrackerAgent:
         altitude: float = 20.0,
         seed: int = 0,
     ) -> None:
-        if task not in ("detection", "descent"):
-            raise ValueError(f"unknown task {task!r}; valid: detection, descent")
+        if task not in self.PLAYS:
+            raise ValueError(f"unknown task {task!r}; valid: {', '.join(self.PLAYS)}")
         self.task = task
         self.final_action = TASKS[task].final_action
         self.f = (image_size / 2) / math.tan(math.radians(hfov_deg) / 2)

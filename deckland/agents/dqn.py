@@ -15,9 +15,11 @@ try:
     import torch
     from torch import nn
 except ImportError as error:  # pragma: no cover - exercised only without the extra
-    raise ImportError(
+    # Still a ModuleNotFoundError of "torch", so the CLI names the extra as for any import.
+    raise ModuleNotFoundError(
         "the learning agents need PyTorch: pip install 'deckland[learn]'"
-        " (bash scripts/setup.sh learn installs the CPU build)"
+        " (bash scripts/setup.sh learn installs the CPU build)",
+        name="torch",
     ) from error
 
 from deckland.agents.symmetry import SYMMETRIES, symmetric_q

@@ -78,12 +78,13 @@ def _is_model_file(name: str) -> bool:
 
 def agent_tasks(name: str) -> tuple[str, ...]:
     """The tasks agent ``name`` plays (which tests of a suite it is run on)."""
+    from deckland.agents.ar_tracker import ARTrackerAgent
     from deckland.agents.zoo import registry
 
     if name in ("random", "expert"):
         return DISCRETE_TASKS
-    if name in ("ar-tracker", "human"):
-        return ("detection", "descent")
+    if name == "ar-tracker":
+        return ARTrackerAgent.PLAYS
     if name.startswith("hierarchy"):
         return ("landing",)
     shipped = registry()
@@ -136,9 +137,8 @@ def make_agent(name: str, env_id: str, seed: int = 0):
     if name == "ar-tracker":
         from deckland.agents.ar_tracker import ARTrackerAgent
 
-        plays = ("detection", "descent")
-        if task not in plays:
-            valid = ", ".join(TASKS[t].env_id for t in plays)
+        if task not in ARTrackerAgent.PLAYS:
+            valid = ", ".join(TASKS[t].env_id for t in ARTrackerAgent.PLAYS)
             raise ValueError(f"the ar-tracker plays {valid}, not {env_id!r}")
         return ARTrackerAgent(task, seed=seed)
     shipped = ", ".join(model_names())

@@ -25,6 +25,7 @@ def registry() -> dict[str, dict]:
 
 
 def model_names() -> list[str]:
+    """The shipped models' names, sorted."""
     return sorted(registry())
 
 

@@ -80,6 +80,7 @@ def evaluate_models(names=None, episodes: int = 100, seed: int = 0, progress: bo
 
 
 def markdown(rows, episodes: int) -> str:
+    """The acceptance table: each test's figures, then each model's overall against its target."""
     lines = [
         f"Shipped models on their held-out tests ({episodes} episodes per test,"
         " `deckland bench-models`).",
@@ -105,6 +106,7 @@ def markdown(rows, episodes: int) -> str:
 
 
 def write_report(rows, episodes: int, out: str | Path) -> Path:
+    """Write ``models.json`` and ``models.md`` into ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "models.json").write_text(json.dumps(rows, indent=2))

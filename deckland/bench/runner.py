@@ -7,7 +7,6 @@ Each job (agent × test) builds its agent in its own process from the agent's na
 from __future__ import annotations
 
 import os
-import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
@@ -20,9 +19,15 @@ from deckland.evaluation import evaluate
 
 def _job(agent_name: str, suite: str, test: Test, episodes: int) -> dict:
     """One agent on one test, in a worker process."""
+    # One job per core, so one thread each, set before any agent (a policy of the user's
+    # too) starts its work.
+    try:
+        import torch
+    except ImportError:  # without the learn extra there is nothing to limit
+        pass
+    else:
+        torch.set_num_threads(1)
     agent = make_agent(agent_name, test.env_id)
-    if "torch" in sys.modules:  # a learning agent: one job per core, so one thread each
-        sys.modules["torch"].set_num_threads(1)
     result = evaluate(agent, test.env_id, episodes, seed=SEED, progress=False, **test.kwargs)
     return {"agent": agent_name, "suite": suite, "test": test.name, **result}
 

@@ -152,6 +152,7 @@ class TaskCore:
         :meth:`set_state` on a core built with the same arguments. A training checkpoint
         keeps this, not the pickled env, so a new env option needs nothing for old ones."""
         return {
+            "made_as": self._made_as(),
             **{name: getattr(self, name).copy() for name in self.STATE},
             "texture": list(self.texture),
             "trajectory": [[p.copy() for p in t] for t in self.trajectory],
@@ -159,12 +160,28 @@ class TaskCore:
             "world": self.world.get_state(),
         }
 
-    def set_state(self, state: dict) -> None:
-        if len(state["texture"]) != self.n:
+    def _made_as(self) -> dict:
+        """What a saved state must match to be restored here: the task, the batch size, the
+        platform and the camera's frame."""
+        return {
+            "task": type(self).__name__,
+            "n": self.n,
+            "platform": self.world.config.platform,
+            "frame_shape": list(self.frame_shape),
+        }
+
+    def check_state(self, state: dict) -> None:
+        """Refuse, before anything changes, a state saved from a differently made env."""
+        saved = state.get("made_as") if isinstance(state, dict) else None
+        if saved != self._made_as():
             raise ValueError(
-                f"the saved state holds {len(state['texture'])} envs, this core {self.n}:"
-                " restore it into envs made with the same arguments"
+                f"the saved env state was made as {saved}, this env as {self._made_as()}:"
+                " restore it into an env made with the same arguments"
             )
+
+    def set_state(self, state: dict) -> None:
+        """Continue exactly from :meth:`get_state` of a core made with the same arguments."""
+        self.check_state(state)
         for name in self.STATE:
             getattr(self, name)[...] = state[name]
         self.texture = list(state["texture"])
@@ -511,6 +528,7 @@ class TaskVectorEnv(VectorEnv):
 
     def set_state(self, state: dict) -> None:
         """Continue from :meth:`get_state` of an env made with the same arguments."""
+        self.core.check_state(state["core"])
         saved = state["np_random"]
         generator = getattr(np.random, saved["bit_generator"])()
         generator.state = saved

@@ -18,6 +18,8 @@ SETPOINT_SCALE = np.array([1.0, 1.0, 0.5, 0.5])
 
 
 class ContinuousLandingCore(LandingCore):
+    """The landing with velocity set-points in place of the macro-action table."""
+
     def action_space(self) -> spaces.Box:
         return spaces.Box(-1.0, 1.0, (4,), np.float32)
 

@@ -21,6 +21,9 @@ def descend_action() -> MacroAction:
 
 
 class DescentCore(TaskCore):
+    """The descent task's rules: four moves and descend, success on reaching 1.5 m over the
+    pad; exploring starts at any height."""
+
     actions = (*planar_moves(), descend_action())
     max_steps = TASKS["descent"].max_steps
     start_box = 3.0

@@ -25,6 +25,8 @@ def planar_moves() -> tuple[MacroAction, ...]:
 
 
 class DetectionCore(TaskCore):
+    """The detection task's rules: four moves and a trigger, success inside the zone."""
+
     actions = (*planar_moves(), MacroAction("trigger", (0.0, 0.0, 0.0, 0.0), 0.0))
     max_steps = TASKS["detection"].max_steps
     start_box = 15.0

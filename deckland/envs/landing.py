@@ -15,6 +15,9 @@ LAND_CHUNK_SECONDS = 0.5
 
 
 class LandingCore(TaskCore):
+    """The whole landing's rules: moves, hover, descend and land; success is a touchdown on
+    the marker."""
+
     actions = (
         *planar_moves(),
         MacroAction("stop", (0.0, 0.0, 0.0, 0.0), MOVE_SECONDS),

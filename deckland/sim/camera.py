@@ -101,6 +101,7 @@ CAMERA_PROFILES: dict[str, dict[str, CameraConfig]] = {
 
 
 def camera_profile(name: str) -> dict[str, CameraConfig]:
+    """The bottom and front cameras of profile ``name``, or a ValueError naming the valid ones."""
     if name not in CAMERA_PROFILES:
         raise ValueError(f"unknown camera profile {name!r}; valid: {', '.join(CAMERA_PROFILES)}")
     return CAMERA_PROFILES[name]

@@ -66,6 +66,7 @@ class Platform:
         return state
 
     def set_state(self, state: dict) -> None:
+        """Continue from :meth:`get_state` of a platform of the same kind and size."""
         for name in self.STATE:
             value = getattr(self, name)
             if isinstance(value, dict):

@@ -95,8 +95,8 @@ class ImageEffects:
         """A draw of the deck's own shading, for training only: the pad's mean grey then
         ranges over the grounds' (~65–250), so that its brightness against the ground is
         no cue and a net must learn its ring-and-cross pattern (whose contrast stays ≥ 90
-        grey levels). Measured before: the land detection net fails where the pad's mean
-        matches the ground's, though a matched filter finds the pattern there."""
+        grey levels). Why: the land detection net failed where the pad's mean matches the
+        ground's, though a matched filter finds the pattern there."""
         return {"pad_gain": float(rng.uniform(0.35, 1.0)), "pad_offset": float(rng.uniform(0, 90))}
 
     @property

@@ -706,6 +706,7 @@ def parse_texture_name(name: str):
 
 
 def get_texture(name: str) -> Texture:
+    """The texture a name stands for (``grass-3``, ``mosaic-1``, a photograph of a folder)."""
     kind, arg = parse_texture_name(name)
     if kind == "procedural":
         return procedural(*arg)

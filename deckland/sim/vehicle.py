@@ -264,6 +264,7 @@ class Vehicles:
         return {name: getattr(self, name).copy() for name in self.STATE}
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
+        """Continue from :meth:`get_state` of a batch of the same size."""
         for name in self.STATE:
             getattr(self, name)[...] = state[name]
 

@@ -21,6 +21,11 @@ CHECKPOINT_FORMAT = "deckland-checkpoint-2"
 """Version 2 keeps the envs' state, version 1 pickled the env objects."""
 
 
+_SAVED_APART = ("config", "learner", "envs")
+_REST = tuple(f.name for f in dataclasses.fields(RunState) if f.name not in _SAVED_APART)
+"""Every other field of ``RunState`` (replay, counters, generators), pickled together."""
+
+
 def save_checkpoint(state: RunState, out: Path) -> Path:
     """Atomically write everything (replay and envs included) to ``out/checkpoint.pt``."""
     payload = {
@@ -34,30 +39,7 @@ def save_checkpoint(state: RunState, out: Path) -> Path:
         "optimizer": state.learner.optimizer.state_dict(),
         "torch_rng": torch.get_rng_state(),
         "envs": state.envs.get_state(),
-        "rest": pickle.dumps(
-            {
-                k: getattr(state, k)
-                for k in (
-                    "replay",
-                    "obs",
-                    "episode_start",
-                    "skip",
-                    "rng",
-                    "step",
-                    "updates",
-                    "episodes",
-                    "returns",
-                    "recent",
-                    "expert",
-                    "pad_cell",
-                    "pad_offset",
-                    "seconds",
-                    "best_success",
-                    "best_step",
-                    "pretrained",
-                )
-            }
-        ),
+        "rest": pickle.dumps({name: getattr(state, name) for name in _REST}),
     }
     path = out / CHECKPOINT
     tmp = out / (CHECKPOINT + ".tmp")

@@ -20,6 +20,9 @@ from deckland.agents.dqn import INPUT_NORMS
 from deckland.envs.tasks import TASKS, get_task
 from deckland.sim.textures import texture_names
 
+VALIDATION_SEED = 10_000
+"""First seed of the periodic evaluation's episodes; training's own episodes never reach it."""
+
 
 @dataclass(frozen=True)
 class TrainConfig:
@@ -36,7 +39,7 @@ class TrainConfig:
     eval_textures: str | None = None
     """Textures of the periodic evaluation, which also picks the exported weights
     (``model.pt`` holds the best evaluated ones). None: the training textures from start
-    poses that training never draws (seeds 10 000+), a validation set, so the test
+    poses that training never draws (seeds from ``VALIDATION_SEED``), a validation set, so the test
     textures stay unseen until the benchmark."""
     platform: str = "static"
     """Platform during training (the thesis trained marine models on a fixed deck)."""
@@ -138,10 +141,16 @@ class TrainConfig:
         for name in ("textures", "eval_textures", "replay_capacities", "replay_fractions"):
             if isinstance(getattr(self, name), list):
                 object.__setattr__(self, name, tuple(getattr(self, name)))
+        self._check_types()
         get_task(self.task, discrete=True)
         if self.texture_weights is not None:
+            if not isinstance(self.texture_weights, dict):
+                raise ValueError(
+                    f"texture_weights={self.texture_weights!r} must be a table of names and"
+                    ' whole numbers, like texture_weights = {"sand-4" = 3}'
+                )
             weights = dict(self.texture_weights)
-            bad = {k: v for k, v in weights.items() if not (isinstance(v, int) and v >= 1)}
+            bad = {k: v for k, v in weights.items() if not (type(v) is int and v >= 1)}
             if bad:
                 raise ValueError(f"texture_weights {bad} must be whole numbers >= 1")
             unknown = sorted(set(weights) - set(texture_names(self.textures)))
@@ -190,6 +199,29 @@ class TrainConfig:
             )
         if not 0.0 <= self.descend_bias < 1.0:
             raise ValueError(f"descend_bias must lie in [0, 1), got {self.descend_bias}")
+
+    def _check_types(self) -> None:
+        """Each setting of the type its default has (a TOML typo fails here, in one line)."""
+        for f in dataclasses.fields(self):
+            value, default = getattr(self, f.name), f.default
+            if default is None or default is dataclasses.MISSING:
+                continue
+            if isinstance(default, bool):
+                ok = isinstance(value, bool)
+            elif isinstance(default, int):
+                ok = type(value) is int
+            elif isinstance(default, float):
+                ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+            elif isinstance(default, tuple):
+                ok = isinstance(value, tuple)
+            elif f.name == "textures":
+                ok = isinstance(value, (str, tuple))
+            else:
+                ok = isinstance(value, type(default))
+            if not ok:
+                raise ValueError(
+                    f"TrainConfig.{f.name}={value!r} must be like its default {default!r}"
+                )
 
     @property
     def env_id(self) -> str:
@@ -261,22 +293,31 @@ def config_from(
     ``task_required``: the file or the overrides must name the task (the command line)."""
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; valid: {', '.join(PRESETS)}")
-    values = dict(PRESETS[preset])
-    if overrides.get("task") == "descent" and preset == "thesis":
-        values.update(PRESETS["thesis-descent"])
+    from_file = {}
     if toml_path:
         path = Path(toml_path)
         if not path.is_file():
             raise ValueError(f"config file {str(path)!r} does not exist")
         try:
-            values.update(tomllib.loads(path.read_text()))
+            from_file = tomllib.loads(path.read_text())
         except tomllib.TOMLDecodeError as error:
             raise ValueError(f"config file {str(path)!r} is not valid TOML ({error})") from error
-    values.update({k: v for k, v in overrides.items() if v is not None})
-    if task_required and "task" not in values:
+    given = {k: v for k, v in overrides.items() if v is not None}
+    if "task" in given and "task" in from_file and given["task"] != from_file["task"]:
+        raise ValueError(
+            f"the command names task {given['task']!r} but {toml_path!r} is a"
+            f" {from_file['task']!r} config: leave the task out or use a {given['task']} config"
+        )
+    task = given.get("task", from_file.get("task"))
+    if task_required and task is None:
         raise ValueError(
             "name the task: deckland train detection|descent|landing, or task = ... in --config"
         )
+    values = dict(PRESETS[preset])
+    if task == "descent" and preset == "thesis":
+        values.update(PRESETS["thesis-descent"])
+    values.update(from_file)
+    values.update(given)
     names = {f.name for f in dataclasses.fields(TrainConfig)}
     unknown = set(values) - names
     if unknown:

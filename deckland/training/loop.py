@@ -22,7 +22,7 @@ from deckland.agents.serialization import export_model
 from deckland.envs.tasks import TASKS
 from deckland.evaluation import evaluate
 from deckland.training.checkpoint import load_checkpoint, save_checkpoint
-from deckland.training.config import TrainConfig
+from deckland.training.config import VALIDATION_SEED, TrainConfig
 from deckland.training.log import ScalarLog, log_losses, progress_bar
 from deckland.training.state import RunState, labels, new_state, stored_done
 
@@ -65,7 +65,7 @@ def _evaluate_and_keep_best(state: RunState, out: Path, log, write, pretraining:
         DQNAgent(policy, config.task),
         config.env_id,
         config.eval_episodes,
-        seed=10_000,
+        seed=VALIDATION_SEED,
         progress=False,
         textures=config.eval_textures or config.training_textures(),
         platform=config.platform,

@@ -7,6 +7,7 @@ replay, the envs and every random generator (``deckland.training.checkpoint`` sa
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -15,6 +16,7 @@ import torch
 from deckland.agents.dqn import DQNLearner, pad_cells
 from deckland.agents.expert import body_offsets, expert_actions_from_infos
 from deckland.agents.replay import PartitionedReplay, ReplayBuffer
+from deckland.agents.zoo import load_model, model_names
 from deckland.envs.tasks import TASKS
 from deckland.training.config import TrainConfig
 
@@ -57,6 +59,7 @@ def stored_done(config: TrainConfig, terminated: bool, truncated: bool) -> bool:
 
 
 def make_replay(config: TrainConfig):
+    """The run's empty replay: partitioned by reward (the thesis's) or uniform."""
     if config.replay == "partitioned":
         return PartitionedReplay(config.replay_capacities, config.replay_fractions)
     return ReplayBuffer(config.uniform_capacity)
@@ -82,13 +85,18 @@ def make_envs(config: TrainConfig):
 
 def new_state(config: TrainConfig) -> RunState:
     """A fresh run: seeded networks and envs, an empty replay."""
+    if config.init_from and not (
+        config.init_from in model_names() or Path(config.init_from).is_file()
+    ):
+        raise ValueError(
+            f"init_from={config.init_from!r} is neither a shipped model nor a model file: train"
+            " the run it names first (scripts/train_models.sh runs the stages in order)"
+        )
     torch.manual_seed(config.seed)
     envs = make_envs(config)
     obs, infos = envs.reset(seed=config.seed)
     learner = make_learner(config)
     if config.init_from:
-        from deckland.agents.zoo import load_model
-
         learner.reset_weights(load_model(config.init_from).network.state_dict())
     n = config.num_envs
     return RunState(
@@ -116,6 +124,7 @@ def labels(task: str, infos: dict, grid: int) -> dict[str, np.ndarray]:
 
 
 def make_learner(config: TrainConfig) -> DQNLearner:
+    """The run's networks, losses and optimiser, as the config sets them."""
     return DQNLearner(
         TASKS[config.task].n_actions,
         config.layout,

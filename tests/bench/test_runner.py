@@ -10,6 +10,8 @@ import pytest
 from deckland.bench.runner import run_bench
 from deckland.bench.suites import SUITES
 
+from ..helpers import NO_TORCH
+
 
 def test_every_agent_meets_the_same_cases_and_reruns_give_the_same_numbers():
     first = run_bench(["random", "expert"], ["detection"], episodes=3, workers=1, progress=False)
@@ -37,17 +39,8 @@ def test_unknown_suite_or_agent_is_refused():
 def test_random_agent_and_a_bench_run_need_no_torch():
     """Without the 'learn' extra: ``make_agent("random", ...)`` and a bench run of the random
     agent work, and nothing on their way imports torch."""
-    script = textwrap.dedent(
+    script = NO_TORCH + textwrap.dedent(
         """
-        import sys
-
-        class NoTorch:
-            def find_spec(self, name, path=None, target=None):
-                if name == "torch" or name.startswith("torch."):
-                    raise ImportError(f"torch is blocked in this test: import {name}")
-                return None
-
-        sys.meta_path.insert(0, NoTorch())
         from deckland.agents.factory import make_agent
         from deckland.bench.runner import run_bench
 

@@ -198,14 +198,43 @@ def _same(a, b):
     return np.array_equal(a, b)
 
 
-@pytest.mark.parametrize("task", DISCRETE_TASKS)
-def test_vector_env_state_restored_into_a_new_env_continues_identically(task):
+STATE_CASES = [(task, "usv-roll-pitch") for task in DISCRETE_TASKS] + [
+    ("detection", "ugv-rotate"),
+    ("descent", "usv-sea-state-3"),
+]
+
+
+def _arrays(obj, path="", seen=None):
+    """Every numpy array reachable through the attributes of ``obj`` (deckland objects,
+    lists and dicts), by path: what the saved state must bring back."""
+    seen = set() if seen is None else seen
+    if id(obj) in seen:
+        return {}
+    seen.add(id(obj))
+    if isinstance(obj, np.ndarray):
+        return {path: obj}
+    items = []
+    if isinstance(obj, dict):
+        items = list(obj.items())
+    elif isinstance(obj, (list, tuple)):
+        items = list(enumerate(obj))
+    elif type(obj).__module__.startswith("deckland.") and hasattr(obj, "__dict__"):
+        # Caches rebuilt on demand (renderers, the pad pose of this instant) are not state.
+        items = [(k, v) for k, v in vars(obj).items() if not k.startswith("_")]
+    found = {}
+    for key, value in items:
+        found.update(_arrays(value, f"{path}.{key}", seen))
+    return found
+
+
+@pytest.mark.parametrize(("task", "platform"), STATE_CASES)
+def test_vector_env_state_restored_into_a_new_env_continues_identically(task, platform):
     """Training checkpoints keep ``TaskVectorEnv.get_state()``, not the pickled envs: a
     new env made with the same arguments, given that state, steps exactly as the old one
     (autoresets included), and the state is plain data, none of deckland's objects."""
     kwargs = {
         "textures": "test",
-        "platform": "usv-roll-pitch",
+        "platform": platform,
         "pad_shading": True,
         "randomize_images": True,
         "altitude": 3.0,  # low: the task's final action soon ends an episode
@@ -236,6 +265,12 @@ def test_vector_env_state_restored_into_a_new_env_continues_identically(task):
     restored = make()
     restored.reset(seed=123)  # another episode: everything it needs comes from the state
     restored.set_state(state)
+    # Every array of the core, world, drones and platform came back, not only those the
+    # next steps happen to read.
+    before, after = _arrays(original.unwrapped.core), _arrays(restored.unwrapped.core)
+    assert before.keys() == after.keys()
+    differing = [k for k in before if not np.array_equal(before[k], after[k], equal_nan=True)]
+    assert not differing, differing
     ends = 0
     for _ in range(8):
         step_actions = actions()
@@ -247,3 +282,23 @@ def test_vector_env_state_restored_into_a_new_env_continues_identically(task):
     assert _same(original.get_state()["core"]["obs"], restored.get_state()["core"]["obs"])
     original.close()
     restored.close()
+
+
+def test_a_state_from_a_differently_made_env_is_refused_before_anything_changes():
+    def make(env_id="deckland/LandmarkDetection-v0", num_envs=2, **kwargs):
+        envs = gym.make_vec(
+            env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs
+        )
+        envs.reset(seed=0)
+        return envs
+
+    state = make().get_state()
+    for other in (
+        make("deckland/VerticalDescent-v0"),
+        make(num_envs=3),
+        make(platform="ugv-rotate"),
+    ):
+        rng_before = other.np_random.bit_generator.state
+        with pytest.raises(ValueError, match="same arguments"):
+            other.set_state(state)
+        assert other.np_random.bit_generator.state == rng_before

@@ -1,146 +1,12 @@
-"""Every reward and termination case of the three tasks, placed with reset(options=)."""
+"""The task table (envs/tasks.py): each env's actions, limits and names agree with it."""
 
 import gymnasium as gym
-import numpy as np
 import pytest
 
-import deckland  # noqa: F401
-from deckland.envs.tasks import DescentAction, DetectionAction, LandingAction
+import deckland
+from deckland.envs.tasks import DISCRETE_TASKS, MOVES, TASKS, get_task, task_of_env
 
 QUIET = {"textures": "single", "drift": False, "command_noise": False}
-
-
-def _env(env_id, **kwargs):
-    return gym.make(env_id, **{**QUIET, **kwargs})
-
-
-def _place(env, x, y, height, yaw=0.0):
-    obs, info = env.reset(seed=0, options={"uav_position": [x, y, 0.01 + height], "uav_yaw": yaw})
-    assert np.allclose(info["uav_position"], [x, y, 0.01 + height])
-    return info
-
-
-@pytest.mark.parametrize(
-    "x, y, reward, success",
-    [
-        (0.5, -0.7, 1.0, True),  # inside the 1.5 m target zone
-        (1.4, 1.4, 1.0, True),  # inside, near the corner
-        (2.5, 0.0, -1.0, False),  # outside
-        (0.0, -1.8, -1.0, False),  # outside
-    ],
-)
-def test_detection_trigger(x, y, reward, success):
-    env = _env("deckland/LandmarkDetection-v0")
-    _place(env, x, y, 20.0)
-    _, r, terminated, truncated, info = env.step(DetectionAction.TRIGGER)
-    assert (r, terminated, truncated, info["success"]) == (reward, True, False, success)
-
-
-def test_detection_move_costs_and_time_limit():
-    env = _env("deckland/LandmarkDetection-v0")
-    _place(env, 5.0, 5.0, 20.0)
-    for step in range(1, 21):
-        # forward, backward, ...
-        _, r, terminated, truncated, info = env.step(DetectionAction(step % 2))
-        assert r == pytest.approx(-0.01) and not terminated
-        assert truncated == (step == 20)
-    assert info["success"] is False
-
-
-def test_detection_forward_moves_about_one_metre_along_heading():
-    env = _env("deckland/LandmarkDetection-v0")
-    info0 = _place(env, 3.0, 3.0, 20.0, yaw=np.pi / 2)
-    _, _, _, _, info = env.step(DetectionAction.FORWARD)
-    moved = info["uav_position"] - info0["uav_position"]
-    assert abs(moved[1] - 1.0) < 0.2 and abs(moved[0]) < 0.05
-
-
-@pytest.mark.parametrize(
-    "x, y, reward, success",
-    [
-        (0.3, -0.4, 1.0, True),
-        (1.2, 0.0, -1.0, False),
-        (0.0, 0.9, -1.0, False),
-    ],
-)
-def test_descent_reaching_the_end_height(x, y, reward, success):
-    env = _env("deckland/VerticalDescent-v0")
-    _place(env, x, y, 2.3)
-    # Descend ≈ 1 m: to ≈ 1.3 m above deck.
-    _, r, terminated, truncated, info = env.step(DescentAction.DESCEND)
-    assert info["height_above_deck"] <= 1.5
-    assert (r, terminated, truncated, info["success"]) == (reward, True, False, success)
-
-
-def test_descent_high_up_continues_and_times_out():
-    env = _env("deckland/VerticalDescent-v0")
-    _place(env, 0.0, 0.0, 15.0)
-    _, r, terminated, _, _ = env.step(DescentAction.DESCEND)
-    assert r == pytest.approx(-0.01) and not terminated
-    for step in range(2, 41):
-        _, r, terminated, truncated, info = env.step(DescentAction(step % 2))
-    assert truncated and not terminated and info["success"] is False
-
-
-@pytest.mark.parametrize("platform", ["static", "usv-static", "usv-roll-pitch"])
-def test_landing_touchdown_on_pad(platform):
-    env = _env("deckland/Landing-v0", platform=platform)
-    _, info = env.reset(seed=2, options={"uav_yaw": 0.0})
-    pad = info["pad_position"]
-    env.reset(seed=2, options={"uav_position": [pad[0], pad[1], pad[2] + 4.0]})
-    _, r, terminated, truncated, info = env.step(LandingAction.LAND)
-    assert (r, terminated, truncated, info["success"]) == (1.0, True, False, True)
-    assert abs(info["height_above_deck"] - 0.1) < 0.05  # resting on its legs
-
-
-def test_landing_off_the_pad_fails():
-    env = _env("deckland/Landing-v0", platform="usv-static")
-    _, info = env.reset(seed=1)
-    pad = info["pad_position"]
-    env.reset(seed=1, options={"uav_position": [pad[0] + 3.0, pad[1], 3.0]})
-    _, r, terminated, _, info = env.step(LandingAction.LAND)
-    assert (r, terminated, info["success"]) == (-1.0, True, False)
-    assert info["uav_position"][2] < 0.2  # in the water beside the vessel
-
-
-def test_landing_timeout():
-    env = _env("deckland/Landing-v0")
-    _place(env, 4.0, 4.0, 20.0)
-    for _step in range(1, 81):
-        _, r, terminated, truncated, info = env.step(LandingAction.STOP)  # hover in place
-        assert not terminated
-    assert truncated and info["success"] is False
-
-
-def test_info_keys_always_present():
-    env = _env("deckland/Landing-v0")
-    _, info = env.reset(seed=0)
-    keys = {
-        "uav_position",
-        "uav_yaw",
-        "pad_position",
-        "offset",
-        "height_above_deck",
-        "texture",
-        "success",
-    }
-    assert keys <= set(info)
-    _, _, _, _, info = env.step(LandingAction.FORWARD)
-    assert keys <= set(info)
-    assert np.allclose(info["offset"], info["pad_position"] - info["uav_position"])
-
-
-def test_continuous_landing_descends_onto_the_pad():
-    env = _env("deckland/LandingContinuous-v0")
-    _place(env, 0.1, -0.1, 1.2)
-    assert env.action_space.shape == (4,)
-    for _ in range(10):
-        _, r, terminated, _, info = env.step(np.array([0.0, 0.0, -1.0, 0.0], np.float32))
-        if terminated:
-            break
-    assert (r, terminated, info["success"]) == (1.0, True, True)
-    with pytest.raises(ValueError, match="in \\[-1, 1\\]"):
-        env.unwrapped.step(np.array([0.0, 3.0], np.float32))
 
 
 @pytest.mark.parametrize("name", ["detection", "descent", "landing"])
@@ -153,3 +19,20 @@ def test_the_task_table_names_each_envs_macro_actions_in_order(name):
     assert [a.name for a in core.actions] == [a.name.lower() for a in task.actions]
     assert env.action_space.n == task.n_actions
     assert core.max_steps == task.max_steps == env.spec.max_episode_steps
+
+
+@pytest.mark.parametrize("name", DISCRETE_TASKS)
+def test_every_discrete_task_numbers_its_moves_alike(name):
+    """The hierarchy passes the sub-tasks' moves on as Landing-v0's, and the AR-tracker and
+    the symmetry averaging use one move table: the four moves must be 0-3 in every task."""
+    actions = TASKS[name].actions
+    assert [(a.name, int(a)) for a in actions][:4] == [(m.name, int(m)) for m in MOVES]
+
+
+def test_unknown_tasks_and_envs_name_the_valid_ones():
+    with pytest.raises(ValueError, match="detection, descent, landing"):
+        get_task("continuous", discrete=True)
+    with pytest.raises(ValueError, match="deckland/Landing-v0"):
+        task_of_env("deckland/Landing-v9")
+    assert task_of_env("deckland/Landing-v0") is TASKS["landing"]
+    assert set(deckland.ENV_IDS) == {t.env_id for t in TASKS.values()}

@@ -56,7 +56,7 @@ def test_config_from_takes_the_task_from_toml_or_requires_one(tmp_path):
     toml.write_text('task = "descent"\nsteps = 100\n')
     config = config_from("cpu", str(toml), task_required=True)
     assert (config.task, config.steps) == ("descent", 100)
-    assert config_from("cpu", str(toml), task="landing", task_required=True).task == "landing"
+    assert config_from("cpu", str(toml), task="descent", task_required=True).task == "descent"
     untasked = tmp_path / "untasked.toml"
     untasked.write_text("steps = 100\n")
     with pytest.raises(ValueError, match="name the task"):
@@ -66,3 +66,34 @@ def test_config_from_takes_the_task_from_toml_or_requires_one(tmp_path):
         config_from("cpu", task="detection", stepz=3)
     with pytest.raises(ValueError, match="unknown preset"):
         config_from("gpu")
+
+
+def test_the_task_of_a_config_file_picks_the_presets_task_settings(tmp_path):
+    """The thesis's descent settings follow the task wherever it is named; a command line
+    that names another task than its config file is refused."""
+    toml = tmp_path / "descent.toml"
+    toml.write_text('task = "descent"\n')
+    from_file = config_from("thesis", str(toml))
+    named = config_from("thesis", task="descent")
+    assert (from_file.target_sync, from_file.descend_bias) == (30_000, 0.5)
+    assert (named.target_sync, named.descend_bias) == (30_000, 0.5)
+    with pytest.raises(ValueError, match="leave the task out"):
+        config_from("cpu", str(toml), task="detection")
+
+
+@pytest.mark.parametrize(
+    ("line", "message"),
+    [
+        ('steps = "many"', "TrainConfig.steps"),
+        ("texture_weights = 3", "must be a table"),
+        ('texture_weights = ["sand-4"]', "must be a table"),
+        ('texture_weights = {"sand-4" = true}', "whole numbers"),
+        ("lr = nan", "finite"),
+        ("steps = [", "not valid TOML"),
+    ],
+)
+def test_a_bad_config_file_is_one_clear_error(tmp_path, line, message):
+    toml = tmp_path / "bad.toml"
+    toml.write_text(f'task = "detection"\n{line}\n')
+    with pytest.raises(ValueError, match=message):
+        config_from("cpu", str(toml))
