@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from deckland.sim.geometry import euler_to_matrix
+from deckland.sim.waves import SEA_STATES, HullModel, Sea, hull_response
 
 
 @dataclass(frozen=True)
@@ -95,6 +96,11 @@ class Platform:
         p1, _ = self.pose(np.asarray(t) + h, index)
         p0, _ = self.pose(np.asarray(t) - h, index)
         return (p1 - p0) / (2 * h)
+
+    def water_height(self, points: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """The height (m) of the ground or water surface at world points (n, ≥2) of each
+        copy at times ``t``: flat at 0 but where a sea moves it."""
+        return np.zeros(len(points))
 
     def deck_matrix(self, t: np.ndarray, index: np.ndarray | None = None):
         position, rpy = self.pose(t, index)
@@ -247,37 +253,6 @@ class SurfaceVessel(Platform):
         return cg + rotation @ lever, rpy
 
 
-def _sea_state_components(state: int, rng_seed: int = 7):
-    """Heave/roll/pitch sinusoids of a small hull in a Pierson–Moskowitz sea.
-
-    The significant wave height of WMO sea state ``state`` sets the spectrum; it is
-    sampled at 8 frequencies and passed through a first-order response of a hull about
-    1.4 m long (wavelengths shorter than the hull average out of roll and pitch).
-    """
-    hs = {0: 0.0, 1: 0.05, 2: 0.3, 3: 0.9, 4: 1.9, 5: 3.2}[state]
-    if hs == 0.0:
-        return [], [], []
-    g = 9.81
-    # Peak angular frequency of the PM spectrum for that significant height.
-    wp = 0.4 * math.sqrt(g / hs)
-    omegas = np.linspace(0.6 * wp, 2.5 * wp, 8)
-    d_omega = omegas[1] - omegas[0]
-    spectrum = (5 / 16) * hs**2 * wp**4 / omegas**5 * np.exp(-1.25 * (wp / omegas) ** 4)
-    amplitudes = np.sqrt(2 * spectrum * d_omega)
-    k = omegas**2 / g
-    hull_length = 1.4
-    slope_response = 1.0 / (1.0 + (k * hull_length / 2) ** 2)
-    slopes = amplitudes * k * slope_response
-    freqs = omegas / (2 * math.pi)
-    rng = np.random.default_rng(rng_seed + state)
-    # Waves from one dominant direction: pitch takes the cosine, roll the sine share.
-    direction = rng.uniform(0, math.pi / 2)
-    heave = list(zip(amplitudes, freqs, strict=False))
-    roll = list(zip(slopes * math.sin(direction), freqs, strict=False))
-    pitch = list(zip(slopes * math.cos(direction), freqs, strict=False))
-    return roll, pitch, heave
-
-
 ROCK_AMPLITUDE = math.radians(5.0)
 ROCK_FREQUENCY = 0.2
 
@@ -294,10 +269,98 @@ def _usv(roll: bool, pitch: bool):
     return build
 
 
+class SeaStateVessel(SurfaceVessel):
+    """The catamaran in an irregular sea (``deckland.sim.waves``): every episode its own
+    sea (mean wave direction, and per component a frequency, direction and phase), the
+    hull's heave, roll and pitch through its response model, a slow drift of the hull and
+    an optional forward speed (which sets the frequency at which it meets the waves)."""
+
+    def __init__(
+        self,
+        n,
+        deck_size,
+        *,
+        state: int,
+        speed: float = 0.0,
+        drift_speed: float = 0.05,
+        hull: HullModel | None = None,
+        spectrum: str = "jonswap",
+        cg_depth: float = 0.2,
+    ) -> None:
+        super().__init__(n, deck_size, cg_depth=cg_depth, speed=speed)
+        for name, value in (("speed", speed), ("drift_speed", drift_speed)):
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"vessel {name}={value!r} must be a finite speed >= 0 m/s")
+        self.sea = Sea(n, state, spectrum=spectrum)
+        self.hull = hull or HullModel()
+        self.drift_speed = drift_speed
+        self.drift = np.zeros((n, 2))
+        """Each hull's slow drift (m/s, world x and y), drawn per episode."""
+
+    STATE = (*Platform.STATE, "drift")
+
+    def get_state(self) -> dict:
+        return {**super().get_state(), "sea": {k: getattr(self.sea, k).copy() for k in Sea.STATE}}
+
+    def set_state(self, state: dict) -> None:
+        super().set_state(state)
+        for name in Sea.STATE:
+            getattr(self.sea, name)[...] = state["sea"][name]
+
+    def reset(self, index, rng):
+        self.origin[index] = 0.0
+        self.heading[index] = rng.uniform(-math.pi, math.pi, len(index))
+        angle = rng.uniform(-math.pi, math.pi, len(index))
+        magnitude = rng.uniform(0.0, self.drift_speed, len(index))
+        self.drift[index] = magnitude[:, None] * np.stack([np.cos(angle), np.sin(angle)], 1)
+        self.sea.reset(index, rng)
+
+    def _velocity(self, index):
+        """The hull's steady horizontal velocity (m/s): forward speed plus drift."""
+        heading = self.heading[index]
+        forward = self.speed * np.stack([np.cos(heading), np.sin(heading)], 1)
+        return forward + self.drift[index]
+
+    def motions(self, t, index=None):
+        """Heave (m), roll and pitch (rad) of the hull at times ``t``."""
+        index = np.arange(self.n) if index is None else index
+        t = np.broadcast_to(np.asarray(t, dtype=np.float64), index.shape)
+        sea = self.sea
+        if len(sea.amplitude) == 0:
+            zero = np.zeros(len(index))
+            return zero, zero, zero
+        direction = sea.direction[index]
+        unit = np.stack([np.cos(direction), np.sin(direction)], -1)  # (k, m, 2)
+        k = sea.k[index]
+        start = self.origin[index, None, :2]
+        # The hull moves through the waves, so it meets each at the encounter frequency.
+        omega_e = sea.omega[index] - k * np.sum(unit * self._velocity(index)[:, None], -1)
+        phase = omega_e * t[:, None] - k * np.sum(unit * start, -1) + sea.phase[index]
+        relative = direction - self.heading[index, None]
+        response = hull_response(k, relative, omega_e, self.hull)
+        wave = sea.amplitude * np.exp(1j * phase)
+        return tuple(
+            np.sum((response[name] * wave).real, axis=1) for name in ("heave", "roll", "pitch")
+        )
+
+    def pose(self, t, index=None):
+        index = np.arange(self.n) if index is None else index
+        t = np.broadcast_to(np.asarray(t, dtype=np.float64), index.shape)
+        heave, roll, pitch = self.motions(t, index)
+        rpy = np.stack([roll, pitch, self.heading[index]], axis=-1)
+        cg = self.origin[index].copy()
+        cg[:, :2] += self._velocity(index) * t[:, None]
+        cg[:, 2] += heave - self.cg_depth
+        lever = np.array([0.0, 0.0, self.shape.deck_height + self.cg_depth])
+        return cg + euler_to_matrix(rpy) @ lever, rpy
+
+    def water_height(self, points, t):
+        return self.sea.elevation(points, t)
+
+
 def _sea_state(state: int):
     def build(n, deck_size):
-        roll, pitch, heave = _sea_state_components(state)
-        return SurfaceVessel(n, deck_size, roll=roll, pitch=pitch, heave=heave)
+        return SeaStateVessel(n, deck_size, state=state)
 
     return build
 
@@ -310,7 +373,7 @@ PLATFORMS = {
     "usv-roll": _usv(True, False),
     "usv-pitch": _usv(False, True),
     "usv-roll-pitch": _usv(True, True),
-    **{f"usv-sea-state-{s}": _sea_state(s) for s in range(6)},
+    **{f"usv-sea-state-{s}": _sea_state(s) for s in SEA_STATES},
 }
 
 

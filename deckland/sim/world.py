@@ -198,11 +198,16 @@ class World:
         half = self.deck_texture.marker_size / 2
         return (np.abs(local[:, 0]) <= half) & (np.abs(local[:, 1]) <= half)
 
+    def surface_height(self, points: np.ndarray) -> np.ndarray:
+        """The ground's or the water's height (m) under world points (n, ≥2) now."""
+        return self.platform.water_height(points, self.time)
+
     def floor_height(self) -> np.ndarray:
-        """Height the drone's body rests at: its legs on the deck under it, or on the ground."""
+        """Height the drone's body rests at: its legs on the deck under it, or on the ground
+        or the water (where the waves have it now)."""
         pad, _ = self.pad_pose()
         over = self.on_deck(self.uav_position)
-        return np.where(over, pad[:, 2], 0.0) + LEG_CLEARANCE
+        return np.where(over, pad[:, 2], self.surface_height(self.uav_position)) + LEG_CLEARANCE
 
     # ------------------------------------------------------------------ images
 
@@ -230,6 +235,8 @@ class World:
         centres = self.uav_position[index] + body @ np.asarray(config.offset)
         pad, deck_rotation = self.pad_pose()
         hull = self.platform.shape.hull
+        # The water is drawn as a plane at the height the waves give it under the camera.
+        surface = self.surface_height(self.uav_position)
         return [
             renderer.render(
                 centres[k],
@@ -237,6 +244,7 @@ class World:
                 self.textures[i],
                 float(self.time[i]),
                 DeckView(pad[i], deck_rotation[i], self.deck_texture, hull),
+                ground_height=float(surface[i]),
                 effects=self.effects[i],
                 rng=self.image_rngs[i],
             )
