@@ -111,6 +111,10 @@ class VehicleConfig:
         )
 
 
+DRIFT_STREAM = np.uint64(0xD1B54A32D192ED03)
+"""XOR-ed into a drone's seed for its drift draws, so they are independent of its noise."""
+
+
 @njit(cache=True, inline="always")
 def _uniform(seed: np.uint64, counter: np.uint64) -> float:
     """Counter-based splitmix64: a uniform draw in [-1, 1) that depends only on its inputs.
@@ -160,10 +164,12 @@ def integrate(
         s = state[i]
         for k in range(n_steps[i]):
             if drift_amp > 0.0 and drift_clock[i] <= 0.0:
-                epoch = np.uint64(counters[i]) | np.uint64(1 << 62)
+                # Its own stream (another seed): a key built from the step counter alone
+                # would repeat the command noise's draws of the same step.
+                drift_seed = seeds[i] ^ DRIFT_STREAM
                 for a in range(4):
                     drift[i, a] = drift_amp * _uniform(
-                        seeds[i], epoch * np.uint64(4) + np.uint64(a)
+                        drift_seed, np.uint64(counters[i]) * np.uint64(4) + np.uint64(a)
                     )
                 drift_clock[i] = drift_period
             drift_clock[i] -= dt

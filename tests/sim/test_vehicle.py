@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from deckland.sim.vehicle import VehicleConfig, Vehicles, normalised_to_setpoints
+from deckland.sim.vehicle import VehicleConfig, Vehicles, _uniform, normalised_to_setpoints
 
 
 def _drone(noise=False, drift=False, yaw=0.0):
@@ -70,6 +70,26 @@ def test_noise_and_drift_have_zero_mean_so_a_hovering_drone_holds_its_place():
     assert np.all(np.abs(mean_shift) < 0.5), mean_shift
     assert abs(v.state[:, 8].mean()) < 0.2  # yaw
     assert v.position[:, 2].std() > 0.05  # and the drift does move each drone
+
+
+def test_drift_draws_are_not_the_command_noise_of_the_same_step():
+    """The drift once took its key from the step counter, (counter | 2**62) * 4, which wraps
+    to counter * 4: every drift was the same step's noise draw scaled. Its own stream now."""
+    v = _drone(noise=True, drift=True)
+    v.advance(np.zeros((1, 4)), 0.01, np.zeros(1))  # one physics step: the first drift draw
+    config = VehicleConfig()
+    drift = v.drift[0] / config.drift
+    noise_of_step_0 = np.array([_uniform(np.uint64(7), np.uint64(a)) for a in range(4)])
+    assert np.all(np.abs(drift) <= 1.0) and np.any(drift != 0.0)
+    assert not np.allclose(drift, noise_of_step_0)
+    # Over many drones the two draws are uncorrelated.
+    n = 256
+    batch = Vehicles(n, noise=True, drift=True)
+    seeds = np.arange(1, n + 1, dtype=np.uint64)
+    batch.reset(np.arange(n), np.tile([0.0, 0.0, 10.0], (n, 1)), np.zeros(n), seeds)
+    batch.advance(np.zeros((n, 4)), 0.01, np.zeros(n))
+    noise = np.array([_uniform(s, np.uint64(0)) for s in seeds])
+    assert abs(np.corrcoef(batch.drift[:, 0], noise)[0, 1]) < 0.2
 
 
 def test_floor_contact_stops_the_drone():
