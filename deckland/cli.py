@@ -1,7 +1,8 @@
 """The ``deckland`` command (also ``python -m deckland``).
 
 Simulator: ``render`` (camera views), ``episode`` (one episode as a video),
-``pad-visibility`` (how well the pad stands out from each ground), ``bench-speed``.
+``pad-visibility`` (how well the pad stands out from each ground), ``sea-states`` (how
+much each sea state moves the deck), ``bench-speed``.
 Agents: ``train``, ``eval``, ``register-model`` (ship a run's model), ``bench-models``
 (the shipped models on their acceptance tests). Benchmark: ``bench`` (agents × suites →
 report), ``play`` (fly a test yourself). Classic pipeline: ``fly``, ``marker-study``.
@@ -290,6 +291,21 @@ def _env_id_parser() -> argparse.ArgumentParser:
     return env_id
 
 
+def _cmd_sea_states(args) -> int:
+    """The deck's RMS motion in each sea state, beside the STANAG 4154 limits."""
+    from deckland.sim.waves import SEA_STATES
+    from deckland.studies.sea_states import deck_motion, sea_state_table
+
+    if args.episodes < 1 or args.seconds <= 0:
+        raise ValueError("--episodes must be >= 1 and --seconds > 0")
+    rows = [deck_motion(s, args.episodes, args.seconds) for s in SEA_STATES]
+    if args.json:
+        print(json.dumps(rows, indent=2))
+    else:
+        print(sea_state_table(rows), end="")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``deckland`` parser: one sub-command per job, the env options shared."""
     parser = argparse.ArgumentParser(
@@ -376,6 +392,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--altitude", type=float, default=20.0, help="camera height in m")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_pad_visibility)
+
+    p = sub.add_parser("sea-states", help="the deck's RMS motion per sea state vs STANAG 4154")
+    p.add_argument("--episodes", type=int, default=32, help="seas per state")
+    p.add_argument("--seconds", type=float, default=900.0, help="length of each sea")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_sea_states)
 
     p = sub.add_parser("bench", help="the evaluation protocol: agents x suites -> report")
     p.add_argument(

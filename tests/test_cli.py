@@ -28,6 +28,7 @@ COMMANDS = (
     "register-model",
     "bench-models",
     "bench-speed",
+    "sea-states",
 )
 
 

@@ -37,6 +37,8 @@ INFO_KEYS = (
     "success",
     "steps",
 )
+TOUCHDOWN_KEYS = ("impact_speed", "touchdown_tilt", "touchdown_offset")
+"""In ``info`` once the drone has touched a surface (the vector env masks them before)."""
 
 
 @dataclass(frozen=True)
@@ -363,6 +365,11 @@ class TaskCore:
             "texture": np.array([self.texture[i] for i in index], dtype=object),
             "success": self.success[index].copy(),
             "steps": self.steps[index].copy(),
+            # Ground truth of the first touch this episode (NaN before), for metrics.
+            "touched": world.touched[index].copy(),
+            "impact_speed": world.impact_speed[index].copy(),
+            "touchdown_tilt": world.touchdown_tilt[index].copy(),
+            "touchdown_offset": world.touchdown_offset[index].copy(),
         }
 
     def pad_pixels(self, index: np.ndarray, pad: np.ndarray) -> np.ndarray:
@@ -388,12 +395,18 @@ class TaskCore:
     def info(self, i: int) -> dict:
         """The ``info`` dict of env ``i`` (plain Python scalars where a scalar is meant)."""
         row = self.infos(np.array([i]))
+        touched = bool(row.pop("touched")[0])
+        if not touched:
+            for key in TOUCHDOWN_KEYS:
+                del row[key]
         scalar = {
             "uav_yaw": float,
             "height_above_deck": float,
             "texture": str,
             "success": bool,
             "steps": int,
+            "impact_speed": float,
+            "touchdown_tilt": float,
         }
         return {key: scalar[key](v[0]) if key in scalar else v[0] for key, v in row.items()}
 
@@ -513,8 +526,15 @@ class TaskVectorEnv(VectorEnv):
 
     def _infos(self, index):
         infos = self.core.infos(index)
+        touched = infos.pop("touched")
         for key in list(infos):
             infos[f"_{key}"] = np.ones(len(index), bool)
+        # Gymnasium's convention for an entry some envs lack: a mask, and 0 in its place.
+        for key in TOUCHDOWN_KEYS:
+            infos[f"_{key}"] = touched.copy()
+            infos[key] = np.where(
+                touched.reshape(-1, *[1] * (infos[key].ndim - 1)), infos[key], 0.0
+            )
         return infos
 
     def get_state(self) -> dict:

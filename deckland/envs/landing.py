@@ -12,6 +12,10 @@ from deckland.envs.tasks import TASKS
 LAND_SPEED = 0.5
 LAND_MAX_SECONDS = 120.0
 LAND_CHUNK_SECONDS = 0.5
+MAX_IMPACT_SPEED = 1.0
+"""m/s: the fastest touchdown (towards the deck, its motion counted) that is a landing."""
+MAX_DECK_TILT = 15.0
+"""°: the steepest deck a touchdown may meet and be a landing."""
 
 
 class LandingCore(TaskCore):
@@ -26,6 +30,24 @@ class LandingCore(TaskCore):
     )
     max_steps = TASKS["landing"].max_steps
     start_box = 15.0
+
+    def __init__(
+        self,
+        n: int = 1,
+        *,
+        max_impact_speed: float = MAX_IMPACT_SPEED,
+        max_deck_tilt: float = MAX_DECK_TILT,
+        **kwargs,
+    ) -> None:
+        for name, value, top in (
+            ("max_impact_speed", max_impact_speed, 10.0),
+            ("max_deck_tilt", max_deck_tilt, 90.0),
+        ):
+            if not (isinstance(value, (int, float)) and 0 < value <= top):
+                raise ValueError(f"{name}={value!r} must be a number in (0, {top:g}]")
+        super().__init__(n, **kwargs)
+        self.max_impact_speed = float(max_impact_speed)
+        self.max_deck_tilt = float(max_deck_tilt)
 
     def run(self, index, command, seconds):
         contact = super().run(index, command, seconds)
@@ -47,6 +69,10 @@ class LandingCore(TaskCore):
     def outcome(self, index, actions, contact):
         world = self.world
         on_pad = world.on_pad(world.uav_position)[index]
+        # A landing holds only if it is gentle enough for the gear and the deck level enough.
+        gentle = world.impact_speed[index] <= self.max_impact_speed
+        level = world.touchdown_tilt[index] <= self.max_deck_tilt
+        on_pad = on_pad & gentle & level
         reward = np.where(contact, np.where(on_pad, 1.0, -1.0), -0.01)
         return reward, contact, contact & on_pad
 
@@ -66,16 +92,23 @@ class LandingEnv(TaskEnv):
     | 6 | land | descend at 0.5 m/s until touchdown |
 
     ## Rewards and episode end
-    Touchdown (by ``land`` or by descending onto a surface) on the marker (inside the
-    pad square, in the deck's frame): +1, ``success``; touchdown anywhere else (deck
-    edge, ground, water): −1. Both terminate. Otherwise −0.01; truncated after 80 steps
-    (a timeout is a failure).
+    A touchdown (by ``land`` or by descending onto a surface) is a landing, +1 and
+    ``success``, when all three hold: it is on the marker (inside the pad square, in the
+    deck's frame); its speed towards the deck at contact (the deck's own motion counted)
+    is at most ``max_impact_speed`` (1.0 m/s); the deck is tilted at most
+    ``max_deck_tilt`` (15°) from level then. Any other touchdown (too hard, too steep,
+    the deck's edge, the ground, the water): −1. Both terminate. Otherwise −0.01;
+    truncated after 80 steps (a timeout is a failure).
 
     ## Start, arguments and info
-    As `LandmarkDetectionEnv` (`deckland/LandmarkDetection-v0`).
+    As `LandmarkDetectionEnv` (`deckland/LandmarkDetection-v0`), and the touchdown limits
+    ``max_impact_speed`` (m/s) and ``max_deck_tilt`` (°). After a touchdown ``info`` holds
+    ``impact_speed`` (m/s), ``touchdown_tilt`` (°) and ``touchdown_offset`` (m, in the
+    deck's frame from the pad centre); the vector env masks them before one.
 
     ## Version history
-    v0: first version.
+    v0: first version; 2026-12-15: a touchdown is a landing only within the impact-speed
+    and deck-tilt limits.
     """
 
     core_class = LandingCore

@@ -142,6 +142,8 @@ def integrate(
     drift_clock,
     floor_z,
     contact,
+    contact_step,
+    contact_vz,
     motors,
     record,
     record_every,
@@ -149,7 +151,8 @@ def integrate(
     """Advance every drone ``i`` by ``n_steps[i]`` physics steps of ``dt`` under ``command[i]``.
 
     ``state``, ``counters``, ``drift``, ``drift_clock`` and ``contact`` are updated in place.
-    A drone that reaches ``floor_z[i]`` rests there (contact set); one whose ``motors[i]``
+    A drone that reaches ``floor_z[i]`` rests there (contact set; ``contact_step[i]`` and
+    ``contact_vz[i]`` keep the step and vertical speed of its first touch); one whose ``motors[i]``
     is off gets no thrust (a touchdown cut-off: it drops). When ``record`` has
     rows, the position and attitude are written every ``record_every`` steps.
     """
@@ -231,6 +234,9 @@ def integrate(
             s[1] += s[4] * dt
             s[2] += s[5] * dt
             if s[2] <= floor_z[i]:
+                if not contact[i]:
+                    contact_step[i] = k
+                    contact_vz[i] = s[5]
                 # Resting on the ground or deck: no sinking, no sliding.
                 s[2] = floor_z[i]
                 s[3] = 0.0
@@ -261,8 +267,19 @@ class Vehicles:
         self.motors = np.ones(n, dtype=np.bool_)
         """Whether each drone's rotors run; switched off for a touchdown."""
         self._no_record = np.zeros((n, 0, 6))
+        self.contact_seconds = np.zeros(n)
+        self.contact_vz = np.zeros(n)
 
-    STATE = ("state", "seeds", "counters", "drift", "drift_clock", "motors")
+    STATE = (
+        "state",
+        "seeds",
+        "counters",
+        "drift",
+        "drift_clock",
+        "motors",
+        "contact_seconds",
+        "contact_vz",
+    )
     """The arrays that change as the drones fly (the rest follows from the config)."""
 
     def get_state(self) -> dict[str, np.ndarray]:
@@ -296,11 +313,16 @@ class Vehicles:
         record: np.ndarray | None = None,
         record_every: int = 1,
     ) -> np.ndarray:
-        """Hold ``command`` (n, 4) for ``seconds``; returns which drones touched their floor."""
+        """Hold ``command`` (n, 4) for ``seconds``; returns which drones touched their floor.
+
+        For those, :attr:`contact_seconds` (into this call) and :attr:`contact_vz` (m/s, the
+        drone's vertical velocity) tell when and how fast they first touched."""
         n_steps = np.broadcast_to(np.rint(np.asarray(seconds) / self.dt), (self.n,)).astype(
             np.int64
         )
         contact = np.zeros(self.n, dtype=np.bool_)
+        contact_step = np.zeros(self.n, dtype=np.int64)
+        self.contact_vz = np.zeros(self.n)
         integrate(
             self.state,
             np.ascontiguousarray(command, dtype=np.float64),
@@ -313,10 +335,13 @@ class Vehicles:
             self.drift_clock,
             np.ascontiguousarray(floor_z, dtype=np.float64),
             contact,
+            contact_step,
+            self.contact_vz,
             self.motors,
             self._no_record if record is None else record,
             max(1, record_every),
         )
+        self.contact_seconds = (contact_step + 1) * self.dt
         return contact
 
     @property

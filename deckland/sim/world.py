@@ -68,7 +68,7 @@ class World:
         self.config = config = config or WorldConfig()
         self.vehicles = Vehicles(n, config.vehicle, noise=config.command_noise, drift=config.drift)
         deck = deck_size_for(
-            config.marker, config.resolved_marker_size, _platform_deck_size(config.platform)
+            config.marker, config.resolved_marker_size, platform_deck_size(config.platform)
         )
         self.platform = make_platform(config.platform, n, deck)
         self.deck_texture = deck_texture(config.marker, config.resolved_marker_size, deck)
@@ -85,6 +85,14 @@ class World:
         """The names ``reset`` was given (``get_texture`` rebuilds each texture from it)."""
         self.effects: list[ImageEffects | None] = [None] * n
         self.image_rngs = [np.random.default_rng(i) for i in range(n)]
+        self.touched = np.zeros(n, bool)
+        """Whether each drone has touched a surface this episode; then, for its first touch:"""
+        self.impact_speed = np.full(n, np.nan)
+        """its speed towards the surface it met (m/s; the deck's motion counted),"""
+        self.touchdown_tilt = np.full(n, np.nan)
+        """the deck's tilt from level (°),"""
+        self.touchdown_offset = np.full((n, 2), np.nan)
+        """and where it came down in the deck's frame (m from the pad centre)."""
 
     # ------------------------------------------------------------------ episode control
 
@@ -100,6 +108,10 @@ class World:
         """Start episodes for worlds ``index``: time 0, new platform phases, drones placed."""
         index = np.asarray(index)
         self.time[index] = 0.0
+        self.touched[index] = False
+        self.impact_speed[index] = np.nan
+        self.touchdown_tilt[index] = np.nan
+        self.touchdown_offset[index] = np.nan
         self.platform.reset(index, rng)
         self._pad_cache = None
         seeds = rng.integers(0, 2**63, len(index), dtype=np.uint64)
@@ -110,12 +122,15 @@ class World:
             self.effects[i] = effects[k]
             self.image_rngs[i] = np.random.default_rng(int(rng.integers(0, 2**63)))
 
+    TOUCHDOWN = ("touched", "impact_speed", "touchdown_tilt", "touchdown_offset")
+
     def get_state(self) -> dict:
         """Everything that changes as the worlds run, as plain data (arrays, names,
         numbers), so that a saved run continues exactly and does not depend on these
         classes' pickled layout."""
         return {
             "time": self.time.copy(),
+            **{name: getattr(self, name).copy() for name in self.TOUCHDOWN},
             "vehicles": self.vehicles.get_state(),
             "platform": self.platform.get_state(),
             "textures": list(self.texture_names),
@@ -126,6 +141,8 @@ class World:
     def set_state(self, state: dict) -> None:
         """Continue from :meth:`get_state` of a world with the same configuration."""
         self.time[...] = state["time"]
+        for name in self.TOUCHDOWN:
+            getattr(self, name)[...] = state[name]
         self.vehicles.set_state(state["vehicles"])
         self.platform.set_state(state["platform"])
         self.texture_names = list(state["textures"])
@@ -148,9 +165,31 @@ class World:
         """
         floor = self.floor_height()
         contact = self.vehicles.advance(command, seconds, floor, record, record_every)
+        if np.any(contact):
+            self._record_touchdown(np.flatnonzero(contact & ~self.touched))
         self.time += seconds
         self._pad_cache = None
         return contact
+
+    def _record_touchdown(self, index: np.ndarray) -> None:
+        """The first touch of each drone in ``index`` this episode: its speed towards the
+        surface it met, the deck's tilt then and where on the deck it came down."""
+        if len(index) == 0:
+            return
+        at = self.time[index] + self.vehicles.contact_seconds[index]
+        deck_position, deck_rotation = self.platform.deck_matrix(at, index)
+        deck_velocity = self.platform.velocity(at, index)
+        position = self.uav_position[index]
+        local = np.einsum("nji,nj->ni", deck_rotation, position - deck_position)
+        over = (np.abs(local[:, 0]) <= self.deck_texture.size[0] / 2) & (
+            np.abs(local[:, 1]) <= self.deck_texture.size[1] / 2
+        )
+        # Towards the deck, the deck's own motion counts; on the ground or water, not.
+        surface_vz = np.where(over, deck_velocity[:, 2], 0.0)
+        self.touched[index] = True
+        self.impact_speed[index] = surface_vz - self.vehicles.contact_vz[index]
+        self.touchdown_tilt[index] = np.degrees(np.arccos(np.clip(deck_rotation[:, 2, 2], -1, 1)))
+        self.touchdown_offset[index] = local[:, :2]
 
     # ------------------------------------------------------------------ queries
 
@@ -256,7 +295,7 @@ class World:
         return self.images(np.array([i]), camera)[0]
 
 
-def _platform_deck_size(name: str) -> tuple[float, float]:
+def platform_deck_size(name: str) -> tuple[float, float]:
     """The nominal deck of each platform kind before fitting the marker on it."""
     if name.startswith("ugv"):
         return (1.0, 0.7)

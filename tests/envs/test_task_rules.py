@@ -94,6 +94,60 @@ def test_landing_touchdown_on_pad(platform):
     assert abs(info["height_above_deck"] - 0.1) < 0.05  # resting on its legs
 
 
+def _over_the_pad(height, **kwargs):
+    env = _env("deckland/Landing-v0", **kwargs)
+    _, info = env.reset(seed=2)
+    pad = info["pad_position"]
+    env.reset(seed=2, options={"uav_position": [pad[0], pad[1], pad[2] + height]})
+    return env
+
+
+def test_a_gentle_touchdown_lands_and_a_hard_one_on_the_same_spot_does_not():
+    """The land action meets the pad at its 0.5 m/s; a drone dropped (rotors off) from
+    0.115 m above its resting height meets it at √(2 g h) ≈ 1.5 m/s: over the 1.0 m/s limit."""
+    gentle = _over_the_pad(3.0)
+    _, reward, terminated, _, info = gentle.step(LandingAction.LAND)
+    assert info["impact_speed"] == pytest.approx(0.5, abs=0.1)
+    assert (reward, terminated, info["success"]) == (1.0, True, True)
+    assert info["touchdown_tilt"] == pytest.approx(0.0, abs=1e-6)
+    assert np.all(np.abs(info["touchdown_offset"]) < 0.74)
+
+    hard = _over_the_pad(0.1 + 0.115)
+    hard.unwrapped.core.world.vehicles.motors[0] = False  # a cut-off: it drops
+    _, reward, terminated, _, info = hard.step(LandingAction.LAND)
+    assert info["impact_speed"] == pytest.approx(1.5, abs=0.15)
+    assert (reward, terminated, info["success"]) == (-1.0, True, False)
+
+
+def test_the_touchdown_limits_are_settings():
+    strict = _over_the_pad(3.0, max_impact_speed=0.3)
+    _, reward, _, _, info = strict.step(LandingAction.LAND)
+    assert (reward, info["success"]) == (-1.0, False)  # 0.5 m/s is too hard for 0.3
+    with pytest.raises(ValueError, match="max_deck_tilt"):
+        _env("deckland/Landing-v0", max_deck_tilt=0.0)
+    with pytest.raises(ValueError, match="max_impact_speed"):
+        _env("deckland/Landing-v0", max_impact_speed=float("nan"))
+
+
+def test_a_steep_deck_turns_a_touchdown_into_a_failure():
+    env = _over_the_pad(3.0, platform="usv-roll-pitch", max_deck_tilt=0.5)
+    _, reward, terminated, _, info = env.step(LandingAction.LAND)
+    assert terminated and info["touchdown_tilt"] > 0.5
+    assert (reward, info["success"]) == (-1.0, False)
+
+
+def test_the_touchdown_figures_are_in_info_only_after_a_touchdown():
+    env = _over_the_pad(3.0)
+    _, _, _, _, info = env.step(LandingAction.STOP)
+    assert not {"impact_speed", "touchdown_tilt", "touchdown_offset"} & set(info)
+    envs = gym.make_vec(
+        "deckland/Landing-v0", num_envs=2, vectorization_mode="vector_entry_point", **QUIET
+    )
+    envs.reset(seed=0)
+    _, _, _, _, infos = envs.step(np.array([LandingAction.STOP, LandingAction.STOP]))
+    assert not infos["_impact_speed"].any() and np.all(infos["impact_speed"] == 0.0)
+
+
 def test_landing_off_the_pad_fails():
     env = _env("deckland/Landing-v0", platform="usv-static")
     _, info = env.reset(seed=1)
