@@ -31,8 +31,10 @@ def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float
 
 def summarise(episodes: list[dict], env_id: str, env_kwargs: dict | None = None) -> dict:
     """The result of a set of episodes, each ``{"texture", "success", "steps",
-    "off_target"}``: success rate and its 95 % interval, spread across textures, mean steps
-    to success, ends off the target (a trigger, descent end or landing outside it)."""
+    "off_target"}`` (and, after a touchdown, ``impact_speed``, ``touchdown_tilt``,
+    ``touchdown_error``): success rate and its 95 % interval, spread across textures, mean
+    steps to success, ends off the target (a trigger, descent end or landing outside it),
+    and how the touchdowns went."""
     if not episodes:
         raise ValueError(f"no episodes to summarise for {env_id}")
     by_texture = defaultdict(list)
@@ -41,6 +43,7 @@ def summarise(episodes: list[dict], env_id: str, env_kwargs: dict | None = None)
     rates = [float(np.mean(v)) for v in by_texture.values()]
     total = [s for v in by_texture.values() for s in v]
     steps = [e["steps"] for e in episodes if e["success"]]
+    touchdowns = [e for e in episodes if "impact_speed" in e]
     return {
         "env": env_id,
         "episodes": len(episodes),
@@ -50,6 +53,14 @@ def summarise(episodes: list[dict], env_id: str, env_kwargs: dict | None = None)
         "mean_steps_to_success": float(np.mean(steps)) if steps else None,
         "off_target_ends": sum(bool(e["off_target"]) for e in episodes),
         "per_texture": {t: float(np.mean(v)) for t, v in sorted(by_texture.items())},
+        # Over the episodes that touched down (None without any): the means, and the worst
+        # impact, for the landing tasks.
+        "touchdowns": len(touchdowns),
+        **{
+            f"mean_{key}": float(np.mean([e[key] for e in touchdowns])) if touchdowns else None
+            for key in ("touchdown_error", "impact_speed", "touchdown_tilt")
+        },
+        "max_impact_speed": max((e["impact_speed"] for e in touchdowns), default=None),
         "env_kwargs": {
             k: (v if isinstance(v, (int, float, str, bool)) or v is None else str(v))
             for k, v in (env_kwargs or {}).items()
@@ -74,13 +85,18 @@ def run_episode(agent, env, seed: int) -> dict:
         if terminated or truncated:
             break
     success = bool(info["success"])
-    return {
+    record = {
         "seed": seed,
         "texture": info["texture"],
         "success": success,
         "steps": steps,
         "off_target": bool(terminated and not success),
     }
+    if "impact_speed" in info:  # a touchdown: how hard, how steep, how far off
+        record["impact_speed"] = float(info["impact_speed"])
+        record["touchdown_tilt"] = float(info["touchdown_tilt"])
+        record["touchdown_error"] = float(np.hypot(*info["touchdown_offset"]))
+    return record
 
 
 def evaluate(

@@ -44,3 +44,21 @@ def test_summarise_by_hand_and_evaluate_repeats_its_cases():
     again = evaluate(RandomAgent(n, seed=1), detection, 3, seed=5, progress=False, textures="test")
     assert first == again and first["episodes"] == 3 and first["env"] == detection
     assert first["env_kwargs"] == {"textures": "test"}
+
+
+def test_summarise_reports_how_the_touchdowns_went():
+    episodes = [
+        {"texture": "a", "success": True, "steps": 20, "off_target": False},  # no touchdown
+        {"texture": "a", "success": True, "steps": 25, "off_target": False,
+         "impact_speed": 0.5, "touchdown_tilt": 2.0, "touchdown_error": 0.1},
+        {"texture": "b", "success": False, "steps": 30, "off_target": True,
+         "impact_speed": 1.5, "touchdown_tilt": 4.0, "touchdown_error": 0.3},
+    ]  # fmt: skip
+    result = summarise(episodes, "deckland/Landing-v0")
+    assert result["touchdowns"] == 2
+    assert result["mean_impact_speed"] == pytest.approx(1.0)
+    assert result["max_impact_speed"] == pytest.approx(1.5)
+    assert result["mean_touchdown_tilt"] == pytest.approx(3.0)
+    assert result["mean_touchdown_error"] == pytest.approx(0.2)
+    none = summarise(episodes[:1], "deckland/Landing-v0")
+    assert none["touchdowns"] == 0 and none["mean_impact_speed"] is None

@@ -103,7 +103,36 @@ def markdown(results: list[dict], episodes: int) -> str:
         lines.append(f"![{suite}]({suite}.png)")
         lines.append("")
         lines += _per_texture_tables(suite, tests, present, cell)
+        lines += _touchdown_table(suite, tests, present, cell)
     return "\n".join(lines) + "\n"
+
+
+def _touchdown_table(suite: str, tests, agents, cell) -> list[str]:
+    """How the touchdowns of a landing suite went: where, how hard, how steep."""
+    rows = [
+        (test, agent, cell[(agent, test)])
+        for test in tests
+        for agent in agents
+        if cell.get((agent, test), {}).get("touchdowns")
+    ]
+    if not rows:
+        return []
+    lines = [
+        f"### {suite}: touchdowns",
+        "",
+        "Over the episodes that touched down: mean distance from the pad centre, mean and"
+        " highest speed towards the surface (the deck's motion counted), mean deck tilt.",
+        "",
+        "| test | agent | touchdowns | error (m) | impact speed (m/s) | highest (m/s) | tilt (°) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for test, agent, r in rows:
+        lines.append(
+            f"| {test} | {agent} | {r['touchdowns']} | {_fmt(r['mean_touchdown_error'])} |"
+            f" {_fmt(r['mean_impact_speed'])} | {_fmt(r['max_impact_speed'])} |"
+            f" {_fmt(r['mean_touchdown_tilt'])} |"
+        )
+    return lines + [""]
 
 
 def _per_texture_tables(suite: str, tests, agents, cell) -> list[str]:

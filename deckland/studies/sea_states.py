@@ -62,7 +62,7 @@ def sea_state_table(rows: list[dict]) -> str:
     ]
     for row in rows:
         lines.append(
-            f"| {row['sea_state']} | {row['hs']:.2f} | {row['tp']:.1f} | {row['heave']:.3f} |"
+            f"| {row['sea_state']} | {row['hs']:.2f} | {row['tp'] or '–'} | {row['heave']:.3f} |"
             f" {flagged(row, 'heave_velocity', 3)} | {flagged(row, 'roll_deg', 2)} |"
             f" {flagged(row, 'pitch_deg', 2)} |"
         )

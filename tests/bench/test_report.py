@@ -28,3 +28,11 @@ def test_report_has_the_thesis_tables_per_test_tables_and_charts(tmp_path):
     # Each per-test figure carries its 95 % interval (1 episode: [0.00–0.79] on a miss).
     assert "[0.00–0.79]" in text
     assert json.loads((tmp_path / "results.json").read_text()) == results
+
+
+def test_a_landing_suite_gets_a_touchdown_table(tmp_path):
+    results = run_bench(["random"], ["landing"], episodes=2, progress=False)
+    assert all(r["touchdowns"] >= 1 for r in results)  # random lands (off the pad) quickly
+    text = write_report(results, 2, tmp_path).read_text()
+    assert "### landing: touchdowns" in text
+    assert "| static pad | random |" in text
