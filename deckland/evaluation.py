@@ -13,6 +13,8 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
+from deckland.envs.base import agent_view
+
 
 def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float, float]:
     """The Wilson score interval of a success rate (95 % for z = 1.96).
@@ -70,18 +72,19 @@ def summarise(episodes: list[dict], env_id: str, env_kwargs: dict | None = None)
 
 def run_episode(agent, env, seed: int) -> dict:
     """One episode of ``agent`` on ``env`` from ``reset(seed=seed)``; its record for
-    :func:`summarise`. Agents with ``observe(info)`` get every ``info`` (the altimeter)."""
+    :func:`summarise`. Agents with ``observe(readings)`` get the drone's sensor readings
+    after every reset and step (``agent_view``: never the ground truth of ``info``)."""
     obs, info = env.reset(seed=seed)
     agent.reset()
     observe = getattr(agent, "observe", None)
     if observe:
-        observe(info)
+        observe(agent_view(info, agent))
     steps = 0
     while True:
         obs, _, terminated, truncated, info = env.step(agent.act(obs))
         steps += 1
         if observe:
-            observe(info)
+            observe(agent_view(info, agent))
         if terminated or truncated:
             break
     success = bool(info["success"])

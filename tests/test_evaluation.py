@@ -62,3 +62,31 @@ def test_summarise_reports_how_the_touchdowns_went():
     assert result["mean_touchdown_error"] == pytest.approx(0.2)
     none = summarise(episodes[:1], "deckland/Landing-v0")
     assert none["touchdowns"] == 0 and none["mean_impact_speed"] is None
+
+
+class _Peeker:
+    """An agent that reads ground truth: evaluation must not let it."""
+
+    def __init__(self, key):
+        self.key = key
+
+    def reset(self):
+        pass
+
+    def observe(self, readings):
+        self.seen = readings[self.key]
+
+    def act(self, observation):
+        return 0
+
+
+def test_evaluation_hands_agents_their_sensors_not_the_ground_truth():
+    env_id = TASKS["descent"].env_id
+    for truth in ("height_above_deck", "offset", "pad_position", "uav_position"):
+        with pytest.raises(KeyError, match="ground truth"):
+            evaluate(_Peeker(truth), env_id, 1, progress=False, textures="single")
+    for sensor in ("range", "baro_altitude"):
+        evaluate(_Peeker(sensor), env_id, 1, progress=False, textures="single")
+    privileged = _Peeker("offset")
+    privileged.privileged = True  # an upper reference, as the expert
+    evaluate(privileged, env_id, 1, progress=False, textures="single")

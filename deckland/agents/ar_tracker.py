@@ -3,7 +3,7 @@
 It sees what a DQN sees (the last 84 × 84 frame) and turns the pad's image position into
 metres with the pinhole model: offsets are pixels × h / f. Image up is body forward,
 image right is body right. The height h: in the detection task the task's altitude; in
-the descent the altimeter (``observe(info)``, the AR.Drone's ultrasound), which also
+the descent the range finder (``observe(readings)``, the AR.Drone's ultrasound), which also
 fixes the pad's apparent size, so the match searches that size only — the blob template
 from above 3 m, the pad's ring (:class:`~deckland.classic.detector.PadRingDetector`) below.
 (Searching all sizes and reading the height from the best one's size, the tracker took
@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 
+from deckland.agents.base import height_from_sensors
 from deckland.classic.detector import PadDetector, PadRingDetector
 from deckland.envs.descent import DESCENT_ZONE
 from deckland.envs.detection import DETECTION_ZONE
@@ -62,10 +63,11 @@ class ARTrackerAgent:
         self.last_offset: np.ndarray | None = None
         self.height = self.altitude
 
-    def observe(self, info: dict) -> None:
-        """The altimeter (descent task); detection flies at the task's altitude."""
+    def observe(self, readings) -> None:
+        """The range finder (the barometer beyond its reach) in the descent; the
+        detection flies at the task's altitude."""
         if self.task == "descent":
-            self.height = float(info["height_above_deck"])
+            self.height = height_from_sensors(readings)
 
     def _blob_detector(self, height: float) -> PadDetector:
         expected = self.f * self.pad_size / height

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -17,9 +18,11 @@ class Agent(Protocol):
     def act(self, observation: np.ndarray) -> int:
         """The action to take now."""
 
-    # Optional: ``observe(info)``, called after every reset and step with the env's
-    # ``info``, for agents that read the drone's other sensors (the hierarchy reads the
-    # altimeter, ``height_above_deck``). Evaluation calls it when an agent has it.
+    # Optional: ``observe(readings)``, called after every reset and step with the drone's
+    # sensor readings (``deckland.envs.base.SENSOR_KEYS``: the range finder's ``range``,
+    # the barometer's ``baro_altitude``), for agents that read more than the camera.
+    # Evaluation calls it when an agent has it, and never shows an agent ground truth
+    # unless it sets ``privileged = True``.
 
 
 class RandomAgent:
@@ -36,3 +39,11 @@ class RandomAgent:
 
     def act(self, observation: np.ndarray) -> int:
         return int(self.rng.integers(self.n_actions))
+
+
+def height_from_sensors(readings) -> float:
+    """The drone's height above what is below it: the range finder's when it has an echo,
+    else the barometer's (above the take-off level; beyond the range finder's reach the
+    difference does not matter)."""
+    measured = float(readings["range"])
+    return measured if math.isfinite(measured) else float(readings["baro_altitude"])

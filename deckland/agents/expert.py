@@ -74,6 +74,9 @@ class ExpertAgent:
     """The privileged expert (true offsets from ``info``) behind the ``Agent`` interface:
     an upper reference in the benchmark, not a pilot (no real drone knows the offsets)."""
 
+    privileged = True
+    """Evaluation hands it the whole ``info`` (``agent_view``), not the sensors alone."""
+
     def __init__(self, task: str) -> None:
         if task not in INNER_ZONE:
             raise ValueError(f"no expert for task {task!r}; valid: {', '.join(INNER_ZONE)}")

@@ -33,15 +33,16 @@ Failure paths, never an exception, and none of them lands off the pad:
   re-acquisitions used up: ``abort``.
 
 ``abort``: the drone hovers (``stop``) and never lands, so the episode ends as a timeout,
-not as a landing off the pad. The agent reads the drone's altimeter through
-:meth:`observe` (``height_above_deck`` of the env's ``info``, what a downward range
-sensor measures); everything else it decides from the camera frames.
+not as a landing off the pad. The agent reads the drone's range finder (its barometer
+beyond the range finder's reach) through :meth:`observe`; everything else it decides
+from the camera frames.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from deckland.agents.base import height_from_sensors
 from deckland.classic.detector import PadRingDetector
 from deckland.envs.tasks import DescentAction, DetectionAction
 from deckland.envs.tasks import LandingAction as Landing
@@ -98,9 +99,10 @@ class HierarchicalLandingAgent:
         self.detection.reset()
         self.descent.reset()
 
-    def observe(self, info: dict) -> None:
-        """The altimeter: height above the deck below the drone, in m."""
-        self.height = float(info["height_above_deck"])
+    def observe(self, readings) -> None:
+        """The drone's height above what is below it, from its range finder (its barometer
+        beyond the range finder's reach)."""
+        self.height = height_from_sensors(readings)
 
     def _enter(self, phase: str, why: str) -> None:
         self.events.append((self.steps, why))

@@ -9,6 +9,7 @@ the physics); :class:`TaskEnv` is the gymnasium env over a core of one, and
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 import gymnasium as gym
@@ -19,6 +20,7 @@ from gymnasium.vector.utils import batch_space
 
 from deckland.sim.geometry import euler_to_matrix
 from deckland.sim.render import ImageEffects
+from deckland.sim.sensors import Barometer, DroneSensors, RangeFinder
 from deckland.sim.textures import get_texture, texture_names
 from deckland.sim.vehicle import VehicleConfig
 from deckland.sim.world import World, WorldConfig
@@ -33,12 +35,46 @@ INFO_KEYS = (
     "offset",
     "height_above_deck",
     "pad_pixel",
+    "range",
+    "baro_altitude",
     "texture",
     "success",
     "steps",
 )
 TOUCHDOWN_KEYS = ("impact_speed", "touchdown_tilt", "touchdown_offset")
 """In ``info`` once the drone has touched a surface (the vector env masks them before)."""
+SENSOR_KEYS = ("range", "baro_altitude")
+"""What a real drone measures besides its camera; the rest of ``info`` is ground truth."""
+
+
+class SensorReadings(Mapping):
+    """The part of an ``info`` that a drone's own sensors give (:data:`SENSOR_KEYS`).
+
+    Evaluation hands agents this, not the ``info``: reading ground truth (the offset,
+    the true height) is a clear error instead of a silent advantage."""
+
+    def __init__(self, info: dict) -> None:
+        self._readings = {key: info[key] for key in SENSOR_KEYS}
+
+    def __getitem__(self, key):
+        if key not in self._readings:
+            raise KeyError(
+                f"{key!r} is ground truth, not a sensor reading; agents see only"
+                f" {', '.join(SENSOR_KEYS)} (an upper reference sets privileged = True)"
+            )
+        return self._readings[key]
+
+    def __iter__(self):
+        return iter(self._readings)
+
+    def __len__(self) -> int:
+        return len(self._readings)
+
+
+def agent_view(info: dict, agent) -> Mapping:
+    """What ``agent`` may read of ``info``: the sensors, or everything for an agent marked
+    ``privileged`` (the expert, an upper reference that no real drone could fly)."""
+    return info if getattr(agent, "privileged", False) else SensorReadings(info)
 
 
 @dataclass(frozen=True)
@@ -73,6 +109,8 @@ class TaskCore:
         command_noise: bool = True,
         camera: str = "qlab",
         randomize_images: bool = False,
+        range_finder: RangeFinder | None = None,
+        barometer: Barometer | None = None,
         pad_shading: bool = False,
         altitude_low: float | None = None,
         altitude_low_share: float = 1.0,
@@ -144,10 +182,15 @@ class TaskCore:
         self.trajectory: list[list[np.ndarray]] = [[] for _ in range(n)]
         self.frames: list[list[np.ndarray]] = [[] for _ in range(n)]
         self.last_reward = np.zeros(n)
+        self.sensors = DroneSensors(n, range_finder or RangeFinder(), barometer or Barometer())
+        self.range = np.full(n, np.inf)
+        """The range finder's last reading of each drone (infinite: no echo)."""
+        self.baro_altitude = np.zeros(n)
+        """The barometer's last reading of each drone."""
 
     # ------------------------------------------------------------------ saved state
 
-    STATE = ("obs", "steps", "episodes", "success", "last_reward")
+    STATE = ("obs", "steps", "episodes", "success", "last_reward", "range", "baro_altitude")
 
     def get_state(self) -> dict:
         """The episodes' state as plain data (arrays, names), to continue exactly with
@@ -160,6 +203,7 @@ class TaskCore:
             "trajectory": [[p.copy() for p in t] for t in self.trajectory],
             "frames": [[f.copy() for f in frames] for frames in self.frames],
             "world": self.world.get_state(),
+            "sensors": self.sensors.get_state(),
         }
 
     def _made_as(self) -> dict:
@@ -190,6 +234,7 @@ class TaskCore:
         self.trajectory = [[p.copy() for p in t] for t in state["trajectory"]]
         self.frames = [[f.copy() for f in frames] for frames in state["frames"]]
         self.world.set_state(state["world"])
+        self.sensors.set_state(state["sensors"])
 
     # ------------------------------------------------------------------ task rules
 
@@ -275,6 +320,8 @@ class TaskCore:
         if "uav_position" in options:
             start[:] = options["uav_position"]
         world.vehicles.state[index, 0:3] = start
+        self.sensors.reset(index, world.vehicles.seeds)
+        self._read_sensors(index)
         self.steps[index] = 0
         self.success[index] = False
         self.last_reward[index] = 0.0
@@ -340,6 +387,7 @@ class TaskCore:
         truncated = (self.steps[index] >= self.max_steps) & ~terminated
         self.success[index] = success
         self.last_reward[index] = reward
+        self._read_sensors(index)
         self.obs[index, :-1] = self.obs[index, 1:]
         for i, frame in zip(index, self.world.images(index), strict=True):
             self.obs[i, -1] = frame
@@ -347,6 +395,9 @@ class TaskCore:
                 self.frames[i].append(frame)
                 self.trajectory[i].append(self.world.uav_position[i].copy())
         return reward, terminated, truncated
+
+    def _read_sensors(self, index: np.ndarray) -> None:
+        self.range[index], self.baro_altitude[index] = self.sensors.read(self.world, index)
 
     # ------------------------------------------------------------------ info
 
@@ -362,6 +413,8 @@ class TaskCore:
             "offset": pad - position,
             "height_above_deck": position[:, 2] - pad[:, 2],
             "pad_pixel": self.pad_pixels(index, pad),
+            "range": self.range[index].copy(),
+            "baro_altitude": self.baro_altitude[index].copy(),
             "texture": np.array([self.texture[i] for i in index], dtype=object),
             "success": self.success[index].copy(),
             "steps": self.steps[index].copy(),
@@ -402,6 +455,8 @@ class TaskCore:
         scalar = {
             "uav_yaw": float,
             "height_above_deck": float,
+            "range": float,
+            "baro_altitude": float,
             "texture": str,
             "success": bool,
             "steps": int,

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from deckland.sim.geometry import matrix_to_euler
+from deckland.sim.geometry import euler_to_matrix, matrix_to_euler
 
 
 @dataclass(frozen=True)
@@ -92,3 +92,140 @@ class Sensors:
             attitude=rpy + self.rng.normal(0, n.vessel_attitude, 3),
             velocity=velocity + self.rng.normal(0, n.vessel_velocity, 3),
         )
+
+
+@dataclass(frozen=True)
+class RangeFinder:
+    """A downward range sensor (default: the AR.Drone 2.0's ultrasound)."""
+
+    max_range: float = 6.0
+    """m: no echo from farther (the AR.Drone 2.0's ultrasound reads to about 6 m)."""
+    noise: float = 0.01
+    """m: standard deviation of each reading, plus ``noise_per_metre`` of the range."""
+    noise_per_metre: float = 0.01
+    bias: float = 0.02
+    """m: each episode's offset is drawn in [−bias, bias]."""
+    beam_half_angle: float = 25.0
+    """°: no echo when the surface is tilted more than this from square to the beam."""
+    dropout: float = 0.02
+    """The share of readings that miss their echo anyway."""
+
+    def __post_init__(self) -> None:
+        _check(self, ("max_range", "beam_half_angle"), positive=True)
+        _check(self, ("noise", "noise_per_metre", "bias"), positive=False)
+        if not 0 <= self.dropout < 1:
+            raise ValueError(f"RangeFinder.dropout={self.dropout!r} must be a share in [0, 1)")
+
+
+@dataclass(frozen=True)
+class Barometer:
+    """A barometric altimeter: height above the take-off level, noisy and slowly drifting."""
+
+    noise: float = 0.1
+    """m: standard deviation of each reading."""
+    drift: float = 0.02
+    """m/√s: the random walk of its offset."""
+    bias: float = 0.5
+    """m: each episode's starting offset is drawn in [−bias, bias]."""
+
+    def __post_init__(self) -> None:
+        _check(self, ("noise", "drift", "bias"), positive=False)
+
+
+def _check(config, names, positive: bool) -> None:
+    for name in names:
+        value = getattr(config, name)
+        ok = isinstance(value, (int, float)) and np.isfinite(value)
+        if not ok or value < 0 or (positive and value == 0):
+            bound = "> 0" if positive else ">= 0"
+            raise ValueError(
+                f"{type(config).__name__}.{name}={value!r} must be a finite number {bound}"
+            )
+
+
+SENSOR_STREAM = np.uint64(0x94D049BB133111EB)
+"""XOR-ed into a drone's seed for its sensors' generator (no draw from the env's own)."""
+
+
+class DroneSensors:
+    """The range finder and barometer of ``n`` drones, read after every step."""
+
+    STATE = ("range_bias", "baro_offset", "last_time")
+
+    def __init__(self, n: int, range_finder: RangeFinder, barometer: Barometer) -> None:
+        self.range_finder = range_finder
+        self.barometer = barometer
+        self.range_bias = np.zeros(n)
+        self.baro_offset = np.zeros(n)
+        self.last_time = np.zeros(n)
+        self.rngs = [np.random.default_rng(i) for i in range(n)]
+
+    def get_state(self) -> dict:
+        return {
+            **{name: getattr(self, name).copy() for name in self.STATE},
+            "rngs": [rng.bit_generator.state for rng in self.rngs],
+        }
+
+    def set_state(self, state: dict) -> None:
+        for name in self.STATE:
+            getattr(self, name)[...] = state[name]
+        for rng, saved in zip(self.rngs, state["rngs"], strict=True):
+            rng.bit_generator.state = saved
+
+    def reset(self, index: np.ndarray, seeds: np.ndarray) -> None:
+        """New episodes: each drone's generator from its own seed, new offsets."""
+        for i in index:
+            rng = np.random.default_rng(int(np.uint64(seeds[i]) ^ SENSOR_STREAM))
+            self.rngs[i] = rng
+            self.range_bias[i] = rng.uniform(-1, 1) * self.range_finder.bias
+            self.baro_offset[i] = rng.uniform(-1, 1) * self.barometer.bias
+            self.last_time[i] = 0.0
+
+    def read(self, world, index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Range (m; infinite without an echo) and barometric altitude (m) of ``index``."""
+        true_range, incidence = downward_range(world, index)
+        finder, baro = self.range_finder, self.barometer
+        ranges, altitudes = np.full(len(index), np.inf), np.zeros(len(index))
+        for k, i in enumerate(index):
+            rng = self.rngs[i]
+            r = true_range[k]
+            sigma = finder.noise + finder.noise_per_metre * (0.0 if np.isnan(r) else r)
+            reading = r + self.range_bias[i] + rng.normal(0.0, sigma)
+            echo = (
+                np.isfinite(r)
+                and r <= finder.max_range
+                and incidence[k] <= np.radians(finder.beam_half_angle)
+                and rng.random() >= finder.dropout
+            )
+            ranges[k] = max(reading, 0.0) if echo else np.inf
+            elapsed = max(0.0, float(world.time[i] - self.last_time[i]))
+            self.baro_offset[i] += rng.normal(0.0, baro.drift * np.sqrt(elapsed))
+            self.last_time[i] = world.time[i]
+            altitudes[k] = (
+                world.uav_position[i, 2] + self.baro_offset[i] + rng.normal(0, baro.noise)
+            )
+        return ranges, altitudes
+
+
+def downward_range(world, index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Along each drone's body −z axis: the distance to the first surface it meets (the
+    deck plate, else the ground or the water under the drone; NaN if it meets none) and
+    the angle between the beam and that surface's normal."""
+    index = np.asarray(index)
+    origin = world.uav_position[index]
+    beam = -euler_to_matrix(world.uav_attitude[index])[:, :, 2]
+    pad, rotation = world.pad_pose(index)
+    normal = rotation[:, :, 2]
+    facing = np.einsum("ki,ki->k", normal, beam)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        to_deck = np.einsum("ki,ki->k", normal, pad - origin) / facing
+    hit = origin + to_deck[:, None] * beam
+    local = np.einsum("kji,kj->ki", rotation, hit - pad)
+    half = np.asarray(world.deck_texture.size) / 2
+    on_deck = (facing < 0) & (to_deck > 0) & np.all(np.abs(local[:, :2]) <= half, axis=1)
+    surface = world.surface_height(world.uav_position)[index]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        to_surface = np.where(beam[:, 2] < 0, (surface - origin[:, 2]) / beam[:, 2], np.nan)
+    distance = np.where(on_deck, to_deck, to_surface)
+    incidence = np.where(on_deck, np.arccos(np.clip(-facing, -1, 1)), np.arccos(-beam[:, 2]))
+    return distance, incidence

@@ -7,6 +7,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from deckland.envs.base import agent_view
+
 
 def write_video(path: str | Path, frames: list[np.ndarray], fps: float = 4.0) -> Path:
     """Write RGB frames to ``path``; the suffix chooses the format (.mp4 or .gif)."""
@@ -40,20 +42,21 @@ def film_episode(env, agent, seed: int):
 
     Returns the rendered views (with ``frame_hz``, the frames taken during each move too),
     the ``info`` after reset and after every step, and the episode's return. Agents with
-    an ``observe(info)`` method (the hierarchy reads the altimeter) get every ``info``.
+    an ``observe(readings)`` method (the hierarchy reads the range finder) get the drone's
+    sensor readings (``agent_view``), as in evaluation.
     """
     obs, info = env.reset(seed=seed)
     agent.reset()
     observe = getattr(agent, "observe", None)
     if observe:
-        observe(info)
+        observe(agent_view(info, agent))
     core = env.unwrapped.core
     views, infos, total = [env.render()], [info], 0.0
     while True:
         before = len(core.frames[0])
         obs, reward, terminated, truncated, info = env.step(agent.act(obs))
         if observe:
-            observe(info)
+            observe(agent_view(info, agent))
         total += reward
         infos.append(info)
         # Show each frame taken during the move in place of the newest observation.

@@ -6,6 +6,7 @@ import pytest
 
 import deckland  # noqa: F401  (registers the envs)
 from deckland.agents.hierarchy import HierarchicalLandingAgent
+from deckland.envs.base import agent_view
 from deckland.envs.tasks import DescentAction as Descent
 from deckland.envs.tasks import DetectionAction as Detection
 from deckland.envs.tasks import LandingAction as Landing
@@ -28,13 +29,13 @@ class Scripted:
 def _run(agent, env, options, max_steps=80):
     obs, info = env.reset(seed=0, options=options)
     agent.reset()
-    agent.observe(info)
+    agent.observe(agent_view(info, agent))
     trace = []
     for _ in range(max_steps):
         action = agent.act(obs)
         trace.append((agent.phase, action, info["height_above_deck"]))
         obs, _, terminated, truncated, info = env.step(action)
-        agent.observe(info)
+        agent.observe(agent_view(info, agent))
         if terminated or truncated:
             break
     return trace, info, terminated

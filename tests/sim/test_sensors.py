@@ -1,0 +1,100 @@
+"""The drone's range finder and barometer (sim/sensors.py): what they read, over the deck
+and beside it, their limits, their noise, and bad settings."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import deckland  # noqa: F401  (registers the envs)
+from deckland.sim.sensors import Barometer, RangeFinder, downward_range
+from deckland.sim.world import World, WorldConfig
+
+QUIET = {"textures": "single", "drift": False, "command_noise": False}
+
+
+def _world(platform="usv-static", position=(0.0, 0.0, 4.0)):
+    world = World(1, WorldConfig(platform=platform, drift=False, command_noise=False))
+    world.reset(np.array([0]), np.random.default_rng(0), np.zeros((1, 3)), np.zeros(1),
+                ["water-11"], [None])  # fmt: skip
+    world.vehicles.state[0, 0:3] = position
+    return world
+
+
+def test_over_the_deck_it_reads_the_deck_and_beside_it_the_water():
+    world = _world()
+    pad, _ = world.pad_pose()
+    over, _ = downward_range(world, np.array([0]))
+    assert over[0] == pytest.approx(4.0 - pad[0, 2], abs=1e-6)  # the deck, 0.3 m up
+    beside = _world(position=(5.0, 0.0, 4.0))
+    assert downward_range(beside, np.array([0]))[0][0] == pytest.approx(4.0, abs=1e-6)
+
+
+def test_beside_the_deck_in_waves_it_reads_the_moving_water():
+    world = _world("usv-sea-state-4", position=(8.0, 3.0, 4.0))
+    readings, surfaces = [], []
+    for _ in range(20):
+        world.advance(np.zeros((1, 4)), 0.5)
+        world.vehicles.state[0, 0:3] = (8.0, 3.0, 4.0)  # held in place: only the sea moves
+        readings.append(downward_range(world, np.array([0]))[0][0])
+        surfaces.append(world.surface_height(world.uav_position)[0])
+    assert np.allclose(readings, 4.0 - np.array(surfaces), atol=1e-6)
+    assert np.std(readings) > 0.1
+
+
+def test_an_env_reports_no_echo_beyond_range_and_noisy_readings_within_it():
+    env = gym.make("deckland/VerticalDescent-v0", **QUIET)
+    _, info = env.reset(seed=0, options={"uav_position": [0.0, 0.0, 12.0]})
+    assert info["range"] == np.inf  # 12 m: beyond the ultrasound's 6 m
+    assert info["baro_altitude"] == pytest.approx(12.0, abs=2.0)
+    ranges = []
+    for seed in range(40):
+        _, info = env.reset(seed=seed, options={"uav_position": [0.3, -0.2, 3.0]})
+        ranges.append(info["range"] - info["height_above_deck"])
+    ranges = np.array(ranges)
+    finite = ranges[np.isfinite(ranges)]
+    assert len(finite) >= 35  # a few readings drop out (2 %), most come back
+    assert 0.005 < finite.std() < 0.1 and abs(finite.mean()) < 0.05
+
+
+def test_a_tilted_beam_gets_no_echo_and_the_same_seed_the_same_readings():
+    world = _world(position=(5.0, 0.0, 3.0))
+    world.vehicles.state[0, 6] = np.radians(40.0)  # rolled 40°: beyond the 25° half-beam
+    _, incidence = downward_range(world, np.array([0]))
+    assert np.degrees(incidence[0]) == pytest.approx(40.0, abs=1e-6)
+    env = gym.make("deckland/VerticalDescent-v0", **QUIET)
+    first = [env.reset(seed=3)[1]["baro_altitude"] for _ in range(2)]
+    assert first[0] == first[1]
+
+
+def test_the_barometer_drifts_over_time():
+    env = gym.make("deckland/LandmarkDetection-v0", **QUIET)
+    errors = []
+    for seed in range(16):
+        _, info = env.reset(seed=seed)
+        start = info["baro_altitude"] - info["uav_position"][2]
+        for _ in range(19):
+            _, _, terminated, truncated, info = env.step(0)
+        errors.append(info["baro_altitude"] - info["uav_position"][2] - start)
+    # 19 moves of 4 s: a random walk of 0.02 m/√s gives about 0.17 m, with the noise.
+    assert 0.05 < np.std(errors) < 0.5
+
+
+@pytest.mark.parametrize(
+    ("make", "match"),
+    [
+        (lambda: RangeFinder(max_range=0.0), "max_range"),
+        (lambda: RangeFinder(max_range=-6.0), "max_range"),
+        (lambda: RangeFinder(noise=float("nan")), "noise"),
+        (lambda: RangeFinder(dropout=1.0), "dropout"),
+        (lambda: Barometer(drift=-0.1), "drift"),
+    ],
+)
+def test_bad_sensor_settings_are_refused(make, match):
+    with pytest.raises(ValueError, match=match):
+        make()
+
+
+def test_an_env_takes_its_sensors():
+    env = gym.make("deckland/VerticalDescent-v0", range_finder=RangeFinder(max_range=20.0), **QUIET)
+    _, info = env.reset(seed=0, options={"uav_position": [0.0, 0.0, 12.0]})
+    assert np.isfinite(info["range"])
