@@ -79,11 +79,18 @@ class LandmarkDetectionEnv(TaskEnv):
     and offset of the deck's grey levels per episode, for training), ``altitude_low``
     (start heights drawn in [altitude_low, altitude], for training), ``settle_seconds``,
     ``physics_hz``, ``frame_hz`` (extra frames during moves, for videos), ``start_box``
-    (side of the start square, m: 15 here, 3 for the descent), ``render_mode``.
+    (side of the start square, m: 15 here, 3 for the descent), ``range_finder`` and
+    ``barometer`` (``deckland.sim.sensors.RangeFinder`` / ``Barometer``: the drone's
+    sensors; by default the AR.Drone 2.0's 6 m ultrasound), ``render_mode``.
 
     ## Info
-    ``uav_position``, ``uav_yaw``, ``pad_position``, ``offset`` (pad − drone, world),
-    ``height_above_deck``, ``texture``, ``steps`` and ``success``.
+    The drone's sensors: ``range`` (the range finder along the body's down axis, to the
+    deck or the ground or water under it; ``inf`` without an echo: beyond its range,
+    tilted past its beam, or a missed echo) and ``baro_altitude`` (the barometer: height
+    above the take-off level, noisy, with a drifting offset). Evaluation hands agents these
+    alone. Ground truth, for metrics: ``uav_position``, ``uav_yaw``, ``pad_position``,
+    ``offset`` (pad − drone, world), ``height_above_deck``, ``pad_pixel``, ``texture``,
+    ``steps`` and ``success``.
 
     ## Version history
     v0: first version (QLaB landmark detection, thesis §5.3.2).
