@@ -67,7 +67,9 @@ def _cmd_bench(args) -> int:
 
     agents = [a.strip() for a in args.agents.split(",") if a.strip()]
     suites = [s.strip() for s in args.suite.split(",") if s.strip()]
-    results = run_bench(agents, suites, args.episodes, workers=args.workers, human=args.human)
+    results = run_bench(
+        agents, suites, args.episodes, workers=args.workers, human=args.human, split=args.split
+    )
     path = write_report(results, args.episodes, args.out)
     for r in results:
         print(
@@ -410,8 +412,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--suite",
         default="all",
-        help="detection, descent, floating-detection,"
-        " floating-descent, landing or all (comma-separated)",
+        help="suites or groups, comma-separated: detection, descent, floating-detection,"
+        " floating-descent, landing, sea-detection, sea-descent, sea-landing; thesis, sea,"
+        " all",
+    )
+    p.add_argument(
+        "--split",
+        default="test",
+        choices=["test", "validation"],
+        help="test (report) or validation (training textures, own seeds: choose on it)",
     )
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--workers", type=int, default=None, help="processes (default: the cores)")

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from deckland.agents.zoo import MODEL_DIR, registry
-from deckland.bench.suites import SUITES
+from deckland.bench.suites import PROTOCOL_VERSION, SUITES
 from deckland.bench.thesis import TABLES, THESIS_NAME, THESIS_TESTS
 from deckland.sim.textures import texture_names
 from deckland.viz.plots import pyplot, save
@@ -47,8 +47,18 @@ def markdown(results: list[dict], episodes: int) -> str:
     """The report's text: the thesis tables, per-test tables and per-texture tables."""
     agents = list(dict.fromkeys(r["agent"] for r in results))
     suites = [s for s in SUITES if any(r["suite"] == s for r in results)]
+    split = results[0].get("split", "test") if results else "test"
+    fingerprint = results[0].get("protocol", "–") if results else "–"
     lines = [
         "# deckland benchmark",
+        "",
+        f"Protocol v{PROTOCOL_VERSION}, hash `{fingerprint}`, **{split}** split"
+        + (
+            " (training textures, its own seeds: for choosing, not for reporting)"
+            if split == "validation"
+            else ""
+        )
+        + ".",
         "",
         f"{episodes} episodes per test, the same seeds for every agent. Success rate; the"
         " thesis's figure in brackets where it reports one; ± is the standard deviation"
@@ -69,7 +79,7 @@ def markdown(results: list[dict], episodes: int) -> str:
                 )
         lines.append("")
     for suite in suites:
-        tests = [t.name for t in SUITES[suite]]
+        tests = _tests_run(results, suite)
         present = [
             a for a in agents if any(r["agent"] == a and r["suite"] == suite for r in results)
         ]
@@ -105,6 +115,12 @@ def markdown(results: list[dict], episodes: int) -> str:
         lines += _per_texture_tables(suite, tests, present, cell)
         lines += _touchdown_table(suite, tests, present, cell)
     return "\n".join(lines) + "\n"
+
+
+def _tests_run(results: list[dict], suite: str) -> list[str]:
+    """The suite's tests that these results hold, in the suite's order."""
+    ran = {r["test"] for r in results if r["suite"] == suite}
+    return [t.name for t in SUITES[suite] if t.name in ran]
 
 
 def _touchdown_table(suite: str, tests, agents, cell) -> list[str]:
@@ -171,7 +187,7 @@ def _per_texture_tables(suite: str, tests, agents, cell) -> list[str]:
 def bar_chart(results: list[dict], suite: str, path: Path) -> Path:
     """Grouped bars (tests × agents) as thesis figures 5.13/5.14/5.16/5.18; thesis ticks."""
     plt = pyplot()
-    tests = [t.name for t in SUITES[suite]]
+    tests = _tests_run(results, suite)
     agents = list(dict.fromkeys(r["agent"] for r in results if r["suite"] == suite))
     cell = {(r["agent"], r["test"]): r for r in results if r["suite"] == suite}
     fig, ax = plt.subplots(figsize=(max(6, 1.6 * len(tests)), 4))

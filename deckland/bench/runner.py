@@ -13,11 +13,18 @@ from pathlib import Path
 from tqdm import tqdm
 
 from deckland.agents.factory import agent_tasks, make_agent
-from deckland.bench.suites import SEED, SUITE_NAMES, SUITES, Test
+from deckland.bench.suites import (
+    SPLITS,
+    SUITES,
+    Test,
+    protocol_hash,
+    resolve_suites,
+    split_suites,
+)
 from deckland.evaluation import evaluate
 
 
-def _job(agent_name: str, suite: str, test: Test, episodes: int) -> dict:
+def _job(agent_name: str, suite: str, test: Test, episodes: int, split: str) -> dict:
     """One agent on one test, in a worker process."""
     # One job per core, so one thread each, set before any agent (a policy of the user's
     # too) starts its work.
@@ -28,8 +35,9 @@ def _job(agent_name: str, suite: str, test: Test, episodes: int) -> dict:
     else:
         torch.set_num_threads(1)
     agent = make_agent(agent_name, test.env_id)
-    result = evaluate(agent, test.env_id, episodes, seed=SEED, progress=False, **test.kwargs)
-    return {"agent": agent_name, "suite": suite, "test": test.name, **result}
+    seed = SPLITS[split]
+    result = evaluate(agent, test.env_id, episodes, seed=seed, progress=False, **test.kwargs)
+    return {"agent": agent_name, "suite": suite, "test": test.name, "split": split, **result}
 
 
 def run_bench(
@@ -39,20 +47,21 @@ def run_bench(
     workers: int | None = None,
     human: str | Path | None = None,
     progress: bool = True,
+    split: str = "test",
 ) -> list[dict]:
-    """Every agent × every test of its task in ``suites``; one result dict per pair."""
-    unknown = [s for s in suites if s not in SUITE_NAMES]
-    if unknown:
-        raise ValueError(f"unknown suite {unknown[0]!r}; valid: {', '.join(SUITE_NAMES)}")
-    if "all" in suites:
-        suites = list(SUITES)
+    """Every agent × every test of its task in ``suites`` (names or groups) of ``split``;
+    one result dict per pair, each with the protocol's hash."""
+    available = split_suites(split)
+    suites = [s for s in resolve_suites(suites) if s in available]
+    if human and split != "test":
+        raise ValueError("human sessions fly the test split's cases; leave out --human")
     jobs = []
     for agent in agents:
         if agent == "human":
             continue
         tasks = agent_tasks(agent)
         for suite in suites:
-            for test in SUITES[suite]:
+            for test in available[suite]:
                 if test.task in tasks:
                     jobs.append((agent, suite, test))
     if not jobs and not human:
@@ -68,11 +77,11 @@ def run_bench(
     bar = tqdm(total=len(jobs), desc="bench", unit="test", disable=not progress)
     if workers <= 1:
         for job in jobs:
-            results.append(_job(*job, episodes))
+            results.append(_job(*job, episodes, split))
             bar.update()
     else:
         with ProcessPoolExecutor(workers) as pool:
-            futures = [pool.submit(_job, *job, episodes) for job in jobs]
+            futures = [pool.submit(_job, *job, episodes, split) for job in jobs]
             for future in as_completed(futures):
                 results.append(future.result())
                 bar.update()
@@ -81,7 +90,10 @@ def run_bench(
         from deckland.bench.human import load_sessions
 
         wanted = {(s, t.name) for s in suites for t in SUITES[s]}
-        results += [r for r in load_sessions(human) if (r["suite"], r["test"]) in wanted]
+        results += [
+            {**r, "split": split} for r in load_sessions(human) if (r["suite"], r["test"]) in wanted
+        ]
     order = {(a, s, t.name): k for k, (a, s, t) in enumerate(jobs)}
     results.sort(key=lambda r: order.get((r["agent"], r["suite"], r["test"]), 1 << 30))
-    return results
+    fingerprint = protocol_hash(split)
+    return [{**r, "protocol": fingerprint} for r in results]

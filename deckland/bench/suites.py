@@ -1,12 +1,19 @@
-"""The benchmark's suites: which tests each holds, and the protocol's seeds (SPEC §7).
+"""The benchmark's protocol: its suites, their tests, the splits and their seeds (SPEC §7).
 
-Episode k of a test is ``reset(seed=SEED + k)`` for every agent, so all agents meet the
-same start poses and textures; training and validation never use these seeds.
+Episode k of a test is ``reset(seed=seed + k)`` for every agent, so all agents meet the
+same start poses and textures. The ``test`` split (seeds from :data:`SEED`, the test
+textures) is for reporting; the ``validation`` split has the same structure on the
+training textures with seeds of its own (:data:`VALIDATION_SEED`), and every choice
+(thresholds, switches, models to ship) is made there, never on test figures. The
+protocol is frozen: :func:`protocol_hash` fingerprints every test's parameters and seeds,
+and each result carries it.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import hashlib
+import json
+from dataclasses import dataclass, field, replace
 
 from deckland.envs.tasks import TASKS, task_of_env
 
@@ -15,7 +22,18 @@ DESCENT = TASKS["descent"].env_id
 LANDING = TASKS["landing"].env_id
 FLOATING = ("usv-static", "usv-roll", "usv-pitch", "usv-roll-pitch")
 SEED = 20_000
-"""Base seed of the protocol (episode k: seed SEED + k); training never uses it."""
+"""Base seed of the test split (episode k: seed SEED + k); training never uses it."""
+VALIDATION_SEED = 50_000
+"""Base seed of the validation split: apart from the test split's and from the seeds of
+training's own periodic evaluation."""
+SPLITS = {"test": SEED, "validation": VALIDATION_SEED}
+PROTOCOL_VERSION = 2
+"""1: the thesis's suites; 2: with the sea suites, the splits and the hash."""
+SEA_STATES = tuple(range(6))
+"""The sea suites' sea states (``usv-sea-state-N``, calm to rough)."""
+VALIDATION_TEXTURES = {"test": "train", "water-test": "water-train"}
+"""Each test texture set's training counterpart; tests on sets without one (the mosaic and
+cluttered scenes) have no validation test."""
 
 
 @dataclass(frozen=True)
@@ -56,5 +74,71 @@ SUITES: dict[str, list[Test]] = {
         Test("static pad", LANDING, {"textures": "test"}),
         Test("usv-roll-pitch", LANDING, {"textures": "water-test", "platform": "usv-roll-pitch"}),
     ],
+    **{
+        f"sea-{task}": [
+            Test(
+                f"sea state {state}",
+                env_id,
+                {"textures": "water-test", "platform": f"usv-sea-state-{state}"},
+            )
+            for state in SEA_STATES
+        ]
+        for task, env_id in (("detection", DETECTION), ("descent", DESCENT), ("landing", LANDING))
+    },
 }
-SUITE_NAMES = (*SUITES, "all")
+GROUPS = {
+    "thesis": ("detection", "descent", "floating-detection", "floating-descent", "landing"),
+    "sea": ("sea-detection", "sea-descent", "sea-landing"),
+    "all": tuple(SUITES),
+}
+"""Names for several suites at once: the thesis's (as it reports them), the sea's, all."""
+SUITE_NAMES = (*SUITES, *GROUPS)
+
+
+def resolve_suites(names: list[str]) -> list[str]:
+    """Suite names, with each group replaced by its suites (in order, once each)."""
+    unknown = [s for s in names if s not in SUITE_NAMES]
+    if unknown:
+        raise ValueError(f"unknown suite {unknown[0]!r}; valid: {', '.join(SUITE_NAMES)}")
+    expanded = [suite for name in names for suite in GROUPS.get(name, (name,))]
+    return list(dict.fromkeys(expanded))
+
+
+def split_suites(split: str = "test") -> dict[str, list[Test]]:
+    """The suites of ``split``: ``test`` as they are; ``validation`` with each test's
+    textures replaced by their training set (tests without one are left out)."""
+    if split not in SPLITS:
+        raise ValueError(f"unknown split {split!r}; valid: {', '.join(SPLITS)}")
+    if split == "test":
+        return SUITES
+    suites = {}
+    for name, tests in SUITES.items():
+        moved = [
+            replace(t, kwargs={**t.kwargs, "textures": VALIDATION_TEXTURES[t.kwargs["textures"]]})
+            for t in tests
+            if t.kwargs.get("textures") in VALIDATION_TEXTURES
+        ]
+        if moved:
+            suites[name] = moved
+    return suites
+
+
+def protocol(split: str = "test") -> dict:
+    """The frozen protocol of ``split``: its version, base seed, and every test's env and
+    arguments, as plain data."""
+    return {
+        "version": PROTOCOL_VERSION,
+        "split": split,
+        "seed": SPLITS[split],
+        "suites": {
+            name: [{"test": t.name, "env": t.env_id, "kwargs": t.kwargs} for t in tests]
+            for name, tests in split_suites(split).items()
+        },
+    }
+
+
+def protocol_hash(split: str = "test") -> str:
+    """A fingerprint of :func:`protocol`: any change to a test's parameters or seeds
+    changes it (the first 12 hex digits of its SHA-256)."""
+    text = json.dumps(protocol(split), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:12]

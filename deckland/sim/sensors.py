@@ -226,6 +226,7 @@ def downward_range(world, index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     surface = world.surface_height(world.uav_position)[index]
     with np.errstate(divide="ignore", invalid="ignore"):
         to_surface = np.where(beam[:, 2] < 0, (surface - origin[:, 2]) / beam[:, 2], np.nan)
-    distance = np.where(on_deck, to_deck, to_surface)
+    # A wave crest above the sensor (a drone caught by the sea) reads as zero, not below it.
+    distance = np.maximum(np.where(on_deck, to_deck, to_surface), 0.0)
     incidence = np.where(on_deck, np.arccos(np.clip(-facing, -1, 1)), np.arccos(-beam[:, 2]))
     return distance, incidence

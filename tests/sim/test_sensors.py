@@ -29,6 +29,15 @@ def test_over_the_deck_it_reads_the_deck_and_beside_it_the_water():
     assert downward_range(beside, np.array([0]))[0][0] == pytest.approx(4.0, abs=1e-6)
 
 
+def test_a_crest_above_the_drone_reads_zero_not_an_error():
+    world = _world("usv-sea-state-6", position=(8.0, 3.0, 0.05))
+    for _ in range(40):
+        world.advance(np.zeros((1, 4)), 0.5)
+        world.vehicles.state[0, 0:3] = (8.0, 3.0, 0.05)  # held low: crests pass over it
+        distance, _ = downward_range(world, np.array([0]))
+        assert distance[0] >= 0.0
+
+
 def test_beside_the_deck_in_waves_it_reads_the_moving_water():
     world = _world("usv-sea-state-4", position=(8.0, 3.0, 4.0))
     readings, surfaces = [], []

@@ -1,0 +1,73 @@
+"""The frozen protocol (bench/suites.py): its hash follows every test parameter and seed,
+the validation split mirrors the test split on the training textures with its own seeds,
+and suite groups resolve."""
+
+import pytest
+
+from deckland.bench import suites
+from deckland.bench.suites import (
+    GROUPS,
+    SEED,
+    SUITES,
+    VALIDATION_SEED,
+    protocol_hash,
+    resolve_suites,
+    split_suites,
+)
+from deckland.bench.suites import Test as BenchTest
+
+
+def test_the_protocol_hash_changes_with_any_test_parameter_or_seed(monkeypatch):
+    before = protocol_hash()
+    assert protocol_hash() == before and len(before) == 12
+    assert protocol_hash("validation") != before
+    changed = dict(SUITES)
+    first = changed["detection"][0]
+    changed["detection"] = [BenchTest(first.name, first.env_id, {**first.kwargs, "altitude": 19.0})]
+    changed["detection"] += SUITES["detection"][1:]
+    monkeypatch.setattr(suites, "SUITES", changed)
+    assert protocol_hash() != before
+    monkeypatch.setattr(suites, "SUITES", SUITES)
+    monkeypatch.setattr(suites, "SPLITS", {"test": SEED + 1, "validation": VALIDATION_SEED})
+    assert protocol_hash() != before
+
+
+def test_the_validation_split_is_the_test_split_on_training_textures():
+    validation = split_suites("validation")
+    for name, tests in validation.items():
+        for test in tests:
+            assert test.kwargs["textures"] in ("train", "water-train")
+            original = next(t for t in SUITES[name] if t.name == test.name)
+            assert {**test.kwargs, "textures": original.kwargs["textures"]} == original.kwargs
+    # The mosaic and cluttered scenes have no training counterpart: no validation test.
+    assert [t.name for t in validation["detection"]] == [
+        "uniform textures",
+        "altitude 15 m",
+        "altitude 10 m",
+        "corrupted marker",
+    ]
+    assert len(validation["sea-landing"]) == len(SUITES["sea-landing"]) == 6
+    with pytest.raises(ValueError, match="unknown split"):
+        split_suites("train")
+
+
+def test_groups_name_their_suites_once_each():
+    assert resolve_suites(["sea"]) == list(GROUPS["sea"])
+    assert resolve_suites(["landing", "thesis"])[0] == "landing"
+    assert len(resolve_suites(["all", "sea"])) == len(SUITES)
+    with pytest.raises(ValueError, match="unknown suite"):
+        resolve_suites(["ocean"])
+
+
+def test_a_validation_run_uses_its_own_seeds_and_says_so(tmp_path):
+    from deckland.bench.report import write_report
+    from deckland.bench.runner import run_bench
+
+    test = run_bench(["random"], ["landing"], episodes=2, progress=False)
+    validation = run_bench(["random"], ["landing"], episodes=2, progress=False, split="validation")
+    assert {r["split"] for r in validation} == {"validation"}
+    assert {r["protocol"] for r in validation} == {protocol_hash("validation")}
+    assert {r["protocol"] for r in test} == {protocol_hash()}
+    assert [r["per_texture"] for r in test] != [r["per_texture"] for r in validation]
+    text = write_report(validation, 2, tmp_path).read_text()
+    assert f"hash `{protocol_hash('validation')}`" in text and "**validation** split" in text
