@@ -2,7 +2,8 @@
 
 Simulator: ``render`` (camera views), ``episode`` (one episode as a video),
 ``pad-visibility`` (how well the pad stands out from each ground), ``sea-states`` (how
-much each sea state moves the deck), ``bench-speed``.
+much each sea state moves the deck), ``ring-thresholds`` (the touchdown detector's scores),
+``bench-speed``.
 Agents: ``train``, ``eval``, ``register-model`` (ship a run's model), ``bench-models``
 (the shipped models on their acceptance tests). Benchmark: ``bench`` (agents × suites →
 report), ``play`` (fly a test yourself). Classic pipeline: ``fly``, ``marker-study``.
@@ -293,6 +294,16 @@ def _env_id_parser() -> argparse.ArgumentParser:
     return env_id
 
 
+def _cmd_ring_thresholds(args) -> int:
+    """The pad-ring detector's scores on the pad and off it, against its thresholds."""
+    from deckland.studies.ring_thresholds import threshold_study, threshold_table
+
+    if args.textures not in ("train", "test") or args.frames < 1:
+        raise ValueError("--textures must be train or test, --frames >= 1")
+    print(threshold_table(threshold_study(args.textures, args.frames)), end="")
+    return 0
+
+
 def _cmd_sea_states(args) -> int:
     """The deck's RMS motion in each sea state, beside the STANAG 4154 limits."""
     from deckland.sim.waves import SEA_STATES
@@ -394,6 +405,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--altitude", type=float, default=20.0, help="camera height in m")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_pad_visibility)
+
+    p = sub.add_parser("ring-thresholds", help="the touchdown ring detector's scores vs thresholds")
+    p.add_argument("--textures", default="train", help="train (validation frames) or test")
+    p.add_argument("--frames", type=int, default=100, help="frames on the pad and off it, each")
+    p.set_defaults(func=_cmd_ring_thresholds)
 
     p = sub.add_parser("sea-states", help="the deck's RMS motion per sea state vs STANAG 4154")
     p.add_argument("--episodes", type=int, default=32, help="seas per state")

@@ -29,6 +29,7 @@ COMMANDS = (
     "bench-models",
     "bench-speed",
     "sea-states",
+    "ring-thresholds",
 )
 
 

@@ -209,7 +209,7 @@ class PadRingDetector:
         hfov_deg: float = 81.0,
         image_size: int = 84,
         pad_size: float = PAD_SIZE,
-        threshold: float = 0.3,
+        threshold: float = 0.35,
         threshold_per_metre: float = 0.08,
     ) -> None:
         self.f = (image_size / 2) / math.tan(math.radians(hfov_deg) / 2)

@@ -19,7 +19,16 @@ from deckland.sim.sensors import Sensors
 from deckland.sim.vehicle import normalised_to_setpoints
 from deckland.sim.world import World, WorldConfig
 
-SCENARIOS = ("static", "ugv-straight", "ugv-rotate", "usv-roll", "usv-pitch", "usv-roll-pitch")
+SCENARIOS = (
+    "static",
+    "ugv-straight",
+    "ugv-rotate",
+    "usv-roll",
+    "usv-pitch",
+    "usv-roll-pitch",
+    *(f"usv-sea-state-{state}" for state in range(6)),
+)
+"""The thesis's scenarios, and the sea states (which it did not fly)."""
 THESIS_LANDING_SECONDS = {
     "static": 37.0,
     "ugv-straight": 82.0,
@@ -84,6 +93,10 @@ class FlightResult:
     time_lost: float
     """Seconds without the marker in view after the first detection."""
     outcome: str
+    impact_speed: float | None = None
+    """Speed towards the surface at touchdown (the deck's motion counted), m/s."""
+    touchdown_tilt: float | None = None
+    """The deck's tilt from level at touchdown, °."""
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -188,6 +201,16 @@ def _result(config, seed, world, contact, first_seen, first_distance, lost_time)
             landed_time = float(world.time[0]) - first_seen
     elif first_seen is None:
         outcome = "never saw the marker"
+    touched = bool(world.touched[0])
     return FlightResult(
-        config.scenario, seed, on_deck, error, landed_time, first_distance, lost_time, outcome
+        config.scenario,
+        seed,
+        on_deck,
+        error,
+        landed_time,
+        first_distance,
+        lost_time,
+        outcome,
+        float(world.impact_speed[0]) if touched else None,
+        float(world.touchdown_tilt[0]) if touched else None,
     )

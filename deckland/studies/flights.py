@@ -69,11 +69,13 @@ def summarise_flights(results: list) -> dict:
     landed = [r for r in results if r.landed]
     errors = [r.touchdown_error for r in landed]
     times = [r.landing_time for r in landed if r.landing_time is not None]
+    impacts = [r.impact_speed for r in landed if r.impact_speed is not None]
     return {
         "runs": len(results),
         "landed": len(landed),
         "mean_touchdown_error_m": float(np.mean(errors)) if errors else None,
         "mean_landing_time_s": float(np.mean(times)) if times else None,
+        "mean_impact_speed": float(np.mean(impacts)) if impacts else None,
         "mean_first_detection_m": float(np.nanmean([r.first_detection_distance for r in results])),
         "mean_time_lost_s": float(np.mean([r.time_lost for r in results])),
         "outcomes": {o: sum(r.outcome == o for r in results) for o in {r.outcome for r in results}},
@@ -120,7 +122,7 @@ def run_flights(
                     )
                 )
         summary = summarise_flights(results)
-        summary["thesis_landing_time_s"] = THESIS_LANDING_SECONDS[scenario]
+        summary["thesis_landing_time_s"] = THESIS_LANDING_SECONDS.get(scenario)
         (folder / "metrics.json").write_text(
             json.dumps({"summary": summary, "runs": [r.as_dict() for r in results]}, indent=2)
         )
@@ -148,7 +150,7 @@ def _markdown(scenario, summary, results) -> str:
         f"Landed {summary['landed']} of {summary['runs']}; mean touchdown error "
         f"{_fmt(summary['mean_touchdown_error_m'])} m; mean landing time "
         f"{_fmt(summary['mean_landing_time_s'], 1)} s (thesis "
-        f"{summary['thesis_landing_time_s']:.0f} s).",
+        f"{_fmt(summary['thesis_landing_time_s'], 0)} s).",
         "",
         "![trajectory](trajectory.png)",
         "",
@@ -171,13 +173,14 @@ def flights_table(table: dict) -> str:
     """One row per scenario, beside the thesis's landing time."""
     lines = [
         "| scenario | landed | mean touchdown error [m] | mean landing time [s] |"
-        " thesis landing time [s] | marker lost [s] |",
-        "|---|---:|---:|---:|---:|---:|",
+        " thesis landing time [s] | marker lost [s] | impact speed [m/s] |",
+        "|---|---:|---:|---:|---:|---:|---:|",
     ]
     for scenario, s in table.items():
         lines.append(
             f"| {scenario} | {s['landed']}/{s['runs']} | "
             f"{_fmt(s['mean_touchdown_error_m'])} | {_fmt(s['mean_landing_time_s'], 1)} |"
-            f" {s['thesis_landing_time_s']:.0f} | {s['mean_time_lost_s']:.1f} |"
+            f" {_fmt(s['thesis_landing_time_s'], 0)} | {s['mean_time_lost_s']:.1f} |"
+            f" {_fmt(s.get('mean_impact_speed'))} |"
         )
     return "\n".join(lines) + "\n"

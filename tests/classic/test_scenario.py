@@ -17,3 +17,13 @@ def test_full_landing(scenario):
     assert result.touchdown_error < 0.3
     assert "bottom" in log.camera and log.camera[0] == "front"
     assert log.phase[-1] == "touchdown"
+
+
+def test_a_flight_reports_its_touchdown_and_flies_a_sea_state():
+    result, _ = fly(FlightConfig(scenario="static", max_seconds=60.0), seed=0)
+    assert result.landed and result.impact_speed is not None
+    # The thesis's algorithm cuts the motors 0.75 m above the marker: a free fall of about
+    # 0.6 m, far harder than Landing-v0's 1.0 m/s limit (the docs say so).
+    assert result.impact_speed > 2.0 and result.touchdown_tilt == 0.0
+    sea, _ = fly(FlightConfig(scenario="usv-sea-state-2", max_seconds=60.0), seed=0)
+    assert sea.outcome in ("landed", "missed the deck", "timeout", "never saw the marker")
