@@ -63,6 +63,11 @@ def summarise(episodes: list[dict], env_id: str, env_kwargs: dict | None = None)
             for key in ("touchdown_error", "impact_speed", "touchdown_tilt")
         },
         "max_impact_speed": max((e["impact_speed"] for e in touchdowns), default=None),
+        # Why touchdowns failed: off the marker, or on it but too hard or on too steep a deck.
+        "off_pad": sum(not e.get("touchdown_on_pad", True) for e in touchdowns),
+        "too_hard_or_steep": sum(
+            e.get("touchdown_on_pad", False) and not e["success"] for e in touchdowns
+        ),
         "env_kwargs": {
             k: (v if isinstance(v, (int, float, str, bool)) or v is None else str(v))
             for k, v in (env_kwargs or {}).items()
@@ -99,6 +104,7 @@ def run_episode(agent, env, seed: int) -> dict:
         record["impact_speed"] = float(info["impact_speed"])
         record["touchdown_tilt"] = float(info["touchdown_tilt"])
         record["touchdown_error"] = float(np.hypot(*info["touchdown_offset"]))
+        record["touchdown_on_pad"] = bool(info["touchdown_on_pad"])
     return record
 
 

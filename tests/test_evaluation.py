@@ -50,9 +50,11 @@ def test_summarise_reports_how_the_touchdowns_went():
     episodes = [
         {"texture": "a", "success": True, "steps": 20, "off_target": False},  # no touchdown
         {"texture": "a", "success": True, "steps": 25, "off_target": False,
-         "impact_speed": 0.5, "touchdown_tilt": 2.0, "touchdown_error": 0.1},
+         "impact_speed": 0.5, "touchdown_tilt": 2.0, "touchdown_error": 0.1,
+         "touchdown_on_pad": True},
         {"texture": "b", "success": False, "steps": 30, "off_target": True,
-         "impact_speed": 1.5, "touchdown_tilt": 4.0, "touchdown_error": 0.3},
+         "impact_speed": 1.5, "touchdown_tilt": 4.0, "touchdown_error": 0.3,
+         "touchdown_on_pad": True},
     ]  # fmt: skip
     result = summarise(episodes, "deckland/Landing-v0")
     assert result["touchdowns"] == 2
@@ -60,6 +62,7 @@ def test_summarise_reports_how_the_touchdowns_went():
     assert result["max_impact_speed"] == pytest.approx(1.5)
     assert result["mean_touchdown_tilt"] == pytest.approx(3.0)
     assert result["mean_touchdown_error"] == pytest.approx(0.2)
+    assert (result["off_pad"], result["too_hard_or_steep"]) == (0, 1)  # on the pad, too hard
     none = summarise(episodes[:1], "deckland/Landing-v0")
     assert none["touchdowns"] == 0 and none["mean_impact_speed"] is None
 
@@ -90,3 +93,13 @@ def test_evaluation_hands_agents_their_sensors_not_the_ground_truth():
     privileged = _Peeker("offset")
     privileged.privileged = True  # an upper reference, as the expert
     evaluate(privileged, env_id, 1, progress=False, textures="single")
+
+
+def test_sensor_readings_do_not_hand_out_ground_truth_by_get_either():
+    from deckland.envs.base import SensorReadings
+
+    readings = SensorReadings({"range": 2.0, "baro_altitude": 2.1, "offset": [1, 2, 3]})
+    assert readings.get("range") == 2.0 and "range" in readings
+    assert "offset" not in readings and list(readings) == ["range", "baro_altitude"]
+    with pytest.raises(KeyError, match="ground truth"):
+        readings.get("offset")

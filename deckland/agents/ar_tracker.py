@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from deckland.agents.base import height_from_sensors
+from deckland.agents.base import HeightEstimate
 from deckland.classic.detector import PadDetector, PadRingDetector
 from deckland.envs.descent import DESCENT_ZONE
 from deckland.envs.detection import DETECTION_ZONE
@@ -62,12 +62,13 @@ class ARTrackerAgent:
     def reset(self) -> None:
         self.last_offset: np.ndarray | None = None
         self.height = self.altitude
+        self.height_estimate = HeightEstimate()
 
     def observe(self, readings) -> None:
         """The range finder (the barometer beyond its reach) in the descent; the
         detection flies at the task's altitude."""
         if self.task == "descent":
-            self.height = height_from_sensors(readings)
+            self.height = self.height_estimate.update(readings)
 
     def _blob_detector(self, height: float) -> PadDetector:
         expected = self.f * self.pad_size / height

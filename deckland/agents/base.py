@@ -41,9 +41,24 @@ class RandomAgent:
         return int(self.rng.integers(self.n_actions))
 
 
-def height_from_sensors(readings) -> float:
-    """The drone's height above what is below it: the range finder's when it has an echo,
-    else the barometer's (above the take-off level; beyond the range finder's reach the
-    difference does not matter)."""
-    measured = float(readings["range"])
-    return measured if math.isfinite(measured) else float(readings["baro_altitude"])
+class HeightEstimate:
+    """The drone's height above what is below it, from its sensors: the range finder's
+    when it has an echo; when an echo drops out, the last echo moved by the barometer's
+    change since (the barometer's own offset and the deck's height cancel out); before
+    any echo (beyond the range finder's reach), the barometer alone."""
+
+    def __init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        self.last_range: float | None = None
+        self.last_baro = 0.0
+
+    def update(self, readings) -> float:
+        measured, baro = float(readings["range"]), float(readings["baro_altitude"])
+        if math.isfinite(measured):
+            self.last_range, self.last_baro = measured, baro
+            return measured
+        if self.last_range is not None:
+            return self.last_range + baro - self.last_baro
+        return baro

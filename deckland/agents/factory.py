@@ -37,6 +37,11 @@ class CallableAgent:
         act = getattr(self.policy, "act", self.policy)
         return int(np.asarray(act(observation)))
 
+    def observe(self, readings) -> None:
+        """The sensors, for policies that read them (never the ground truth)."""
+        if hasattr(self.policy, "observe"):
+            self.policy.observe(readings)
+
 
 class SB3Agent:
     """A saved Stable-Baselines3 model (DQN, PPO or A2C), played deterministically."""

@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from deckland.agents.base import height_from_sensors
+from deckland.agents.base import HeightEstimate
 from deckland.classic.detector import PadRingDetector
 from deckland.envs.tasks import DescentAction, DetectionAction
 from deckland.envs.tasks import LandingAction as Landing
@@ -96,13 +96,14 @@ class HierarchicalLandingAgent:
         self.unconfirmed = 0
         self.confirmed = False
         self.events: list[tuple[int, str]] = []
+        self.height_estimate = HeightEstimate()
         self.detection.reset()
         self.descent.reset()
 
     def observe(self, readings) -> None:
         """The drone's height above what is below it, from its range finder (its barometer
         beyond the range finder's reach)."""
-        self.height = height_from_sensors(readings)
+        self.height = self.height_estimate.update(readings)
 
     def _enter(self, phase: str, why: str) -> None:
         self.events.append((self.steps, why))

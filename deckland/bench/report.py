@@ -137,16 +137,19 @@ def _touchdown_table(suite: str, tests, agents, cell) -> list[str]:
         f"### {suite}: touchdowns",
         "",
         "Over the episodes that touched down: mean distance from the pad centre, mean and"
-        " highest speed towards the surface (the deck's motion counted), mean deck tilt.",
+        " highest speed towards the surface (the deck's motion counted), mean deck tilt; the"
+        " failed touchdowns: off the marker, or on it but too hard or on too steep a deck.",
         "",
-        "| test | agent | touchdowns | error (m) | impact speed (m/s) | highest (m/s) | tilt (°) |",
-        "|---|---|---|---|---|---|---|",
+        "| test | agent | touchdowns | error (m) | impact speed (m/s) | highest (m/s) |"
+        " tilt (°) | off the pad | too hard or steep |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for test, agent, r in rows:
         lines.append(
             f"| {test} | {agent} | {r['touchdowns']} | {_fmt(r['mean_touchdown_error'])} |"
             f" {_fmt(r['mean_impact_speed'])} | {_fmt(r['max_impact_speed'])} |"
-            f" {_fmt(r['mean_touchdown_tilt'])} |"
+            f" {_fmt(r['mean_touchdown_tilt'])} | {r.get('off_pad', '–')} |"
+            f" {r.get('too_hard_or_steep', '–')} |"
         )
     return lines + [""]
 

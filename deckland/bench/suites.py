@@ -16,6 +16,7 @@ import json
 from dataclasses import dataclass, field, replace
 
 from deckland.envs.tasks import TASKS, task_of_env
+from deckland.sim.textures import texture_names
 
 DETECTION = TASKS["detection"].env_id
 DESCENT = TASKS["descent"].env_id
@@ -124,14 +125,24 @@ def split_suites(split: str = "test") -> dict[str, list[Test]]:
 
 
 def protocol(split: str = "test") -> dict:
-    """The frozen protocol of ``split``: its version, base seed, and every test's env and
-    arguments, as plain data."""
+    """The frozen protocol of ``split``: its version, base seed, and every test's env,
+    arguments and the texture names they resolve to, as plain data. The simulator's and
+    the agents' own code are not in it: a change there changes figures under the same
+    hash, and goes in the changelog."""
     return {
         "version": PROTOCOL_VERSION,
         "split": split,
         "seed": SPLITS[split],
         "suites": {
-            name: [{"test": t.name, "env": t.env_id, "kwargs": t.kwargs} for t in tests]
+            name: [
+                {
+                    "test": t.name,
+                    "env": t.env_id,
+                    "kwargs": t.kwargs,
+                    "textures": texture_names(t.kwargs.get("textures", "train")),
+                }
+                for t in tests
+            ]
             for name, tests in split_suites(split).items()
         },
     }

@@ -41,7 +41,7 @@ INFO_KEYS = (
     "success",
     "steps",
 )
-TOUCHDOWN_KEYS = ("impact_speed", "touchdown_tilt", "touchdown_offset")
+TOUCHDOWN_KEYS = ("impact_speed", "touchdown_tilt", "touchdown_offset", "touchdown_on_pad")
 """In ``info`` once the drone has touched a surface (the vector env masks them before)."""
 SENSOR_KEYS = ("range", "baro_altitude")
 """What a real drone measures besides its camera; the rest of ``info`` is ground truth."""
@@ -63,6 +63,14 @@ class SensorReadings(Mapping):
                 f" {', '.join(SENSOR_KEYS)} (an upper reference sets privileged = True)"
             )
         return self._readings[key]
+
+    def get(self, key, default=None):
+        # Mapping.get would turn the ground-truth error into a quiet default; the sensors
+        # are always there, so there is no default to give.
+        return self[key]
+
+    def __contains__(self, key) -> bool:
+        return key in self._readings
 
     def __iter__(self):
         return iter(self._readings)
@@ -423,6 +431,7 @@ class TaskCore:
             "impact_speed": world.impact_speed[index].copy(),
             "touchdown_tilt": world.touchdown_tilt[index].copy(),
             "touchdown_offset": world.touchdown_offset[index].copy(),
+            "touchdown_on_pad": world.touchdown_on_pad[index].copy(),
         }
 
     def pad_pixels(self, index: np.ndarray, pad: np.ndarray) -> np.ndarray:
@@ -462,6 +471,7 @@ class TaskCore:
             "steps": int,
             "impact_speed": float,
             "touchdown_tilt": float,
+            "touchdown_on_pad": bool,
         }
         return {key: scalar[key](v[0]) if key in scalar else v[0] for key, v in row.items()}
 

@@ -87,10 +87,10 @@ class LandmarkDetectionEnv(TaskEnv):
     The drone's sensors: ``range`` (the range finder along the body's down axis, to the
     deck or the ground or water under it; ``inf`` without an echo: beyond its range,
     tilted past its beam, or a missed echo) and ``baro_altitude`` (the barometer: height
-    above the take-off level, noisy, with a drifting offset). Evaluation hands agents these
-    alone. Ground truth, for metrics: ``uav_position``, ``uav_yaw``, ``pad_position``,
-    ``offset`` (pad − drone, world), ``height_above_deck``, ``pad_pixel``, ``texture``,
-    ``steps`` and ``success``.
+    above the still water or ground, z = 0, noisy, with a drifting offset). Evaluation
+    hands agents these alone. Ground truth, for metrics: ``uav_position``, ``uav_yaw``,
+    ``pad_position``, ``offset`` (pad − drone, world), ``height_above_deck``,
+    ``pad_pixel``, ``texture``, ``steps`` and ``success``.
 
     ## Version history
     v0: first version (QLaB landmark detection, thesis §5.3.2).

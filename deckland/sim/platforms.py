@@ -45,6 +45,9 @@ class Platform:
     shape: PlatformShape
     floating: bool = False
     STATE: tuple[str, ...] = ("origin", "heading")
+    floor_refresh: float | None = None
+    """Seconds between readings of the floor under the drone within a move; None: once
+    per move (a pad or a deck that hardly moves up and down)."""
     """The per-episode arrays drawn in ``reset`` (the rest follows from the constructor)."""
 
     def __init__(self, n: int, deck_size: tuple[float, float]) -> None:
@@ -298,6 +301,7 @@ class SeaStateVessel(SurfaceVessel):
         """Each hull's slow drift (m/s, world x and y), drawn per episode."""
 
     STATE = (*Platform.STATE, "drift")
+    floor_refresh = 0.05
 
     def get_state(self) -> dict:
         return {**super().get_state(), "sea": {k: getattr(self.sea, k).copy() for k in Sea.STATE}}

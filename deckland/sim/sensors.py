@@ -119,7 +119,8 @@ class RangeFinder:
 
 @dataclass(frozen=True)
 class Barometer:
-    """A barometric altimeter: height above the take-off level, noisy and slowly drifting."""
+    """A barometric altimeter: height above the still water or ground (z = 0), noisy and
+    drifting."""
 
     noise: float = 0.1
     """m: standard deviation of each reading."""

@@ -65,7 +65,8 @@ class HullModel:
 
     length: float = 1.35
     beam: float = 0.98
-    draft: float = 0.1
+    draft: float = 0.075
+    """m: 29 kg over ρ and the two pontoons' waterplane (about 0.38 m²)."""
     heave_frequency: float = 8.6
     roll_frequency: float = 11.0
     pitch_frequency: float = 11.5

@@ -20,6 +20,9 @@ from deckland.sim.textures import Texture, get_texture
 from deckland.sim.vehicle import VehicleConfig, Vehicles
 
 LEG_CLEARANCE = 0.1
+NEAR_FLOOR = 4.0
+"""m: closer than this to a moving floor, a drone's floor is re-read within a move (a move
+descends at most 2 m, and the sea moves the floor by up to a couple of metres more)."""
 """Height of the body (and cameras) above the surface the drone stands on, m."""
 
 
@@ -92,7 +95,9 @@ class World:
         self.touchdown_tilt = np.full(n, np.nan)
         """the deck's tilt from level (°),"""
         self.touchdown_offset = np.full((n, 2), np.nan)
-        """and where it came down in the deck's frame (m from the pad centre)."""
+        """where it came down in the deck's frame (m from the pad centre),"""
+        self.touchdown_on_pad = np.zeros(n, bool)
+        """and whether that was on the marker."""
 
     # ------------------------------------------------------------------ episode control
 
@@ -112,6 +117,7 @@ class World:
         self.impact_speed[index] = np.nan
         self.touchdown_tilt[index] = np.nan
         self.touchdown_offset[index] = np.nan
+        self.touchdown_on_pad[index] = False
         self.platform.reset(index, rng)
         self._pad_cache = None
         seeds = rng.integers(0, 2**63, len(index), dtype=np.uint64)
@@ -122,7 +128,13 @@ class World:
             self.effects[i] = effects[k]
             self.image_rngs[i] = np.random.default_rng(int(rng.integers(0, 2**63)))
 
-    TOUCHDOWN = ("touched", "impact_speed", "touchdown_tilt", "touchdown_offset")
+    TOUCHDOWN = (
+        "touched",
+        "impact_speed",
+        "touchdown_tilt",
+        "touchdown_offset",
+        "touchdown_on_pad",
+    )
 
     def get_state(self) -> dict:
         """Everything that changes as the worlds run, as plain data (arrays, names,
@@ -163,6 +175,21 @@ class World:
 
         Returns, per world, whether the drone touched the deck or the ground.
         """
+        step = self.platform.floor_refresh
+        if step is None or record is not None:
+            return self._advance(command, np.broadcast_to(seconds, (self.n,)), record, record_every)
+        # A heaving deck or sea moves within a move: for drones near it the floor is read
+        # again every `step`; the others, far above, fly the move in one piece.
+        remaining = np.array(np.broadcast_to(seconds, (self.n,)), dtype=np.float64)
+        near = self.uav_position[:, 2] - self.floor_height() < NEAR_FLOOR
+        contact = np.zeros(self.n, bool)
+        while np.any(remaining > 1e-9):
+            piece = np.where(near, np.minimum(remaining, step), remaining)
+            contact |= self._advance(command, piece, None, 1)
+            remaining -= piece
+        return contact
+
+    def _advance(self, command, seconds, record, record_every) -> np.ndarray:
         floor = self.floor_height()
         contact = self.vehicles.advance(command, seconds, floor, record, record_every)
         if np.any(contact):
@@ -190,6 +217,8 @@ class World:
         self.impact_speed[index] = surface_vz - self.vehicles.contact_vz[index]
         self.touchdown_tilt[index] = np.degrees(np.arccos(np.clip(deck_rotation[:, 2, 2], -1, 1)))
         self.touchdown_offset[index] = local[:, :2]
+        half = self.deck_texture.marker_size / 2
+        self.touchdown_on_pad[index] = np.all(np.abs(local[:, :2]) <= half, axis=1)
 
     # ------------------------------------------------------------------ queries
 

@@ -117,6 +117,7 @@ def test_a_gentle_touchdown_lands_and_a_hard_one_on_the_same_spot_does_not():
     _, reward, terminated, _, info = hard.step(LandingAction.LAND)
     assert info["impact_speed"] == pytest.approx(1.5, abs=0.15)
     assert (reward, terminated, info["success"]) == (-1.0, True, False)
+    assert info["touchdown_on_pad"]  # on the marker: it failed by its speed alone
 
 
 def test_the_touchdown_limits_are_settings():

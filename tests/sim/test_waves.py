@@ -100,3 +100,22 @@ def test_the_water_under_the_drone_rises_and_falls_with_the_waves():
 def test_bad_sea_input_is_refused_with_the_valid_choices(make, match):
     with pytest.raises(ValueError, match=match):
         make()
+
+
+def test_a_landing_on_a_heaving_deck_meets_the_deck_where_it_is_now():
+    """The floor is read again every few hundredths of a second at sea: a drone held at
+    the deck's height never ends up inside it, however the deck heaves in between."""
+    from deckland.sim.world import World, WorldConfig
+
+    world = World(4, WorldConfig(platform="usv-sea-state-5", drift=False, command_noise=False))
+    world.reset(np.arange(4), np.random.default_rng(1), np.zeros((4, 3)), np.zeros(4),
+                ["water-11"] * 4, [None] * 4)  # fmt: skip
+    pad, _ = world.pad_pose()
+    world.vehicles.state[:, 0:3] = pad + [0.0, 0.0, 1.0]
+    world.vehicles.motors[:] = False  # drop onto the deck
+    for _ in range(10):
+        world.advance(np.zeros((4, 4)), 0.5)
+        pad, _ = world.pad_pose()
+        over = world.on_deck(world.uav_position)
+        depth = (pad[:, 2] + 0.1) - world.uav_position[:, 2]  # legs 0.1 m: resting height
+        assert np.all(depth[over] < 0.15), depth
