@@ -17,8 +17,9 @@ from deckland.training.config import TrainConfig
 from deckland.training.state import RunState, make_envs, make_learner
 
 CHECKPOINT = "checkpoint.pt"
-CHECKPOINT_FORMAT = "deckland-checkpoint-2"
-"""Version 2 keeps the envs' state, version 1 pickled the env objects."""
+CHECKPOINT_FORMAT = "deckland-checkpoint-3"
+"""Version 3 adds the drones' sensors and touchdowns to the envs' state; version 2 kept
+the envs' state without them; version 1 pickled the env objects."""
 
 
 _SAVED_APART = ("config", "learner", "envs")
