@@ -9,7 +9,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parent.parent / "deckland"
 
 LAYERS = (
-    ("sim", "models"),
+    ("sim", "models", "checks", "files"),
     ("envs",),
     ("classic", "evaluation", "viz"),
     ("agents",),
