@@ -106,13 +106,15 @@ def _check_writable(name: str, folder: Path, target: Path | None = None) -> None
 
 def for_argparse(check: Callable, name: str) -> Callable[[str], object]:
     """``check`` as an argparse ``type``: its message becomes the parser's one-line error
-    (``deckland eval: error: argument --episodes: --episodes must be >= 1, got 0``)."""
+    (``deckland eval: error: argument --episodes: must be >= 1, got 0``)."""
 
     def convert(text: str):
         try:
             return check(name, text)
         except ValueError as error:
-            raise argparse.ArgumentTypeError(str(error)) from None
+            # argparse names the argument itself.
+            message = str(error).removeprefix(f"{name} ").removeprefix(f"{name}: ")
+            raise argparse.ArgumentTypeError(message) from None
 
     convert.__name__ = check.__name__  # argparse names the type in its messages
     return convert

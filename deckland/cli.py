@@ -4,10 +4,12 @@ Simulator: ``render`` (camera views), ``episode`` (one episode as a video),
 ``pad-visibility`` (how well the pad stands out from each ground), ``sea-states`` (how
 much each sea state moves the deck), ``ring-thresholds`` (the touchdown detector's scores),
 ``bench-speed``.
-Agents: ``train``, ``eval``, ``register-model`` (ship a run's model), ``bench-models``
-(the shipped models on their acceptance tests). Benchmark: ``bench`` (agents × suites →
+Agents: ``train``, ``eval``, ``register-model`` (ship a run's model), ``convert-model``
+(an old pickled model file to the safe format), ``bench-models`` (the shipped models on
+their acceptance tests). Benchmark: ``bench`` (agents × suites →
 report), ``play`` (fly a test yourself). Classic pipeline: ``fly``, ``marker-study``.
-The landing demo: ``demo``. ``deckland COMMAND --help`` tells each one's options.
+The landing demo: ``demo``. Every figure of the README and docs: ``figures``.
+``deckland COMMAND --help`` tells each one's options.
 """
 
 from __future__ import annotations
@@ -17,12 +19,13 @@ import json
 import sys
 from pathlib import Path
 
+from deckland import checks, files
 from deckland.envs.tasks import DISCRETE_TASKS, ENV_IDS, TASKS, task_of_env
 
 WORLD_OPTIONS = ("textures", "platform", "marker")
 """The env arguments every command that builds an env takes (one parent parser)."""
 DETECTION_ENV = TASKS["detection"].env_id
-OPTIONAL_MODULES = {"torch": "learn", "stable_baselines3": "sb3"}
+OPTIONAL_MODULES = {"torch": "learn", "safetensors": "learn", "stable_baselines3": "sb3"}
 """Optional dependencies → the extra that installs them (pyproject.toml)."""
 
 
@@ -47,7 +50,7 @@ def _cmd_episode(args) -> int:
     env = gym.make(args.env, render_mode="rgb_array", frame_hz=args.frame_hz, **_world(args))
     views, infos, total = film_episode(env, agent, args.seed)
     info, steps = infos[-1], len(infos) - 1
-    path = write_video(args.video, views, fps=args.fps)
+    video = write_video(args.video, views, fps=args.fps)
     summary = {
         "env": args.env,
         "agent": args.agent,
@@ -55,7 +58,8 @@ def _cmd_episode(args) -> int:
         "return": total,
         "success": info["success"],
         "texture": info["texture"],
-        "video": str(path),
+        "video": str(video),
+        "codec": video.codec,
     }
     print(json.dumps(summary))
     return 0
@@ -69,7 +73,15 @@ def _cmd_bench(args) -> int:
     agents = [a.strip() for a in args.agents.split(",") if a.strip()]
     suites = [s.strip() for s in args.suite.split(",") if s.strip()]
     results = run_bench(
-        agents, suites, args.episodes, workers=args.workers, human=args.human, split=args.split
+        agents,
+        suites,
+        args.episodes,
+        workers=args.workers,
+        human=args.human,
+        split=args.split,
+        out=args.out,
+        resume=args.resume,
+        force=args.force,
     )
     path = write_report(results, args.episodes, args.out)
     for r in results:
@@ -112,6 +124,32 @@ def _cmd_register_model(args) -> int:
             raise ValueError('--notes must be a JSON object, like {"recipe": "..."}')
     path = register(args.name, args.run, notes)
     print(f"shipped {args.name}: {path} (checksum in {path.parent / 'MODELS.json'})")
+    return 0
+
+
+def _cmd_figures(args) -> int:
+    """Measure the README's and the docs' figures again (docs/figures/NAME.md)."""
+    from deckland.studies.figures import Settings, regenerate
+
+    names = [n.strip() for n in args.only.split(",")] if args.only else None
+    settings = Settings(episodes=args.episodes, flights=args.flights, workers=args.workers)
+    for path in regenerate(names, args.docs, args.readme, settings):
+        print(f"wrote {path}")
+    return 0
+
+
+def _cmd_convert_model(args) -> int:
+    """Convert an old pickled model file to the safe format, once, for a trusted file."""
+    import warnings
+
+    from deckland.agents.serialization import convert_legacy_model
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        path = convert_legacy_model(args.old, args.new, trust=args.trust)
+    for warning in caught:
+        print(f"deckland: warning: {warning.message}", file=sys.stderr)
+    print(f"wrote {path}; it loads without running code, and {args.old} can be deleted")
     return 0
 
 
@@ -169,6 +207,9 @@ def _cmd_fly(args) -> int:
         scenarios, args.seeds, args.out, config, workers=args.workers, video=not args.no_video
     )
     print(flights_table(table))
+    codecs = {s.get("video_codec") for s in table.values()} - {None}
+    if codecs:
+        print(f"videos: {', '.join(sorted(codecs))}")
     print(f"plots, metrics and videos in {args.out}/<scenario>/")
     return 0
 
@@ -205,7 +246,7 @@ def _cmd_eval(args) -> int:
 def _cmd_train(args) -> int:
     """Train (or resume) a DQN run from a preset, a TOML file and the options."""
     from deckland.training.config import config_from
-    from deckland.training.loop import train
+    from deckland.training.loop import MODEL, train
 
     config = config_from(
         args.preset,
@@ -219,29 +260,19 @@ def _cmd_train(args) -> int:
         init_from=args.init_from,
         eval_textures=args.eval_textures,
     )
-    state = train(config, args.out, resume=args.resume)
+    state = train(config, args.out, resume=args.resume, force=args.force)
     print(
         f"trained {state.step} steps ({state.updates} updates, {state.episodes} episodes);"
-        f" model: {Path(args.out) / 'model.pt'}"
+        f" model: {Path(args.out) / MODEL}"
     )
     return 0
 
 
 def _cmd_marker_study(args) -> int:
     """The largest detection distance against marker size (thesis table 4.1)."""
-    from deckland.studies.marker_study import THESIS_TABLE_4_1, marker_study, marker_table
-    from deckland.viz.plots import marker_study_plot
+    from deckland.studies.marker_study import marker_study_report, marker_table
 
-    result = marker_study(camera=args.camera)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    table = marker_table(result)
-    (out / "marker_study.md").write_text(table)
-    (out / "marker_study.json").write_text(json.dumps(result, indent=2))
-    marker_study_plot(
-        list(result), list(result.values()), out / "marker_study.png", THESIS_TABLE_4_1
-    )
-    print(table)
+    print(marker_table(marker_study_report(args.out, camera=args.camera)), end="")
     return 0
 
 
@@ -265,17 +296,22 @@ def _cmd_pad_visibility(args) -> int:
     return 0
 
 
-def _world_parser() -> argparse.ArgumentParser:
-    """The world options (textures, platform, marker): None leaves a command's default."""
+def _world_parser(textures: str | None = None) -> argparse.ArgumentParser:
+    """The world options (textures, platform, marker); ``textures``: the command's default
+    (None leaves the config's or env's). Each default needs its own parent parser: a
+    ``set_defaults`` on one command would change the shared option of every command."""
     world = argparse.ArgumentParser(add_help=False)
     group = world.add_argument_group("world")
     group.add_argument(
         "--textures",
-        default=None,
+        default=textures,
         help="train, test, water-train, water-test, mosaic, cluttered, single, a folder of"
-        " photographs, or comma-free texture names",
+        " photographs, or comma-free texture names"
+        + ("" if textures else " (default: the config's, else the env's: train)"),
     )
-    group.add_argument("--platform", default=None, help="static, usv-roll-pitch, … (env docs)")
+    group.add_argument(
+        "--platform", default=None, help="static, usv-roll-pitch, usv-sea-state-N, … (env docs)"
+    )
     group.add_argument("--marker", default=None, help="mbzirc, mbzirc-corrupted, aruco, apriltag")
     return world
 
@@ -283,7 +319,12 @@ def _world_parser() -> argparse.ArgumentParser:
 def _env_parser(world, env_id) -> argparse.ArgumentParser:
     """``--env``, ``--seed`` and the world options, for the commands that run one env."""
     env = argparse.ArgumentParser(add_help=False, parents=[world, env_id])
-    env.add_argument("--seed", type=int, default=0)
+    env.add_argument(
+        "--seed",
+        type=checks.for_argparse(checks.seed, "--seed"),
+        default=0,
+        help="the first episode's seed (the others follow it)",
+    )
     return env
 
 
@@ -298,8 +339,6 @@ def _cmd_ring_thresholds(args) -> int:
     """The pad-ring detector's scores on the pad and off it, against its thresholds."""
     from deckland.studies.ring_thresholds import threshold_study, threshold_table
 
-    if args.textures not in ("train", "test") or args.frames < 1:
-        raise ValueError("--textures must be train or test, --frames >= 1")
     print(threshold_table(threshold_study(args.textures, args.frames)), end="")
     return 0
 
@@ -319,111 +358,184 @@ def _cmd_sea_states(args) -> int:
     return 0
 
 
+class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Every option's help ends with its default (unless it says it already, or there is
+    none to give); descriptions keep their line breaks."""
+
+    def _get_help_string(self, action) -> str:
+        help = action.help or ""
+        if "default" in help or action.default in (None, False, argparse.SUPPRESS):
+            return help
+        if action.option_strings or action.nargs in ("?", "*"):
+            return f"{help} (default: %(default)s)"
+        return help
+
+
+def _checked(check, name: str):
+    """An argparse type from the shared validation layer (``deckland.checks``)."""
+    return checks.for_argparse(check, name)
+
+
+def _non_negative_number(name: str, value) -> float:
+    return checks.number(name, value, minimum=0.0)
+
+
+def _count(parser, flag: str, default: int | None, help: str) -> None:
+    """An option that counts something: an integer >= 1."""
+    parser.add_argument(flag, type=_checked(checks.positive_int, flag), default=default, help=help)
+
+
+def _amount(parser, flag: str, default: float, help: str) -> None:
+    """An option that measures something: a finite number > 0."""
+    parser.add_argument(
+        flag, type=_checked(checks.positive_number, flag), default=default, help=help
+    )
+
+
+def _command(sub, name: str, help: str, parents=()) -> argparse.ArgumentParser:
+    return sub.add_parser(
+        name, help=help, description=help, parents=list(parents), formatter_class=_HelpFormatter
+    )
+
+
+AGENT_KINDS = (
+    "random, expert (privileged), ar-tracker, a shipped model (deckland bench-models lists"
+    " them), a model file (runs/NAME/model.safetensors), hierarchy, hierarchy-marine,"
+    " sb3:PATH.zip, module:callable"
+)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``deckland`` parser: one sub-command per job, the env options shared."""
+    from deckland.training.config import PRESETS
+
     parser = argparse.ArgumentParser(
         prog="deckland", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     world = _world_parser()
     env_id = _env_id_parser()
-    env = _env_parser(world, env_id)
+    # Episodes and evaluations from the command line show held-out grounds by default.
+    env = _env_parser(_world_parser(textures="test"), env_id)
+    episodes = _checked(checks.positive_int, "--episodes")
+    workers = _checked(checks.positive_int, "--workers")
+    out_folder = _checked(checks.output_folder, "--out")
 
-    p = sub.add_parser("render", help="PNGs of what the cameras see, and a contact sheet")
-    p.add_argument("--out", default="results/render", help="output folder")
+    p = _command(sub, "render", "PNGs of what the cameras see, and a contact sheet")
+    p.add_argument("--out", type=out_folder, default="results/render", help="output folder")
     p.set_defaults(func=_cmd_render)
 
-    p = sub.add_parser("episode", parents=[env], help="run one episode and write a video")
-    p.set_defaults(textures="test")
-    p.add_argument("--agent", default="random")
-    p.add_argument("--video", default="results/episode.mp4", help=".mp4 or .gif")
+    p = _command(sub, "episode", "run one episode and write a video", [env])
+    p.add_argument("--agent", default="random", help=AGENT_KINDS)
+    p.add_argument(
+        "--video",
+        type=checks.for_argparse(
+            lambda name, value: checks.output_file(name, value, (".mp4", ".gif")), "--video"
+        ),
+        default="results/episode.mp4",
+        help=".mp4 (H.264 where the encoder has it) or .gif",
+    )
     p.add_argument(
         "--frame-hz",
-        type=float,
+        type=_checked(_non_negative_number, "--frame-hz"),
         default=2.0,
         help="frames per simulated second in the video (0: one per macro-step)",
     )
-    p.add_argument("--fps", type=float, default=8.0, help="playback frames per second")
+    _amount(p, "--fps", 8.0, "playback frames per second")
     p.set_defaults(func=_cmd_episode)
 
-    p = sub.add_parser("fly", help="classic-pipeline landings: plots, metrics, video")
+    p = _command(sub, "fly", "classic-pipeline landings: plots, metrics, video")
     p.add_argument(
         "--scenario",
         default="static",
         help="a scenario (static, ugv-straight, ugv-rotate, usv-roll, ...) or all",
     )
-    p.add_argument("--out", default="results/fly")
-    p.add_argument("--seeds", type=int, default=1, help="landings per scenario (seeds 0..N-1)")
-    p.add_argument("--camera", default="ardrone", help="camera profile")
-    p.add_argument("--rate", type=float, default=5.0, help="control loop rate, Hz")
-    p.add_argument("--max-seconds", type=float, default=120.0)
-    p.add_argument("--workers", type=int, default=2)
-    p.add_argument("--no-video", action="store_true")
+    p.add_argument("--out", type=out_folder, default="results/fly", help="output folder")
+    _count(p, "--seeds", 1, "landings per scenario (seeds 0..N-1)")
+    p.add_argument("--camera", default="ardrone", help="camera profile (ardrone, qlab)")
+    _amount(p, "--rate", 5.0, "control loop rate, Hz")
+    _amount(p, "--max-seconds", 120.0, "a flight that has not landed by then fails")
+    p.add_argument("--workers", type=workers, default=2, help="processes")
+    p.add_argument("--no-video", action="store_true", help="skip the videos")
     p.set_defaults(func=_cmd_fly)
 
-    p = sub.add_parser(
-        "train", parents=[world], help="train a DQN on the detection, descent or landing task"
+    p = _command(sub, "train", "train a DQN on the detection, descent or landing task", [world])
+    p.add_argument(
+        "task",
+        nargs="?",
+        choices=DISCRETE_TASKS,
+        help=f"one of {', '.join(DISCRETE_TASKS)} (default: the config file's task)",
     )
     p.add_argument(
-        "task", nargs="?", choices=DISCRETE_TASKS, help="(default: the config file's task)"
+        "--out", type=out_folder, required=True, help="run folder (config, scalars, checkpoint)"
     )
-    p.add_argument("--out", required=True, help="run folder (config, scalars, checkpoint)")
-    p.add_argument("--preset", default="cpu", help="cpu or thesis")
-    p.add_argument("--config", help="TOML file of TrainConfig fields")
-    p.add_argument("--steps", type=int, default=None)
-    p.add_argument("--num-envs", type=int, default=None)
-    p.add_argument("--seed", type=int, default=None)
+    p.add_argument(
+        "--preset", default="cpu", choices=list(PRESETS), help="the settings a config starts from"
+    )
+    p.add_argument("--config", help="TOML file of TrainConfig fields (configs/<model>/stageN.toml)")
+    _count(p, "--steps", None, "macro-steps in all (default: the config's)")
+    _count(p, "--num-envs", None, "envs stepped together (default: the config's)")
+    p.add_argument(
+        "--seed",
+        type=_checked(checks.seed, "--seed"),
+        default=None,
+        help="training seed (default: the config's)",
+    )
     p.add_argument(
         "--eval-textures",
         default=None,
-        help="textures of the periodic evaluation that picks model.pt (default: the"
+        help="textures of the periodic evaluation that picks the model (default: the"
         " training textures from unseen start poses)",
     )
     p.add_argument(
         "--init-from", default=None, help="start from this model's weights (fine-tuning)"
     )
-    p.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
+    group.add_argument(
+        "--force", action="store_true", help="delete the run already in --out and start over"
+    )
     p.set_defaults(func=_cmd_train)
 
-    p = sub.add_parser("eval", parents=[env], help="success rate of an agent on a task")
-    p.set_defaults(textures="test")
-    p.add_argument(
-        "agent",
-        help="random, ar-tracker, expert, a shipped model or a model file (runs/NAME/model.pt)",
-    )
-    p.add_argument("--episodes", type=int, default=100)
+    p = _command(sub, "eval", "success rate of an agent on a task", [env])
+    p.add_argument("agent", help=AGENT_KINDS)
+    p.add_argument("--episodes", type=episodes, default=100, help="episodes to score")
     p.add_argument("--json", action="store_true", help="print the full result as JSON")
     p.set_defaults(func=_cmd_eval)
 
-    p = sub.add_parser("marker-study", help="largest detection distance against marker size")
-    p.add_argument("--out", default="results/marker_study")
-    p.add_argument("--camera", default="ardrone")
+    p = _command(sub, "marker-study", "largest detection distance against marker size")
+    p.add_argument("--out", type=out_folder, default="results/marker_study", help="output folder")
+    p.add_argument("--camera", default="ardrone", help="camera profile (ardrone, qlab)")
     p.set_defaults(func=_cmd_marker_study)
 
-    p = sub.add_parser("pad-visibility", help="how well the pad stands out from each texture")
-    p.add_argument("--textures", default="test", help="an env textures argument (default test)")
-    p.add_argument("--altitude", type=float, default=20.0, help="camera height in m")
-    p.add_argument("--json", action="store_true")
+    p = _command(sub, "pad-visibility", "how well the pad stands out from each texture")
+    p.add_argument("--textures", default="test", help="an env textures argument")
+    _amount(p, "--altitude", 20.0, "camera height in m")
+    p.add_argument("--json", action="store_true", help="print the table as JSON")
     p.set_defaults(func=_cmd_pad_visibility)
 
-    p = sub.add_parser("ring-thresholds", help="the touchdown ring detector's scores vs thresholds")
-    p.add_argument("--textures", default="train", help="train (validation frames) or test")
-    p.add_argument("--frames", type=int, default=100, help="frames on the pad and off it, each")
+    p = _command(sub, "ring-thresholds", "the touchdown ring detector's scores vs thresholds")
+    p.add_argument(
+        "--textures",
+        default="train",
+        choices=["train", "test"],
+        help="train (validation frames) or test",
+    )
+    _count(p, "--frames", 100, "frames on the pad and off it, each")
     p.set_defaults(func=_cmd_ring_thresholds)
 
-    p = sub.add_parser("sea-states", help="the deck's RMS motion per sea state vs STANAG 4154")
-    p.add_argument("--episodes", type=int, default=32, help="seas per state")
-    p.add_argument("--seconds", type=float, default=900.0, help="length of each sea")
-    p.add_argument("--json", action="store_true")
+    p = _command(sub, "sea-states", "the deck's RMS motion per sea state vs STANAG 4154")
+    p.add_argument("--episodes", type=episodes, default=32, help="seas per state")
+    _amount(p, "--seconds", 900.0, "length of each sea")
+    p.add_argument("--json", action="store_true", help="print the rows as JSON")
     p.set_defaults(func=_cmd_sea_states)
 
-    p = sub.add_parser("bench", help="the evaluation protocol: agents x suites -> report")
+    p = _command(sub, "bench", "the evaluation protocol: agents x suites -> report")
     p.add_argument(
         "--agents",
         default="random,ar-tracker,detection-multi,descent-multi,detection-marine,"
         "descent-marine,hierarchy,hierarchy-marine",
-        help="comma-separated: random, ar-tracker, expert, a shipped model, a model file,"
-        " hierarchy[-marine], sb3:PATH.zip, module:callable, human",
+        help=f"comma-separated: {AGENT_KINDS}, human",
     )
     p.add_argument(
         "--suite",
@@ -438,49 +550,77 @@ def build_parser() -> argparse.ArgumentParser:
         choices=["test", "validation"],
         help="test (report) or validation (training textures, own seeds: choose on it)",
     )
-    p.add_argument("--episodes", type=int, default=100)
-    p.add_argument("--workers", type=int, default=None, help="processes (default: the cores)")
+    p.add_argument("--episodes", type=episodes, default=100, help="episodes per test")
+    p.add_argument("--workers", type=workers, default=None, help="processes (default: the cores)")
     p.add_argument("--human", help="folder of saved `deckland play` sessions")
-    p.add_argument("--out", default="results/bench")
+    p.add_argument("--out", type=out_folder, default="results/bench", help="output folder")
+    p.add_argument("--resume", action="store_true", help="keep the tests already finished in --out")
     p.set_defaults(func=_cmd_bench)
 
-    p = sub.add_parser("play", help="fly a benchmark test yourself from the keyboard")
-    p.add_argument("--suite", default="detection")
-    p.add_argument("--test", default="uniform textures")
-    p.add_argument("--episodes", type=int, default=5)
-    p.add_argument("--out", default="results/human")
+    p = _command(sub, "play", "fly a benchmark test yourself from the keyboard")
+    p.add_argument("--suite", default="detection", help="a suite of deckland bench")
+    p.add_argument("--test", default="uniform textures", help="a test of that suite")
+    p.add_argument("--episodes", type=episodes, default=5, help="episodes to fly")
+    p.add_argument("--out", type=out_folder, default="results/human", help="sessions folder")
     p.add_argument("--keys", help="scripted key presses instead of the keyboard (testing)")
     p.add_argument("--window", action="store_true", help="a matplotlib window, not the terminal")
     p.set_defaults(func=_cmd_play)
 
-    p = sub.add_parser("demo", help="hierarchy and classic pipeline land on the rocking vessel")
-    p.add_argument("--out", default="results/demo")
-    p.add_argument("--episodes", type=int, default=20, help="hierarchy landings to score")
-    p.add_argument("--classic-flights", type=int, default=4)
-    p.add_argument("--models", default="marine", choices=["marine", "multi"])
+    p = _command(sub, "demo", "hierarchy and classic pipeline land on the rocking vessel")
+    p.add_argument("--out", type=out_folder, default="results/demo", help="output folder")
+    p.add_argument("--episodes", type=episodes, default=20, help="hierarchy landings to score")
+    _count(p, "--classic-flights", 4, "classic-pipeline landings")
+    p.add_argument(
+        "--models", default="marine", choices=["marine", "multi"], help="which shipped networks"
+    )
     p.set_defaults(func=_cmd_demo)
 
-    p = sub.add_parser("register-model", help="ship a training run's model inside the package")
-    p.add_argument("name", help="e.g. detection-marine")
-    p.add_argument("run", help="the run folder (with model.pt, summary.json, scalars.csv)")
+    p = _command(sub, "register-model", "ship a training run's model inside the package")
+    p.add_argument("name", help="lower-case words joined by '-', e.g. detection-marine")
+    p.add_argument("run", help="the run folder (with its model, summary.json, scalars.csv)")
     p.add_argument("--notes", help="a JSON object of extra facts to record")
     p.set_defaults(func=_cmd_register_model)
 
-    p = sub.add_parser("bench-models", help="the shipped models on their held-out tests")
-    p.add_argument("--models", help="comma-separated names (default: all four)")
-    p.add_argument("--episodes", type=int, default=100)
-    p.add_argument("--out", default="results/models")
+    p = _command(
+        sub, "convert-model", "convert a model file of the old pickled format (trusted only)"
+    )
+    p.add_argument("old", help="the old .pt model file")
+    p.add_argument("new", help="the new .safetensors file to write")
+    p.add_argument(
+        "--trust",
+        action="store_true",
+        help="you trust where OLD came from: reading a pickle can run code in it",
+    )
+    p.set_defaults(func=_cmd_convert_model)
+
+    p = _command(sub, "figures", "measure every figure of the README and the docs again")
+    p.add_argument("--only", help="comma-separated measures (default: all; see docs/figures)")
+    p.add_argument("--episodes", type=episodes, default=100, help="episodes per benchmark test")
+    _count(p, "--flights", 20, "classic-pipeline landings per scenario")
+    p.add_argument("--workers", type=workers, default=None, help="processes (default: the cores)")
+    p.add_argument("--docs", type=out_folder, default="docs", help="the docs folder")
+    p.add_argument("--readme", default="README.md", help="the README whose blocks to replace")
+    p.set_defaults(func=_cmd_figures)
+
+    p = _command(sub, "bench-models", "the shipped models on their held-out tests")
+    p.add_argument("--models", help="comma-separated names (default: all)")
+    p.add_argument("--episodes", type=episodes, default=100, help="episodes per test")
+    p.add_argument("--out", type=out_folder, default="results/models", help="output folder")
     p.set_defaults(func=_cmd_bench_models)
 
-    p = sub.add_parser("bench-speed", parents=[env_id], help="simulator speed against QLaB")
-    p.add_argument("--steps", type=int, default=2000, help="macro-steps for the single env")
-    p.add_argument("--num-envs", type=int, default=64)
-    p.add_argument("--batch-steps", type=int, default=60, help="batched steps (each num-envs)")
-    p.add_argument("--frames", type=int, default=2000)
-    p.add_argument("--threads", type=int, default=1, help="OpenCV threads (1 = one core)")
+    p = _command(sub, "bench-speed", "simulator speed against QLaB", [env_id])
+    _count(p, "--steps", 2000, "macro-steps for the single env")
+    _count(p, "--num-envs", 64, "envs of the vector env")
+    _count(p, "--batch-steps", 60, "batched steps (each num-envs)")
+    _count(p, "--frames", 2000, "frames rendered on their own")
+    _count(p, "--threads", 1, "OpenCV threads (1 = one core)")
     p.add_argument("--updates", action="store_true", help="also time DQN training updates")
-    p.add_argument("--torch-threads", type=int, default=2)
-    p.add_argument("--json", help="also write the figures to this file")
+    _count(p, "--torch-threads", 2, "torch threads for --updates")
+    p.add_argument(
+        "--json",
+        type=checks.for_argparse(checks.output_file, "--json"),
+        help="also write the figures to this file",
+    )
     p.set_defaults(func=_cmd_bench_speed)
     return parser
 
@@ -492,6 +632,12 @@ def main(argv: list[str] | None = None) -> int:
         args.frame_hz = None
     try:
         return args.func(args)
+    except files.Interrupted as error:
+        print(f"deckland: stopped: {error}", file=sys.stderr)
+        return 130
+    except KeyboardInterrupt:
+        print("deckland: stopped by Ctrl-C; nothing was left half-written", file=sys.stderr)
+        return 130
     except ValueError as error:
         print(f"deckland: error: {error}", file=sys.stderr)
         return 2

@@ -16,11 +16,18 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     (``os.replace``, atomic on POSIX and Windows), on an error it is removed."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    # The target's suffix stays last: matplotlib, OpenCV and ffmpeg pick the format by it.
+    handle, name = tempfile.mkstemp(
+        dir=path.parent, prefix=f".{path.stem}.tmp-", suffix=path.suffix
+    )
     os.close(handle)
     tmp = Path(name)
     try:
         yield tmp
+        # mkstemp makes the file private (0600); the target gets the usual permissions.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         with open(tmp, "rb") as written:
             os.fsync(written.fileno())
         os.replace(tmp, path)
@@ -38,3 +45,8 @@ def write_bytes(path: str | Path, data: bytes) -> Path:
 def write_text(path: str | Path, text: str) -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically."""
     return write_bytes(path, text.encode())
+
+
+class Interrupted(Exception):
+    """SIGINT or SIGTERM stopped a long job after it saved what it had done; the message
+    says where it is and how to continue."""

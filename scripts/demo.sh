@@ -4,6 +4,6 @@
 # and pitching vessel; report with figures, trajectory plots and videos in results/demo.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh learn
+bash scripts/setup.sh learn,video
 .venv/bin/deckland demo --out results/demo
 echo "Landing demo report: results/demo/report.md"

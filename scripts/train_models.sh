@@ -35,5 +35,5 @@ $d bench-models --out results/models
 
 # The thesis's negative baseline, one DQN for the whole landing (not shipped; docs table).
 stage landing-single stage1
-$d bench --agents hierarchy,hierarchy-marine,runs/landing-single/stage1/model.pt \
+$d bench --agents hierarchy,hierarchy-marine,runs/landing-single/stage1/model.safetensors \
   --suite landing --episodes 100 --out results/bench-landing

@@ -28,7 +28,8 @@ import sys
 class NoTorch:
     def find_spec(self, name, path=None, target=None):
         if name == "torch" or name.startswith("torch."):
-            raise ImportError(f"torch is blocked in this test: import {name}")
+            # What a venv without torch raises: a ModuleNotFoundError naming the module.
+            raise ModuleNotFoundError(f"No module named {name!r} (blocked)", name=name)
         return None
 
 sys.meta_path.insert(0, NoTorch())

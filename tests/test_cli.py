@@ -124,8 +124,8 @@ def test_train_then_eval_a_model_from_the_command_line(tmp_path, capsys):
         )
         == 0
     )
-    assert main(["eval", str(out / "model.pt"), "--episodes", "2", "--json"]) == 0
-    result = json.loads(capsys.readouterr().out.split("model.pt\n", 1)[1])
+    assert main(["eval", str(out / "model.safetensors"), "--episodes", "2", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out.split("model.safetensors\n", 1)[1])
     assert result["episodes"] == 2
 
 
@@ -175,7 +175,7 @@ def test_train_takes_the_task_from_the_config_file_or_says_how_to_name_it(
 
     trained = []
 
-    def fake_train(config, out, resume=False, progress=True):
+    def fake_train(config, out, resume=False, progress=True, force=False):
         trained.append(config)
         return SimpleNamespace(step=0, updates=0, episodes=0)
 
@@ -185,6 +185,10 @@ def test_train_takes_the_task_from_the_config_file_or_says_how_to_name_it(
     out = str(tmp_path / "run")
     assert main(["train", "--out", out, "--config", str(tasked), "--textures", "single"]) == 0
     assert [(c.task, c.steps, c.textures) for c in trained] == [("descent", 16, "single")]
+    # Without --textures the config's own textures stand: the test textures that `eval`
+    # defaults to must not leak into training through the shared option.
+    assert main(["train", "--out", out, "--config", str(tasked)]) == 0
+    assert trained.pop().textures == "train"
     untasked = tmp_path / "untasked.toml"
     untasked.write_text("steps = 16\n")
     capsys.readouterr()

@@ -41,8 +41,12 @@ def _imports(path: Path, modules: dict[str, Path]) -> set[str]:
         elif isinstance(node, ast.ImportFrom) and node.level > 0:
             raise AssertionError(f"{path}: a relative import; deckland imports absolutely")
         elif isinstance(node, ast.ImportFrom) and node.module:
-            # ``from deckland.agents import zoo`` imports the module deckland.agents.zoo.
-            names = [f"{node.module}.{alias.name}" for alias in node.names] + [node.module]
+            # ``from deckland.agents import zoo`` imports the module deckland.agents.zoo
+            # (and the package's __init__); ``from deckland import checks`` imports a
+            # bottom-layer module, not the package root's exports.
+            submodules = [f"{node.module}.{alias.name}" for alias in node.names]
+            root_modules = node.module == "deckland" and all(m in modules for m in submodules)
+            names = submodules + ([] if root_modules else [node.module])
         else:
             continue
         for name in names:
@@ -136,16 +140,26 @@ def test_the_cycle_finder_finds_circles(graph, expected):
 
 
 def test_every_import_is_seen(tmp_path):
-    modules = {"deckland.agents.zoo": None, "deckland.agents": None, "deckland.sim.world": None}
+    modules = {
+        "deckland": None,
+        "deckland.checks": None,
+        "deckland.agents.zoo": None,
+        "deckland.agents": None,
+        "deckland.sim.world": None,
+    }
     source = tmp_path / "m.py"
     source.write_text(
         "from deckland.agents import zoo\ndef f():\n    import deckland.sim.world\nimport numpy\n"
+        "from deckland import checks\n"
     )
     assert _imports(source, modules) == {
         "deckland.agents",
         "deckland.agents.zoo",
         "deckland.sim.world",
+        "deckland.checks",
     }
+    source.write_text("from deckland import load_model\n")
+    assert _imports(source, modules) == {"deckland"}
 
 
 def test_a_relative_import_is_refused_not_skipped(tmp_path):

@@ -7,6 +7,11 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+INPUT_NORMS = ("unit", "frame")
+"""How the uint8 frames enter the network. ``unit``: scaled to [0, 1] (SPEC, QLaB).
+``frame``: each frame standardised to mean 0.5 and standard deviation 0.25 (see
+``deckland.agents.dqn.standardise_frames``)."""
+
 
 @runtime_checkable
 class Agent(Protocol):

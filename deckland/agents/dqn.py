@@ -22,6 +22,7 @@ except ImportError as error:  # pragma: no cover - exercised only without the ex
         name="torch",
     ) from error
 
+from deckland.agents.base import INPUT_NORMS
 from deckland.agents.symmetry import SYMMETRIES, symmetric_q
 from deckland.envs.tasks import get_task
 
@@ -30,11 +31,6 @@ LAYOUTS = {
     "qlab": ((32, 8, 4), (64, 4, 2), (64, 3, 1)),
     "thesis": ((32, 4, 2), (64, 4, 2), (64, 3, 1)),
 }
-
-INPUT_NORMS = ("unit", "frame")
-"""How the uint8 frames enter the network. ``unit``: scaled to [0, 1] (SPEC, QLaB).
-``frame``: each frame standardised to mean 0.5 and standard deviation 0.25 (see
-:func:`standardise_frames`)."""
 
 FRAME_STD_FLOOR = 0.02
 """Added to a frame's standard deviation (in [0, 1] units) so that a nearly flat frame is

@@ -50,8 +50,27 @@ class ReplayBuffer:
     ) -> None:
         if capacity < 1:
             raise ValueError(f"replay capacity must be >= 1, got {capacity}")
-        self.capacity = int(capacity)
-        self.frame_capacity = int(frames_per_transition * self.capacity) + 2 * FRAMES + 2
+        frame_capacity = int(frames_per_transition * int(capacity)) + 2 * FRAMES + 2
+        self._allocate(int(capacity), frame_capacity, tuple(frame_shape))
+
+    ARRAYS = (
+        "frame_episode_start",
+        "frame_written",
+        "obs_frame",
+        "next_frame",
+        "actions",
+        "rewards",
+        "dones",
+        "expert_actions",
+        "pad_cells",
+        "pad_offsets",
+    )
+    """The per-frame and per-transition arrays a saved state holds whole."""
+    COUNTERS = ("size", "position", "frames_added", "_last_frame")
+
+    def _allocate(self, capacity: int, frame_capacity: int, frame_shape: tuple) -> None:
+        self.capacity = capacity
+        self.frame_capacity = frame_capacity
         self.frames = np.zeros((self.frame_capacity, *frame_shape), np.uint8)
         # Per frame: the absolute index of its episode's first frame (for stack rebuilds).
         self.frame_episode_start = np.full(self.frame_capacity, -1, np.int64)
@@ -175,20 +194,47 @@ class ReplayBuffer:
             raise ValueError("cannot sample from an empty replay buffer")
         return self.gather(self.sample_indices(rng, n))
 
-    def __getstate__(self) -> dict:
+    def get_state(self) -> dict:
+        """The buffer as plain data (ints and numpy arrays), for :meth:`set_state`; the
+        arrays are the live ones, not copies, so save them before the buffer changes."""
         # Only the frames written so far: the preallocated rest would bloat checkpoints.
-        state = self.__dict__.copy()
         used = min(self.frames_added, self.frame_capacity)
-        state["frames"] = self.frames[:used].copy()
-        state["frame_shape"] = self.frames.shape[1:]
-        return state
+        return {
+            "capacity": self.capacity,
+            "frame_capacity": self.frame_capacity,
+            "frame_shape": list(self.frames.shape[1:]),
+            "frames": self.frames[:used],
+            **{name: getattr(self, name) for name in self.ARRAYS},
+            **{name: int(getattr(self, name)) for name in self.COUNTERS},
+        }
+
+    def set_state(self, state: dict) -> None:
+        """Continue exactly from :meth:`get_state` of a buffer of the same capacities."""
+        saved = (state["capacity"], state["frame_capacity"], tuple(state["frame_shape"]))
+        here = (self.capacity, self.frame_capacity, self.frames.shape[1:])
+        if saved != here:
+            raise ValueError(
+                f"the saved replay has (capacity, frame slots, frame shape) {saved}, this"
+                f" buffer {here}: restore it into a buffer made with the same settings"
+            )
+        frames = state["frames"]
+        # Slots past the saved frames are never read (frame_written marks them unwritten).
+        self.frames[: len(frames)] = frames
+        for name in self.ARRAYS:
+            target = getattr(self, name)
+            if np.shape(state[name]) != target.shape:
+                raise ValueError(f"the saved replay's {name} has the wrong shape")
+            target[...] = state[name]
+        for name in self.COUNTERS:
+            setattr(self, name, int(state[name]))
+
+    def __getstate__(self) -> dict:
+        return self.get_state()
 
     def __setstate__(self, state: dict) -> None:
-        used = state.pop("frames")
-        frames = np.zeros((state["frame_capacity"], *state.pop("frame_shape")), np.uint8)
-        frames[: len(used)] = used
-        state["frames"] = frames
-        self.__dict__.update(state)
+        # A pickle skips __init__: allocate first, then fill as set_state does.
+        self._allocate(state["capacity"], state["frame_capacity"], tuple(state["frame_shape"]))
+        self.set_state(state)
 
 
 class PartitionedReplay:
@@ -284,6 +330,28 @@ class PartitionedReplay:
             extra[np.argmax(weights)] += short - extra.sum()
             give = give + extra
         return give
+
+    def get_state(self) -> dict:
+        """The partitions and the open episode's partition as plain data."""
+        return {
+            "parts": [part.get_state() for part in self.parts],
+            "fractions": self.fractions,
+            "neutral_below": float(self.neutral_below),
+            "open": self._open,
+        }
+
+    def set_state(self, state: dict) -> None:
+        """Continue exactly from :meth:`get_state` of a replay of the same settings."""
+        if len(state["parts"]) != len(self.parts):
+            raise ValueError(
+                f"the saved replay has {len(state['parts'])} partitions, this one"
+                f" {len(self.parts)}: restore it into a replay made with the same settings"
+            )
+        for part, saved in zip(self.parts, state["parts"], strict=True):
+            part.set_state(saved)
+        self.fractions = np.asarray(state["fractions"], np.float64)
+        self.neutral_below = float(state["neutral_below"])
+        self._open = None if state["open"] is None else int(state["open"])
 
     def sample(self, rng: np.random.Generator, batch_size: int) -> Batch:
         if len(self) == 0:

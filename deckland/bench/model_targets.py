@@ -11,10 +11,15 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from deckland import checks, files
 from deckland.agents.zoo import load_model
 from deckland.bench.suites import FLOATING
 from deckland.envs.tasks import TASKS
-from deckland.evaluation import evaluate
+from deckland.evaluation import evaluate, wilson_interval
+
+ONE_SIDED_95 = 1.645
+"""z of a one-sided 95 % bound."""
+TOO_FEW = "too few episodes to judge"
 
 # name → (env id, [(test label, env kwargs)], thesis overall, target overall, target per test)
 MODEL_TESTS = {
@@ -49,8 +54,33 @@ MODEL_TESTS = {
 }
 
 
+def episodes_to_judge(target: float) -> int:
+    """The fewest episodes from which a success rate can be judged against ``target``:
+    those at which even a run without a failure first shows the target met, its one-sided
+    95 % Wilson lower bound reaching it (88 for 0.97, 52 for 0.95, 25 for 0.90)."""
+    if not 0.0 < target < 1.0:
+        raise ValueError(f"a target success rate must lie in (0, 1), got {target}")
+    n = 1
+    while wilson_interval(n, n, z=ONE_SIDED_95)[0] < target:
+        n += 1
+    return n
+
+
+def _needed(tests: int, target: float, per_test_target: float | None) -> int:
+    """Episodes per test needed to judge a model: its overall target pools every test's
+    episodes, its per-test target has one test's alone."""
+    needed = -(-episodes_to_judge(target) // tests)
+    if per_test_target is not None:
+        needed = max(needed, episodes_to_judge(per_test_target))
+    return needed
+
+
 def evaluate_models(names=None, episodes: int = 100, seed: int = 0, progress: bool = True):
-    """Every test of every named model; returns one dict per model."""
+    """Every test of every named model; returns one dict per model. ``met`` is None (no
+    verdict) when ``episodes`` is below ``episodes_needed``, the count at which the
+    targets can be judged (:func:`episodes_to_judge`)."""
+    episodes = checks.positive_int("--episodes", episodes)
+    seed = checks.seed("--seed", seed)
     rows = []
     for name in names or MODEL_TESTS:
         if name not in MODEL_TESTS:
@@ -62,9 +92,13 @@ def evaluate_models(names=None, episodes: int = 100, seed: int = 0, progress: bo
             for label, kwargs in tests
         ]
         overall = sum(r["success_rate"] for _, r in results) / len(results)
-        met = overall >= target and (
-            per_test_target is None or all(r["success_rate"] >= per_test_target for _, r in results)
-        )
+        needed = _needed(len(tests), target, per_test_target)
+        met = None
+        if episodes >= needed:
+            met = overall >= target and (
+                per_test_target is None
+                or all(r["success_rate"] >= per_test_target for _, r in results)
+            )
         rows.append(
             {
                 "model": name,
@@ -73,6 +107,7 @@ def evaluate_models(names=None, episodes: int = 100, seed: int = 0, progress: bo
                 "target": target,
                 "per_test_target": per_test_target,
                 "met": met,
+                "episodes_needed": needed,
                 "tests": {label: r for label, r in results},
             }
         )
@@ -100,16 +135,19 @@ def markdown(rows, episodes: int) -> str:
             )
         lines.append(
             f"| **{row['model']}** | **overall** | **{row['overall']:.2f}** | | | |"
-            f" {row['thesis']} | ≥ {row['target']} | {'yes' if row['met'] else 'no'} |"
+            f" {row['thesis']} | ≥ {row['target']} | {_verdict(row)} |"
         )
     return "\n".join(lines) + "\n"
 
 
+def _verdict(row: dict) -> str:
+    if row["met"] is None:
+        return f"{TOO_FEW} (needs {row['episodes_needed']} per test)"
+    return "yes" if row["met"] else "no"
+
+
 def write_report(rows, episodes: int, out: str | Path) -> Path:
     """Write ``models.json`` and ``models.md`` into ``out``."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "models.json").write_text(json.dumps(rows, indent=2))
-    path = out / "models.md"
-    path.write_text(markdown(rows, episodes))
-    return path
+    out = checks.output_folder("--out", out)
+    files.write_text(out / "models.json", json.dumps(rows, indent=2))
+    return files.write_text(out / "models.md", markdown(rows, episodes))

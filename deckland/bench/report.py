@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from deckland import checks, files
 from deckland.agents.zoo import MODEL_DIR, registry
 from deckland.bench.suites import PROTOCOL_VERSION, SUITES
 from deckland.bench.thesis import TABLES, THESIS_NAME, THESIS_TESTS
@@ -175,8 +176,7 @@ def _per_texture_tables(suite: str, tests, agents, cell) -> list[str]:
     lines = [
         f"### {suite}, {test}: per texture",
         "",
-        f"Success on each ground (about {episodes / len(textures):.0f} episodes each, so"
-        " read large gaps only).",
+        f"Success on each ground ({_episodes_per_ground(episodes, len(textures))}).",
         "",
         "| texture | " + " | ".join(agents) + " |",
         "|---|" + "---|" * len(agents),
@@ -185,6 +185,21 @@ def _per_texture_tables(suite: str, tests, agents, cell) -> list[str]:
         values = [cell.get((a, test), {}).get("per_texture", {}).get(texture) for a in agents]
         lines.append(f"| {texture} | " + " | ".join(_fmt(v) for v in values) + " |")
     return lines + [""]
+
+
+def _episodes_per_ground(episodes: int, grounds: int) -> str:
+    """How many episodes each ground's figure rests on, in words."""
+    # A rounded mean would say "about 0 episodes each" when there are fewer than grounds.
+    if episodes < grounds:
+        plural = "s" if episodes > 1 else ""
+        return (
+            f"{episodes} episode{plural} over {grounds} grounds: fewer than one each, so most"
+            " figures rest on one episode or none (–)"
+        )
+    return (
+        f"{episodes} episodes over {grounds} grounds, about {round(episodes / grounds)} each,"
+        " so read large gaps only"
+    )
 
 
 def bar_chart(results: list[dict], suite: str, path: Path) -> Path:
@@ -238,15 +253,13 @@ def reward_curves(path: Path) -> Path | None:
 
 def write_report(results: list[dict], episodes: int, out: str | Path) -> Path:
     """Write ``results.json``, the bar charts and ``report.md`` into ``out``."""
-    out = Path(out)
+    out = checks.output_folder("--out", out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "results.json").write_text(json.dumps(results, indent=2))
+    files.write_text(out / "results.json", json.dumps(results, indent=2))
     text = markdown(results, episodes)
     for suite in SUITES:
         if any(r["suite"] == suite for r in results):
             bar_chart(results, suite, out / f"{suite}.png")
     if reward_curves(out / "reward_curves.png"):
         text += "## Training curves of the shipped models\n\n![curves](reward_curves.png)\n"
-    path = out / "report.md"
-    path.write_text(text)
-    return path
+    return files.write_text(out / "report.md", text)

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from PIL import Image, ImageFile
 
 LAND_FAMILIES = ("asphalt", "brick", "grass", "pavement", "sand", "snow", "soil")
 FAMILIES = (*LAND_FAMILIES, "water")
@@ -29,6 +30,9 @@ CLUTTERED_SCENES = ("warehouse", "disaster", "powerplant")
 TILE_METRES = 10.0
 TILE_PIXELS = 512
 IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp"}
+MIN_PHOTO_PIXELS = 64
+"""The fewest pixels on a side of a photograph: from fewer, a 10 m tile has texels over
+15 cm wide, and the ground renders as blocks."""
 
 
 @dataclass
@@ -607,12 +611,35 @@ def cluttered(scene: str, pixels: int = 1280) -> Texture:
 # ----------------------------------------------------------------------------- user photographs
 
 
+def _check_whole_image(path: Path) -> None:
+    """Refuse an image file that Pillow cannot decode to its end."""
+    # OpenCV decodes a truncated JPEG with only a warning and fills its missing rows with
+    # grey; Pillow raises instead, as long as LOAD_TRUNCATED_IMAGES stays off.
+    truncated_allowed = ImageFile.LOAD_TRUNCATED_IMAGES
+    ImageFile.LOAD_TRUNCATED_IMAGES = False
+    try:
+        with Image.open(path) as image:
+            image.load()
+    except (OSError, SyntaxError, ValueError, Image.DecompressionBombError) as error:
+        if "truncated" in str(error):
+            raise ValueError(
+                f"texture {str(path)!r} is truncated (the file ends before the image does):"
+                " copy or download it again, or remove it"
+            ) from None
+        raise ValueError(
+            f"texture {str(path)!r} is not a readable image ({error}); remove or replace it"
+        ) from None
+    finally:
+        ImageFile.LOAD_TRUNCATED_IMAGES = truncated_allowed
+
+
 def load_texture_folder(folder: str | os.PathLike, metres: float = TILE_METRES) -> list[Texture]:
     """Every image under ``folder`` as a texture covering ``metres`` (a 10 m tile by default).
 
     A sub-folder's name, or else the file name up to its first ``-``/``_``, names the
-    family. Raises ``ValueError`` for a missing folder, a folder with no images or an
-    image OpenCV cannot read.
+    family. Raises ``ValueError``, naming the file, for a missing folder, a folder with no
+    images, an image that cannot be read or is cut short (a truncated download), or one
+    under :data:`MIN_PHOTO_PIXELS` on a side.
     """
     root = Path(folder)
     if not root.is_dir():
@@ -626,9 +653,16 @@ def load_texture_folder(folder: str | os.PathLike, metres: float = TILE_METRES) 
         )
     textures = []
     for path in images:
+        _check_whole_image(path)
         image = cv2.imread(str(path), cv2.IMREAD_COLOR)
         if image is None:
             raise ValueError(f"texture {str(path)!r} is not a readable image; remove or replace it")
+        h, w = image.shape[:2]
+        if min(h, w) < MIN_PHOTO_PIXELS:
+            raise ValueError(
+                f"texture {str(path)!r} is {w} × {h} px; a photograph must be at least"
+                f" {MIN_PHOTO_PIXELS} px a side to cover a {metres:g} m tile: use a larger one"
+            )
         family = path.parent.name if path.parent != root else path.stem.split("-")[0].split("_")[0]
         metres_per_texel = metres / max(image.shape[:2])
         resized = even_size(image)

@@ -11,15 +11,16 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
+from deckland import checks, files
 from deckland.classic.scenario import THESIS_LANDING_SECONDS, FlightConfig, fly
 from deckland.envs.view import VIEW_SIZE, top_view
 from deckland.viz.plots import flight_plots
-from deckland.viz.video import write_video
+from deckland.viz.video import Video, write_video
 
 VIDEO_CAMERA_WIDTH = 600
 
 
-def flight_video(log, path: str | Path, marker_size: float, fps: float = 5.0) -> Path:
+def flight_video(log, path: str | Path, marker_size: float, fps: float = 5.0) -> Video:
     """The camera image the pipeline used beside a top view of drone and platform."""
     frames = []
     uav = np.asarray(log.uav)
@@ -89,9 +90,16 @@ def run_flights(
     config: FlightConfig | None = None,
     workers: int = 2,
     video: bool = True,
+    progress: bool = True,
 ) -> dict:
-    """Fly every scenario ``seeds`` times; one logged, plotted and filmed run per scenario."""
-    out = Path(out)
+    """Fly every scenario ``seeds`` times; one logged, plotted and filmed run per scenario.
+
+    The output folder is checked before the first flight; the progress bar of each
+    scenario counts all its ``seeds`` landings. Each scenario's summary says the codec of
+    its video (``video_codec``: h264, mp4v, or None without a video)."""
+    seeds = checks.positive_int("--seeds", seeds)
+    workers = checks.positive_int("--workers", workers)
+    out = checks.output_folder("--out", out)
     out.mkdir(parents=True, exist_ok=True)
     base = config or FlightConfig()
     table = {}
@@ -105,31 +113,35 @@ def run_flights(
         )
         folder = out / scenario
         folder.mkdir(exist_ok=True)
-        result, log = fly(cfg, 0, record_frames=2 if video else 0)
-        flight_plots(log, folder, scenario)
-        if video:
-            flight_video(log, folder / "flight.mp4", cfg.pipeline.marker_size)
-        results = [result]
-        jobs = [(cfg, seed) for seed in range(1, seeds)]
-        if jobs:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                results += list(
-                    tqdm(
-                        pool.map(_fly_one, jobs),
-                        total=len(jobs),
-                        desc=f"fly {scenario}",
-                        unit="landing",
-                    )
-                )
+        with tqdm(total=seeds, desc=f"fly {scenario}", unit="landing", disable=not progress) as bar:
+            result, log = fly(cfg, 0, record_frames=2 if video else 0)
+            bar.update()
+            flight_plots(log, folder, scenario)
+            written = None
+            if video:
+                written = flight_video(log, folder / "flight.mp4", cfg.pipeline.marker_size)
+            results = [result]
+            jobs = [(cfg, seed) for seed in range(1, seeds)]
+            if jobs and workers == 1:
+                for job in jobs:
+                    results.append(_fly_one(job))
+                    bar.update()
+            elif jobs:
+                with ProcessPoolExecutor(max_workers=workers) as pool:
+                    for flown in pool.map(_fly_one, jobs):
+                        results.append(flown)
+                        bar.update()
         summary = summarise_flights(results)
         summary["thesis_landing_time_s"] = THESIS_LANDING_SECONDS.get(scenario)
-        (folder / "metrics.json").write_text(
-            json.dumps({"summary": summary, "runs": [r.as_dict() for r in results]}, indent=2)
+        summary["video_codec"] = written.codec if written else None
+        files.write_text(
+            folder / "metrics.json",
+            json.dumps({"summary": summary, "runs": [r.as_dict() for r in results]}, indent=2),
         )
-        (folder / "summary.md").write_text(_markdown(scenario, summary, results))
+        files.write_text(folder / "summary.md", _markdown(scenario, summary, results))
         table[scenario] = summary
-    (out / "flights.json").write_text(json.dumps(table, indent=2))
-    (out / "README.md").write_text(flights_table(table))
+    files.write_text(out / "flights.json", json.dumps(table, indent=2))
+    files.write_text(out / "README.md", flights_table(table))
     return table
 
 

@@ -10,6 +10,7 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
+from deckland import checks, files
 from deckland.sim.textures import CLUTTERED_SCENES, LAND_FAMILIES
 from deckland.sim.world import World, WorldConfig
 
@@ -155,18 +156,28 @@ def texture_sheet(indices=(1, 2, 3, 11, 12, 13), tile: int = 160) -> np.ndarray:
     return np.concatenate([header, *rows], axis=0)
 
 
-def render_gallery(out: str | Path, views: list[View] | None = None) -> Path:
-    """Write one PNG per view, ``contact_sheet.png`` and ``textures.png``; returns the sheet."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+def _write_png(path: Path, image: np.ndarray) -> Path:
+    """``image`` as a PNG at ``path``, written atomically."""
+    # cv2.imwrite reports a failure only by returning False; encoding first fails loudly.
+    ok, data = cv2.imencode(".png", image)
+    if not ok:
+        raise ValueError(f"could not encode {path.name} as a PNG")
+    return files.write_bytes(path, data.tobytes())
+
+
+def render_gallery(out: str | Path, views: list[View] | None = None, progress: bool = True) -> Path:
+    """Write one PNG per view, ``contact_sheet.png`` and ``textures.png``; returns the sheet.
+    The output folder is checked before the first view is rendered."""
+    out = checks.output_folder("--out", out)
     views = views or default_views()
     images = []
-    for k, view in enumerate(tqdm(views, desc="render", unit="view")):
+    for k, view in enumerate(tqdm(views, desc="render", unit="view", disable=not progress)):
         img = render_view(view)
         images.append(img)
         name = "".join(ch if ch.isalnum() else "_" for ch in view.label).strip("_")
-        cv2.imwrite(str(out / f"{k:02d}_{name}.png"), img)
-    sheet_path = out / "contact_sheet.png"
-    cv2.imwrite(str(sheet_path), contact_sheet(images, [v.label for v in views]))
-    cv2.imwrite(str(out / "textures.png"), texture_sheet())
+        _write_png(out / f"{k:02d}_{name}.png", img)
+    sheet_path = _write_png(
+        out / "contact_sheet.png", contact_sheet(images, [v.label for v in views])
+    )
+    _write_png(out / "textures.png", texture_sheet())
     return sheet_path

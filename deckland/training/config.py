@@ -16,9 +16,18 @@ try:
 except ImportError:  # Python 3.10
     import tomli as tomllib
 
-from deckland.agents.dqn import INPUT_NORMS
+from deckland.agents.base import INPUT_NORMS
 from deckland.envs.tasks import TASKS, get_task
 from deckland.sim.textures import texture_names
+
+
+class ConfigError(ValueError):
+    """A bad setting; ``field`` names it, so a message can name the file it came from."""
+
+    def __init__(self, field: str, message: str) -> None:
+        super().__init__(message)
+        self.field = field
+
 
 VALIDATION_SEED = 10_000
 """First seed of the periodic evaluation's episodes; training's own episodes never reach it."""
@@ -38,7 +47,7 @@ class TrainConfig:
     weight the grounds where the pad is hard to see, ``deckland pad-visibility``)."""
     eval_textures: str | None = None
     """Textures of the periodic evaluation, which also picks the exported weights
-    (``model.pt`` holds the best evaluated ones). None: the training textures from start
+    (``model.safetensors`` holds the best evaluated ones). None: the training textures from start
     poses that training never draws (seeds from ``VALIDATION_SEED``), a validation set, so the test
     textures stay unseen until the benchmark."""
     platform: str = "static"
@@ -127,7 +136,7 @@ class TrainConfig:
     start_box: float | None = None
     """Side of the start square in m (None: the task's own; small for sanity checks)."""
     eval_every: int = 10_000
-    """Macro-steps between evaluations (and so between candidates for ``model.pt``)."""
+    """Macro-steps between evaluations (and so between candidates for ``model.safetensors``)."""
     eval_episodes: int = 42
     checkpoint_every: int = 10_000
     bf16: bool = False
@@ -143,6 +152,13 @@ class TrainConfig:
                 object.__setattr__(self, name, tuple(getattr(self, name)))
         self._check_types()
         get_task(self.task, discrete=True)
+        # Resolved now, so an unknown name fails at the start, not at the first evaluation.
+        for name in ("textures", "eval_textures"):
+            if getattr(self, name) is not None:
+                try:
+                    texture_names(getattr(self, name))
+                except ValueError as error:
+                    raise ConfigError(name, f"{name}: {error}") from None
         if self.texture_weights is not None:
             if not isinstance(self.texture_weights, dict):
                 raise ValueError(
@@ -219,8 +235,19 @@ class TrainConfig:
             else:
                 ok = isinstance(value, type(default))
             if not ok:
-                raise ValueError(
-                    f"TrainConfig.{f.name}={value!r} must be like its default {default!r}"
+                kind = (
+                    "true or false"
+                    if isinstance(default, bool)
+                    else "a whole number"
+                    if isinstance(default, int)
+                    else "a number"
+                    if isinstance(default, float)
+                    else "a list"
+                    if isinstance(default, tuple)
+                    else f"a {type(default).__name__}"
+                )
+                raise ConfigError(
+                    f.name, f"{f.name} = {value!r} must be {kind}, like its default {default!r}"
                 )
 
     @property
@@ -322,5 +349,15 @@ def config_from(
     unknown = set(values) - names
     if unknown:
         valid = ", ".join(sorted(names))
-        raise ValueError(f"unknown config keys {sorted(unknown)}; valid: {valid}")
-    return TrainConfig(**values)
+        where = f"{toml_path}: " if unknown & set(from_file) else ""
+        raise ValueError(f"{where}unknown config keys {sorted(unknown)}; valid: {valid}")
+    try:
+        return TrainConfig(**values)
+    except ConfigError as error:
+        if error.field in from_file and error.field not in given:
+            raise ValueError(f"{toml_path}: {error}") from None
+        raise
+    except ValueError as error:
+        if toml_path:  # a rule between settings: the file and the options together
+            raise ValueError(f"{toml_path} (with the command's options): {error}") from None
+        raise

@@ -8,29 +8,73 @@ scalars, and checkpoints from which ``resume=True`` continues exactly.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import shutil
+import signal
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from deckland import checks, files
 from deckland.agents.dqn import DQNAgent
 from deckland.agents.serialization import export_model
 from deckland.envs.tasks import TASKS
 from deckland.evaluation import evaluate
-from deckland.training.checkpoint import load_checkpoint, save_checkpoint
+from deckland.training.checkpoint import CHECKPOINT, load_checkpoint, save_checkpoint
 from deckland.training.config import VALIDATION_SEED, TrainConfig
-from deckland.training.log import ScalarLog, log_losses, progress_bar
+from deckland.training.log import SCALARS, ScalarLog, log_losses, progress_bar
 from deckland.training.state import RunState, labels, new_state, stored_done
 
-MODEL, BEST, LAST = "model.pt", "best.pt", "last.pt"
-"""A run's exported weights: ``model.pt`` (what to use: the best evaluated), ``best.pt``,
-``last.pt`` (the weights at the end)."""
+MODEL, BEST, LAST = "model.safetensors", "best.safetensors", "last.safetensors"
+"""A run's exported weights: ``model.safetensors`` (what to use: the best evaluated),
+``best.safetensors``, ``last.safetensors`` (the weights at the end)."""
 SUMMARY = "summary.json"
 """Steps, updates, wall-clock and the chosen weights of a finished run."""
+CONFIG = "config.json"
+TENSORBOARD = "tensorboard"
+
+
+def run_files(out: Path) -> list[Path]:
+    """The files (and TensorBoard folder) of a run in ``out`` that exist."""
+    names = (CHECKPOINT, CONFIG, SCALARS, MODEL, BEST, LAST, SUMMARY, TENSORBOARD)
+    return [out / name for name in names if (out / name).exists()]
+
+
+@contextlib.contextmanager
+def _stop_requests():
+    """A list that SIGINT/SIGTERM append their name to, so the loop saves a checkpoint at
+    the next consistent point and stops; a second signal stops at once (the checkpoint on
+    disk, written atomically, is still whole)."""
+    requested: list[str] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield requested  # signal handlers can only be set from the main thread
+        return
+
+    def request(signum, frame):
+        if requested:
+            raise KeyboardInterrupt
+        requested.append(signal.Signals(signum).name)
+
+    previous = {s: signal.signal(s, request) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield requested
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+def _stop_if_requested(state: RunState, out: Path, requested: list[str]) -> None:
+    if requested:
+        save_checkpoint(state, out)
+        raise files.Interrupted(
+            f"{requested[0]} at step {state.step} (update {state.updates}): checkpoint saved in"
+            f" {out}; continue with --resume"
+        )
 
 
 def _explore(state: RunState, n_actions: int, k: int) -> np.ndarray:
@@ -57,7 +101,7 @@ def _act(state: RunState) -> np.ndarray:
 
 
 def _evaluate_and_keep_best(state: RunState, out: Path, log, write, pretraining: bool = False):
-    """Evaluate the policy weights; keep them as ``best.pt`` if no earlier evaluation beat
+    """Evaluate the policy weights; keep them as ``best.safetensors`` if no earlier evaluation beat
     them."""
     config = state.config
     policy = state.learner.policy_network
@@ -86,7 +130,7 @@ def _evaluate_and_keep_best(state: RunState, out: Path, log, write, pretraining:
         write(f"{when}: evaluation {success:.3f} (best)")
 
 
-def _pretrain(state: RunState, out: Path, log, progress: bool) -> None:
+def _pretrain(state: RunState, out: Path, log, progress: bool, requested: list[str]) -> None:
     """DQfD's pre-training phase: updates on the demonstrations of the pre-fill alone.
 
     Why: on the land detection, DQN training had plateaued, and supervised updates on
@@ -118,121 +162,145 @@ def _pretrain(state: RunState, out: Path, log, progress: bool) -> None:
             state.seconds = seconds_before + time.perf_counter() - started
             if state.pretrained % checkpoint_every == 0 or done:
                 save_checkpoint(state, out)
+            _stop_if_requested(state, out, requested)
     finally:
         bar.close()
 
 
 def train(
-    config: TrainConfig, out: str | Path, resume: bool = False, progress: bool = True
+    config: TrainConfig,
+    out: str | Path,
+    resume: bool = False,
+    progress: bool = True,
+    force: bool = False,
 ) -> RunState:
-    """Run (or continue) a training run into folder ``out``."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    torch.set_num_threads(config.torch_threads)
-    state = load_checkpoint(out, config) if resume else new_state(config)
-    if not resume:
-        (out / BEST).unlink(missing_ok=True)  # a fresh run: an old best is not its own
-    (out / "config.json").write_text(json.dumps(dataclasses.asdict(config), indent=2))
-    log = ScalarLog(out, (state.step, state.pretrained) if resume else None)
-    n = config.num_envs
-    bar = progress_bar(config.steps, state.step, f"train {config.task}", "step", progress)
-    started, started_step = time.perf_counter(), state.step
-    seconds_before = state.seconds
-    try:
-        while state.step < config.steps:
-            if state.step >= config.prefill and state.pretrained < config.pretrain_updates:
-                _pretrain(state, out, log, progress)
-            actions = _act(state)
-            next_obs, rewards, terminated, truncated, infos = state.envs.step(actions)
-            for i in range(n):
-                if state.skip[i]:  # the autoreset step: no transition, a new episode starts
-                    continue
-                state.replay.add(
-                    state.obs[i],
-                    int(actions[i]),
-                    float(rewards[i]),
-                    next_obs[i],
-                    stored_done(config, bool(terminated[i]), bool(truncated[i])),
-                    bool(state.episode_start[i]),
-                    expert_action=int(state.expert[i]),
-                    pad_cell=int(state.pad_cell[i]),
-                    pad_offset=state.pad_offset[i],
-                )
-            state.returns += np.where(state.skip, 0.0, rewards)
-            ended = (terminated | truncated) & ~state.skip
-            for i in np.flatnonzero(ended):
-                state.episodes += 1
-                state.recent = (
-                    state.recent + [(float(state.returns[i]), bool(infos["success"][i]))]
-                )[-100:]
-                state.returns[i] = 0.0
-            state.episode_start = state.skip.copy()
-            state.skip = terminated | truncated
-            state.obs = next_obs
-            for name, value in labels(config.task, infos, state.learner.online.grid).items():
-                setattr(state, name, value)
-            previous = state.step
-            state.step += n
-            # One update per `update_every` macro-steps after the pre-fill; counted from
-            # the step so that a resumed run updates exactly when an unbroken one would.
-            due = max(0, state.step - config.prefill) // config.update_every
-            while state.updates < due:
-                stats = state.learner.update(state.replay.sample(state.rng, config.batch_size))
-                state.updates += 1
-                if state.updates % 100 == 0:
-                    log_losses(log, config, stats, "losses", state.step)
-            if previous // config.target_sync != state.step // config.target_sync:
-                state.learner.sync_target()
-            bar.update(n)
-            if previous // 1000 != state.step // 1000 and state.recent:
-                rate = (state.step - started_step) / max(1e-9, time.perf_counter() - started)
-                log.add(
-                    "charts/episode_reward",
-                    float(np.mean([r for r, _ in state.recent])),
-                    state.step,
-                )
-                log.add(
-                    "charts/success_rate", float(np.mean([s for _, s in state.recent])), state.step
-                )
-                log.add(
-                    "charts/epsilon",
-                    config.epsilon(max(0, state.step - config.prefill)),
-                    state.step,
-                )
-                log.add("charts/SPS", rate, state.step)
-                bar.set_postfix(success=f"{np.mean([s for _, s in state.recent]):.2f}")
-            # Evaluations start with the learning: during the pre-fill the weights stand still.
-            if (
-                previous // config.eval_every != state.step // config.eval_every
-                and state.updates > 0
-            ):
-                _evaluate_and_keep_best(state, out, log, bar.write)
-            state.seconds = seconds_before + time.perf_counter() - started
-            if previous // config.checkpoint_every != state.step // config.checkpoint_every:
-                save_checkpoint(state, out)
-        save_checkpoint(state, out)
-        export_model(state.learner.policy_network, config.task, out / LAST)
-        # model.pt: the best evaluated weights (a checkpoint-selection rule, as SB3's
-        # EvalCallback keeps best_model); the last ones when no evaluation ran.
-        chosen = out / (BEST if (out / BEST).is_file() else LAST)
-        shutil.copyfile(chosen, out / MODEL)
-        (out / SUMMARY).write_text(
-            json.dumps(
-                {
-                    "steps": state.step,
-                    "updates": state.updates,
-                    "pretrain_updates": state.pretrained,
-                    "episodes": state.episodes,
-                    "wall_clock_s": round(state.seconds, 1),
-                    "init_from": config.init_from,
-                    "model": chosen.name,
-                    "best_step": state.best_step if chosen.name == BEST else state.step,
-                    "best_evaluation": state.best_success if chosen.name == BEST else None,
-                },
-                indent=2,
-            )
+    """Run (or continue) a training run into folder ``out``.
+
+    A folder that holds a run is refused unless ``resume`` (continue it) or ``force``
+    (delete its run files and start over). Everything is checked and built before the
+    folder is touched, so a failed start leaves nothing behind. SIGINT/SIGTERM save a
+    checkpoint and raise ``deckland.files.Interrupted``.
+    """
+    out = checks.output_folder("--out", out)
+    existing = run_files(out)
+    if resume and not (out / CHECKPOINT).is_file() and (out / CONFIG).is_file():
+        # Started, but stopped before its first checkpoint: nothing to lose by starting again.
+        resume, force = False, True
+    if resume:
+        state = load_checkpoint(out, config)
+    elif existing and not force:
+        raise ValueError(
+            f"{out} holds a run; use --resume to continue it, or --force to start over"
         )
-    finally:
-        bar.close()
-        log.close()
+    else:
+        state = new_state(config)
+    torch.set_num_threads(config.torch_threads)
+    if not resume:
+        for path in existing:  # --force: the old run's files go, nothing else in the folder
+            shutil.rmtree(path) if path.is_dir() else path.unlink()
+    out.mkdir(parents=True, exist_ok=True)
+    files.write_text(out / CONFIG, json.dumps(dataclasses.asdict(config), indent=2))
+    log = ScalarLog(out, (state.step, state.pretrained) if resume else None)
+    bar = progress_bar(config.steps, state.step, f"train {config.task}", "step", progress)
+    with _stop_requests() as requested, contextlib.ExitStack() as closing:
+        closing.callback(log.close)
+        closing.callback(bar.close)
+        _train_loop(state, out, log, bar, progress, requested)
     return state
+
+
+def _train_loop(state: RunState, out: Path, log, bar, progress: bool, requested: list) -> None:
+    """The acting, learning, evaluating and checkpointing loop up to ``config.steps``."""
+    config, n = state.config, state.config.num_envs
+    started, started_step, seconds_before = time.perf_counter(), state.step, state.seconds
+    while state.step < config.steps:
+        if state.step >= config.prefill and state.pretrained < config.pretrain_updates:
+            _pretrain(state, out, log, progress, requested)
+        actions = _act(state)
+        next_obs, rewards, terminated, truncated, infos = state.envs.step(actions)
+        for i in range(n):
+            if state.skip[i]:  # the autoreset step: no transition, a new episode starts
+                continue
+            state.replay.add(
+                state.obs[i],
+                int(actions[i]),
+                float(rewards[i]),
+                next_obs[i],
+                stored_done(config, bool(terminated[i]), bool(truncated[i])),
+                bool(state.episode_start[i]),
+                expert_action=int(state.expert[i]),
+                pad_cell=int(state.pad_cell[i]),
+                pad_offset=state.pad_offset[i],
+            )
+        state.returns += np.where(state.skip, 0.0, rewards)
+        ended = (terminated | truncated) & ~state.skip
+        for i in np.flatnonzero(ended):
+            state.episodes += 1
+            state.recent = (state.recent + [(float(state.returns[i]), bool(infos["success"][i]))])[
+                -100:
+            ]
+            state.returns[i] = 0.0
+        state.episode_start = state.skip.copy()
+        state.skip = terminated | truncated
+        state.obs = next_obs
+        for name, value in labels(config.task, infos, state.learner.online.grid).items():
+            setattr(state, name, value)
+        previous = state.step
+        state.step += n
+        # One update per `update_every` macro-steps after the pre-fill; counted from
+        # the step so that a resumed run updates exactly when an unbroken one would.
+        due = max(0, state.step - config.prefill) // config.update_every
+        while state.updates < due:
+            stats = state.learner.update(state.replay.sample(state.rng, config.batch_size))
+            state.updates += 1
+            if state.updates % 100 == 0:
+                log_losses(log, config, stats, "losses", state.step)
+        if previous // config.target_sync != state.step // config.target_sync:
+            state.learner.sync_target()
+        bar.update(n)
+        if previous // 1000 != state.step // 1000 and state.recent:
+            rate = (state.step - started_step) / max(1e-9, time.perf_counter() - started)
+            log.add(
+                "charts/episode_reward",
+                float(np.mean([r for r, _ in state.recent])),
+                state.step,
+            )
+            log.add("charts/success_rate", float(np.mean([s for _, s in state.recent])), state.step)
+            log.add(
+                "charts/epsilon",
+                config.epsilon(max(0, state.step - config.prefill)),
+                state.step,
+            )
+            log.add("charts/SPS", rate, state.step)
+            bar.set_postfix(success=f"{np.mean([s for _, s in state.recent]):.2f}")
+        # Evaluations start with the learning: during the pre-fill the weights stand still.
+        if previous // config.eval_every != state.step // config.eval_every and state.updates > 0:
+            _evaluate_and_keep_best(state, out, log, bar.write)
+        state.seconds = seconds_before + time.perf_counter() - started
+        if previous // config.checkpoint_every != state.step // config.checkpoint_every:
+            save_checkpoint(state, out)
+        _stop_if_requested(state, out, requested)
+    save_checkpoint(state, out)
+    export_model(state.learner.policy_network, config.task, out / LAST)
+    # model.safetensors: the best evaluated weights (a checkpoint-selection rule, as SB3's
+    # EvalCallback keeps best_model); the last ones when no evaluation ran.
+    chosen = out / (BEST if (out / BEST).is_file() else LAST)
+    with files.atomic_path(out / MODEL) as tmp:
+        shutil.copyfile(chosen, tmp)
+    files.write_text(
+        out / SUMMARY,
+        json.dumps(
+            {
+                "steps": state.step,
+                "updates": state.updates,
+                "pretrain_updates": state.pretrained,
+                "episodes": state.episodes,
+                "wall_clock_s": round(state.seconds, 1),
+                "init_from": config.init_from,
+                "model": chosen.name,
+                "best_step": state.best_step if chosen.name == BEST else state.step,
+                "best_evaluation": state.best_success if chosen.name == BEST else None,
+            },
+            indent=2,
+        ),
+    )

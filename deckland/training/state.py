@@ -47,7 +47,7 @@ class RunState:
     seconds: float = 0.0
     """Wall-clock seconds of training so far, summed over resumed pieces."""
     best_success: float = -1.0
-    """The best periodic evaluation so far (its weights are ``best.pt``); −1: none yet."""
+    """The best periodic evaluation so far (its weights are ``best.safetensors``); −1: none yet."""
     best_step: int = 0
     pretrained: int = 0
     """Pre-training updates done (``TrainConfig.pretrain_updates``)."""

@@ -25,7 +25,7 @@ def model_dir(tmp_path, monkeypatch):
 
 
 def test_registered_model_loads_by_name_and_acts(model_dir, tmp_path):
-    export_model(QNetwork(5), "descent", tmp_path / "model.pt")
+    export_model(QNetwork(5), "descent", tmp_path / "model.safetensors")
     ship.register("descent-test", tmp_path, {"steps": 1})
     agent = deckland.load_model("descent-test")
     assert agent.task == "descent" and agent.env_id == TASKS["descent"].env_id
@@ -36,7 +36,7 @@ def test_registered_model_loads_by_name_and_acts(model_dir, tmp_path):
 def test_a_shipped_models_margin_and_symmetry_reach_its_agent(model_dir, tmp_path):
     """The registry's final_margin and symmetry (chosen on validation) are applied when the
     model is loaded by name; the same file loaded by path plays the net alone, greedy."""
-    export_model(QNetwork(5), "detection", tmp_path / "model.pt")
+    export_model(QNetwork(5), "detection", tmp_path / "model.safetensors")
     notes = {"final_margin": 0.3, "symmetry": "dihedral"}
     target = ship.register("detection-test", tmp_path, notes)
     by_name = deckland.load_model("detection-test")
@@ -46,7 +46,7 @@ def test_a_shipped_models_margin_and_symmetry_reach_its_agent(model_dir, tmp_pat
 
 
 def test_tampered_or_unknown_models_are_refused(model_dir, tmp_path):
-    export_model(QNetwork(5), "detection", tmp_path / "model.pt")
+    export_model(QNetwork(5), "detection", tmp_path / "model.safetensors")
     target = ship.register("detection-test", tmp_path)
     data = bytearray(target.read_bytes())
     data[-10] ^= 0xFF

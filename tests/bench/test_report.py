@@ -3,6 +3,8 @@ per-texture tables and charts."""
 
 import json
 
+import pytest
+
 from deckland.bench.report import write_report
 from deckland.bench.runner import run_bench
 
@@ -36,3 +38,22 @@ def test_a_landing_suite_gets_a_touchdown_table(tmp_path):
     text = write_report(results, 2, tmp_path).read_text()
     assert "### landing: touchdowns" in text
     assert "| static pad | random |" in text
+
+
+def test_per_texture_table_says_how_few_episodes_it_rests_on_not_about_0_each(tmp_path):
+    results = run_bench(["random"], ["detection"], episodes=1, workers=1, progress=False)
+    text = write_report(results, 1, tmp_path).read_text()
+    assert "about 0 episodes" not in text
+    assert "1 episode over 21 grounds: fewer than one each" in text
+    results = run_bench(["random"], ["detection"], episodes=42, workers=1, progress=False)
+    assert (
+        "42 episodes over 21 grounds, about 2 each"
+        in write_report(results, 42, tmp_path).read_text()
+    )
+
+
+def test_report_checks_its_folder_first(tmp_path):
+    taken = tmp_path / "taken"
+    taken.write_text("a file")
+    with pytest.raises(ValueError, match="is a file, not a folder"):
+        write_report([], 1, taken)

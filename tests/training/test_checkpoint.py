@@ -9,7 +9,7 @@ torch = pytest.importorskip("torch", reason="training needs the 'learn' extra")
 
 from deckland.agents.dqn import DQNLearner  # noqa: E402
 from deckland.agents.serialization import load_network  # noqa: E402
-from deckland.training.checkpoint import load_checkpoint  # noqa: E402
+from deckland.training.checkpoint import decode, load_checkpoint  # noqa: E402
 from deckland.training.loop import train  # noqa: E402
 
 from ..helpers import plain_data_problems  # noqa: E402
@@ -20,18 +20,18 @@ def test_corrupt_or_mismatched_files_give_clear_errors(tmp_path):
     config = tiny()
     train(config, tmp_path, progress=False)
     with pytest.raises(ValueError, match="7 actions|trained for another task"):
-        load_network(tmp_path / "model.pt", n_actions=7)
-    model = tmp_path / "model.pt"
+        load_network(tmp_path / "model.safetensors", n_actions=7)
+    model = tmp_path / "model.safetensors"
     data = bytearray(model.read_bytes())
     data[len(data) // 2] ^= 0xFF
-    (tmp_path / "broken.pt").write_bytes(bytes(data))
+    (tmp_path / "broken.safetensors").write_bytes(bytes(data))
     with pytest.raises(ValueError, match="corrupt|checksum"):
-        load_network(tmp_path / "broken.pt")
+        load_network(tmp_path / "broken.safetensors")
     (tmp_path / "checkpoint.pt").write_bytes(b"not a checkpoint")
     with pytest.raises(ValueError, match="corrupt"):
         load_checkpoint(tmp_path, config)
-    with pytest.raises(ValueError, match="another config"):
-        train(tiny(lr=1e-3), tmp_path / "other", progress=False)
+    train(tiny(lr=1e-3), tmp_path / "other", progress=False)
+    with pytest.raises(ValueError, match="made with lr=0.001, the config now gives lr="):
         load_checkpoint(tmp_path / "other", config)
 
 
@@ -109,7 +109,7 @@ def test_killed_run_resumes_its_log_without_the_rows_after_the_checkpoint(tmp_pa
         "40",
         "48",
     ]
-    train(config, tmp_path / "full", progress=False)  # again from scratch, same folder
+    train(config, tmp_path / "full", progress=False, force=True)  # from scratch, same folder
     assert len(evaluations(tmp_path / "full")) == 4
 
 
@@ -119,9 +119,10 @@ def test_checkpoint_keeps_the_envs_state_as_plain_data(tmp_path):
     from deckland.training.checkpoint import CHECKPOINT, CHECKPOINT_FORMAT
 
     train(tiny(steps=24), tmp_path, progress=False)
-    payload = torch.load(tmp_path / CHECKPOINT, weights_only=False)
+    payload = torch.load(tmp_path / CHECKPOINT, weights_only=True)
     assert payload["format"] == CHECKPOINT_FORMAT
-    assert not plain_data_problems(payload["envs"]), plain_data_problems(payload["envs"])
+    envs = decode(payload["envs"])
+    assert not plain_data_problems(envs), plain_data_problems(envs)
     payload["format"] = "deckland-checkpoint-1"
     torch.save(payload, tmp_path / CHECKPOINT)
     with pytest.raises(ValueError, match="without --resume"):

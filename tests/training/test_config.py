@@ -84,8 +84,10 @@ def test_the_task_of_a_config_file_picks_the_presets_task_settings(tmp_path):
 @pytest.mark.parametrize(
     ("line", "message"),
     [
-        ('steps = "many"', "TrainConfig.steps"),
-        ("texture_weights = 3", "must be a table"),
+        ('steps = "many"', "bad.toml: steps = 'many' must be a whole number, like its default"),
+        ('lr = "fast"', "bad.toml: lr = 'fast' must be a number, like its default"),
+        ('eval_textures = "nope"', "bad.toml: eval_textures: unknown texture 'nope'"),
+        ("texture_weights = 3", "bad.toml.*must be a table"),
         ('texture_weights = ["sand-4"]', "must be a table"),
         ('texture_weights = {"sand-4" = true}', "whole numbers"),
         ("lr = nan", "finite"),

@@ -22,7 +22,7 @@ def test_train_save_load_evaluate(tmp_path, task):
     config = tiny(task)
     state = train(config, tmp_path, progress=False)
     assert state.step >= config.steps and state.updates > 0
-    network = load_network(tmp_path / "model.pt", n_actions=TASKS[task].n_actions)
+    network = load_network(tmp_path / "model.safetensors", n_actions=TASKS[task].n_actions)
     result = evaluate(DQNAgent(network, task), config.env_id, 2, progress=False, textures="single")
     assert 0.0 <= result["success_rate"] <= 1.0
     assert (tmp_path / "scalars.csv").read_text().startswith("step,name,value")
@@ -31,16 +31,18 @@ def test_train_save_load_evaluate(tmp_path, task):
 def test_model_is_the_best_evaluated_weights(tmp_path):
     state = train(tiny(steps=48, eval_every=16, eval_episodes=1), tmp_path, progress=False)
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["model"] == "best.pt" and 0 < summary["best_step"] <= state.step
-    assert (tmp_path / "model.pt").read_bytes() == (tmp_path / "best.pt").read_bytes()
-    assert (tmp_path / "last.pt").is_file()
+    assert summary["model"] == "best.safetensors" and 0 < summary["best_step"] <= state.step
+    model, best = tmp_path / "model.safetensors", tmp_path / "best.safetensors"
+    assert model.read_bytes() == best.read_bytes()
+    assert (tmp_path / "last.safetensors").is_file()
     evaluations = [
         line for line in (tmp_path / "scalars.csv").read_text().splitlines() if "eval/" in line
     ]
     assert len(evaluations) == 2  # at steps 32 and 48: none in the pre-fill (16 steps)
     # Without evaluations the last weights are the model.
     train(tiny(steps=24), tmp_path / "none", progress=False)
-    assert (tmp_path / "none/model.pt").read_bytes() == (tmp_path / "none/last.pt").read_bytes()
+    model, last = tmp_path / "none/model.safetensors", tmp_path / "none/last.safetensors"
+    assert model.read_bytes() == last.read_bytes()
 
 
 def test_same_seed_same_parameters(tmp_path):
@@ -59,9 +61,9 @@ def test_pretraining_learns_from_the_prefill_before_acting(tmp_path):
     seen = []
     original = train_module._pretrain
 
-    def spy(state, out, log, progress):
+    def spy(state, out, log, progress, requested):
         seen.append((state.step, len(state.replay)))
-        original(state, out, log, progress)
+        original(state, out, log, progress, requested)
 
     train_module._pretrain = spy
     try:

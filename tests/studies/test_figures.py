@@ -1,0 +1,41 @@
+"""``deckland figures``: each measure lands in docs/figures with what made it, and the
+README's blocks take the new tables while the rest of the README stays as it was."""
+
+import pytest
+
+from deckland.studies.figures import Settings, regenerate, update_readme
+
+QUICK = Settings(sea_episodes=1, sea_seconds=4.0)
+
+
+def test_a_measure_is_written_with_its_date_machine_commit_and_command(tmp_path):
+    readme = tmp_path / "README.md"
+    readme.write_text(
+        "intro\n<!-- figures:sea-states -->\nold table\n<!-- /figures:sea-states -->\noutro\n"
+    )
+    (path,) = regenerate(["sea-states"], tmp_path / "docs", readme, QUICK, progress=lambda _: 0)
+    text = path.read_text()
+    assert path == tmp_path / "docs" / "figures" / "sea-states.md"
+    assert "*Measured 20" in text and "cores" in text and "commit `" in text
+    assert "`deckland sea-states --episodes 1 --seconds 4`" in text
+    assert "| STANAG 4154 limit |" in text
+    new = readme.read_text()
+    assert new.startswith("intro\n<!-- figures:sea-states -->\n") and new.endswith(
+        "<!-- /figures:sea-states -->\noutro\n"
+    )
+    assert "old table" not in new and text in new
+
+
+def test_a_block_without_a_measured_file_is_left_alone(tmp_path):
+    readme = tmp_path / "README.md"
+    original = "<!-- figures:speed -->\nkept\n<!-- /figures:speed -->\n"
+    readme.write_text(original)
+    (tmp_path / "figures").mkdir()
+    assert update_readme(readme, tmp_path / "figures") == []
+    assert readme.read_text() == original
+
+
+def test_an_unknown_measure_is_refused_before_any_work(tmp_path):
+    with pytest.raises(ValueError, match="unknown figures \\['nope'\\]; valid: sea-states"):
+        regenerate(["nope"], tmp_path, None)
+    assert not (tmp_path / "figures").exists()
