@@ -13,7 +13,8 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
-from deckland.envs.base import agent_view
+import deckland.checks as checks
+from deckland.envs.base import agent_view, check_plays
 
 
 def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float, float]:
@@ -78,7 +79,13 @@ def summarise(episodes: list[dict], env_id: str, env_kwargs: dict | None = None)
 def run_episode(agent, env, seed: int) -> dict:
     """One episode of ``agent`` on ``env`` from ``reset(seed=seed)``; its record for
     :func:`summarise`. Agents with ``observe(readings)`` get the drone's sensor readings
-    after every reset and step (``agent_view``: never the ground truth of ``info``)."""
+    after every reset and step (``agent_view``: never the ground truth of ``info``).
+
+    An agent that declares an action space other than the env's (``action_space``,
+    ``n_actions``, a model's task) is refused before the episode starts."""
+    seed = checks.seed("seed", seed)
+    name = env.spec.id if env.spec is not None else type(env.unwrapped).__name__
+    check_plays(agent, env.action_space, name)
     obs, info = env.reset(seed=seed)
     agent.reset()
     observe = getattr(agent, "observe", None)
@@ -112,7 +119,10 @@ def evaluate(
     agent, env_id: str, episodes: int = 100, seed: int = 0, progress: bool = True, **env_kwargs
 ) -> dict:
     """Run ``episodes`` episodes with seeds ``seed, seed+1, …``; every agent gets the same cases."""
+    episodes = checks.positive_int("episodes", episodes)
+    seed = checks.seed("seed", seed)
     env = gym.make(env_id, **env_kwargs)
+    check_plays(agent, env.action_space, env_id)
     records = [
         run_episode(agent, env, seed + k)
         for k in tqdm(

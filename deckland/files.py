@@ -35,6 +35,12 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         tmp.unlink(missing_ok=True)
 
 
+def is_temporary(path: str | Path) -> bool:
+    """Whether ``path`` is an atomic write still in progress (or left by a killed one)."""
+    name = Path(path).name
+    return name.startswith(".") and ".tmp-" in name
+
+
 def write_bytes(path: str | Path, data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically."""
     with atomic_path(path) as tmp:

@@ -3,5 +3,5 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh dev,learn
-.venv/bin/python -m pytest -q -m slow
+.venv/bin/python -m pytest -q -m slow --timeout 7200  # learning tests run long; the suite's 300 s limit is for the rest
 .venv/bin/deckland bench-speed --updates

@@ -103,3 +103,47 @@ def test_sensor_readings_do_not_hand_out_ground_truth_by_get_either():
     assert "offset" not in readings and list(readings) == ["range", "baro_altitude"]
     with pytest.raises(KeyError, match="ground truth"):
         readings.get("offset")
+
+
+def test_the_continuous_env_is_evaluated_with_the_random_and_expert_agents():
+    """Issue 18, row 7: the fourth env works with the same evaluation as the others; the
+    privileged expert lands from 20 m."""
+    from deckland.agents.factory import make_agent
+
+    env_id = TASKS["continuous"].env_id
+    expert = evaluate(make_agent("expert", env_id), env_id, 4, progress=False, textures="test")
+    assert expert["success_rate"] >= 0.75, expert
+    assert expert["touchdowns"] == 4 and expert["max_impact_speed"] <= 1.0
+    random = evaluate(make_agent("random", env_id, seed=1), env_id, 2, progress=False)
+    assert random["episodes"] == 2
+
+
+class _CountingAgent(RandomAgent):
+    """A random agent that counts its moves: none may be made by a mismatched agent."""
+
+    acted = 0
+
+    def act(self, observation):
+        type(self).acted += 1
+        return super().act(observation)
+
+
+def test_an_agent_with_other_actions_is_refused_before_its_first_episode():
+    """A 5-action agent on the 7-action landing flew and scored 0; a 7-action one on the
+    5-action detection ran until it picked action 5."""
+    landing, detection = TASKS["landing"].env_id, TASKS["detection"].env_id
+    with pytest.raises(ValueError, match=r"has 5 actions.*Landing-v0 has 7 actions"):
+        evaluate(_CountingAgent(5), landing, 2, progress=False, textures="single")
+    with pytest.raises(ValueError, match=r"has 7 actions.*LandmarkDetection-v0 has 5"):
+        evaluate(_CountingAgent(7), detection, 2, progress=False, textures="single")
+    assert _CountingAgent.acted == 0
+
+
+@pytest.mark.parametrize(
+    "kwargs, says",
+    [({"episodes": 0}, "episodes must be >= 1"), ({"seed": -1}, "seed must be >= 0")],
+)
+def test_evaluate_checks_its_arguments_before_any_work(kwargs, says):
+    n = TASKS["detection"].n_actions
+    with pytest.raises(ValueError, match=says):
+        evaluate(RandomAgent(n), TASKS["detection"].env_id, **{"episodes": 1, **kwargs})

@@ -1,16 +1,20 @@
-"""A privileged expert for the detection and descent tasks: it reads the true pad offset.
+"""A privileged expert for every task: it reads the true pad offset.
 
 The expert is what a demonstration would show: move along the body axis with the larger
-offset towards the pad, and trigger (detection) or descend (descent) once the drone is
-well inside the target zone. It sees the simulator's ``info`` (offset and yaw), never the
-camera, so it is a teacher for training (DQN from demonstrations, Hester et al. 2018) and
-an upper reference in benchmarks — not an agent that could fly a real drone.
+offset towards the pad, and trigger (detection) or descend (descent, landing) once the
+drone is well inside the target zone. On the continuous landing it sets a velocity
+towards the pad and descends at full rate while inside the same zone. It sees the
+simulator's ``info`` (offset and yaw), never the camera, so it is a teacher for training
+(DQN from demonstrations, Hester et al. 2018) and an upper reference in benchmarks — not
+an agent that could fly a real drone.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from deckland.envs.continuous import SETPOINT_SCALE
+from deckland.envs.detection import MOVE_SECONDS
 from deckland.envs.tasks import TASKS, LandingAction
 from deckland.envs.tasks import DetectionAction as Move
 
@@ -28,6 +32,13 @@ LANDING_TOUCHDOWN_HEIGHT = 1.5
 LANDING_LAND_WITHIN = 0.5
 """Landing: below 1.5 m the expert lands within 0.5 m of the centre (the pad's half-side
 is 0.74 m; the 3 s of the landing drift the drone a little)."""
+
+CONTINUOUS_GAIN = 0.9
+"""Share of the sideways offset one continuous step aims to cover: a set-point held for
+2 s moves the drone about twice its speed, and the settle carries it a little further,
+so aiming short keeps it from overshooting."""
+EXPERT_TASKS = (*INNER_ZONE, "continuous")
+"""The tasks the expert plays (the continuous one with :func:`expert_setpoints`)."""
 
 
 def body_offsets(offset: np.ndarray, yaw: np.ndarray) -> np.ndarray:
@@ -65,6 +76,24 @@ def expert_actions(task: str, offset: np.ndarray, yaw: np.ndarray) -> np.ndarray
     return np.where(inside, final, move).astype(np.int64)
 
 
+def expert_setpoints(offset: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """The continuous expert's set-points (k, 4) in [-1, 1] for ``deckland/LandingContinuous-v0``:
+    a velocity towards the pad, and full descent while inside the landing's zone (as the
+    discrete landing's expert: 0.08 m per metre of height, 0.5 m below 1.5 m)."""
+    body = body_offsets(offset, yaw)
+    lateral = np.clip(body * CONTINUOUS_GAIN / (MOVE_SECONDS * SETPOINT_SCALE[:2]), -1.0, 1.0)
+    height = -np.atleast_2d(np.asarray(offset, np.float64))[:, 2]
+    zone = np.where(
+        height <= LANDING_TOUCHDOWN_HEIGHT,
+        LANDING_LAND_WITHIN,
+        np.maximum(INNER_ZONE["landing"], DESCENT_ZONE_PER_METRE * height),
+    )
+    inside = np.all(np.abs(body) <= zone[:, None], axis=1)
+    # -1 is full descent (0.5 m/s): a touchdown at that speed is a gentle one.
+    up = np.where(inside, -1.0, 0.0)
+    return np.column_stack([lateral, up, np.zeros(len(body))]).astype(np.float32)
+
+
 def expert_actions_from_infos(task: str, infos: dict) -> np.ndarray:
     """The expert's actions from a vector env's ``infos`` (arrays with one row per env)."""
     return expert_actions(task, infos["offset"], infos["uav_yaw"])
@@ -78,8 +107,8 @@ class ExpertAgent:
     """Evaluation hands it the whole ``info`` (``agent_view``), not the sensors alone."""
 
     def __init__(self, task: str) -> None:
-        if task not in INNER_ZONE:
-            raise ValueError(f"no expert for task {task!r}; valid: {', '.join(INNER_ZONE)}")
+        if task not in EXPERT_TASKS:
+            raise ValueError(f"no expert for task {task!r}; valid: {', '.join(EXPERT_TASKS)}")
         self.task = task
         self.info = None
 
@@ -89,5 +118,10 @@ class ExpertAgent:
     def observe(self, info: dict) -> None:
         self.info = info
 
-    def act(self, observation) -> int:
-        return int(expert_actions(self.task, self.info["offset"][None], [self.info["uav_yaw"]])[0])
+    def act(self, observation):
+        if self.info is None:
+            raise ValueError("the expert reads the env's info: call observe(info) before act()")
+        offset, yaw = self.info["offset"][None], [self.info["uav_yaw"]]
+        if self.task == "continuous":
+            return expert_setpoints(offset, yaw)[0]
+        return int(expert_actions(self.task, offset, yaw)[0])

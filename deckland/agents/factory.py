@@ -7,6 +7,10 @@
 * ``sb3:PATH.zip``: a Stable-Baselines3 model; ``module:callable``: a Python factory
   returning an object with ``act(observation)`` (and optionally ``reset()``).
 
+On ``deckland/LandingContinuous-v0`` (a ``Box``) ``random`` samples the box and the
+expert sets velocities; DQN models and the hierarchy are refused there. Every agent is
+checked against the env's action space before it plays (:func:`make_agent`).
+
 Only the learning agents need PyTorch, and they import it when they are built, so
 ``random`` and ``ar-tracker`` work without the ``learn`` extra.
 """
@@ -17,17 +21,37 @@ import importlib
 from pathlib import Path
 
 import numpy as np
+from gymnasium import spaces
 
-from deckland.envs.tasks import DISCRETE_TASKS, TASKS, task_of_env
+from deckland.envs.base import check_plays, declared_action_space, same_action_space
+from deckland.envs.tasks import DISCRETE_TASKS, TASKS, Task, task_of_env
 
 BUILT_IN = ("random", "ar-tracker", "expert", "hierarchy", "hierarchy-marine")
+HIERARCHY_TASK = "landing"
+"""The one task the hierarchy plays (detection → descent → touchdown)."""
+
+
+def _as_action(action):
+    """A policy's action for the env: numpy integers as int; anything else as it is, for
+    the env to accept or refuse (a float is never truncated to an action here)."""
+    array = np.asarray(action)
+    if array.shape == () and array.dtype.kind in "iu":
+        return int(array)
+    return action
 
 
 class CallableAgent:
-    """A policy object or function (``act(observation)`` or a callable) as an agent."""
+    """A policy object or function (``act(observation)`` or a callable) as an agent.
+
+    A policy may declare what it plays with ``action_space`` (a gymnasium space) or
+    ``n_actions``; ``make_agent`` then refuses it on an env with other actions."""
 
     def __init__(self, policy) -> None:
         self.policy = policy
+
+    @property
+    def action_space(self) -> spaces.Space | None:
+        return declared_action_space(self.policy)
 
     def reset(self) -> None:
         if hasattr(self.policy, "reset"):
@@ -35,12 +59,25 @@ class CallableAgent:
 
     def act(self, observation):
         act = getattr(self.policy, "act", self.policy)
-        return int(np.asarray(act(observation)))
+        return _as_action(act(observation))
 
     def observe(self, readings) -> None:
         """The sensors, for policies that read them (never the ground truth)."""
         if hasattr(self.policy, "observe"):
             self.policy.observe(readings)
+
+
+class RandomBoxAgent:
+    """Uniformly random set-points in a ``Box`` (the continuous task's lower baseline)."""
+
+    def __init__(self, space: spaces.Box, seed: int | None = None) -> None:
+        self.action_space = spaces.Box(space.low, space.high, space.shape, space.dtype, seed=seed)
+
+    def reset(self) -> None:
+        pass
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        return self.action_space.sample()
 
 
 class SB3Agent:
@@ -69,56 +106,120 @@ class SB3Agent:
         else:
             raise ValueError(f"sb3 model {path!r} is not a DQN, PPO or A2C model")
 
+    @property
+    def action_space(self) -> spaces.Space:
+        """The action space the model was trained in (``make_agent`` checks it)."""
+        return self.model.action_space
+
     def reset(self) -> None:
         pass
 
     def act(self, observation):
         action, _ = self.model.predict(observation, deterministic=True)
-        return int(np.asarray(action))
+        if isinstance(self.action_space, spaces.Box):
+            return np.asarray(action, self.action_space.dtype)
+        return _as_action(action)
 
 
 def _is_model_file(name: str) -> bool:
-    return name.endswith(".pt") or Path(name).is_file()
+    return name.endswith((".pt", ".safetensors")) or Path(name).is_file()
+
+
+def _is_callable_name(name: str) -> bool:
+    return ":" in name and not name.startswith("sb3:") and not Path(name).exists()
+
+
+def _tasks_in(space: spaces.Space | None, default: tuple[str, ...]) -> tuple[str, ...]:
+    """The tasks whose actions are ``space`` (``default`` when no space is known)."""
+    if space is None:
+        return default
+    return tuple(t for t, task in TASKS.items() if same_action_space(space, task.action_space()))
 
 
 def agent_tasks(name: str) -> tuple[str, ...]:
     """The tasks agent ``name`` plays (which tests of a suite it is run on)."""
     from deckland.agents.ar_tracker import ARTrackerAgent
+    from deckland.agents.expert import EXPERT_TASKS
     from deckland.agents.zoo import registry
 
-    if name in ("random", "expert"):
-        return DISCRETE_TASKS
+    if name == "random":
+        return tuple(TASKS)
+    if name == "expert":
+        return tuple(EXPERT_TASKS)
     if name == "ar-tracker":
         return ARTrackerAgent.PLAYS
     if name.startswith("hierarchy"):
-        return ("landing",)
+        return (HIERARCHY_TASK,)
     shipped = registry()
     if name in shipped:
         return (shipped[name]["task"],)
+    if name.startswith("sb3:"):
+        return _tasks_in(SB3Agent(name[4:]).action_space, DISCRETE_TASKS)
+    if _is_callable_name(name):
+        # The factory itself is not called here; a declared space on it narrows the tasks.
+        module, _, attribute = name.partition(":")
+        try:
+            factory = getattr(importlib.import_module(module), attribute, None)
+        except ImportError:  # make_agent names the problem when the agent is built
+            return DISCRETE_TASKS
+        return _tasks_in(declared_action_space(factory), DISCRETE_TASKS)
     if _is_model_file(name):
         from deckland.agents.serialization import model_task
 
         return (model_task(name),)
-    # sb3 and callables: whatever env they are pointed at.
     return DISCRETE_TASKS
 
 
+def _model_for(name: str, task: Task, seed: int):
+    """A shipped model or model file, refused before its weights load when its task (from
+    the registry or the file's metadata) is not ``task``."""
+    from deckland.agents.serialization import model_task
+    from deckland.agents.zoo import load_model, registry
+
+    entry = registry().get(name)
+    trained = entry["task"] if entry is not None else model_task(name)
+    if trained != task.name:
+        trained_env = TASKS[trained].env_id if trained in TASKS else "an unknown env"
+        hint = " (DQN models play the discrete tasks only)" if task.actions is None else ""
+        raise ValueError(
+            f"model {name!r} was trained for {trained} ({trained_env}), not {task.env_id}"
+            f"{hint}: pass --env {trained_env} or another model"
+        )
+    return load_model(name, seed=seed)
+
+
 def make_agent(name: str, env_id: str, seed: int = 0):
-    """Build agent ``name`` for ``env_id`` (see the module docstring for the names)."""
+    """Build agent ``name`` for ``env_id`` (see the module docstring for the names).
+
+    Every kind is checked against the env's action space before it plays: the hierarchy
+    and models for their task, ``sb3:`` models and ``module:callable`` policies for the
+    action space they declare."""
+    task = task_of_env(env_id)
+    agent = _build(name, task, seed)
+    check_plays(agent, task.action_space(), env_id, name)
+    return agent
+
+
+def _build(name: str, task: Task, seed: int):
     from deckland.agents.zoo import model_names
 
-    task = task_of_env(env_id).name
+    env_id = task.env_id
     if name.startswith("hierarchy"):
+        if task.name != HIERARCHY_TASK:
+            raise ValueError(f"{name} plays {TASKS[HIERARCHY_TASK].env_id}, not {env_id}")
         from deckland.agents.hierarchy import shipped_hierarchy
 
         return shipped_hierarchy("marine" if name == "hierarchy-marine" else "multi", seed)
     if name == "expert":
-        from deckland.agents.expert import ExpertAgent
+        from deckland.agents.expert import EXPERT_TASKS, ExpertAgent
 
-        return ExpertAgent(task)
+        if task.name not in EXPERT_TASKS:
+            valid = ", ".join(TASKS[t].env_id for t in EXPERT_TASKS)
+            raise ValueError(f"the expert plays {valid}, not {env_id!r}")
+        return ExpertAgent(task.name)
     if name.startswith("sb3:"):
         return SB3Agent(name[4:])
-    if ":" in name and not Path(name).exists():
+    if _is_callable_name(name):
         module, _, attribute = name.partition(":")
         try:
             factory = getattr(importlib.import_module(module), attribute)
@@ -126,26 +227,21 @@ def make_agent(name: str, env_id: str, seed: int = 0):
             raise ValueError(f"cannot import policy {name!r}: {error}") from error
         return CallableAgent(factory())
     if _is_model_file(name) or name in model_names():
-        from deckland.agents.zoo import load_model
-
-        agent = load_model(name, seed=seed)
-        if agent.env_id != env_id:
-            raise ValueError(
-                f"model {name!r} was trained for {agent.task} ({agent.env_id}), not {env_id}:"
-                f" pass --env {agent.env_id} or another model"
-            )
-        return agent
+        return _model_for(name, task, seed)
     if name == "random":
         from deckland.agents.base import RandomAgent
 
-        return RandomAgent(task_of_env(env_id).n_actions, seed=seed)
+        space = task.action_space()
+        if isinstance(space, spaces.Box):
+            return RandomBoxAgent(space, seed=seed)
+        return RandomAgent(int(space.n), seed=seed)
     if name == "ar-tracker":
         from deckland.agents.ar_tracker import ARTrackerAgent
 
-        if task not in ARTrackerAgent.PLAYS:
+        if task.name not in ARTrackerAgent.PLAYS:
             valid = ", ".join(TASKS[t].env_id for t in ARTrackerAgent.PLAYS)
             raise ValueError(f"the ar-tracker plays {valid}, not {env_id!r}")
-        return ARTrackerAgent(task, seed=seed)
+        return ARTrackerAgent(task.name, seed=seed)
     shipped = ", ".join(model_names())
     raise ValueError(
         f"unknown agent {name!r}; valid agents: {', '.join(BUILT_IN)}, a shipped model"

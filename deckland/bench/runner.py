@@ -102,6 +102,8 @@ def saved_jobs(out: str | Path) -> list[dict]:
         return []
     records = []
     for path in sorted(folder.glob("*.json")):
+        if files.is_temporary(path):
+            continue
         try:
             records.append(json.loads(path.read_text()))
         except (OSError, json.JSONDecodeError) as error:

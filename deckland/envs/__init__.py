@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 
+from deckland.envs.base import replay_memory_bytes
 from deckland.envs.continuous import LandingContinuousEnv, LandingContinuousVectorEnv
 from deckland.envs.descent import VerticalDescentEnv, VerticalDescentVectorEnv
 from deckland.envs.detection import LandmarkDetectionEnv, LandmarkDetectionVectorEnv
@@ -51,5 +52,6 @@ __all__ = [
     "VerticalDescentVectorEnv",
     "get_task",
     "register_envs",
+    "replay_memory_bytes",
     "task_of_env",
 ]

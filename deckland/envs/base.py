@@ -15,9 +15,13 @@ from dataclasses import dataclass, replace
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
+from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+import deckland.checks as checks
+from deckland.envs.tasks import ENV_IDS, TASKS
 from deckland.sim.geometry import euler_to_matrix
 from deckland.sim.render import ImageEffects
 from deckland.sim.sensors import Barometer, DroneSensors, RangeFinder
@@ -85,6 +89,56 @@ def agent_view(info: dict, agent) -> Mapping:
     return info if getattr(agent, "privileged", False) else SensorReadings(info)
 
 
+def declared_action_space(agent) -> spaces.Space | None:
+    """The action space ``agent`` says it acts in: its ``action_space``, its ``n_actions``
+    (a discrete count), or the task of its ``env_id`` or ``task``; None when it says none."""
+    space = getattr(agent, "action_space", None)
+    if isinstance(space, spaces.Space):
+        return space
+    n = getattr(agent, "n_actions", None)
+    if isinstance(n, (int, np.integer)) and not isinstance(n, bool):
+        return spaces.Discrete(int(n))
+    env_id = getattr(agent, "env_id", None)
+    if isinstance(env_id, str) and env_id in ENV_IDS:
+        return ENV_IDS[env_id].action_space()
+    task = getattr(agent, "task", None)
+    if isinstance(task, str) and task in TASKS:
+        return TASKS[task].action_space()
+    return None
+
+
+def same_action_space(a: spaces.Space, b: spaces.Space) -> bool:
+    """Whether an agent acting in ``a`` plays an env of ``b`` (same count, or same Box)."""
+    if isinstance(a, spaces.Discrete) and isinstance(b, spaces.Discrete):
+        return int(a.n) == int(b.n) and int(a.start) == int(b.start)
+    if isinstance(a, spaces.Box) and isinstance(b, spaces.Box):
+        return (
+            a.shape == b.shape and np.array_equal(a.low, b.low) and np.array_equal(a.high, b.high)
+        )
+    return False
+
+
+def _describe(space: spaces.Space) -> str:
+    if isinstance(space, spaces.Discrete):
+        return f"{int(space.n)} actions ({space})"
+    if isinstance(space, spaces.Box):
+        return f"continuous actions ({space})"
+    return str(space)
+
+
+def check_plays(agent, space: spaces.Space, env_name: str, agent_name: str | None = None):
+    """Refuse, before any episode, an agent whose declared action space is not ``space``
+    (a 5-action model on the 7-action landing would otherwise fly and score 0)."""
+    declared = declared_action_space(agent)
+    if declared is None or same_action_space(declared, space):
+        return
+    who = f"agent {agent_name!r}" if agent_name else f"the agent ({type(agent).__name__})"
+    raise ValueError(
+        f"{who} has {_describe(declared)}, but {env_name} has {_describe(space)}:"
+        " it was made for another task"
+    )
+
+
 @dataclass(frozen=True)
 class MacroAction:
     """A set-point held for ``seconds``, then a zero command for ``settle`` seconds."""
@@ -93,6 +147,141 @@ class MacroAction:
     command: tuple[float, float, float, float]
     """Heading-frame (vx, vy, vz, yaw_rate)."""
     seconds: float
+
+
+MAX_SETTLE_SECONDS = 60.0
+MAX_PHYSICS_HZ = 1000.0
+"""Upper limits that keep one macro-step's physics (and a video's frames) to seconds of work."""
+MARKER_SIZES = (0.05, 10.0)
+"""Marker sides (m) the deck and its texture are drawn for."""
+MAX_NUM_ENVS = 4096
+"""The largest vector env (its frames alone are 115 MB); a typo such as 10**7 fails here,
+not as a MemoryError."""
+
+
+def number_argument(name: str, value) -> float:
+    """A finite number; text is refused here, as the env takes numbers, not command-line text."""
+    if isinstance(value, (str, bytes)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    return checks.number(name, value)
+
+
+def integer_argument(name: str, value, minimum: int) -> int:
+    """An integer ``>= minimum`` (``True``, ``3.0`` and text refused)."""
+    if isinstance(value, (str, bytes)):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    return checks.integer(name, value, minimum)
+
+
+def _checked_arguments(
+    *,
+    altitude,
+    altitude_low,
+    altitude_low_share,
+    settle_seconds,
+    physics_hz,
+    frame_hz,
+    start_box,
+    texture_every,
+    marker_size,
+    names: dict,
+    flags: dict,
+    range_finder,
+    barometer,
+) -> float | None:
+    """Refuse a bad env argument with a ValueError naming it and its valid range, before
+    anything is built (a bad ``frame_hz`` or ``settle_seconds`` would loop for ever later).
+    Returns ``start_box`` as a float (None: the task's own)."""
+    for name, value in names.items():
+        if not isinstance(value, str):
+            raise ValueError(f"{name} must be a name (text), got {value!r}")
+    for name, value in flags.items():
+        if not isinstance(value, (bool, np.bool_)):
+            raise ValueError(f"{name} must be True or False, got {value!r}")
+    altitude = number_argument("altitude", altitude)
+    if not 1.5 < altitude <= 45.0:
+        raise ValueError(f"altitude={altitude} m is out of range; use a value in (1.5, 45]")
+    if altitude_low is not None:
+        low = number_argument("altitude_low", altitude_low)
+        if not 1.5 < low <= altitude:
+            raise ValueError(
+                f"altitude_low={altitude_low!r} must be a height in (1.5, altitude={altitude}]"
+            )
+    share = number_argument("altitude_low_share", altitude_low_share)
+    if not 0 < share <= 1:
+        raise ValueError(f"altitude_low_share={altitude_low_share!r} must be a share in (0, 1]")
+    settle = number_argument("settle_seconds", settle_seconds)
+    if not 0 <= settle <= MAX_SETTLE_SECONDS:
+        raise ValueError(
+            f"settle_seconds={settle_seconds!r} must be in [0, {MAX_SETTLE_SECONDS:g}] s"
+        )
+    hz = number_argument("physics_hz", physics_hz)
+    if not 100 <= hz <= MAX_PHYSICS_HZ:
+        raise ValueError(
+            f"physics_hz={physics_hz!r} must be in [100, {MAX_PHYSICS_HZ:g}] Hz (the attitude"
+            " loop needs 100 Hz)"
+        )
+    if frame_hz is not None:
+        if isinstance(frame_hz, (str, bytes)):
+            raise ValueError(f"frame_hz must be a number, got {frame_hz!r}")
+        try:
+            checks.positive_number("frame_hz", frame_hz)
+        except ValueError as error:
+            raise ValueError(f"{error} (None: one frame per macro-step)") from None
+        if float(frame_hz) > hz:
+            raise ValueError(
+                f"frame_hz={frame_hz!r} must be at most physics_hz={hz:g}: a frame per"
+                " physics step is the most there is"
+            )
+    if start_box is not None:
+        start_box = number_argument("start_box", start_box)
+        if not 0 <= start_box <= 60:
+            raise ValueError(f"start_box={start_box!r} must be a side in [0, 60] m")
+    integer_argument("texture_every", texture_every, 1)
+    if marker_size is not None:
+        size = number_argument("marker_size", marker_size)
+        low, high = MARKER_SIZES
+        if not low <= size <= high:
+            raise ValueError(f"marker_size={marker_size!r} must be in [{low:g}, {high:g}] m")
+    if range_finder is not None and not isinstance(range_finder, RangeFinder):
+        raise ValueError(f"range_finder must be a RangeFinder or None, got {range_finder!r}")
+    if barometer is not None and not isinstance(barometer, Barometer):
+        raise ValueError(f"barometer must be a Barometer or None, got {barometer!r}")
+    return start_box
+
+
+def _elements(actions, kinds: str, types: tuple) -> np.ndarray | None:
+    """``actions`` as an array whose dtype kind is in ``kinds``, or None. A list is read
+    element by element, as numpy would turn ``[1, True]`` into ``[1, 1]`` and
+    ``[True, 0.5]`` into floats without a word."""
+    if isinstance(actions, np.ndarray):
+        return actions if actions.dtype.kind in kinds else None
+    try:
+        array = np.asarray(actions, dtype=object)
+    except ValueError:  # a ragged list
+        return None
+    if not all(isinstance(a, types) and not isinstance(a, (bool, np.bool_)) for a in array.flat):
+        return None
+    return np.asarray(array.tolist()) if array.size else array
+
+
+def integer_array(actions) -> np.ndarray | None:
+    """``actions`` as an integer array, or None: ``True``, ``1.0`` and ``3.9`` are refused,
+    never converted, so that no action is silently truncated."""
+    return _elements(actions, "iu", (int, np.integer))
+
+
+def number_array(actions) -> np.ndarray | None:
+    """``actions`` as a float64 array, or None for booleans, text and ragged lists."""
+    array = _elements(actions, "iuf", (int, float, np.integer, np.floating))
+    return None if array is None else array.astype(np.float64)
+
+
+def type_name(value) -> str:
+    """What ``value`` is, for a message: ``float``, ``an array of float32``."""
+    if isinstance(value, np.ndarray):
+        return f"an array of {value.dtype}"
+    return type(value).__name__
 
 
 class TaskCore:
@@ -127,52 +316,52 @@ class TaskCore:
         frame_hz: float | None = None,
         start_box: float | None = None,
     ) -> None:
+        start_box = _checked_arguments(
+            altitude=altitude,
+            altitude_low=altitude_low,
+            altitude_low_share=altitude_low_share,
+            settle_seconds=settle_seconds,
+            physics_hz=physics_hz,
+            frame_hz=frame_hz,
+            start_box=start_box,
+            texture_every=texture_every,
+            marker_size=marker_size,
+            names={"platform": platform, "marker": marker, "camera": camera},
+            flags={
+                "drift": drift,
+                "command_noise": command_noise,
+                "randomize_images": randomize_images,
+                "pad_shading": pad_shading,
+            },
+            range_finder=range_finder,
+            barometer=barometer,
+        )
         if start_box is not None:
-            if not isinstance(start_box, (int, float)) or not 0 <= start_box <= 60:
-                raise ValueError(f"start_box={start_box!r} must be a side in [0, 60] m")
-            self.start_box = float(start_box)  # instance value shadows the task's default
-        for name, value in (
-            ("altitude", altitude),
-            ("settle_seconds", settle_seconds),
-            ("physics_hz", physics_hz),
-        ):
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ValueError(f"{name} must be a finite number, got {value!r}")
-        if not 1.5 < altitude <= 45.0:
-            raise ValueError(f"altitude={altitude} m is out of range; use a value in (1.5, 45]")
-        if altitude_low is not None and not (
-            isinstance(altitude_low, (int, float)) and 1.5 < altitude_low <= altitude
-        ):
-            raise ValueError(
-                f"altitude_low={altitude_low!r} must be a height in (1.5, altitude={altitude}]"
-            )
-        if not (isinstance(altitude_low_share, (int, float)) and 0 < altitude_low_share <= 1):
-            raise ValueError(f"altitude_low_share={altitude_low_share!r} must be a share in (0, 1]")
-        if settle_seconds < 0:
-            raise ValueError(f"settle_seconds={settle_seconds} must be >= 0")
-        if not isinstance(texture_every, int) or texture_every < 1:
-            raise ValueError(f"texture_every={texture_every!r} must be an integer >= 1")
+            self.start_box = start_box  # instance value shadows the task's default
+        if isinstance(textures, str) and not textures.strip():
+            # An empty path is the working folder: every image under it, .venv's too.
+            raise ValueError("textures='' names no texture set or folder; use e.g. 'train'")
         self.n = n
         self.texture_list = texture_names(textures)
         get_texture(self.texture_list[0])  # fail now, not mid-episode, on a bad folder or name
-        self.texture_every = texture_every
+        self.texture_every = int(texture_every)
         self.altitude = float(altitude)
         self.settle_seconds = float(settle_seconds)
-        self.randomize_images = randomize_images
+        self.randomize_images = bool(randomize_images)
         self.pad_shading = bool(pad_shading)
         self.altitude_low = None if altitude_low is None else float(altitude_low)
         self.altitude_low_share = float(altitude_low_share)
-        self.frame_hz = frame_hz
+        self.frame_hz = None if frame_hz is None else float(frame_hz)
         self.world = World(
             n,
             WorldConfig(
                 platform=platform,
                 marker=marker,
-                marker_size=marker_size,
+                marker_size=None if marker_size is None else float(marker_size),
                 camera=camera,
-                vehicle=VehicleConfig(physics_hz=physics_hz),
-                command_noise=command_noise,
-                drift=drift,
+                vehicle=VehicleConfig(physics_hz=float(physics_hz)),
+                command_noise=bool(command_noise),
+                drift=bool(drift),
             ),
         )
         camera_cfg = self.world.cameras["bottom"]
@@ -264,19 +453,29 @@ class TaskCore:
     # ------------------------------------------------------------------ reset
 
     def validate_options(self, options: dict | None) -> dict:
+        if options is not None and not isinstance(options, Mapping):
+            raise ValueError(
+                f"reset options must be a dict such as {{'texture': 'grass-3'}} or None,"
+                f" got {options!r}"
+            )
         options = dict(options or {})
         unknown = set(options) - set(RESET_OPTIONS)
         if unknown:
             raise ValueError(
-                f"unknown reset option(s) {sorted(unknown)}; valid options:"
+                f"unknown reset option(s) {sorted(unknown, key=repr)}; valid options:"
                 f" {', '.join(RESET_OPTIONS)}"
             )
         if "uav_position" in options:
-            p = np.asarray(options["uav_position"], dtype=np.float64)
-            if p.shape != (3,) or not np.all(np.isfinite(p)):
+            given = options["uav_position"]
+            try:
+                p = np.asarray(given)
+                numeric = p.dtype.kind in "iuf"
+                p = p.astype(np.float64) if numeric else p
+            except ValueError:  # a ragged list
+                numeric = False
+            if not numeric or p.shape != (3,) or not np.all(np.isfinite(p)):
                 raise ValueError(
-                    f"uav_position={options['uav_position']!r} must be 3 finite"
-                    " numbers (x, y, z) in metres"
+                    f"uav_position={given!r} must be 3 finite numbers (x, y, z) in metres"
                 )
             if np.any(np.abs(p[:2]) > WORLD_HALF_SIZE) or not 0.2 <= p[2] <= 50.0:
                 raise ValueError(
@@ -286,8 +485,10 @@ class TaskCore:
             options["uav_position"] = p
         if "uav_yaw" in options:
             yaw = options["uav_yaw"]
-            if not isinstance(yaw, (int, float, np.floating)) or not math.isfinite(yaw):
-                raise ValueError(f"uav_yaw={yaw!r} must be a finite angle in radians")
+            try:
+                options["uav_yaw"] = number_argument("uav_yaw", yaw)
+            except ValueError:
+                raise ValueError(f"uav_yaw={yaw!r} must be a finite angle in radians") from None
         if "texture" in options:
             name = options["texture"]
             if not isinstance(name, str):
@@ -346,6 +547,32 @@ class TaskCore:
 
     def action_help(self) -> str:
         return ", ".join(f"{i} {a.name}" for i, a in enumerate(self.actions))
+
+    def check_actions(self, actions, batch: tuple[int, ...] = ()) -> np.ndarray:
+        """``actions`` (shape ``batch``: ``()`` for one env, ``(n,)`` for a batch) as int64,
+        or a ValueError naming the valid ones. The single and the vector env share this
+        rule: integers of the action space only (``True``, ``1.0`` and ``3.9`` refused)."""
+        what = "action" if batch == () else "actions"
+        array = integer_array(actions)
+        if array is None:
+            kind = "an integer" if batch == () else f"integers, one per env (shape {batch})"
+            raise ValueError(
+                f"{what} {actions!r} must be {kind}, not {type_name(actions)}; valid"
+                f" actions: {self.action_help()}"
+            )
+        if array.shape != batch:
+            raise ValueError(
+                f"{what} {actions!r} must have shape {batch} (one integer per env), got"
+                f" {array.shape}; valid actions: {self.action_help()}"
+            )
+        n = len(self.actions)
+        outside = (array < 0) | (array >= n)
+        if np.any(outside):
+            raise ValueError(
+                f"{what} {actions!r} out of range: each must be an integer in 0-{n - 1}"
+                f" (Discrete({n})); valid actions: {self.action_help()}"
+            )
+        return array.astype(np.int64)
 
     def command_of(self, actions: np.ndarray):
         """Set-points (k, 4) and their durations (k,) for ``actions``."""
@@ -480,8 +707,38 @@ def _observation_space(core: TaskCore) -> spaces.Box:
     return spaces.Box(0, 255, (FRAMES, *core.frame_shape), np.uint8)
 
 
+def _space_bytes(space: spaces.Space) -> int:
+    return int(np.prod(space.shape)) * np.dtype(space.dtype).itemsize
+
+
+def replay_memory_bytes(env, transitions: int, next_observations: bool = True) -> int:
+    """Bytes that a replay buffer of ``transitions`` transitions of ``env`` (a single or a
+    vector env) takes, laid out as Stable-Baselines3's ``ReplayBuffer``: an observation and
+    a next observation per transition (one with ``next_observations=False``, SB3's
+    ``optimize_memory_usage``), the action (int64 for a discrete one), the reward, done and
+    timeout flags (float32). SB3's default of 1 000 000 transitions is 52.6 GiB here:
+    size ``buffer_size`` with this."""
+    transitions = checks.integer("transitions", transitions, minimum=0)
+    observation = getattr(env, "single_observation_space", env.observation_space)
+    action = getattr(env, "single_action_space", env.action_space)
+    if isinstance(action, spaces.Discrete):
+        action_bytes = np.dtype(np.int64).itemsize
+    else:
+        dtype = np.float32 if action.dtype == np.float64 else action.dtype
+        action_bytes = int(np.prod(action.shape)) * np.dtype(dtype).itemsize
+    frames = _space_bytes(observation) * (2 if next_observations else 1)
+    return transitions * (frames + action_bytes + 3 * np.dtype(np.float32).itemsize)
+
+
+def _reset_needed(what: str) -> ResetNeeded:
+    return ResetNeeded(f"call reset() before {what}(): the env has no episode yet")
+
+
 class TaskEnv(gym.Env):
-    """A gymnasium env over a :class:`TaskCore` of one episode."""
+    """A gymnasium env over a :class:`TaskCore` of one episode.
+
+    ``observation_bytes``: the size of one observation (28 224 bytes for the default
+    camera); :func:`replay_memory_bytes` gives a replay buffer's memory from it."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
     core_class: type[TaskCore] = TaskCore
@@ -497,21 +754,27 @@ class TaskEnv(gym.Env):
         self.action_space = self.core.action_space()
         self.observation_space = _observation_space(self.core)
         self._index = np.array([0])
+        self._started = False
+
+    @property
+    def observation_bytes(self) -> int:
+        """Bytes of one observation (``uint8 (4, 84, 84)``: 28 224)."""
+        return _space_bytes(self.observation_space)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            seed = integer_argument("seed", seed, 0)
+        self.core.validate_options(options)  # before the generator is reseeded
         super().reset(seed=seed)
         self.core.reset(self._index, self.np_random, options)
+        self._started = True
         return self.core.obs[0].copy(), self.core.info(0)
 
     def step(self, action):
-        if isinstance(self.action_space, spaces.Box):
-            action = np.asarray(action, dtype=self.action_space.dtype)
-        if not self.action_space.contains(action):
-            raise ValueError(
-                f"action {action!r} is not in {self.action_space}; valid actions:"
-                f" {self.core.action_help()}"
-            )
-        reward, terminated, truncated = self.core.step(self._index, np.asarray(action)[None])
+        if not self._started:
+            raise _reset_needed("step")
+        actions = self.core.check_actions(action)
+        reward, terminated, truncated = self.core.step(self._index, actions[None])
         return (
             self.core.obs[0].copy(),
             float(reward[0]),
@@ -523,13 +786,19 @@ class TaskEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
+        if not self._started:
+            raise _reset_needed("render")
         from deckland.envs.view import task_view
 
         return task_view(self.core, 0)
 
 
 class TaskVectorEnv(VectorEnv):
-    """Native batched version: ``num_envs`` episodes in one core, next-step autoreset."""
+    """Native batched version: ``num_envs`` episodes in one core, next-step autoreset.
+
+    ``reset(seed=...)`` takes, as gymnasium's vector API allows, one seed for the batch
+    or a list of one seed (or None) per env. ``single_observation_bytes`` is one env's
+    observation, ``observation_bytes`` the batch's."""
 
     metadata = {
         "render_modes": ["rgb_array"],
@@ -545,13 +814,20 @@ class TaskVectorEnv(VectorEnv):
         max_episode_steps: int | None = None,
         **kwargs,
     ) -> None:
-        if num_envs < 1:
-            raise ValueError(f"num_envs={num_envs} must be >= 1")
+        num_envs = integer_argument("num_envs", num_envs, 1)
+        if num_envs > MAX_NUM_ENVS:
+            raise ValueError(f"num_envs={num_envs} must be at most {MAX_NUM_ENVS}")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(
+                f"render_mode={render_mode!r} is not supported; use None or 'rgb_array'"
+            )
+        if max_episode_steps is not None:
+            max_episode_steps = integer_argument("max_episode_steps", max_episode_steps, 1)
         self.num_envs = num_envs
         self.render_mode = render_mode
         self.core = self.core_class(num_envs, **kwargs)
         if max_episode_steps is not None:
-            self.core.max_steps = int(max_episode_steps)
+            self.core.max_steps = max_episode_steps
         self.single_action_space = self.core.action_space()
         self.single_observation_space = _observation_space(self.core)
         self.action_space = batch_space(self.single_action_space, num_envs)
@@ -560,22 +836,67 @@ class TaskVectorEnv(VectorEnv):
         )
         self._autoreset = np.zeros(num_envs, bool)
         self._all = np.arange(num_envs)
+        self._started = False
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        self.core.reset(self._all, self.np_random, options)
+    @property
+    def single_observation_bytes(self) -> int:
+        """Bytes of one env's observation (``uint8 (4, 84, 84)``: 28 224)."""
+        return _space_bytes(self.single_observation_space)
+
+    @property
+    def observation_bytes(self) -> int:
+        """Bytes of the batch's observation (``num_envs`` times one env's)."""
+        return _space_bytes(self.observation_space)
+
+    def _seed_list(self, seed) -> list | None:
+        """``seed`` as a list of one seed (or None) per env, or None for a single seed."""
+        if seed is None or isinstance(seed, (int, np.integer)):
+            return None
+        if isinstance(seed, (str, bytes)) or not hasattr(seed, "__len__"):
+            raise ValueError(
+                f"seed must be an integer >= 0, None, or a list of one per env, got {seed!r}"
+            )
+        seeds = list(seed)
+        if len(seeds) != self.num_envs:
+            raise ValueError(
+                f"a seed list must hold one seed (or None) per env: num_envs={self.num_envs},"
+                f" got {len(seeds)}"
+            )
+        return [
+            None if s is None else integer_argument(f"seed[{k}]", s, 0) for k, s in enumerate(seeds)
+        ]
+
+    def reset(self, *, seed=None, options: dict | None = None):
+        seeds = self._seed_list(seed)
+        self.core.validate_options(options)  # before any env or the generator changes
+        if seeds is None:
+            if seed is not None:
+                seed = integer_argument("seed", seed, 0)
+            super().reset(seed=seed)
+            self.core.reset(self._all, self.np_random, options)
+        else:
+            given = [s for s in seeds if s is not None]
+            if given:
+                # Later autoresets draw from the whole list, so one list gives one run.
+                self._np_random = np.random.Generator(
+                    np.random.PCG64(np.random.SeedSequence(given))
+                )
+                self._np_random_seed = -1
+            unseeded = self._all[[s is None for s in seeds]]
+            if len(unseeded):
+                self.core.reset(unseeded, self.np_random, options)
+            for i, s in enumerate(seeds):
+                if s is not None:
+                    # Its own generator: env i starts as a single env reset with seed s.
+                    self.core.reset(self._all[i : i + 1], seeding.np_random(s)[0], options)
         self._autoreset[:] = False
+        self._started = True
         return self.core.obs.copy(), self._infos(self._all)
 
     def step(self, actions):
-        actions = np.asarray(actions, dtype=self.action_space.dtype).reshape(
-            self.action_space.shape
-        )
-        if not self.action_space.contains(actions):
-            raise ValueError(
-                f"actions {actions.tolist()} are not in {self.action_space}; valid"
-                f" actions per env: {self.core.action_help()}"
-            )
+        if not self._started:
+            raise _reset_needed("step")
+        actions = self.core.check_actions(actions, (self.num_envs,))
         rewards = np.zeros(self.num_envs)
         terminated = np.zeros(self.num_envs, bool)
         truncated = np.zeros(self.num_envs, bool)
@@ -620,10 +941,13 @@ class TaskVectorEnv(VectorEnv):
         self._np_random = np.random.Generator(generator)
         self._autoreset[...] = state["autoreset"]
         self.core.set_state(state["core"])
+        self._started = True
 
     def render(self):
         if self.render_mode != "rgb_array":
             return None
+        if not self._started:
+            raise _reset_needed("render")
         from deckland.envs.view import task_view
 
         return [task_view(self.core, i) for i in range(self.num_envs)]

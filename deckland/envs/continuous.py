@@ -9,9 +9,10 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from deckland.envs.base import TaskEnv, TaskVectorEnv
+from deckland.envs.base import TaskEnv, TaskVectorEnv, number_array, type_name
 from deckland.envs.detection import MOVE_SECONDS
 from deckland.envs.landing import LandingCore
+from deckland.envs.tasks import SETPOINTS, TASKS
 
 SETPOINT_SCALE = np.array([1.0, 1.0, 0.5, 0.5])
 """Action [-1, 1] → (vx, vy in m/s, vz in m/s, yaw rate in rad/s), heading frame."""
@@ -21,10 +22,30 @@ class ContinuousLandingCore(LandingCore):
     """The landing with velocity set-points in place of the macro-action table."""
 
     def action_space(self) -> spaces.Box:
-        return spaces.Box(-1.0, 1.0, (4,), np.float32)
+        return TASKS["continuous"].action_space()
 
     def action_help(self) -> str:
-        return "4 numbers in [-1, 1]: forward, left, up, yaw-left set-points"
+        return f"{SETPOINTS} numbers in [-1, 1]: forward, left, up, yaw-left set-points"
+
+    def check_actions(self, actions, batch: tuple[int, ...] = ()) -> np.ndarray:
+        """``actions`` (shape ``batch + (4,)``) as float32, or a ValueError: finite numbers
+        in [-1, 1] only (no silent clipping, no booleans or text)."""
+        what = "action" if batch == () else "actions"
+        shape = (*batch, SETPOINTS)
+        array = number_array(actions)
+        if array is None:
+            raise ValueError(
+                f"{what} {actions!r} must be numbers (shape {shape}), not"
+                f" {type_name(actions)}; valid: {self.action_help()}"
+            )
+        if array.shape != shape:
+            raise ValueError(
+                f"{what} {actions!r} must have shape {shape}, got {array.shape}; valid:"
+                f" {self.action_help()}"
+            )
+        if not np.all((array >= -1.0) & (array <= 1.0)):  # NaN fails this too
+            raise ValueError(f"{what} {actions!r} out of range; valid: {self.action_help()}")
+        return array.astype(np.float32)
 
     def command_of(self, actions: np.ndarray):
         actions = np.clip(np.asarray(actions, np.float64).reshape(-1, 4), -1.0, 1.0)
@@ -40,6 +61,10 @@ class LandingContinuousEnv(TaskEnv):
 
     ## Observation
     ``uint8`` array ``(4, 84, 84)``, the last four bottom-camera frames.
+    One observation is 28 224 bytes (``env.unwrapped.observation_bytes``). A replay buffer
+    holds two per transition: ``deckland.envs.replay_memory_bytes(env, n)`` gives its
+    memory. Stable-Baselines3's default ``buffer_size`` (1 000 000) would take 52.6 GiB;
+    set ``buffer_size`` (50 000: 2.6 GiB).
 
     ## Actions (``Box(-1, 1, (4,))``)
     Heading-frame set-points, scaled to (vx ±1 m/s, vy ±1 m/s, vz ±0.5 m/s, yaw rate

@@ -50,6 +50,10 @@ class VerticalDescentEnv(TaskEnv):
 
     ## Observation
     ``uint8`` array ``(4, 84, 84)``, the last four bottom-camera frames.
+    One observation is 28 224 bytes (``env.unwrapped.observation_bytes``). A replay buffer
+    holds two per transition: ``deckland.envs.replay_memory_bytes(env, n)`` gives its
+    memory. Stable-Baselines3's default ``buffer_size`` (1 000 000) would take 52.6 GiB;
+    set ``buffer_size`` (50 000: 2.6 GiB).
 
     ## Actions (``Discrete(5)``, ``DescentAction``)
     | index | action | macro-action |

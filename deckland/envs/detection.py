@@ -46,6 +46,10 @@ class LandmarkDetectionEnv(TaskEnv):
     ## Observation
     ``uint8`` array ``(4, 84, 84)``: the last four frames of the bottom camera (grey,
     81° FOV, tilting with the drone), the first frame repeated at reset.
+    One observation is 28 224 bytes (``env.unwrapped.observation_bytes``). A replay buffer
+    holds two per transition: ``deckland.envs.replay_memory_bytes(env, n)`` gives its
+    memory. Stable-Baselines3's default ``buffer_size`` (1 000 000) would take 52.6 GiB;
+    set ``buffer_size`` (50 000: 2.6 GiB).
 
     ## Actions (``Discrete(5)``, ``DetectionAction``)
     | index | action | macro-action |
@@ -72,16 +76,24 @@ class LandmarkDetectionEnv(TaskEnv):
     ## Arguments
     ``textures`` (``single``, ``train``, ``test``, ``water-train``, ``water-test``,
     ``mosaic``, ``cluttered``, a folder, or a list of names), ``texture_every`` (episodes
-    between texture changes; the thesis trained with 50), ``platform``, ``marker``
-    (``mbzirc``, ``mbzirc-corrupted``, ``aruco``, ``apriltag``), ``marker_size``,
-    ``altitude``, ``drift``, ``command_noise``, ``camera`` (profile), ``randomize_images``
-    (brightness, contrast, gamma, noise, blur per episode), ``pad_shading`` (a random gain
-    and offset of the deck's grey levels per episode, for training), ``altitude_low``
-    (start heights drawn in [altitude_low, altitude], for training), ``settle_seconds``,
-    ``physics_hz``, ``frame_hz`` (extra frames during moves, for videos), ``start_box``
-    (side of the start square, m: 15 here, 3 for the descent), ``range_finder`` and
+    between texture changes, an integer >= 1; the thesis trained with 50), ``platform``,
+    ``marker`` (``mbzirc``, ``mbzirc-corrupted``, ``aruco``, ``apriltag``),
+    ``marker_size`` (0.05–10 m), ``altitude`` (in (1.5, 45] m), ``drift``,
+    ``command_noise``, ``camera`` (profile), ``randomize_images`` (brightness, contrast,
+    gamma, noise, blur per episode), ``pad_shading`` (a random gain and offset of the
+    deck's grey levels per episode, for training), ``altitude_low`` (start heights drawn in
+    [altitude_low, altitude], for training), ``settle_seconds`` (0–60 s), ``physics_hz``
+    (100–1000 Hz), ``frame_hz`` (extra frames during moves, for videos: > 0 and at most
+    ``physics_hz``; None, the default, takes one frame per macro-step), ``start_box``
+    (side of the start square, 0–60 m: 15 here, 3 for the descent), ``range_finder`` and
     ``barometer`` (``deckland.sim.sensors.RangeFinder`` / ``Barometer``: the drone's
-    sensors; by default the AR.Drone 2.0's 6 m ultrasound), ``render_mode``.
+    sensors; by default the AR.Drone 2.0's 6 m ultrasound), ``render_mode``. A value out
+    of its range, NaN, or of the wrong type (``True`` or ``"20"`` for a number) raises a
+    ``ValueError`` that names the argument.
+
+    Actions are integers of the action space (``True``, ``1.0`` and ``3.9`` are refused,
+    not converted), in the single and the vector env alike. ``reset(seed=...)`` takes an
+    integer >= 0; the vector env also a list of one seed (or None) per env.
 
     ## Info
     The drone's sensors: ``range`` (the range finder along the body's down axis, to the

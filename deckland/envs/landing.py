@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from deckland.envs.base import MacroAction, TaskCore, TaskEnv, TaskVectorEnv
+from deckland.envs.base import MacroAction, TaskCore, TaskEnv, TaskVectorEnv, number_argument
 from deckland.envs.descent import descend_action
 from deckland.envs.detection import MOVE_SECONDS, planar_moves
 from deckland.envs.tasks import TASKS
@@ -43,7 +43,7 @@ class LandingCore(TaskCore):
             ("max_impact_speed", max_impact_speed, 10.0),
             ("max_deck_tilt", max_deck_tilt, 90.0),
         ):
-            if not (isinstance(value, (int, float)) and 0 < value <= top):
+            if not 0 < number_argument(name, value) <= top:
                 raise ValueError(f"{name}={value!r} must be a number in (0, {top:g}]")
         super().__init__(n, **kwargs)
         self.max_impact_speed = float(max_impact_speed)
@@ -51,7 +51,9 @@ class LandingCore(TaskCore):
 
     def run(self, index, command, seconds):
         contact = super().run(index, command, seconds)
-        landing = np.flatnonzero(command[:, 2] == -LAND_SPEED)
+        # Land is the zero-second descent at LAND_SPEED: a held set-point of that speed
+        # (the continuous task's full descent) is no land action.
+        landing = np.flatnonzero((command[:, 2] == -LAND_SPEED) & (seconds == 0))
         if len(landing) == 0:
             return contact
         # Land: descend until touchdown, in short pieces so that the floor under the
@@ -82,6 +84,10 @@ class LandingEnv(TaskEnv):
 
     ## Observation
     ``uint8`` array ``(4, 84, 84)``, the last four bottom-camera frames.
+    One observation is 28 224 bytes (``env.unwrapped.observation_bytes``). A replay buffer
+    holds two per transition: ``deckland.envs.replay_memory_bytes(env, n)`` gives its
+    memory. Stable-Baselines3's default ``buffer_size`` (1 000 000) would take 52.6 GiB;
+    set ``buffer_size`` (50 000: 2.6 GiB).
 
     ## Actions (``Discrete(7)``, ``LandingAction``)
     | index | action | macro-action |

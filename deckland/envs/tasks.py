@@ -9,6 +9,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import IntEnum
 
+import numpy as np
+from gymnasium import spaces
+
+SETPOINTS = 4
+"""The continuous task's action: (forward, left, up, yaw-left) set-points in [-1, 1]."""
+
 
 class DetectionAction(IntEnum):
     """``deckland/LandmarkDetection-v0``: four moves along the body axes, then trigger."""
@@ -63,6 +69,12 @@ class Task:
     margin holds back."""
     explore_action: int | None = None
     """The action that ε-exploration's bias ρ favours (descend; detection: trigger)."""
+
+    def action_space(self) -> spaces.Space:
+        """The env's action space, known without building the env."""
+        if self.actions is None:
+            return spaces.Box(-1.0, 1.0, (SETPOINTS,), np.float32)
+        return spaces.Discrete(len(self.actions))
 
     @property
     def n_actions(self) -> int:

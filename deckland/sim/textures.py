@@ -686,6 +686,9 @@ def texture_names(spec) -> list[str]:
         for name in names:
             parse_texture_name(name)  # validates
         return names
+    if isinstance(spec, str) and not spec.strip():
+        # Path("") is the working folder: an empty name must not read every image under it.
+        raise ValueError("textures is empty; give a texture set, names or a folder")
     if spec == "single":
         return ["asphalt-1"]
     if spec == "train":

@@ -130,6 +130,29 @@ def _landing_rows(results: list[dict], suite: str) -> list[str]:
     return lines
 
 
+def against_thesis(results: list[dict]) -> str:
+    """Every test the thesis gives a figure for: ours with its 95 % interval beside it, and
+    whether the interval lies above it (ahead), below it (behind) or around it (level)."""
+    from deckland.bench.thesis import THESIS_NAME, THESIS_TESTS
+
+    lines = [
+        "| suite | test | agent | ours [95 % interval] | thesis | |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in results:
+        thesis = (
+            THESIS_TESTS.get(r["suite"], {}).get(r["test"], {}).get(THESIS_NAME.get(r["agent"]))
+        )
+        if thesis is None:
+            continue
+        low, high = r["success_ci95"]
+        verdict = "ahead" if low > thesis else "behind" if high < thesis else "level"
+        lines.append(
+            f"| {r['suite']} | {r['test']} | {r['agent']} | {_cell(r)} | {thesis:.2f} | {verdict} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def bench_thesis(settings: Settings) -> list[Figure]:
     """The thesis's suites: the full report, and the README's summary in the form of
     thesis tables 5.2, 5.3, 5.5, 5.6 (each overall figure averages the tests the thesis
@@ -159,7 +182,11 @@ def bench_thesis(settings: Settings) -> list[Figure]:
     summary = "\n".join(
         [*lines, "", "Full landings (`Landing-v0`):", "", *_landing_rows(results, "landing")]
     )
-    return [("bench-thesis", command, text), ("readme-thesis", command, summary + "\n")]
+    return [
+        ("bench-thesis", command, text),
+        ("readme-thesis", command, summary + "\n"),
+        ("against-thesis", command, against_thesis(results)),
+    ]
 
 
 def bench_sea(settings: Settings) -> list[Figure]:

@@ -33,7 +33,7 @@ def test_built_in_names_make_agents_for_the_tasks_they_play():
         make_agent("genius", DETECTION)
     with pytest.raises(ValueError, match="unknown env"):
         make_agent("random", "deckland/Hover-v0")
-    assert agent_tasks("random") == agent_tasks("expert") == DISCRETE_TASKS
+    assert agent_tasks("random") == agent_tasks("expert") == tuple(TASKS)  # the Box too
     assert agent_tasks("ar-tracker") == ("detection", "descent")
     assert agent_tasks("hierarchy") == agent_tasks("hierarchy-marine") == ("landing",)
     assert agent_tasks("detection-multi") == ("detection",)  # from the registry
@@ -78,3 +78,131 @@ def test_sb3_dqn_cnn_policy_trains_on_landmark_detection(tmp_path):
     assert isinstance(agent, SB3Agent) and agent.act(obs) == int(np.asarray(action))
     with pytest.raises(ValueError, match="not a Stable-Baselines3 zip"):
         make_agent(f"sb3:{tmp_path / 'absent.zip'}", DETECTION)
+
+
+CONTINUOUS = TASKS["continuous"].env_id
+LANDING = TASKS["landing"].env_id
+
+
+class _FivePolicy:
+    """A ``module:callable`` policy that says it plays five actions."""
+
+    action_space = gym.spaces.Discrete(5)
+
+    def act(self, observation):
+        return 0
+
+
+class _SevenPolicy:
+    n_actions = 7
+
+    def act(self, observation):
+        return 0
+
+
+class _SetPointPolicy:
+    action_space = gym.spaces.Box(-1.0, 1.0, (4,), np.float32)
+
+    def act(self, observation):
+        return np.zeros(4, np.float32)
+
+
+class _FloatPolicy:
+    """Says nothing about its actions, and answers 3.9: the env must see 3.9, not 3."""
+
+    def act(self, observation):
+        return np.float64(3.9)
+
+
+def test_random_and_expert_agents_play_the_continuous_env():
+    """Issue 18, row 7: ``'Box' object has no attribute 'n'`` / no expert for it."""
+    random = make_agent("random", CONTINUOUS, seed=3)
+    action = random.act(np.zeros((4, 84, 84), np.uint8))
+    assert action.shape == (4,) and action.dtype == np.float32
+    assert np.all(np.abs(action) <= 1.0)
+    assert np.array_equal(make_agent("random", CONTINUOUS, seed=3).act(None), action)
+    expert = make_agent("expert", CONTINUOUS)
+    assert isinstance(expert, ExpertAgent) and expert.task == "continuous"
+    assert agent_tasks("expert") == agent_tasks("random")
+
+
+def test_dqn_models_and_the_hierarchy_are_refused_on_the_continuous_env():
+    with pytest.raises(ValueError, match=r"trained for detection.*discrete tasks only"):
+        make_agent("detection-multi", CONTINUOUS)
+    with pytest.raises(ValueError, match="hierarchy plays deckland/Landing-v0, not " + CONTINUOUS):
+        make_agent("hierarchy", CONTINUOUS)
+
+
+def test_every_agent_kind_is_checked_against_the_task_before_it_plays():
+    """Issue 18, rows 10 and 13: the hierarchy ran part of a detection episode before
+    "action 5 is not in Discrete(5)"; a 5-action model flew the 7-action landing."""
+    with pytest.raises(ValueError, match=f"hierarchy plays deckland/Landing-v0, not {DETECTION}"):
+        make_agent("hierarchy", DETECTION)
+    with pytest.raises(ValueError, match="hierarchy-marine plays deckland/Landing-v0"):
+        make_agent("hierarchy-marine", TASKS["descent"].env_id)
+    with pytest.raises(ValueError, match="trained for descent"):
+        make_agent("descent-multi", DETECTION)
+    with pytest.raises(ValueError, match=r"has 5 actions \(Discrete\(5\)\), but deckland/Landing"):
+        make_agent(f"{__name__}:_FivePolicy", LANDING)
+    with pytest.raises(ValueError, match=r"has 7 actions.*LandmarkDetection-v0 has 5 actions"):
+        make_agent(f"{__name__}:_SevenPolicy", DETECTION)
+    with pytest.raises(ValueError, match="has continuous actions"):
+        make_agent(f"{__name__}:_SetPointPolicy", LANDING)
+    assert make_agent(f"{__name__}:_SevenPolicy", LANDING).act(None) == 0
+    assert make_agent(f"{__name__}:_SetPointPolicy", CONTINUOUS).act(None).shape == (4,)
+    assert make_agent(f"{__name__}:_FloatPolicy", LANDING).act(None) == 3.9  # not truncated
+    # The benchmark runs a policy that declares its actions on the tasks that have them.
+    assert agent_tasks(f"{__name__}:_FivePolicy") == ("detection", "descent")
+    assert agent_tasks(f"{__name__}:_SetPointPolicy") == ("continuous",)
+    assert agent_tasks(f"{__name__}:_FloatPolicy") == DISCRETE_TASKS
+
+
+def test_a_model_file_with_the_wrong_action_count_is_refused(tmp_path):
+    pytest.importorskip("torch", reason="model files need the learn extra")
+    from deckland.agents.dqn import QNetwork
+    from deckland.agents.serialization import export_model
+
+    path = export_model(QNetwork(5), "landing", tmp_path / "five.safetensors")
+    with pytest.raises(ValueError, match=r"5 actions.*7"):
+        make_agent(str(path), LANDING)
+    detection = export_model(QNetwork(5), "detection", tmp_path / "detection.safetensors")
+    with pytest.raises(ValueError, match=f"trained for detection.*not {LANDING}"):
+        make_agent(str(detection), LANDING)
+
+
+def _sb3_model(sb3, env_id, path, algorithm="DQN"):
+    """An untrained SB3 model for ``env_id`` (its action space is all these tests read)."""
+    env = gym.make(env_id, textures="single")
+    if algorithm == "DQN":
+        model = sb3.DQN("CnnPolicy", env, buffer_size=100, seed=0, device="cpu")
+    else:
+        model = sb3.PPO("CnnPolicy", env, n_steps=16, batch_size=16, seed=0, device="cpu")
+    model.save(path)
+    return f"sb3:{path}.zip"
+
+
+def test_an_sb3_model_with_other_actions_is_refused(tmp_path):
+    """Issue 18, row 13: ``bench --agents sb3:detection.zip --suite landing``."""
+    sb3 = pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed")
+    name = _sb3_model(sb3, DETECTION, tmp_path / "detection")
+    with pytest.raises(
+        ValueError, match=r"has 5 actions \(Discrete\(5\)\), but .*Landing-v0 has 7"
+    ):
+        make_agent(name, LANDING)
+    with pytest.raises(ValueError, match="has continuous actions"):
+        make_agent(name, CONTINUOUS)
+    assert agent_tasks(name) == ("detection", "descent")
+
+
+def test_an_sb3_model_plays_the_continuous_env(tmp_path):
+    sb3 = pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed")
+    name = _sb3_model(sb3, CONTINUOUS, tmp_path / "ppo", algorithm="PPO")
+    agent = make_agent(name, CONTINUOUS)
+    env = gym.make(CONTINUOUS, textures="single")
+    obs, _ = env.reset(seed=0)
+    action = agent.act(obs)
+    assert action.shape == (4,) and action.dtype == np.float32
+    env.step(np.clip(action, -1, 1))
+    assert agent_tasks(name) == ("continuous",)
+    with pytest.raises(ValueError, match="has continuous actions"):
+        make_agent(name, DETECTION)

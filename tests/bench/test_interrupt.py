@@ -52,6 +52,11 @@ def test_a_signal_mid_bench_saves_the_finished_tests_and_resume_matches_an_unbro
     assert len(calls) == 3  # the resumed run did not redo the two saved tests
 
 
+def saved_jobs_on_disk(folder):
+    """The finished job files (an atomic write in progress is not one yet)."""
+    return [p for p in (folder / JOBS).glob("*.json") if not files.is_temporary(p)]
+
+
 def test_sigint_to_a_bench_over_a_pool_stops_its_workers_and_keeps_what_finished(
     tmp_path, unbroken
 ):
@@ -74,7 +79,7 @@ def test_sigint_to_a_bench_over_a_pool_stops_its_workers_and_keeps_what_finished
         [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
     deadline = time.monotonic() + 300
-    while not list((tmp_path / JOBS).glob("*.json")) and bench.poll() is None:
+    while not saved_jobs_on_disk(tmp_path) and bench.poll() is None:
         assert time.monotonic() < deadline, "no test finished in 5 minutes"
         time.sleep(0.02)
     bench.send_signal(signal.SIGINT)

@@ -197,3 +197,14 @@ def test_continuous_landing_descends_onto_the_pad():
     assert (r, terminated, info["success"]) == (1.0, True, True)
     with pytest.raises(ValueError, match="in \\[-1, 1\\]"):
         env.unwrapped.step(np.array([0.0, 3.0], np.float32))
+
+
+def test_continuous_full_descent_is_a_held_set_point_not_the_land_action():
+    """A full-down set-point (-1: 0.5 m/s) is held for its 2 s like any other; it used to
+    be taken for Landing-v0's land (the same speed) and came down from 20 m in one step,
+    drifting sideways all the way."""
+    env = _env("deckland/LandingContinuous-v0")
+    _place(env, 0.0, 0.0, 20.0)
+    _, _, terminated, _, info = env.step(np.array([0.5, 0.0, -1.0, 0.0], np.float32))
+    assert not terminated
+    assert 18.5 < info["height_above_deck"] < 19.5  # about 1 m: 2 s at 0.5 m/s

@@ -43,3 +43,10 @@ def test_a_file_that_is_no_image_is_still_refused(tmp_path: Path):
     (tmp_path / "soil-1.jpg").write_bytes(b"\xff\xd8 not really a jpeg")
     with pytest.raises(ValueError, match="soil-1.jpg' is not a readable image"):
         load_texture_folder(tmp_path)
+
+
+def test_an_empty_textures_name_is_refused_not_read_as_the_working_folder():
+    from deckland.sim.textures import texture_names
+
+    with pytest.raises(ValueError, match="textures is empty"):
+        texture_names("")

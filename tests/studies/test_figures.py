@@ -39,3 +39,26 @@ def test_an_unknown_measure_is_refused_before_any_work(tmp_path):
     with pytest.raises(ValueError, match="unknown figures \\['nope'\\]; valid: sea-states"):
         regenerate(["nope"], tmp_path, None)
     assert not (tmp_path / "figures").exists()
+
+
+def test_against_the_thesis_a_test_is_ahead_only_when_its_whole_interval_is():
+    from deckland.studies.figures import against_thesis
+
+    def result(test, low, high):
+        return {
+            "suite": "detection",
+            "test": test,
+            "agent": "detection-multi",
+            "success_rate": (low + high) / 2,
+            "success_ci95": [low, high],
+        }
+
+    rows = against_thesis(
+        [
+            result("uniform textures", 0.88, 0.97),  # thesis 0.91: inside the interval
+            result("mosaic", 0.0, 0.04),  # thesis 0.84
+            result("corrupted marker", 0.85, 0.95),  # thesis 0.81
+            result("no such test", 0.0, 1.0),
+        ]
+    ).splitlines()[2:]
+    assert [row.rsplit("|", 2)[1].strip() for row in rows] == ["level", "behind", "ahead"]
