@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
@@ -98,10 +99,20 @@ def _check_writable(name: str, folder: Path, target: Path | None = None) -> None
         existing = existing.parent
     if not existing.is_dir():
         raise ValueError(f"{name}: {str(existing)!r} is a file, so {str(folder)!r} cannot be made")
-    if not os.access(existing, os.W_OK | os.X_OK):
+    if not os.access(existing, os.W_OK | os.X_OK) or not _can_create_in(existing):
         raise ValueError(f"{name}: {str(existing)!r} is not writable; choose another path")
     if target is not None and target.exists() and not os.access(target, os.W_OK):
         raise ValueError(f"{name}: {str(target)!r} is not writable; choose another path")
+
+
+def _can_create_in(folder: Path) -> bool:
+    """Whether a file can really be made in ``folder`` (permission bits do not tell for
+    root, or for /proc, a read-only mount or a full disk)."""
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            return True
+    except OSError:
+        return False
 
 
 def for_argparse(check: Callable, name: str) -> Callable[[str], object]:

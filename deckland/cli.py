@@ -183,7 +183,7 @@ def _cmd_bench_speed(args) -> int:
         result["updates"] = bench_updates(threads=args.torch_threads)
         print(format_updates(result["updates"]))
     if args.json:
-        Path(args.json).write_text(json.dumps(result, indent=2))
+        files.write_text(args.json, json.dumps(result, indent=2))
     return 0
 
 
@@ -554,7 +554,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=workers, default=None, help="processes (default: the cores)")
     p.add_argument("--human", help="folder of saved `deckland play` sessions")
     p.add_argument("--out", type=out_folder, default="results/bench", help="output folder")
-    p.add_argument("--resume", action="store_true", help="keep the tests already finished in --out")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument(
+        "--resume", action="store_true", help="keep the tests already finished in --out"
+    )
+    group.add_argument(
+        "--force", action="store_true", help="delete the tests saved in --out and start over"
+    )
     p.set_defaults(func=_cmd_bench)
 
     p = _command(sub, "play", "fly a benchmark test yourself from the keyboard")
@@ -640,6 +646,12 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except ValueError as error:
         print(f"deckland: error: {error}", file=sys.stderr)
+        return 2
+    except (PermissionError, FileNotFoundError, IsADirectoryError, NotADirectoryError) as error:
+        # The paths were checked at the start; this is a disk that changed under the run.
+        print(
+            f"deckland: error: cannot write {error.filename!r}: {error.strerror}", file=sys.stderr
+        )
         return 2
     except ModuleNotFoundError as error:
         extra = OPTIONAL_MODULES.get((error.name or "").split(".")[0])

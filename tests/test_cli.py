@@ -216,3 +216,14 @@ def test_a_command_that_needs_a_missing_extra_says_which_in_one_line():
 def test_register_model_refuses_bad_notes(tmp_path, capsys):
     assert main(["register-model", "x", str(tmp_path), "--notes", "{not json"]) == 2
     assert "--notes must be a JSON object" in capsys.readouterr().err
+
+
+def test_bench_runs_resumes_and_starts_over_from_the_command_line(tmp_path, capsys):
+    out = str(tmp_path / "bench")
+    command = ["bench", "--agents", "random", "--suite", "landing", "--episodes", "1"]
+    assert main([*command, "--out", out, "--workers", "1"]) == 0
+    assert "report:" in capsys.readouterr().out
+    assert main([*command, "--out", out, "--workers", "1"]) == 2
+    assert "--resume" in capsys.readouterr().err
+    assert main([*command, "--out", out, "--workers", "1", "--resume"]) == 0
+    assert main([*command, "--out", out, "--workers", "1", "--force"]) == 0

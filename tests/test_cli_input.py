@@ -102,3 +102,11 @@ def test_an_output_folder_under_a_file_fails_before_any_work(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["marker-study", "--out", str(tmp_path / "taken" / "results")])
     assert "is a file, so" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(not __import__("os").path.isdir("/proc/self"), reason="needs Linux /proc")
+def test_a_folder_no_file_can_be_made_in_is_refused_even_for_root(capsys):
+    """Permission bits say root may write anywhere; /proc takes no new files all the same."""
+    with pytest.raises(SystemExit):
+        main(["episode", "--video", "/proc/episode.mp4"])
+    assert "'/proc' is not writable" in capsys.readouterr().err

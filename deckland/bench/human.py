@@ -22,6 +22,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from deckland import files
 from deckland.bench.suites import SEED, SUITES
 from deckland.envs.tasks import DetectionAction as Key
 from deckland.evaluation import summarise
@@ -177,7 +178,8 @@ def play(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"session-{suite}-{test.replace(' ', '_')}-{time.strftime('%Y%m%d-%H%M%S')}.json"
-    path.write_text(
+    files.write_text(
+        path,
         json.dumps(
             {
                 "agent": "human",
@@ -188,7 +190,7 @@ def play(
                 "episodes": records,
             },
             indent=2,
-        )
+        ),
     )
     successes = sum(r["success"] for r in records)
     stream.write(f"{successes}/{len(records)} successful; session saved to {path}\n")

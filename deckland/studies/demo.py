@@ -16,6 +16,7 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
+from deckland import checks, files
 from deckland.agents.hierarchy import shipped_hierarchy
 from deckland.envs.tasks import TASKS
 from deckland.evaluation import evaluate
@@ -46,7 +47,9 @@ def demo(
     progress: bool = True,
 ) -> Path:
     """Run the demo; returns the path of ``report.md``."""
-    out = Path(out)
+    out = checks.output_folder("--out", out)
+    checks.positive_int("--episodes", episodes)
+    checks.positive_int("--classic-flights", classic_flights)
     out.mkdir(parents=True, exist_ok=True)
     agent = shipped_hierarchy(models)
     steps = tqdm(total=3, desc="demo", unit="part", disable=not progress)
@@ -64,10 +67,11 @@ def demo(
     classic = run_flights([SCENARIO], classic_flights, out / "classic", workers=2)[SCENARIO]
     steps.update()
     steps.close()
-    (out / "demo.json").write_text(
+    files.write_text(
+        out / "demo.json",
         json.dumps(
             {"hierarchy": result, "classic": classic, "events": events}, indent=2, default=str
-        )
+        ),
     )
     lines = [
         f"# Landing demo: the rolling and pitching vessel ({SCENARIO})",
@@ -100,5 +104,4 @@ def demo(
         f" details: [classic/{SCENARIO}/summary.md](classic/{SCENARIO}/summary.md).",
     ]
     path = out / "report.md"
-    path.write_text("\n".join(lines) + "\n")
-    return path
+    return files.write_text(path, "\n".join(lines) + "\n")

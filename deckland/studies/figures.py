@@ -234,12 +234,16 @@ def speed(settings: Settings) -> list[Figure]:
     from deckland.studies.speed import bench_speed, bench_updates, format_speed, format_updates
 
     text = format_speed(bench_speed())
+    command = "deckland bench-speed"
     try:
         import torch  # noqa: F401
     except ImportError:  # the update figures need the learn extra
-        return [("speed", "deckland bench-speed", text)]
-    updates = format_updates(bench_updates())
-    return [("speed", "deckland bench-speed --updates", text + "\n" + updates)]
+        pass
+    else:
+        text += "\n" + format_updates(bench_updates())
+        command += " --updates"
+    # The command prints aligned columns; a fence keeps them aligned on the page.
+    return [("speed", command, f"```text\n{text.rstrip()}\n```\n")]
 
 
 def shipped_models(settings: Settings) -> list[Figure]:
@@ -247,9 +251,8 @@ def shipped_models(settings: Settings) -> list[Figure]:
     from deckland.bench.model_targets import evaluate_models, markdown
 
     rows = evaluate_models(episodes=settings.episodes)
-    return f"deckland bench-models --episodes {settings.episodes}", markdown(
-        rows, settings.episodes
-    )
+    command = f"deckland bench-models --episodes {settings.episodes}"
+    return [("models", command, markdown(rows, settings.episodes))]
 
 
 FIGURES: dict[str, Callable[[Settings], list[Figure]]] = {

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from deckland import files
+
 
 def pyplot():
     """matplotlib's pyplot on the Agg backend: plots are written to files, on machines
@@ -22,8 +24,11 @@ def pyplot():
 def save(plt, fig, path: Path) -> Path:
     """Lay out, write and close ``fig`` (closing frees its memory in long runs)."""
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        with files.atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=110)
+    finally:
+        plt.close(fig)
     return path
 
 

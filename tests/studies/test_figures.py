@@ -62,3 +62,24 @@ def test_against_the_thesis_a_test_is_ahead_only_when_its_whole_interval_is():
         ]
     ).splitlines()[2:]
     assert [row.rsplit("|", 2)[1].strip() for row in rows] == ["level", "behind", "ahead"]
+
+
+def test_every_measure_gives_named_files_with_their_command(monkeypatch):
+    """Each producer returns (file name, command, text) triples (a bare pair once made a
+    full `deckland figures` run stop half-way); the measuring itself is stubbed here."""
+    from deckland.bench import model_targets
+    from deckland.studies import figures, speed
+
+    monkeypatch.setattr(model_targets, "evaluate_models", lambda episodes: [])
+    monkeypatch.setattr(model_targets, "markdown", lambda rows, episodes: "| models |\n")
+    monkeypatch.setattr(speed, "bench_speed", lambda: {})
+    monkeypatch.setattr(speed, "format_speed", lambda result: "one env  1,000 steps/s\n")
+    monkeypatch.setattr(speed, "bench_updates", lambda: [])
+    monkeypatch.setattr(speed, "format_updates", lambda rows: "batch 64  200 ms\n")
+    for produce in (figures.shipped_models, figures.speed):
+        made = produce(Settings())
+        assert all(len(item) == 3 for item in made), made
+        for name, command, text in made:
+            assert name in {"models", "speed"} and command.startswith("deckland ") and text
+    (speed_file,) = figures.speed(Settings())
+    assert speed_file[2].startswith("```text\n")  # aligned columns stay aligned in a page
