@@ -27,6 +27,7 @@ from deckland.sim.render import ImageEffects
 from deckland.sim.sensors import Barometer, DroneSensors, RangeFinder
 from deckland.sim.textures import get_texture, texture_names
 from deckland.sim.vehicle import VehicleConfig
+from deckland.sim.wind import MAX_WIND, WindConfig
 from deckland.sim.world import World, WorldConfig
 
 FRAMES = 4
@@ -188,6 +189,7 @@ def _checked_arguments(
     flags: dict,
     range_finder,
     barometer,
+    wind,
 ) -> float | None:
     """Refuse a bad env argument with a ValueError naming it and its valid range, before
     anything is built (a bad ``frame_hz`` or ``settle_seconds`` would loop for ever later).
@@ -247,6 +249,8 @@ def _checked_arguments(
         raise ValueError(f"range_finder must be a RangeFinder or None, got {range_finder!r}")
     if barometer is not None and not isinstance(barometer, Barometer):
         raise ValueError(f"barometer must be a Barometer or None, got {barometer!r}")
+    if not 0 <= number_argument("wind", wind) <= MAX_WIND:
+        raise ValueError(f"wind={wind!r} must be a mean wind speed in [0, {MAX_WIND:g}] m/s")
     return start_box
 
 
@@ -315,6 +319,10 @@ class TaskCore:
         physics_hz: float = 100.0,
         frame_hz: float | None = None,
         start_box: float | None = None,
+        wind: float = 0.0,
+        wind_gusts: bool = True,
+        turbulence: bool = True,
+        aerodynamics: bool = False,
     ) -> None:
         start_box = _checked_arguments(
             altitude=altitude,
@@ -332,9 +340,13 @@ class TaskCore:
                 "command_noise": command_noise,
                 "randomize_images": randomize_images,
                 "pad_shading": pad_shading,
+                "wind_gusts": wind_gusts,
+                "turbulence": turbulence,
+                "aerodynamics": aerodynamics,
             },
             range_finder=range_finder,
             barometer=barometer,
+            wind=wind,
         )
         if start_box is not None:
             self.start_box = start_box  # instance value shadows the task's default
@@ -362,6 +374,10 @@ class TaskCore:
                 vehicle=VehicleConfig(physics_hz=float(physics_hz)),
                 command_noise=bool(command_noise),
                 drift=bool(drift),
+                # Mean wind (m/s, direction drawn from each drone's seed); any wind turns
+                # on the drag and ground effect that `aerodynamics` adds in calm air.
+                wind=WindConfig(float(wind), turbulence=bool(turbulence), gusts=bool(wind_gusts)),
+                aerodynamics=bool(aerodynamics),
             ),
         )
         camera_cfg = self.world.cameras["bottom"]

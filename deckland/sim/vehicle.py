@@ -7,6 +7,10 @@ Thrust along the body z axis compensates gravity and tilt. Because the attitude 
 is slow, starting and stopping rocks the drone (and its camera) in roll and pitch,
 as it does in the thesis's simulator.
 
+With the aerodynamic model on (any wind, or ``aerodynamics=True``), linear rotor drag
+acts on the velocity relative to the air and the thrust gains the ground effect near the
+surface below (``deckland.sim.wind``); off, the model is exactly the one above.
+
 The state of ``n`` drones is held in one array so that batched environments step all
 of them in one compiled loop; the sub-step loop runs at ``physics_hz`` (100 Hz or more).
 """
@@ -18,6 +22,21 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 from numba import njit
+
+from deckland.sim.wind import (
+    AIR,
+    ETA,
+    GUST_LENGTH,
+    GUST_PEAK,
+    GUST_WAIT,
+    GUST_X,
+    TURBULENCE,
+    WIND_STATE_SIZE,
+    WindConfig,
+    dryden_low_altitude,
+    ground_effect,
+    gust_speed,
+)
 
 # Column layout of the state array, shape (n, STATE_SIZE).
 POS = slice(0, 3)
@@ -70,6 +89,12 @@ class VehicleConfig:
     """Integration rate of the sub-step loop."""
     gravity: float = 9.81
     """Gravitational acceleration in m/s²."""
+    drag: float = 0.58
+    """Linear rotor drag per unit mass, 1/s, on the velocity relative to the air (with the
+    aerodynamic model on): the AR.Drone's c1 = 0.58 of tum_ardrone's EKF motion model
+    (Engel, Sturm & Cremers, IROS 2012), v̇ = c1 (c2 · tilt − v), identified in flight."""
+    rotor_radius: float = 0.1
+    """Rotor radius R in m for the ground effect (AR.Drone propellers: about 0.2 m across)."""
 
     def __post_init__(self) -> None:
         for field in fields(self):
@@ -84,6 +109,8 @@ class VehicleConfig:
             )
         if self.mass <= 0 or min(self.inertia) <= 0 or self.motor_time_constant <= 0:
             raise ValueError("VehicleConfig.mass, inertia and motor_time_constant must be positive")
+        if self.drag < 0 or self.rotor_radius <= 0:
+            raise ValueError("VehicleConfig.drag must be >= 0 and rotor_radius > 0")
 
     def packed(self, noise: bool, drift: bool) -> np.ndarray:
         """The parameters in the order the compiled loop reads them."""
@@ -113,6 +140,11 @@ class VehicleConfig:
 
 DRIFT_STREAM = np.uint64(0xD1B54A32D192ED03)
 """XOR-ed into a drone's seed for its drift draws, so they are independent of its noise."""
+WIND_STREAM = np.uint64(0x634E7E0453774C1D)
+"""XOR-ed into a drone's seed for its wind draws: keys ``step * 8 + 0..5`` in flight."""
+EPISODE_KEY = np.uint64(1 << 63)
+"""First key of the wind's per-episode draws (direction, first gust, initial turbulence),
+added to, never multiplied: no step counter reaches it (2**60 steps at 100 Hz is 3e8 years)."""
 
 
 @njit(cache=True, inline="always")
@@ -127,6 +159,127 @@ def _uniform(seed: np.uint64, counter: np.uint64) -> float:
     z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
     z = z ^ (z >> np.uint64(31))
     return (z >> np.uint64(11)) * (2.0 / 9007199254740992.0) - 1.0
+
+
+# Columns of the aerodynamic parameters (``Vehicles.aero``): the vehicle's, then the wind's
+# (``WindConfig.packed``); the two ranges take two columns each, low and high.
+AERO_ON, DRAG, ROTOR_RADIUS, CLEARANCE, WIND_SPEED = 0, 1, 2, 3, 4
+TURBULENCE_ON, GUSTS_ON, GUST_INTERVAL, PEAK_RANGE, LENGTH_RANGE, MIN_AIRSPEED = 5, 6, 7, 8, 10, 12
+
+
+@njit(cache=True, inline="always")
+def _between(low: float, high: float, draw: float) -> float:
+    """A uniform draw in [-1, 1) mapped onto [low, high)."""
+    return low + (high - low) * 0.5 * (draw + 1.0)
+
+
+@njit(cache=True, inline="always")
+def _exponential(mean: float, draw: float) -> float:
+    """An exponential draw of ``mean`` from a uniform one in [-1, 1) (1 - u lies in (0, 1])."""
+    return -mean * math.log(1.0 - 0.5 * (draw + 1.0))
+
+
+@njit(cache=True, inline="always")
+def _normal(seed: np.uint64, key: np.uint64) -> float:
+    """A standard normal draw (Box–Muller) from the uniforms of keys ``key`` and ``key + 1``."""
+    radius = math.sqrt(-2.0 * math.log(1.0 - 0.5 * (_uniform(seed, key) + 1.0)))
+    return radius * math.cos(math.pi * (_uniform(seed, key + np.uint64(1)) + 1.0))
+
+
+@njit(cache=True)
+def reset_wind(wind, index, seeds, aero):
+    """Draw the episode's wind for drones ``index``: the mean wind's direction, the wait for
+    the first gust and turbulence states from their stationary (unit normal) law, so that
+    an episode does not start in still air. Only the drone's seed is read."""
+    speed = aero[WIND_SPEED]
+    for i in index:
+        seed = seeds[i] ^ WIND_STREAM
+        direction = math.pi * _uniform(seed, EPISODE_KEY)
+        wind[i, :] = 0.0
+        wind[i, 0] = speed * math.cos(direction)
+        wind[i, 1] = speed * math.sin(direction)
+        for a in range(3):
+            wind[i, ETA + a] = _normal(seed, EPISODE_KEY + np.uint64(1 + 2 * a))
+        wind[i, GUST_X] = -1.0
+        first = _uniform(seed, EPISODE_KEY + np.uint64(7))
+        wind[i, GUST_WAIT] = _exponential(aero[GUST_INTERVAL], first)
+        wind[i, AIR] = wind[i, 0]
+        wind[i, AIR + 1] = wind[i, 1]
+
+
+@njit(cache=True, inline="always")
+def _airspeed(rx: float, ry: float, rz: float, floor: float) -> float:
+    """The speed relative to the mean wind, at least ``floor``: the frozen field's speed."""
+    return max(math.sqrt(rx * rx + ry * ry + rz * rz), floor)
+
+
+@njit(cache=True, inline="always")
+def air_velocity(w, aero, seed, counter, every, z, vx, vy, vz, dt):
+    """Advance one drone's wind state ``w`` (a row of ``Vehicles.wind``) by ``dt`` at height
+    ``z`` and velocity ``(vx, vy, vz)``; returns the air velocity at the drone (world frame).
+
+    ``seed`` is the drone's seed XOR :data:`WIND_STREAM`, ``counter`` its physics step; the
+    turbulence is stepped every ``every`` physics steps and held in between."""
+    speed = aero[WIND_SPEED]
+    mx, my = w[0], w[1]
+    key = np.uint64(counter) * np.uint64(8)
+    if aero[TURBULENCE_ON] > 0.0 and counter % every == 0:
+        sigma_u, sigma_w, length_u, length_w = dryden_low_altitude(z, speed)
+        held = _airspeed(vx - mx, vy - my, vz, aero[MIN_AIRSPEED]) * dt * every
+        a_u = math.exp(-held / length_u)
+        a_w = math.exp(-held / length_w)
+        # √3: a uniform draw on [-1, 1) has variance 1/3, and the state must keep variance 1.
+        b_u = math.sqrt(3.0 * (1.0 - a_u * a_u))
+        b_w = math.sqrt(3.0 * (1.0 - a_w * a_w))
+        w[ETA] = a_u * w[ETA] + b_u * _uniform(seed, key)
+        w[ETA + 1] = a_u * w[ETA + 1] + b_u * _uniform(seed, key + np.uint64(1))
+        w[ETA + 2] = a_w * w[ETA + 2] + b_w * _uniform(seed, key + np.uint64(2))
+        along, across = sigma_u * w[ETA] / speed, sigma_u * w[ETA + 1] / speed
+        w[TURBULENCE] = mx * along - my * across
+        w[TURBULENCE + 1] = my * along + mx * across
+        w[TURBULENCE + 2] = sigma_w * w[ETA + 2]
+    wx, wy, wz = mx + w[TURBULENCE], my + w[TURBULENCE + 1], w[TURBULENCE + 2]
+    if aero[GUSTS_ON] > 0.0:
+        if w[GUST_X] < 0.0:
+            w[GUST_WAIT] -= dt
+            if w[GUST_WAIT] <= 0.0:  # the next gust arrives
+                w[GUST_X] = 0.0
+                peak = _uniform(seed, key + np.uint64(3))
+                w[GUST_PEAK] = speed * _between(aero[PEAK_RANGE], aero[PEAK_RANGE + 1], peak)
+                length = _uniform(seed, key + np.uint64(4))
+                w[GUST_LENGTH] = _between(aero[LENGTH_RANGE], aero[LENGTH_RANGE + 1], length)
+        if w[GUST_X] >= 0.0:
+            gust = gust_speed(w[GUST_X], w[GUST_PEAK], w[GUST_LENGTH]) / speed
+            wx += mx * gust
+            wy += my * gust
+            # The gust is a shape in space: the drone moves through it at its airspeed.
+            w[GUST_X] += _airspeed(vx - mx, vy - my, vz, aero[MIN_AIRSPEED]) * dt
+            if w[GUST_X] > 2.0 * w[GUST_LENGTH]:
+                w[GUST_X] = -1.0
+                wait = _uniform(seed, key + np.uint64(5))
+                w[GUST_WAIT] = _exponential(aero[GUST_INTERVAL], wait)
+    w[AIR], w[AIR + 1], w[AIR + 2] = wx, wy, wz
+    return wx, wy, wz
+
+
+def turbulence_every(dt: float, period: float) -> int:
+    """Physics steps between two turbulence steps: ``period`` s, and at least one."""
+    return max(1, round(period / dt))
+
+
+@njit(cache=True)
+def sample_wind(w, aero, seed, height, velocity, dt, every, n_steps):
+    """The air velocity (n_steps, 3) that a drone held at ``height`` m with ``velocity``
+    would feel from wind state ``w`` (updated in place), drawn exactly as the integrator
+    draws it from steps 0, 1, ...: for tests and studies of the wind alone."""
+    out = np.empty((n_steps, 3))
+    stream = seed ^ WIND_STREAM
+    for k in range(n_steps):
+        wx, wy, wz = air_velocity(
+            w, aero, stream, k, every, height, velocity[0], velocity[1], velocity[2], dt
+        )
+        out[k, 0], out[k, 1], out[k, 2] = wx, wy, wz
+    return out
 
 
 @njit(cache=True)
@@ -147,6 +300,9 @@ def integrate(
     motors,
     record,
     record_every,
+    aero,
+    wind,
+    every,
 ):
     """Advance every drone ``i`` by ``n_steps[i]`` physics steps of ``dt`` under ``command[i]``.
 
@@ -154,18 +310,26 @@ def integrate(
     A drone that reaches ``floor_z[i]`` rests there (contact set; ``contact_step[i]`` and
     ``contact_vz[i]`` keep the step and vertical speed of its first touch); one whose ``motors[i]``
     is off gets no thrust (a touchdown cut-off: it drops). When ``record`` has
-    rows, the position and attitude are written every ``record_every`` steps.
+    rows, the position and attitude are written every ``record_every`` steps. With
+    ``aero[AERO_ON]`` set, drag on the velocity relative to the air and the ground effect
+    act too; with a wind, ``wind`` (the drones' wind states) is advanced as well.
     """
     kp_v, kd_v, kp_a, kd_a, kp_yaw = params[0], params[1], params[2], params[3], params[4]
     ix, iy, iz, mass, g = params[5], params[6], params[7], params[8], params[9]
     max_tilt, max_thrust, noise_amp, drift_amp = params[10], params[11], params[12], params[13]
     drift_period, vmax_xy, vmax_z, rmax = params[14], params[15], params[16], params[17]
     motor_gain = min(1.0, dt / params[18])
+    aero_on = aero[AERO_ON] > 0.0
+    windy = aero_on and aero[WIND_SPEED] > 0.0
+    drag, radius, clearance = aero[DRAG], aero[ROTOR_RADIUS], aero[CLEARANCE]
     n = state.shape[0]
     n_record = record.shape[1]
     for i in range(n):
         s = state[i]
+        w = wind[i]
+        wind_seed = seeds[i] ^ WIND_STREAM
         for k in range(n_steps[i]):
+            step = counters[i]
             if drift_amp > 0.0 and drift_clock[i] <= 0.0:
                 # Its own stream (another seed): a key built from the step counter alone
                 # would repeat the command noise's draws of the same step.
@@ -223,9 +387,21 @@ def integrate(
             thrust_sp = min(max(thrust_sp, 0.0), max_thrust) if motors[i] else 0.0
             s[15] += (thrust_sp - s[15]) * motor_gain
             t_over_m = s[15] / mass
+            if aero_on:
+                # The rotor plane sits at body height: `clearance` above the surface at rest.
+                t_over_m *= ground_effect(s[2] - floor_z[i] + clearance, radius)
             ax = t_over_m * (cy * sp * cr + sy * sr)
             ay = t_over_m * (sy * sp * cr - cy * sr)
             az = t_over_m * cp * cr - g
+            if aero_on:
+                wx, wy, wz = 0.0, 0.0, 0.0
+                if windy:
+                    wx, wy, wz = air_velocity(
+                        w, aero, wind_seed, step, every, s[2], s[3], s[4], s[5], dt
+                    )
+                ax -= drag * (s[3] - wx)
+                ay -= drag * (s[4] - wy)
+                az -= drag * (s[5] - wz)
             s[12], s[13], s[14] = ax, ay, az
             s[3] += ax * dt
             s[4] += ay * dt
@@ -253,12 +429,38 @@ class Vehicles:
     """A batch of ``n`` drones sharing one configuration."""
 
     def __init__(
-        self, n: int, config: VehicleConfig | None = None, *, noise: bool = True, drift: bool = True
+        self,
+        n: int,
+        config: VehicleConfig | None = None,
+        *,
+        noise: bool = True,
+        drift: bool = True,
+        wind: WindConfig | None = None,
+        aerodynamics: bool = False,
+        clearance: float = 0.1,
     ) -> None:
+        """``wind``: the air (calm by default); ``aerodynamics``: drag and ground effect in
+        calm air too (any wind turns them on, as the wind acts through the drag);
+        ``clearance``: the rotor plane's height above the surface when the drone rests on
+        its floor (the World's leg clearance)."""
         self.n = n
         self.config = config or VehicleConfig()
         self.params = self.config.packed(noise, drift)
+        self.wind_config = wind or WindConfig()
+        self.aerodynamics = bool(aerodynamics) or self.wind_config.speed > 0.0
+        self.aero = np.array(
+            [
+                float(self.aerodynamics),
+                self.config.drag,
+                self.config.rotor_radius,
+                clearance,
+                *self.wind_config.packed(),
+            ]
+        )
+        self.wind = np.zeros((n, WIND_STATE_SIZE))
+        """Each drone's wind: see the column layout in ``deckland.sim.wind``."""
         self.dt = 1.0 / self.config.physics_hz
+        self.turbulence_every = turbulence_every(self.dt, self.wind_config.turbulence_period)
         self.state = np.zeros((n, STATE_SIZE))
         self.seeds = np.zeros(n, dtype=np.uint64)
         self.counters = np.zeros(n, dtype=np.int64)
@@ -279,6 +481,7 @@ class Vehicles:
         "motors",
         "contact_seconds",
         "contact_vz",
+        "wind",
     )
     """The arrays that change as the drones fly (the rest follows from the config)."""
 
@@ -289,6 +492,10 @@ class Vehicles:
     def set_state(self, state: dict[str, np.ndarray]) -> None:
         """Continue from :meth:`get_state` of a batch of the same size."""
         for name in self.STATE:
+            if name == "wind" and name not in state and not self.wind_config.speed > 0.0:
+                # Saved before the wind existed (a calm batch, whose wind is never read).
+                self.wind[...] = 0.0
+                continue
             getattr(self, name)[...] = state[name]
 
     def reset(
@@ -304,6 +511,9 @@ class Vehicles:
         self.drift[index] = 0.0
         self.drift_clock[index] = 0.0
         self.motors[index] = True
+        self.wind[index] = 0.0
+        if self.wind_config.speed > 0.0:  # calm: no draws, the wind state stays zero
+            reset_wind(self.wind, np.atleast_1d(np.arange(self.n)[index]), self.seeds, self.aero)
 
     def advance(
         self,
@@ -340,6 +550,9 @@ class Vehicles:
             self.motors,
             self._no_record if record is None else record,
             max(1, record_every),
+            self.aero,
+            self.wind,
+            self.turbulence_every,
         )
         self.contact_seconds = (contact_step + 1) * self.dt
         return contact

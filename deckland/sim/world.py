@@ -18,6 +18,7 @@ from deckland.sim.platforms import make_platform
 from deckland.sim.render import DeckView, ImageEffects, Renderer
 from deckland.sim.textures import Texture, get_texture
 from deckland.sim.vehicle import VehicleConfig, Vehicles
+from deckland.sim.wind import WindConfig
 
 LEG_CLEARANCE = 0.1
 NEAR_FLOOR = 4.0
@@ -48,6 +49,10 @@ class WorldConfig:
     """Add uniform noise to every set-point at each physics step."""
     drift: bool = True
     """Add a slowly redrawn drift to the set-points."""
+    wind: WindConfig = field(default_factory=WindConfig)
+    """The air: calm by default (see ``deckland.sim.wind``)."""
+    aerodynamics: bool = False
+    """Drag and ground effect in calm air too; any wind turns them on."""
 
     def __post_init__(self) -> None:
         if self.marker not in MARKERS:
@@ -69,7 +74,15 @@ class World:
     def __init__(self, n: int, config: WorldConfig | None = None) -> None:
         self.n = n
         self.config = config = config or WorldConfig()
-        self.vehicles = Vehicles(n, config.vehicle, noise=config.command_noise, drift=config.drift)
+        self.vehicles = Vehicles(
+            n,
+            config.vehicle,
+            noise=config.command_noise,
+            drift=config.drift,
+            wind=config.wind,
+            aerodynamics=config.aerodynamics,
+            clearance=LEG_CLEARANCE,
+        )
         deck = deck_size_for(
             config.marker, config.resolved_marker_size, platform_deck_size(config.platform)
         )

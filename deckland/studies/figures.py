@@ -146,7 +146,15 @@ def against_thesis(results: list[dict]) -> str:
         if thesis is None:
             continue
         low, high = r["success_ci95"]
-        verdict = "ahead" if low > thesis else "behind" if high < thesis else "level"
+        # Rounding tolerance: a Wilson bound of 100/100 comes out a hair under 1.
+        tolerance = 1e-9
+        verdict = (
+            "ahead"
+            if low > thesis + tolerance
+            else "behind"
+            if high < thesis - tolerance
+            else "level"
+        )
         lines.append(
             f"| {r['suite']} | {r['test']} | {r['agent']} | {_cell(r)} | {thesis:.2f} | {verdict} |"
         )

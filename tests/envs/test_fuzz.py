@@ -51,7 +51,8 @@ ARGUMENTS = {
     # Not 1 or "human": gym.make itself reads a render mode as text, and wraps "human".
     "render_mode": ([None, "rgb_array"], ["depth", "ansi"]),
     "range_finder": ([None], [6.0, "sonar"]),
-    "wind": ([], [3.0]),  # no such argument
+    "wind": ([0.0, 3, 6.0, 10.0], [-1, NAN, INF, "3", True, 25]),
+    "aerodynamics": ([False, True], [1, "yes"]),
 }
 LANDING_ARGUMENTS = {
     "max_impact_speed": ([1.0, 0.5, 10], [0, -1, NAN, 100, True]),

@@ -59,9 +59,16 @@ def test_against_the_thesis_a_test_is_ahead_only_when_its_whole_interval_is():
             result("mosaic", 0.0, 0.04),  # thesis 0.84
             result("corrupted marker", 0.85, 0.95),  # thesis 0.81
             result("no such test", 0.0, 1.0),
+            {
+                **result("usv-static", 0.96, 1.0 - 1e-12),
+                "suite": "floating-detection",
+                "agent": "ar-tracker",
+            },
         ]
     ).splitlines()[2:]
-    assert [row.rsplit("|", 2)[1].strip() for row in rows] == ["level", "behind", "ahead"]
+    # The last: 100/100 against the thesis's 1.00, its Wilson bound a float hair under it.
+    verdicts = [row.rsplit("|", 2)[1].strip() for row in rows]
+    assert verdicts == ["level", "behind", "ahead", "level"]
 
 
 def test_every_measure_gives_named_files_with_their_command(monkeypatch):
