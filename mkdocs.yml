@@ -23,11 +23,11 @@ theme:
         icon: material/brightness-4
         name: Light mode
 
-# The raw result tables written by `deckland fly` / `deckland marker-study` into
-# docs/classic are included into classic.md (pymdownx.snippets), not pages of their own.
+# docs/figures/NAME.md are the tables `deckland figures` measures (bash scripts/figures.sh),
+# each under its provenance line; the pages include them (pymdownx.snippets, `--8<--`), so
+# they are not pages of their own and no figure is typed into a page by hand.
 exclude_docs: |
-  classic/flights.md
-  classic/marker_study.md
+  figures/
 
 validation:
   nav:

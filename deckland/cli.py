@@ -202,6 +202,8 @@ def _cmd_fly(args) -> int:
         camera=args.camera,
         max_seconds=args.max_seconds,
         pipeline=PipelineConfig(rate_hz=args.rate),
+        wind=args.wind,
+        start=args.start,
     )
     table = run_flights(
         scenarios, args.seeds, args.out, config, workers=args.workers, video=not args.no_video
@@ -456,6 +458,18 @@ def build_parser() -> argparse.ArgumentParser:
     _amount(p, "--rate", 5.0, "control loop rate, Hz")
     _amount(p, "--max-seconds", 120.0, "a flight that has not landed by then fails")
     p.add_argument("--workers", type=workers, default=2, help="processes")
+    p.add_argument(
+        "--wind",
+        type=_checked(_non_negative_number, "--wind"),
+        default=0.0,
+        help="mean wind, m/s, with Dryden turbulence and gusts (0: calm)",
+    )
+    p.add_argument(
+        "--start",
+        default="aligned",
+        choices=["aligned", "offset"],
+        help="aligned: the marker nearly straight ahead; offset: up to 2 m to the side",
+    )
     p.add_argument("--no-video", action="store_true", help="skip the videos")
     p.set_defaults(func=_cmd_fly)
 

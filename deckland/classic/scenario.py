@@ -17,6 +17,7 @@ from deckland.classic.tracker import LandingPipeline, PipelineConfig
 from deckland.sim.geometry import matrix_to_euler
 from deckland.sim.sensors import Sensors
 from deckland.sim.vehicle import normalised_to_setpoints
+from deckland.sim.wind import WindConfig
 from deckland.sim.world import World, WorldConfig
 
 SCENARIOS = (
@@ -51,12 +52,21 @@ class FlightConfig:
     pipeline: PipelineConfig = field(default_factory=PipelineConfig)
     texture: str | None = None
     """Ground/sea texture; None: a sea test texture on the vessel, asphalt otherwise."""
+    wind: float = 0.0
+    """Mean wind, m/s (with turbulence and gusts; ``deckland.sim.wind``); 0: calm."""
+    start: str = "aligned"
+    """``aligned``: the marker 2–4.5 m ahead, at most 0.3 m to the side, heading within
+    8°; ``offset``: up to 2 m to the side and 25° off (the thesis's static run first saw
+    the marker 1.93 m to the side), still inside the front camera's view."""
 
     def __post_init__(self) -> None:
         if self.scenario not in SCENARIOS:
             raise ValueError(f"unknown scenario {self.scenario!r}; valid: {', '.join(SCENARIOS)}")
         if not (math.isfinite(self.max_seconds) and self.max_seconds > 0):
             raise ValueError(f"max_seconds must be positive, got {self.max_seconds}")
+        WindConfig(self.wind)  # checks the speed
+        if self.start not in STARTS:
+            raise ValueError(f"unknown start {self.start!r}; valid: {', '.join(STARTS)}")
 
 
 @dataclass
@@ -102,17 +112,29 @@ class FlightResult:
         return asdict(self)
 
 
-def start_pose(world: World, rng: np.random.Generator):
-    """Drone start: marker 2–4.5 m ahead, 0.8–1.4 m below, within the front camera's view."""
+STARTS = {"aligned": (0.3, 8.0), "offset": (2.0, 25.0)}
+"""Start kinds: the largest offset to the side (m) and heading error (°)."""
+
+
+def start_pose(world: World, rng: np.random.Generator, start: str = "aligned"):
+    """Drone start: marker 2–4.5 m ahead, 0.8–1.4 m below, to the side and off the heading
+    as ``start`` allows (``STARTS``), within 80 % of the front camera's view."""
+    side, heading_error = STARTS[start]
     pad, rotation = world.pad_pose(np.array([0]))
     heading = math.atan2(rotation[0, 1, 0], rotation[0, 0, 0]) + rng.uniform(-math.pi, math.pi)
-    vfov = 2 * math.atan(world.cameras["front"].height / 2 / world.cameras["front"].fy)
+    front = world.cameras["front"]
+    vfov = 2 * math.atan(front.height / 2 / front.fy)
+    hfov = 2 * math.atan(front.width / 2 / front.fx)
     while True:
         ahead, below = rng.uniform(2.0, 4.5), rng.uniform(0.8, 1.4)
-        if math.atan2(below, ahead) < 0.8 * vfov / 2:
+        lateral = rng.uniform(-side, side)
+        off = rng.uniform(-math.radians(heading_error), math.radians(heading_error))
+        # The marker's bearing from the camera axis (left positive): the drone stands
+        # `lateral` to the pad's left, and its yaw is `off` left of the heading.
+        bearing = math.atan2(-lateral, ahead) - off
+        if math.atan2(below, ahead) < 0.8 * vfov / 2 and abs(bearing) < 0.8 * hfov / 2:
             break
-    lateral = rng.uniform(-0.3, 0.3)
-    yaw = heading + rng.uniform(-math.radians(8), math.radians(8))
+    yaw = heading + off
     c, s = math.cos(heading), math.sin(heading)
     position = pad[0] + np.array([-ahead * c - lateral * s, -ahead * s + lateral * c, below])
     return position, yaw
@@ -128,12 +150,16 @@ def fly(
     world = World(
         1,
         WorldConfig(
-            platform=platform, marker="aruco", marker_size=marker_size, camera=config.camera
+            platform=platform,
+            marker="aruco",
+            marker_size=marker_size,
+            camera=config.camera,
+            wind=WindConfig(config.wind),
         ),
     )
     rng = np.random.default_rng(seed)
     world.reset(np.array([0]), rng, np.zeros((1, 3)), np.zeros(1), [texture], [None])
-    position, yaw = start_pose(world, rng)
+    position, yaw = start_pose(world, rng, config.start)
     world.vehicles.state[0, 0:3] = position
     world.vehicles.state[0, 8] = yaw
     sensors = Sensors(world, 0, seed=seed + 1)

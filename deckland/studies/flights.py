@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from concurrent.futures import ProcessPoolExecutor
@@ -104,13 +105,7 @@ def run_flights(
     base = config or FlightConfig()
     table = {}
     for scenario in scenarios:
-        cfg = FlightConfig(
-            scenario=scenario,
-            camera=base.camera,
-            max_seconds=base.max_seconds,
-            pipeline=base.pipeline,
-            texture=base.texture,
-        )
+        cfg = dataclasses.replace(base, scenario=scenario)
         folder = out / scenario
         folder.mkdir(exist_ok=True)
         with tqdm(total=seeds, desc=f"fly {scenario}", unit="landing", disable=not progress) as bar:

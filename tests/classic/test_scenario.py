@@ -27,3 +27,43 @@ def test_a_flight_reports_its_touchdown_and_flies_a_sea_state():
     assert result.impact_speed > 2.0 and result.touchdown_tilt == 0.0
     sea, _ = fly(FlightConfig(scenario="usv-sea-state-2", max_seconds=60.0), seed=0)
     assert sea.outcome in ("landed", "missed the deck", "timeout", "never saw the marker")
+
+
+def test_offset_starts_put_the_marker_to_the_side_but_in_the_front_cameras_view():
+    import math
+
+    import numpy as np
+
+    from deckland.classic.scenario import start_pose
+    from deckland.sim.world import World, WorldConfig
+
+    world = World(1, WorldConfig(platform="static", marker="aruco", camera="ardrone"))
+    rng = np.random.default_rng(0)
+    world.reset(np.array([0]), rng, np.zeros((1, 3)), np.zeros(1), ["asphalt-12"], [None])
+    pad = world.pad_pose(np.array([0]))[0][0]
+    front = world.cameras["front"]
+    half_view = math.atan(front.width / 2 / front.fx)
+    sides = {"aligned": [], "offset": []}
+    for start in sides:
+        for _ in range(200):
+            position, yaw = start_pose(world, rng, start)
+            to_pad = pad[:2] - position[:2]
+            bearing = math.remainder(math.atan2(to_pad[1], to_pad[0]) - yaw, math.tau)
+            assert abs(bearing) < half_view  # the marker can be seen from the start
+            sides[start].append(abs(math.sin(bearing)) * np.hypot(*to_pad))
+    assert max(sides["aligned"]) < 1.0 < max(sides["offset"])
+
+
+def test_wind_blows_a_flight_off_its_calm_path_and_a_bad_wind_is_refused():
+    import numpy as np
+
+    _, calm = fly(FlightConfig("static", max_seconds=8.0), seed=3)
+    _, windy = fly(FlightConfig("static", max_seconds=8.0, wind=6.0), seed=3)
+    _, again = fly(FlightConfig("static", max_seconds=8.0, wind=6.0), seed=3)
+    apart = np.abs(np.array(windy.uav)[:, :2] - np.array(calm.uav)[:, :2]).max()
+    assert apart > 0.1  # 8 s of a 6 m/s wind move the drone off the calm flight's path
+    assert np.array_equal(np.array(windy.uav), np.array(again.uav))  # same seed, same wind
+    with pytest.raises(ValueError, match="wind must be >= 0"):
+        FlightConfig("static", wind=-1.0)
+    with pytest.raises(ValueError, match="unknown start 'sideways'"):
+        FlightConfig("static", start="sideways")
