@@ -9,7 +9,8 @@ import pytest
 PACKAGE = Path(__file__).resolve().parent.parent / "deckland"
 
 LAYERS = (
-    ("sim", "models", "checks", "files"),
+    ("checks", "files"),
+    ("sim", "models"),
     ("envs",),
     ("classic", "evaluation", "viz"),
     ("agents",),

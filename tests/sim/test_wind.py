@@ -25,10 +25,10 @@ from deckland.sim.wind import (
     WindConfig,
     dryden_low_altitude,
     ground_effect,
-    hover_drift,
     steady_drift,
 )
 from deckland.sim.world import World, WorldConfig
+from deckland.studies.wind import hover_drift
 
 from ..envs.test_envs import _arrays, _same
 from ..helpers import plain_data_problems
