@@ -28,13 +28,14 @@ VALIDATION_SEED = 50_000
 """Base seed of the validation split: apart from the test split's and from the seeds of
 training's own periodic evaluation."""
 SPLITS = {"test": SEED, "validation": VALIDATION_SEED}
-PROTOCOL_VERSION = 2
-"""1: the thesis's suites; 2: with the sea suites, the splits and the hash."""
+PROTOCOL_VERSION = 3
+"""1: the thesis's suites; 2: with the sea suites, the splits and the hash; 3: the sea
+suites in wind, with drag and ground effect in every sea test."""
 SEA_STATES = tuple(range(6))
 """The sea suites' sea states (``usv-sea-state-N``, calm to rough)."""
-VALIDATION_TEXTURES = {"test": "train", "water-test": "water-train"}
-"""Each test texture set's training counterpart; tests on sets without one (the mosaic and
-cluttered scenes) have no validation test."""
+SEA_WINDS = (0.0, 6.0, 10.0)
+"""The sea suites' mean winds, m/s (calm, 6 and 10), each with Dryden turbulence and
+gusts (``deckland.sim.wind``)."""
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,18 @@ class Test:
 
 def _floating(env_id: str) -> list[Test]:
     return [Test(p, env_id, {"textures": "water-test", "platform": p}) for p in FLOATING]
+
+
+def _sea_test(env_id: str, state: int, wind: float) -> Test:
+    # Drag and ground effect in calm air too, so that the wind levels differ by the wind.
+    name = f"sea state {state}" + ("" if wind == 0 else f", wind {wind:g} m/s")
+    kwargs = {"textures": "water-test", "platform": f"usv-sea-state-{state}"}
+    return Test(name, env_id, {**kwargs, "wind": wind, "aerodynamics": True})
+
+
+VALIDATION_TEXTURES = {"test": "train", "water-test": "water-train"}
+"""Each test texture set's training counterpart; tests on sets without one (the mosaic and
+cluttered scenes) have no validation test."""
 
 
 SUITES: dict[str, list[Test]] = {
@@ -77,12 +90,7 @@ SUITES: dict[str, list[Test]] = {
     ],
     **{
         f"sea-{task}": [
-            Test(
-                f"sea state {state}",
-                env_id,
-                {"textures": "water-test", "platform": f"usv-sea-state-{state}"},
-            )
-            for state in SEA_STATES
+            _sea_test(env_id, state, wind) for wind in SEA_WINDS for state in SEA_STATES
         ]
         for task, env_id in (("detection", DETECTION), ("descent", DESCENT), ("landing", LANDING))
     },

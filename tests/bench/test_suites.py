@@ -46,9 +46,21 @@ def test_the_validation_split_is_the_test_split_on_training_textures():
         "altitude 10 m",
         "corrupted marker",
     ]
-    assert len(validation["sea-landing"]) == len(SUITES["sea-landing"]) == 6
+    assert len(validation["sea-landing"]) == len(SUITES["sea-landing"]) == 18
     with pytest.raises(ValueError, match="unknown split"):
         split_suites("train")
+
+
+def test_the_sea_suites_cross_every_sea_state_with_every_wind_in_the_same_air_model():
+    from deckland.bench.suites import SEA_STATES, SEA_WINDS
+
+    for suite in ("sea-detection", "sea-descent", "sea-landing"):
+        cases = {(t.kwargs["platform"], t.kwargs["wind"]) for t in SUITES[suite]}
+        assert cases == {(f"usv-sea-state-{s}", w) for s in SEA_STATES for w in SEA_WINDS}
+        # Drag and ground effect in the calm tests as well: the levels differ by the wind.
+        assert all(t.kwargs["aerodynamics"] for t in SUITES[suite])
+    names = [t.name for t in SUITES["sea-landing"]]
+    assert "sea state 0" in names and "sea state 5, wind 10 m/s" in names
 
 
 def test_groups_name_their_suites_once_each():
