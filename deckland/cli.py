@@ -274,7 +274,10 @@ def _cmd_marker_study(args) -> int:
     """The largest detection distance against marker size (thesis table 4.1)."""
     from deckland.studies.marker_study import marker_study_report, marker_table
 
-    print(marker_table(marker_study_report(args.out, camera=args.camera)), end="")
+    result = marker_study_report(
+        args.out, camera=args.camera, tier=args.camera_tier, view=args.view
+    )
+    print(marker_table(result), end="")
     return 0
 
 
@@ -394,6 +397,11 @@ def _amount(parser, flag: str, default: float, help: str) -> None:
     )
 
 
+def _choice(parser, flag: str, choices: tuple[str, ...], help: str) -> None:
+    """An option that picks one of ``choices``; the first is the default."""
+    parser.add_argument(flag, default=choices[0], choices=list(choices), help=help)
+
+
 def _command(sub, name: str, help: str, parents=()) -> argparse.ArgumentParser:
     return sub.add_parser(
         name, help=help, description=help, parents=list(parents), formatter_class=_HelpFormatter
@@ -464,11 +472,11 @@ def build_parser() -> argparse.ArgumentParser:
         default=0.0,
         help="mean wind, m/s, with Dryden turbulence and gusts (0: calm)",
     )
-    p.add_argument(
+    _choice(
+        p,
         "--start",
-        default="aligned",
-        choices=["aligned", "offset"],
-        help="aligned: the marker nearly straight ahead; offset: up to 2 m to the side",
+        ("aligned", "offset"),
+        "aligned: the marker nearly straight ahead; offset: up to 2 m to the side",
     )
     p.add_argument("--no-video", action="store_true", help="skip the videos")
     p.set_defaults(func=_cmd_fly)
@@ -520,6 +528,18 @@ def build_parser() -> argparse.ArgumentParser:
     p = _command(sub, "marker-study", "largest detection distance against marker size")
     p.add_argument("--out", type=out_folder, default="results/marker_study", help="output folder")
     p.add_argument("--camera", default="ardrone", help="camera profile (ardrone, qlab)")
+    _choice(
+        p,
+        "--camera-tier",
+        ("off", "real"),
+        "real: the calibrated real-camera model (blur, noise, exposure, JPEG)",
+    )
+    _choice(
+        p,
+        "--view",
+        ("flat", "facing"),
+        "flat: the marker on the deck; facing: upright at lens height, as table 4.1",
+    )
     p.set_defaults(func=_cmd_marker_study)
 
     p = _command(sub, "pad-visibility", "how well the pad stands out from each texture")

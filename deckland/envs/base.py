@@ -323,6 +323,7 @@ class TaskCore:
         wind_gusts: bool = True,
         turbulence: bool = True,
         aerodynamics: bool = False,
+        camera_tier: str | None = None,
     ) -> None:
         start_box = _checked_arguments(
             altitude=altitude,
@@ -378,6 +379,8 @@ class TaskCore:
                 # on the drag and ground effect that `aerodynamics` adds in calm air.
                 wind=WindConfig(float(wind), turbulence=bool(turbulence), gusts=bool(wind_gusts)),
                 aerodynamics=bool(aerodynamics),
+                # A real camera's blur, noise, exposure and glint (None: clean frames).
+                camera_tier=camera_tier,
             ),
         )
         camera_cfg = self.world.cameras["bottom"]

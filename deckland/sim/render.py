@@ -118,6 +118,18 @@ class ImageEffects:
         return image
 
 
+@dataclass(frozen=True)
+class Glint:
+    """The sun's specular reflection on water (drawn by the camera tier's renderer)."""
+
+    sun: tuple[float, float, float]
+    """Unit vector towards the sun, world frame."""
+    strength: float
+    """Peak brightness added, as a fraction of full white."""
+    slope: float
+    """RMS slope of the water's facets."""
+
+
 @dataclass
 class DeckView:
     """Where the platform is now, and what it looks like."""
@@ -163,11 +175,13 @@ class Renderer:
         ground_height: float = 0.0,
         effects: ImageEffects | None = None,
         rng: np.random.Generator | None = None,
+        glint: Glint | None = None,
     ) -> np.ndarray:
-        """The camera image (uint8, grey HxW or BGR HxWx3) for a camera at ``centre``."""
+        """The camera image (uint8, grey HxW or BGR HxWx3) for a camera at ``centre``;
+        ``glint`` adds the sun's glint where the ground is water."""
         grey = self.camera.grey
         world_to_cam = rotation.T
-        image = self._ground(centre, world_to_cam, ground, time, ground_height, grey)
+        image = self._ground(centre, world_to_cam, ground, time, ground_height, grey, glint)
         if deck is not None:
             self._hull(image, centre, world_to_cam, deck, grey)
             self._deck(image, centre, world_to_cam, deck, grey, effects)
@@ -185,7 +199,7 @@ class Renderer:
         """w such that pixel·w is the ray direction's component along ``normal`` (× depth)."""
         return self.K_inv.T @ (world_to_cam @ normal)
 
-    def _ground(self, centre, world_to_cam, texture, time, height, grey):
+    def _ground(self, centre, world_to_cam, texture, time, height, grey, glint=None):
         w, h = self.size
         w_dot = np.empty(3)
         # Whether some pixels do not see the plane (a horizon in view).
@@ -223,9 +237,33 @@ class Renderer:
                 roi=roi,
             )
             image = layer if image is None else cv2.addWeighted(image, 0.5, layer, 0.5, 0.0)
+        if glint is not None and texture.water:
+            image = self._glint(image, world_to_cam, glint, first_row)
         if horizon:
             image = self._sky_and_haze(image, centre, world_to_cam, w_dot, height, grey, first_row)
         return image
+
+    def _glint(self, image, world_to_cam, glint: Glint, first_row):
+        """Water rows from ``first_row`` down plus the sun's glint: facets tilted to mirror
+        the sun into the lens are as likely as a Gaussian of the facets' slopes gives
+        (Cox & Munk), and only the texture's bright crests glitter."""
+        w, h = self.size
+        x = np.arange(w, dtype=np.float32)
+        y = np.arange(first_row, h, dtype=np.float32)[:, None]
+        m = (self.K_inv.T @ world_to_cam).astype(np.float32)
+        rays = [m[0, j] * x + m[1, j] * y + m[2, j] for j in range(3)]
+        norm = np.sqrt(rays[0] ** 2 + rays[1] ** 2 + rays[2] ** 2)
+        # The facet normal that mirrors the view ray into the sun bisects sun and -ray.
+        half = [np.float32(glint.sun[j]) - rays[j] / norm for j in range(3)]
+        tilt2 = (half[0] ** 2 + half[1] ** 2) / np.maximum(half[2] ** 2, 1e-12)
+        chance = np.exp(-tilt2 / np.float32(glint.slope**2)) * (rays[2] < 0)
+        surface = image.astype(np.float32)
+        luma = surface if surface.ndim == 2 else surface.mean(axis=2)
+        sparkle = (luma / max(float(luma.max()), 1.0)) ** 2
+        added = np.float32(255.0 * glint.strength) * chance * sparkle
+        if surface.ndim == 3:
+            added = added[..., None]
+        return np.clip(surface + added + 0.5, 0, 255).astype(np.uint8)
 
     def _textured_plane(
         self,

@@ -12,14 +12,17 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from deckland.sim.camera import CameraConfig, camera_profile
+from deckland.sim.camera_tier import CameraTier, Motion, TierEpisode, camera_tier
 from deckland.sim.geometry import euler_to_matrix
 from deckland.sim.markers import FIDUCIAL_SIZE, MARKERS, PAD_SIZE, deck_size_for, deck_texture
 from deckland.sim.platforms import make_platform
 from deckland.sim.render import DeckView, ImageEffects, Renderer
 from deckland.sim.textures import Texture, get_texture
-from deckland.sim.vehicle import VehicleConfig, Vehicles
+from deckland.sim.vehicle import RATES, VEL, VehicleConfig, Vehicles
 from deckland.sim.wind import WindConfig
 
+TIER_STREAM = 1
+"""Second word of the camera tier's seed: its draws never touch the images' own stream."""
 LEG_CLEARANCE = 0.1
 NEAR_FLOOR = 4.0
 """m: closer than this to a moving floor, a drone's floor is re-read within a move (a move
@@ -53,8 +56,13 @@ class WorldConfig:
     """The air: calm by default (see ``deckland.sim.wind``)."""
     aerodynamics: bool = False
     """Drag and ground effect in calm air too; any wind turns them on."""
+    camera_tier: CameraTier | str | None = None
+    """The real-camera model on every frame: None or ``"off"`` (clean frames), ``"real"``
+    (the calibrated AR.Drone 2 front camera) or a ``CameraTier`` (see
+    ``deckland.sim.camera_tier``); stored as the ``CameraTier`` or None."""
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "camera_tier", camera_tier(self.camera_tier))
         if self.marker not in MARKERS:
             raise ValueError(f"unknown marker {self.marker!r}; valid markers: {', '.join(MARKERS)}")
         if self.marker_size is not None and not self.marker_size > 0:
@@ -101,6 +109,10 @@ class World:
         """The names ``reset`` was given (``get_texture`` rebuilds each texture from it)."""
         self.effects: list[ImageEffects | None] = [None] * n
         self.image_rngs = [np.random.default_rng(i) for i in range(n)]
+        self.camera_tier = config.camera_tier
+        if self.camera_tier is not None:
+            self.tier_rngs = [np.random.default_rng((i, TIER_STREAM)) for i in range(n)]
+            self.tier_episodes = [self.camera_tier.nominal_episode()] * n
         self.touched = np.zeros(n, bool)
         """Whether each drone has touched a surface this episode; then, for its first touch:"""
         self.impact_speed = np.full(n, np.nan)
@@ -139,7 +151,12 @@ class World:
             self.textures[i] = get_texture(textures[k])
             self.texture_names[i] = textures[k]
             self.effects[i] = effects[k]
-            self.image_rngs[i] = np.random.default_rng(int(rng.integers(0, 2**63)))
+            seed = int(rng.integers(0, 2**63))
+            self.image_rngs[i] = np.random.default_rng(seed)
+            if self.camera_tier is not None:
+                # Seeded from the images' seed, so the tier adds no draw to ``rng``.
+                self.tier_rngs[i] = np.random.default_rng((seed, TIER_STREAM))
+                self.tier_episodes[i] = self.camera_tier.episode(self.tier_rngs[i])
 
     TOUCHDOWN = (
         "touched",
@@ -153,7 +170,7 @@ class World:
         """Everything that changes as the worlds run, as plain data (arrays, names,
         numbers), so that a saved run continues exactly and does not depend on these
         classes' pickled layout."""
-        return {
+        state = {
             "time": self.time.copy(),
             **{name: getattr(self, name).copy() for name in self.TOUCHDOWN},
             "vehicles": self.vehicles.get_state(),
@@ -162,6 +179,12 @@ class World:
             "effects": [None if e is None else asdict(e) for e in self.effects],
             "image_rngs": [rng.bit_generator.state for rng in self.image_rngs],
         }
+        if self.camera_tier is not None:
+            state["camera_tier"] = {
+                "episodes": [asdict(e) for e in self.tier_episodes],
+                "rngs": [rng.bit_generator.state for rng in self.tier_rngs],
+            }
+        return state
 
     def set_state(self, state: dict) -> None:
         """Continue from :meth:`get_state` of a world with the same configuration."""
@@ -175,6 +198,13 @@ class World:
         self.effects = [None if e is None else ImageEffects(**e) for e in state["effects"]]
         for rng, saved in zip(self.image_rngs, state["image_rngs"], strict=True):
             rng.bit_generator.state = saved
+        if self.camera_tier is not None:
+            tier = state["camera_tier"]
+            self.tier_episodes = [
+                TierEpisode(e["exposure"], e["gain"], tuple(e["sun"])) for e in tier["episodes"]
+            ]
+            for rng, saved in zip(self.tier_rngs, tier["rngs"], strict=True):
+                rng.bit_generator.state = saved
         self._pad_cache = None
 
     def advance(
@@ -318,8 +348,10 @@ class World:
         hull = self.platform.shape.hull
         # The water is drawn as a plane at the height the waves give it under the camera.
         surface = self.surface_height(self.uav_position)
-        return [
-            renderer.render(
+        tier = self.camera_tier
+        frames = []
+        for k, i in enumerate(index):
+            frame = renderer.render(
                 centres[k],
                 rotations[k],
                 self.textures[i],
@@ -328,9 +360,27 @@ class World:
                 ground_height=float(surface[i]),
                 effects=self.effects[i],
                 rng=self.image_rngs[i],
+                glint=None if tier is None else tier.glint(self.tier_episodes[i]),
             )
-            for k, i in enumerate(index)
-        ]
+            if tier is not None:
+                motion = self._camera_motion(i, rotations[k], config, centres[k], surface[i])
+                frame = tier.apply(frame, self.tier_rngs[i], self.tier_episodes[i], config, motion)
+            frames.append(frame)
+        return frames
+
+    def _camera_motion(self, i, rotation, config: CameraConfig, centre, surface) -> Motion:
+        """Drone ``i``'s camera's turn and travel now, in the camera frame, and the depth of
+        the surface at its image centre (for the tier's motion blur)."""
+        rates = self.vehicles.state[i, RATES]
+        velocity = self.vehicles.state[i, VEL]
+        axis = rotation[:, 2]
+        below = centre[2] - surface
+        depth = below / -axis[2] if axis[2] < -1e-6 and below > 0 else np.inf
+        return Motion(
+            tuple(config.body_to_camera_axes.T @ rates),
+            tuple(rotation.T @ velocity),
+            float(depth),
+        )
 
     def image(self, i: int, camera: str = "bottom") -> np.ndarray:
         """What ``camera`` of drone ``i`` sees now."""

@@ -302,3 +302,17 @@ def test_a_state_from_a_differently_made_env_is_refused_before_anything_changes(
         with pytest.raises(ValueError, match="same arguments"):
             other.set_state(state)
         assert other.np_random.bit_generator.state == rng_before
+
+
+def test_the_camera_tier_changes_the_agents_frames_only_when_asked_for():
+    import gymnasium as gym
+
+    clean = gym.make("deckland/LandmarkDetection-v0")
+    real = gym.make("deckland/LandmarkDetection-v0", camera_tier="real")
+    a, _ = clean.reset(seed=4)
+    b, _ = real.reset(seed=4)
+    assert a.shape == b.shape and not np.array_equal(a, b)
+    again, _ = gym.make("deckland/LandmarkDetection-v0", camera_tier="off").reset(seed=4)
+    assert np.array_equal(a, again)
+    with pytest.raises(ValueError, match="camera_tier must be one of off, real"):
+        gym.make("deckland/LandmarkDetection-v0", camera_tier="blurry")

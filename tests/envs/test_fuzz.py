@@ -53,6 +53,7 @@ ARGUMENTS = {
     "range_finder": ([None], [6.0, "sonar"]),
     "wind": ([0.0, 3, 6.0, 10.0], [-1, NAN, INF, "3", True, 25]),
     "aerodynamics": ([False, True], [1, "yes"]),
+    "camera_tier": ([None, "off", "real"], ["fake", 3]),
 }
 LANDING_ARGUMENTS = {
     "max_impact_speed": ([1.0, 0.5, 10], [0, -1, NAN, 100, True]),

@@ -34,3 +34,26 @@ def test_the_report_is_written_and_its_folder_checked_before_the_study(tmp_path,
         marker_study_report(taken)
     with pytest.raises(ValueError, match="cannot be made"):
         marker_study_report(taken / "study")
+
+
+def test_with_the_real_camera_tier_the_facing_study_is_within_30_percent_of_the_thesis():
+    # Coarse (0.15 m) and two sizes of the ten; the calibration used 0.05 m and all ten.
+    result = marker_study(sizes_cm=(10, 31), step=0.15, progress=False, tier="real",
+                          view="facing")  # fmt: skip
+    for size, distance in result.items():
+        thesis = study.THESIS_TABLE_4_1[size]
+        assert 0.7 * thesis <= distance <= 1.3 * thesis, (size, distance, thesis)
+    # Clean frames see the same marker much further (the tier is what brings it in).
+    clean = marker_study(sizes_cm=(10,), step=0.5, progress=False, view="facing")
+    assert clean[10] > 2 * result[10]
+
+
+def test_the_tier_and_the_view_are_checked_before_the_study(tmp_path, monkeypatch):
+    monkeypatch.setattr(study, "largest_distance", lambda *a, **k: pytest.fail("started"))
+    with pytest.raises(ValueError, match="camera_tier must be one of off, real"):
+        marker_study_report(tmp_path, tier="dslr")
+    with pytest.raises(ValueError, match="view must be one of flat, facing"):
+        marker_study_report(tmp_path, view="upright")
+    with pytest.raises(ValueError, match="frames must be >= 1"):
+        marker_study(frames=0, tier="real")
+    assert list(tmp_path.iterdir()) == []
