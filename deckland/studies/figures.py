@@ -70,7 +70,9 @@ def commit() -> str:
             ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True
         ).stdout.strip()
         dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
+            # The files this command writes itself do not make the measured code differ.
+            ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":!docs/figures"]
+            + [":!README.md"],
             capture_output=True,
             text=True,
             check=True,
