@@ -198,9 +198,12 @@ def _same(a, b):
     return np.array_equal(a, b)
 
 
-STATE_CASES = [(task, "usv-roll-pitch") for task in DISCRETE_TASKS] + [
-    ("detection", "ugv-rotate"),
-    ("descent", "usv-sea-state-3"),
+STATE_CASES = [(task, "usv-roll-pitch", 0.0) for task in DISCRETE_TASKS] + [
+    ("detection", "ugv-rotate", 0.0),
+    ("descent", "usv-sea-state-3", 0.0),
+    # In wind: the turbulence filters, the gust under way and the wait for the next.
+    ("descent", "usv-sea-state-3", 6.0),
+    ("landing", "usv-sea-state-3", 6.0),
 ]
 
 
@@ -227,8 +230,8 @@ def _arrays(obj, path="", seen=None):
     return found
 
 
-@pytest.mark.parametrize(("task", "platform"), STATE_CASES)
-def test_vector_env_state_restored_into_a_new_env_continues_identically(task, platform):
+@pytest.mark.parametrize(("task", "platform", "wind"), STATE_CASES)
+def test_vector_env_state_restored_into_a_new_env_continues_identically(task, platform, wind):
     """Training checkpoints keep ``TaskVectorEnv.get_state()``, not the pickled envs: a
     new env made with the same arguments, given that state, steps exactly as the old one
     (autoresets included), and the state is plain data, none of deckland's objects."""
@@ -238,6 +241,7 @@ def test_vector_env_state_restored_into_a_new_env_continues_identically(task, pl
         "pad_shading": True,
         "randomize_images": True,
         "altitude": 3.0,  # low: the task's final action soon ends an episode
+        "wind": wind,
     }
 
     def make():
@@ -262,6 +266,9 @@ def test_vector_env_state_restored_into_a_new_env_continues_identically(task, pl
     assert terminated[0] or truncated[0]  # saved with env 0's autoreset pending
     state = original.get_state()
     assert not plain_data_problems(state), plain_data_problems(state)
+    if wind:
+        turbulence = original.unwrapped.core.world.vehicles.wind[:, 2:5]
+        assert np.any(turbulence != 0.0)  # the state holds live turbulence
     restored = make()
     restored.reset(seed=123)  # another episode: everything it needs comes from the state
     restored.set_state(state)

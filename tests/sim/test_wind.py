@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from deckland.envs.tasks import MOVES, TASKS
+from deckland.envs.tasks import TASKS
 from deckland.sim.vehicle import (
     DRIFT_STREAM,
     EPISODE_KEY,
@@ -30,8 +30,7 @@ from deckland.sim.wind import (
 from deckland.sim.world import World, WorldConfig
 from deckland.studies.wind import hover_drift
 
-from ..envs.test_envs import _arrays, _same
-from ..helpers import plain_data_problems
+from ..envs.test_envs import _same
 
 SPEED = 6.0
 FOOT = 0.3048
@@ -402,46 +401,6 @@ def test_wind_zero_is_the_default_env_step_for_step(env_id):
     for kwargs in ({"wind": 0.0}, {"wind": 0, "turbulence": False, "wind_gusts": False}):
         assert all(_same(a, b) for a, b in zip(default, rollout(**kwargs), strict=True))
     assert not all(_same(a, b) for a, b in zip(default, rollout(wind=3.0), strict=True))
-
-
-@pytest.mark.parametrize("task", ["descent", "landing"])
-def test_a_windy_vector_env_restored_into_a_new_env_continues_identically(task):
-    """As tests/envs' restore test, in a 6 m/s wind at sea: the turbulence filters, the
-    gust under way and the wait for the next come back with the state."""
-    kwargs = {"textures": "test", "platform": "usv-sea-state-3", "altitude": 3.0, "wind": SPEED}
-
-    def make():
-        return gym.make_vec(
-            TASKS[task].env_id, num_envs=3, vectorization_mode="vector_entry_point", **kwargs
-        )
-
-    original = make()
-    original.reset(seed=7)
-    rng = np.random.default_rng(0)
-    final = TASKS[task].final_action
-
-    def actions():
-        return np.concatenate([[final], rng.integers(0, len(MOVES), 2)])
-
-    for _ in range(4):
-        original.step(actions())
-    state = original.get_state()
-    assert not plain_data_problems(state), plain_data_problems(state)
-    wind = original.unwrapped.core.world.vehicles.wind
-    assert np.any(wind[:, 2:5] != 0.0)  # the state holds live turbulence
-    restored = make()
-    restored.reset(seed=123)
-    restored.set_state(state)
-    before, after = _arrays(original.unwrapped.core), _arrays(restored.unwrapped.core)
-    assert before.keys() == after.keys()
-    differing = [k for k in before if not np.array_equal(before[k], after[k], equal_nan=True)]
-    assert not differing, differing
-    for _ in range(6):
-        step_actions = actions()
-        a, b = original.step(step_actions), restored.step(step_actions)
-        assert all(_same(x, y) for x, y in zip(a, b, strict=True))
-    original.close()
-    restored.close()
 
 
 def test_a_windy_drone_is_blown_downwind_in_a_landing_env():
