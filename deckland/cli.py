@@ -584,7 +584,12 @@ def build_parser() -> argparse.ArgumentParser:
         choices=["test", "validation"],
         help="test (report) or validation (training textures, own seeds: choose on it)",
     )
-    p.add_argument("--episodes", type=episodes, default=100, help="episodes per test")
+    p.add_argument(
+        "--episodes",
+        type=episodes,
+        default=None,
+        help="episodes per test (default: the protocol's, 100 per thesis test and 50 per sea test)",
+    )
     p.add_argument("--workers", type=workers, default=None, help="processes (default: the cores)")
     p.add_argument("--human", help="folder of saved `deckland play` sessions")
     p.add_argument("--out", type=out_folder, default="results/bench", help="output folder")
@@ -635,7 +640,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = _command(sub, "figures", "measure every figure of the README and the docs again")
     p.add_argument("--only", help="comma-separated measures (default: all; see docs/figures)")
-    p.add_argument("--episodes", type=episodes, default=100, help="episodes per benchmark test")
+    p.add_argument(
+        "--episodes",
+        type=episodes,
+        default=None,
+        help="episodes per test (default: the protocol's, 100 per thesis test and 50 per sea test)",
+    )
     _count(p, "--flights", 20, "classic-pipeline landings per scenario")
     p.add_argument("--workers", type=workers, default=None, help="processes (default: the cores)")
     p.add_argument("--docs", type=out_folder, default="docs", help="the docs folder")

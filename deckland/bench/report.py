@@ -44,8 +44,9 @@ def overall(results: list[dict], suite: str, tests) -> dict[str, tuple[float, fl
     return table
 
 
-def markdown(results: list[dict], episodes: int) -> str:
-    """The report's text: the thesis tables, per-test tables and per-texture tables."""
+def markdown(results: list[dict], episodes: int | None = None) -> str:
+    """The report's text: the thesis tables, per-test tables and per-texture tables
+    (``episodes``: per test; None: as the results ran them)."""
     agents = list(dict.fromkeys(r["agent"] for r in results))
     suites = [s for s in SUITES if any(r["suite"] == s for r in results)]
     split = results[0].get("split", "test") if results else "test"
@@ -61,7 +62,8 @@ def markdown(results: list[dict], episodes: int) -> str:
         )
         + ".",
         "",
-        f"{episodes} episodes per test, the same seeds for every agent. Success rate; the"
+        f"{_episodes_per_test(results, episodes)}, the same seeds for every agent. Success"
+        " rate; the"
         " thesis's figure in brackets where it reports one; ± is the standard deviation"
         " across textures.",
         "",
@@ -187,6 +189,21 @@ def _per_texture_tables(suite: str, tests, agents, cell) -> list[str]:
     return lines + [""]
 
 
+def _episodes_per_test(results: list[dict], episodes: int | None) -> str:
+    """How many episodes each test ran, in words: one count, or each suite's."""
+    if episodes is not None:
+        return f"{episodes} episodes per test"
+    by_suite = {}
+    for r in results:
+        by_suite.setdefault(r["suite"], set()).add(r["episodes"])
+    counts = {n for found in by_suite.values() for n in found}
+    if len(counts) <= 1:
+        return f"{next(iter(counts), 0)} episodes per test"
+    return "Episodes per test: " + ", ".join(
+        f"{'/'.join(map(str, sorted(found)))} in {suite}" for suite, found in by_suite.items()
+    )
+
+
 def _episodes_per_ground(episodes: int, grounds: int) -> str:
     """How many episodes each ground's figure rests on, in words."""
     # A rounded mean would say "about 0 episodes each" when there are fewer than grounds.
@@ -251,7 +268,7 @@ def reward_curves(path: Path) -> Path | None:
     return save(plt, fig, path)
 
 
-def write_report(results: list[dict], episodes: int, out: str | Path) -> Path:
+def write_report(results: list[dict], episodes: int | None, out: str | Path) -> Path:
     """Write ``results.json``, the bar charts and ``report.md`` into ``out``."""
     out = checks.output_folder("--out", out)
     out.mkdir(parents=True, exist_ok=True)

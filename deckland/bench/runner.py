@@ -43,8 +43,8 @@ class _Stop(BaseException):
     ``except Exception`` cannot swallow it)."""
 
 
-def _job(agent_name: str, suite: str, test: Test, episodes: int, split: str) -> dict:
-    """One agent on one test, in a worker process."""
+def _job(agent_name: str, suite: str, test: Test, episodes: int | None, split: str) -> dict:
+    """One agent on one test, in a worker process (``episodes``: the test's own when None)."""
     # One job per core, so one thread each, set before any agent (a policy of the user's
     # too) starts its work.
     try:
@@ -55,7 +55,8 @@ def _job(agent_name: str, suite: str, test: Test, episodes: int, split: str) -> 
         torch.set_num_threads(1)
     agent = make_agent(agent_name, test.env_id)
     seed = SPLITS[split]
-    result = evaluate(agent, test.env_id, episodes, seed=seed, progress=False, **test.kwargs)
+    count = episodes or test.episodes
+    result = evaluate(agent, test.env_id, count, seed=seed, progress=False, **test.kwargs)
     return {"agent": agent_name, "suite": suite, "test": test.name, "split": split, **result}
 
 
@@ -114,10 +115,11 @@ def saved_jobs(out: str | Path) -> list[dict]:
 
 
 def _previous_results(
-    out: Path, fingerprint: str, split: str, episodes: int, resume: bool, force: bool
+    out: Path, fingerprint: str, split: str, episodes: dict[tuple, int], resume: bool, force: bool
 ) -> dict[tuple, dict]:
     """The saved jobs of ``out`` that this bench may reuse, by key; refuses a folder that
-    holds another bench's jobs, or any jobs without ``resume`` or ``force``."""
+    holds another bench's jobs, or any jobs without ``resume`` or ``force``. ``episodes``
+    is each of this bench's jobs' episode count, by key."""
     records = saved_jobs(out)
     if not records:
         return {}
@@ -130,12 +132,15 @@ def _previous_results(
             " --resume to keep them, or --force to start over"
         )
     for r in records:
-        if (r.get("protocol"), r.get("split"), r.get("episodes")) != (fingerprint, split, episodes):
+        key = _key(r.get("agent"), r.get("suite"), r.get("test"), r.get("split"))
+        wanted = episodes.get(key, r.get("episodes"))
+        if (r.get("protocol"), r.get("split"), r.get("episodes")) != (fingerprint, split, wanted):
             raise ValueError(
                 f"{out} holds tests of another bench (protocol {r.get('protocol')},"
-                f" {r.get('split')} split, {r.get('episodes')} episodes each) and this one is"
-                f" protocol {fingerprint}, {split} split, {episodes} episodes: resume with the"
-                " same --episodes and --split, or choose another --out, or --force to start over"
+                f" {r.get('split')} split, {r.get('episodes')} episodes for {r.get('test')!r})"
+                f" and this one is protocol {fingerprint}, {split} split, {wanted} episodes:"
+                " resume with the same --episodes and --split, or choose another --out, or"
+                " --force to start over"
             )
     return {_key(r["agent"], r["suite"], r["test"], r["split"]): r for r in records}
 
@@ -159,7 +164,7 @@ def _terminate_workers(pool: ProcessPoolExecutor) -> None:
 def run_bench(
     agents: list[str],
     suites: list[str],
-    episodes: int = 100,
+    episodes: int | None = None,
     workers: int | None = None,
     human: str | Path | None = None,
     progress: bool = True,
@@ -169,7 +174,8 @@ def run_bench(
     force: bool = False,
 ) -> list[dict]:
     """Every agent × every test of its task in ``suites`` (names or groups) of ``split``;
-    one result dict per pair, each with the protocol's hash.
+    one result dict per pair, each with the protocol's hash. Each test runs the episodes
+    the protocol gives it, or ``episodes`` when given.
 
     With ``out``, each finished job is saved in ``out/jobs`` as it completes. A folder
     that holds saved jobs is refused unless ``resume`` (run only the jobs not saved yet:
@@ -177,7 +183,8 @@ def run_bench(
     SIGINT or SIGTERM stops the workers and raises :class:`deckland.files.Interrupted`,
     whose message says how many tests were saved and how to finish.
     """
-    episodes = checks.positive_int("--episodes", episodes)
+    if episodes is not None:
+        episodes = checks.positive_int("--episodes", episodes)
     if workers is not None:
         workers = checks.positive_int("--workers", workers)
     if out is not None:
@@ -209,7 +216,16 @@ def run_bench(
         make_agent(agent, next(t.env_id for a, _, t in jobs if a == agent))
     fingerprint = protocol_hash(split)
     previous = (
-        {} if out is None else _previous_results(out, fingerprint, split, episodes, resume, force)
+        {}
+        if out is None
+        else _previous_results(
+            out,
+            fingerprint,
+            split,
+            {_key(a, s, t.name, split): episodes or t.episodes for a, s, t in jobs},
+            resume,
+            force,
+        )
     )
     done = {}
     for agent, suite, test in jobs:
@@ -258,7 +274,7 @@ def run_bench(
     return results
 
 
-def _run_pool(todo: list, episodes: int, split: str, workers: int, finished) -> None:
+def _run_pool(todo: list, episodes: int | None, split: str, workers: int, finished) -> None:
     """The jobs over a pool of ``workers`` processes, ``finished`` called as each ends; on
     :class:`_Stop` the running jobs are stopped and the waiting ones cancelled."""
     pool = ProcessPoolExecutor(workers, initializer=_worker_start)

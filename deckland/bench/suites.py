@@ -28,11 +28,18 @@ VALIDATION_SEED = 50_000
 """Base seed of the validation split: apart from the test split's and from the seeds of
 training's own periodic evaluation."""
 SPLITS = {"test": SEED, "validation": VALIDATION_SEED}
-PROTOCOL_VERSION = 3
+PROTOCOL_VERSION = 4
 """1: the thesis's suites; 2: with the sea suites, the splits and the hash; 3: the sea
-suites in wind, with drag and ground effect in every sea test."""
+suites in wind, with drag and ground effect in every sea test; 4: the camera tier in every
+sea test, the velocity loop's integral term that comes with the aerodynamic model, and
+each test's episode count (50 per sea test)."""
 SEA_STATES = tuple(range(6))
 """The sea suites' sea states (``usv-sea-state-N``, calm to rough)."""
+EPISODES = 100
+"""Episodes per test of the thesis's suites (as the thesis ran them)."""
+SEA_EPISODES = 50
+"""Episodes per test of the sea suites: 54 tests, so that the whole sea group runs in
+minutes; ``--episodes`` overrides it for tighter intervals."""
 SEA_WINDS = (0.0, 6.0, 10.0)
 """The sea suites' mean winds, m/s (calm, 6 and 10), each with Dryden turbulence and
 gusts (``deckland.sim.wind``)."""
@@ -45,6 +52,8 @@ class Test:
     name: str
     env_id: str
     kwargs: dict = field(default_factory=dict)
+    episodes: int = EPISODES
+    """Episodes k = 0 … episodes − 1, each from seed split seed + k."""
 
     @property
     def task(self) -> str:
@@ -56,10 +65,12 @@ def _floating(env_id: str) -> list[Test]:
 
 
 def _sea_test(env_id: str, state: int, wind: float) -> Test:
-    # Drag and ground effect in calm air too, so that the wind levels differ by the wind.
+    # Drag and ground effect in calm air too, so that the wind levels differ by the wind;
+    # the real camera's frames in every sea test.
     name = f"sea state {state}" + ("" if wind == 0 else f", wind {wind:g} m/s")
     kwargs = {"textures": "water-test", "platform": f"usv-sea-state-{state}"}
-    return Test(name, env_id, {**kwargs, "wind": wind, "aerodynamics": True})
+    kwargs = {**kwargs, "wind": wind, "aerodynamics": True, "camera_tier": "real"}
+    return Test(name, env_id, kwargs, SEA_EPISODES)
 
 
 VALIDATION_TEXTURES = {"test": "train", "water-test": "water-train"}
@@ -147,6 +158,7 @@ def protocol(split: str = "test") -> dict:
                     "test": t.name,
                     "env": t.env_id,
                     "kwargs": t.kwargs,
+                    "episodes": t.episodes,
                     "textures": texture_names(t.kwargs.get("textures", "train")),
                 }
                 for t in tests

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from deckland.classic.tracker import LandingPipeline, PipelineConfig
+from deckland.envs.landing import MAX_DECK_TILT, MAX_IMPACT_SPEED
 from deckland.sim.geometry import matrix_to_euler
 from deckland.sim.sensors import Sensors
 from deckland.sim.vehicle import normalised_to_setpoints
@@ -54,10 +55,20 @@ class FlightConfig:
     """Ground/sea texture; None: a sea test texture on the vessel, asphalt otherwise."""
     wind: float = 0.0
     """Mean wind, m/s (with turbulence and gusts; ``deckland.sim.wind``); 0: calm."""
+    max_impact_speed: float = MAX_IMPACT_SPEED
+    """m/s: the fastest touchdown (towards the deck, its motion counted) that is a landing,
+    as in ``Landing-v0``."""
+    max_deck_tilt: float = MAX_DECK_TILT
+    """°: the steepest deck a touchdown may meet and be a landing."""
     start: str = "aligned"
     """``aligned``: the marker 2–4.5 m ahead, at most 0.3 m to the side, heading within
     8°; ``offset``: up to 2 m to the side and 25° off (the thesis's static run first saw
     the marker 1.93 m to the side), still inside the front camera's view."""
+
+    @property
+    def at_sea(self) -> bool:
+        """Whether the scenario is one of the sea states, flown in the sea suite's world."""
+        return self.scenario.startswith("usv-sea-state-")
 
     def __post_init__(self) -> None:
         if self.scenario not in SCENARIOS:
@@ -65,6 +76,10 @@ class FlightConfig:
         if not (math.isfinite(self.max_seconds) and self.max_seconds > 0):
             raise ValueError(f"max_seconds must be positive, got {self.max_seconds}")
         WindConfig(self.wind)  # checks the speed
+        for name, top in (("max_impact_speed", 10.0), ("max_deck_tilt", 90.0)):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and 0 < value <= top):
+                raise ValueError(f"{name}={value!r} must be a number in (0, {top:g}]")
         if self.start not in STARTS:
             raise ValueError(f"unknown start {self.start!r}; valid: {', '.join(STARTS)}")
 
@@ -93,7 +108,8 @@ class FlightResult:
     scenario: str
     seed: int
     landed: bool
-    """Touched down on the deck plate."""
+    """Touched down on the deck plate, no faster than ``max_impact_speed`` towards it and
+    on a deck no steeper than ``max_deck_tilt`` (the landing env's rule)."""
     touchdown_error: float | None
     """Horizontal distance of the touchdown from the marker centre, m."""
     landing_time: float | None
@@ -155,6 +171,9 @@ def fly(
             marker_size=marker_size,
             camera=config.camera,
             wind=WindConfig(config.wind),
+            # At sea, the sea suite's world: drag and ground effect, and the real camera.
+            aerodynamics=config.at_sea,
+            camera_tier="real" if config.at_sea else None,
         ),
     )
     rng = np.random.default_rng(seed)
@@ -216,22 +235,32 @@ def _log(log: FlightLog, world: World, pad, rotation, step, camera) -> None:
 
 def _result(config, seed, world, contact, first_seen, first_distance, lost_time) -> FlightResult:
     on_deck = bool(contact and world.on_deck(world.uav_position)[0])
+    touched = bool(world.touched[0])
+    gentle = touched and float(world.impact_speed[0]) <= config.max_impact_speed
+    level = touched and float(world.touchdown_tilt[0]) <= config.max_deck_tilt
     error = None
     landed_time = None
     outcome = "timeout"
     if contact:
         local = world.deck_coordinates(world.uav_position)[0]
         error = float(np.hypot(local[0], local[1]))
-        outcome = "landed" if on_deck else "missed the deck"
+        outcome = (
+            "missed the deck"
+            if not on_deck
+            else "too hard"
+            if not gentle
+            else "deck too steep"
+            if not level
+            else "landed"
+        )
         if first_seen is not None:
             landed_time = float(world.time[0]) - first_seen
     elif first_seen is None:
         outcome = "never saw the marker"
-    touched = bool(world.touched[0])
     return FlightResult(
         config.scenario,
         seed,
-        on_deck,
+        on_deck and gentle and level,
         error,
         landed_time,
         first_distance,

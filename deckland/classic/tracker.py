@@ -9,7 +9,9 @@ Phases:
 - ``search``: marker lost by the bottom camera: fly to where the marker should be now —
   its last observation moved by the deck's motion since then, as the EKF over the
   vessel's odometry estimates it — climbing 0.5 m per second lost to widen the view.
-- ``touchdown``: at 0.75 m above the marker, centred, the motors are cut.
+- ``touchdown``: at 0.75 m above the marker, centred, the power is reduced progressively
+  (thesis ch. 4): the drone descends at a steady ``touchdown_speed`` while it keeps
+  following the deck, until it meets it.
 
 The drone's own position is dead-reckoned from its velocity readings; the marker's
 pose (camera frame) is turned into a world-aligned offset with the measured attitude.
@@ -41,7 +43,10 @@ class PipelineConfig:
     rate_hz: float = 5.0
     """Control loop rate (the thesis ran at 1 Hz)."""
     touchdown_height: float = 0.75
-    """Height of the camera above the marker at which the motors are cut, m."""
+    """Height of the camera above the marker at which the touchdown starts, m."""
+    touchdown_speed: float = 0.5
+    """Descent rate of the touchdown, m/s (the landing env's ``land``; the AR.Drone's
+    vertical cap): the power is reduced progressively, not cut."""
     touchdown_tolerance: float = 0.15
     """Largest horizontal error at which a touchdown is started, m."""
     descend_within: float = 0.3
@@ -215,8 +220,6 @@ class LandingPipeline:
             and horizontal <= self.config.touchdown_tolerance
         ):
             self.phase = "touchdown"
-            self.motors = False
-            return self._step(np.zeros(4), seen, offset_world)
 
         # Target of the spring, per phase, in the heading frame.
         error = np.zeros(4)
@@ -230,7 +233,7 @@ class LandingPipeline:
             bearing = math.atan2(error[1], error[0])
             if abs(bearing) > self.config.yaw_window:
                 error[3] = math.copysign(self.config.yaw_step, bearing)
-        elif self.phase == "bottom":
+        elif self.phase in ("bottom", "touchdown"):
             # Target: the marker itself; the z dead-band (0.75 m) stops the descent where
             # the touchdown starts.
             error[2] = offset_world[2]
@@ -269,6 +272,8 @@ class LandingPipeline:
             command[:2] = np.clip(
                 command[:2], -self.config.spring.max_rp, self.config.spring.max_rp
             )
+        if self.phase == "touchdown":
+            command[3] = -self.config.touchdown_speed
         self.last_command = command.copy()
         return self._step(command, seen, error[:3])
 

@@ -5,7 +5,12 @@ On (``camera_tier="real"`` or a :class:`CameraTier`), each frame goes through th
 real camera's light takes, in this order:
 
 1. the stream's resolution: frames wider than ``stream_width`` are area-averaged down to
-   it (the AR.Drone 2 streams its 1280 × 720 front sensor as 640 × 360 H.264);
+   it (the AR.Drone 2 streams its 1280 × 720 front sensor as 640 × 360 H.264); frames
+   narrower than ``small_frame_stream_width`` (the QLaB cameras' 84 × 84) are an agent's
+   downsample of a real stream that wide, so the effects below act as they would on the
+   stream and then through its downsample: the optics' blur in stream pixels, the noise
+   averaged over the stream pixels each frame pixel covers, and no JPEG (its 8-pixel
+   blocks are about two frame pixels, and the averaging smooths their edges away);
 2. motion blur: the frame averaged over ``exposure_time`` while the camera turns at the
    drone's body rates and moves at its velocity (the rotation exactly, as a homography;
    the translation as the image centre's flow at its depth);
@@ -49,6 +54,10 @@ class CameraTier:
     stream_width: int | None = 640
     """Frames wider than this many pixels pass through a stream this wide (same aspect);
     None: at the camera's own resolution."""
+    small_frame_stream_width: int | None = 320
+    """A frame narrower than this many pixels stands for an agent's downsample of a stream
+    this wide, whose pixels are one sensor pixel each (the AR.Drone 2's bottom camera
+    streams 320 × 240); None: small frames are treated as streams of their own."""
     exposure_time: float = 0.01
     """Shutter time in s: how long the motion smears each frame."""
     defocus_sigma: float = 0.72
@@ -80,8 +89,9 @@ class CameraTier:
         def put(name, value):
             object.__setattr__(self, name, value)
 
-        if self.stream_width is not None:
-            put("stream_width", checks.integer("CameraTier.stream_width", self.stream_width, 8))
+        for name in ("stream_width", "small_frame_stream_width"):
+            if getattr(self, name) is not None:
+                put(name, checks.integer(f"CameraTier.{name}", getattr(self, name), 8))
         for name, above in (
             ("exposure", 0.0),
             ("gain", 0.0),
@@ -148,9 +158,23 @@ class CameraTier:
 
     def stream_size(self, camera: CameraConfig) -> tuple[int, int]:
         """The stream's (width, height) for ``camera``."""
-        if self.stream_width is None or camera.width <= self.stream_width:
+        small = self.small_frame_stream_width
+        if small is not None and camera.width < small:
+            width = small
+        elif self.stream_width is not None and camera.width > self.stream_width:
+            width = self.stream_width
+        else:
             return camera.width, camera.height
-        return self.stream_width, max(1, round(camera.height * self.stream_width / camera.width))
+        return width, max(1, round(camera.height * width / camera.width))
+
+    def _processing(self, camera: CameraConfig) -> tuple[tuple[int, int], float, bool]:
+        """Where the effects are computed for ``camera``: the (width, height) worked on, the
+        stream pixels per worked pixel along a side (a small frame's downsample of its real
+        stream; 1 otherwise), and whether the stream's JPEG applies."""
+        stream = self.stream_size(camera)
+        if stream[0] > camera.width:  # a small frame: worked at its own size
+            return (camera.width, camera.height), stream[0] / camera.width, False
+        return stream, 1.0, self.jpeg_quality is not None
 
     def noise_std(self, signal, gain: float, binned: float = 1.0):
         """The sensor noise's standard deviation (grey levels) at ``signal`` grey levels
@@ -170,25 +194,27 @@ class CameraTier:
     ) -> np.ndarray:
         """The frame the real camera gives for the clean ``image`` of ``camera``."""
         size = (camera.width, camera.height)
-        stream = self.stream_size(camera)
-        scale = stream[0] / camera.width
+        worked, downsample, jpeg = self._processing(camera)
+        scale = worked[0] / camera.width
         frame = image
-        if stream != size:
-            frame = cv2.resize(frame, stream, interpolation=cv2.INTER_AREA)
+        if worked != size:
+            frame = cv2.resize(frame, worked, interpolation=cv2.INTER_AREA)
         frame = frame.astype(np.float32)
         if motion is not None and self.exposure_time > 0:
             frame = motion_blur(frame, camera.intrinsics(scale), motion, self.exposure_time)
         if self.defocus_sigma > 0:
-            frame = cv2.GaussianBlur(frame, (0, 0), self.defocus_sigma)
+            frame = cv2.GaussianBlur(frame, (0, 0), self.defocus_sigma / downsample)
         signal = frame * np.float32(episode.exposure)
-        binned = (camera.width / stream[0]) * (camera.height / stream[1])
+        # Sensor pixels averaged into each worked pixel: a narrower stream bins them, and a
+        # small frame averages downsample² stream pixels of one sensor pixel each.
+        binned = (camera.width / worked[0]) * (camera.height / worked[1]) * downsample**2
         std = self.noise_std(signal, episode.gain, binned).astype(np.float32)
         signal += std * rng.standard_normal(signal.shape, dtype=np.float32)
         out = (np.clip(signal, 0.0, 255.0) + 0.5).astype(np.uint8)
-        if self.jpeg_quality is not None:
+        if jpeg:
             _, encoded = cv2.imencode(".jpg", out, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
             out = cv2.imdecode(encoded, cv2.IMREAD_UNCHANGED)
-        if stream != size:
+        if worked != size:
             out = cv2.resize(out, size, interpolation=cv2.INTER_LINEAR)
         return out
 

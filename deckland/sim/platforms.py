@@ -299,6 +299,11 @@ class SeaStateVessel(SurfaceVessel):
         self.drift_speed = drift_speed
         self.drift = np.zeros((n, 2))
         """Each hull's slow drift (m/s, world x and y), drawn per episode."""
+        self._encounter = None
+        """Per episode, what the motions need besides the time: each component's encounter
+        frequency, its phase offset at the start and the hull's response to it. The hull's
+        heading and velocity are fixed for the episode, so this is computed once per reset
+        (lazily, for every copy) rather than at every physics step."""
 
     STATE = (*Platform.STATE, "drift")
     floor_refresh = 0.05
@@ -310,8 +315,10 @@ class SeaStateVessel(SurfaceVessel):
         super().set_state(state)
         for name in Sea.STATE:
             getattr(self.sea, name)[...] = state["sea"][name]
+        self._encounter = None
 
     def reset(self, index, rng):
+        self._encounter = None
         self.origin[index] = 0.0
         self.heading[index] = rng.uniform(-math.pi, math.pi, len(index))
         angle = rng.uniform(-math.pi, math.pi, len(index))
@@ -333,19 +340,28 @@ class SeaStateVessel(SurfaceVessel):
         if len(sea.amplitude) == 0:
             zero = np.zeros(len(index))
             return zero, zero, zero
-        direction = sea.direction[index]
-        unit = np.stack([np.cos(direction), np.sin(direction)], -1)  # (k, m, 2)
-        k = sea.k[index]
-        start = self.origin[index, None, :2]
-        # The hull moves through the waves, so it meets each at the encounter frequency.
-        omega_e = sea.omega[index] - k * np.sum(unit * self._velocity(index)[:, None], -1)
-        phase = omega_e * t[:, None] - k * np.sum(unit * start, -1) + sea.phase[index]
-        relative = direction - self.heading[index, None]
-        response = hull_response(k, relative, omega_e, self.hull)
+        omega_e, start_phase, response = self._encounter_terms()
+        phase = omega_e[index] * t[:, None] - start_phase[index] + sea.phase[index]
         wave = sea.amplitude * np.exp(1j * phase)
-        return tuple(
-            np.sum((response[name] * wave).real, axis=1) for name in ("heave", "roll", "pitch")
-        )
+        return tuple(np.sum((r[index] * wave).real, axis=1) for r in response)
+
+    def _encounter_terms(self):
+        if self._encounter is None:
+            sea = self.sea
+            unit = np.stack([np.cos(sea.direction), np.sin(sea.direction)], -1)  # (n, m, 2)
+            start = self.origin[:, None, :2]
+            # The hull moves through the waves, so it meets each at the encounter frequency.
+            velocity = self._velocity(np.arange(self.n))[:, None]
+            omega_e = sea.omega - sea.k * np.sum(unit * velocity, -1)
+            start_phase = sea.k * np.sum(unit * start, -1)
+            relative = sea.direction - self.heading[:, None]
+            response = hull_response(sea.k, relative, omega_e, self.hull)
+            self._encounter = (
+                omega_e,
+                start_phase,
+                tuple(response[name] for name in ("heave", "roll", "pitch")),
+            )
+        return self._encounter
 
     def pose(self, t, index=None):
         index = np.arange(self.n) if index is None else index

@@ -9,7 +9,9 @@ as it does in the thesis's simulator.
 
 With the aerodynamic model on (any wind, or ``aerodynamics=True``), linear rotor drag
 acts on the velocity relative to the air and the thrust gains the ground effect near the
-surface below (``deckland.sim.wind``); off, the model is exactly the one above.
+surface below (``deckland.sim.wind``), and the velocity loop gains an integral term, as a
+real autopilot's has, so that a hovering drone holds its place in a steady wind; off, the
+model is exactly the one above.
 
 The state of ``n`` drones is held in one array so that batched environments step all
 of them in one compiled loop; the sub-step loop runs at ``physics_hz`` (100 Hz or more).
@@ -30,6 +32,7 @@ from deckland.sim.wind import (
     GUST_PEAK,
     GUST_WAIT,
     GUST_X,
+    MEAN,
     TURBULENCE,
     WIND_STATE_SIZE,
     WindConfig,
@@ -95,6 +98,10 @@ class VehicleConfig:
     (Engel, Sturm & Cremers, IROS 2012), v̇ = c1 (c2 · tilt − v), identified in flight."""
     rotor_radius: float = 0.1
     """Rotor radius R in m for the ground effect (AR.Drone propellers: about 0.2 m across)."""
+    velocity_ki: float = 1.0
+    """Integral gain of the velocity loop (1/s²), with the aerodynamic model on: it trims out
+    the drag, so moves reach their set-point and a hover holds its place in a steady wind.
+    Its correction is capped at what the tilt cap can give (anti-windup)."""
 
     def __post_init__(self) -> None:
         for field in fields(self):
@@ -109,8 +116,8 @@ class VehicleConfig:
             )
         if self.mass <= 0 or min(self.inertia) <= 0 or self.motor_time_constant <= 0:
             raise ValueError("VehicleConfig.mass, inertia and motor_time_constant must be positive")
-        if self.drag < 0 or self.rotor_radius <= 0:
-            raise ValueError("VehicleConfig.drag must be >= 0 and rotor_radius > 0")
+        if self.drag < 0 or self.rotor_radius <= 0 or self.velocity_ki < 0:
+            raise ValueError("VehicleConfig.drag and velocity_ki must be >= 0 and rotor_radius > 0")
 
     def packed(self, noise: bool, drift: bool) -> np.ndarray:
         """The parameters in the order the compiled loop reads them."""
@@ -165,6 +172,7 @@ def _uniform(seed: np.uint64, counter: np.uint64) -> float:
 # (``WindConfig.packed``); the two ranges take two columns each, low and high.
 AERO_ON, DRAG, ROTOR_RADIUS, CLEARANCE, WIND_SPEED = 0, 1, 2, 3, 4
 TURBULENCE_ON, GUSTS_ON, GUST_INTERVAL, PEAK_RANGE, LENGTH_RANGE, MIN_AIRSPEED = 5, 6, 7, 8, 10, 12
+VELOCITY_KI = 13
 
 
 @njit(cache=True, inline="always")
@@ -303,6 +311,7 @@ def integrate(
     aero,
     wind,
     every,
+    integral,
 ):
     """Advance every drone ``i`` by ``n_steps[i]`` physics steps of ``dt`` under ``command[i]``.
 
@@ -312,7 +321,8 @@ def integrate(
     is off gets no thrust (a touchdown cut-off: it drops). When ``record`` has
     rows, the position and attitude are written every ``record_every`` steps. With
     ``aero[AERO_ON]`` set, drag on the velocity relative to the air and the ground effect
-    act too; with a wind, ``wind`` (the drones' wind states) is advanced as well.
+    act too, and ``integral`` (each drone's integrated velocity error, world frame) feeds
+    the velocity loop; with a wind, ``wind`` (the drones' wind states) is advanced as well.
     """
     kp_v, kd_v, kp_a, kd_a, kp_yaw = params[0], params[1], params[2], params[3], params[4]
     ix, iy, iz, mass, g = params[5], params[6], params[7], params[8], params[9]
@@ -322,6 +332,11 @@ def integrate(
     aero_on = aero[AERO_ON] > 0.0
     windy = aero_on and aero[WIND_SPEED] > 0.0
     drag, radius, clearance = aero[DRAG], aero[ROTOR_RADIUS], aero[CLEARANCE]
+    ki_v = aero[VELOCITY_KI] if aero_on else 0.0
+    # Anti-windup: the integral's correction never asks for more than the tilt cap gives
+    # horizontally, nor for more than half of g vertically.
+    trim_xy = g * math.tan(max_tilt) / ki_v if ki_v > 0.0 else 0.0
+    trim_z = 0.5 * g / ki_v if ki_v > 0.0 else 0.0
     n = state.shape[0]
     n_record = record.shape[1]
     for i in range(n):
@@ -364,9 +379,22 @@ def integrate(
             ahy = -sy * s[12] + cy * s[13]
             pitch_sp = (kp_v * (cmd[0] - vhx) - kd_v * ahx) / g
             roll_sp = -(kp_v * (cmd[1] - vhy) - kd_v * ahy) / g
+            az_sp = kp_v * (cmd[2] - s[5]) - kd_v * s[14]
+            if ki_v > 0.0:
+                # Integrated in the world frame, so that a turn does not turn the trim.
+                ex, ey = cmd[0] - vhx, cmd[1] - vhy
+                if not contact[i]:
+                    e = integral[i]
+                    e[0] = min(max(e[0] + (cy * ex - sy * ey) * dt, -trim_xy), trim_xy)
+                    e[1] = min(max(e[1] + (sy * ex + cy * ey) * dt, -trim_xy), trim_xy)
+                    e[2] = min(max(e[2] + (cmd[2] - s[5]) * dt, -trim_z), trim_z)
+                ihx = cy * integral[i, 0] + sy * integral[i, 1]
+                ihy = -sy * integral[i, 0] + cy * integral[i, 1]
+                pitch_sp += ki_v * ihx / g
+                roll_sp -= ki_v * ihy / g
+                az_sp += ki_v * integral[i, 2]
             pitch_sp = min(max(pitch_sp, -max_tilt), max_tilt)
             roll_sp = min(max(roll_sp, -max_tilt), max_tilt)
-            az_sp = kp_v * (cmd[2] - s[5]) - kd_v * s[14]
 
             # Attitude loop: the plug-in commands torque = I * PD, so the PD term is the
             # angular acceleration; the rigid body adds its gyroscopic coupling.
@@ -455,6 +483,7 @@ class Vehicles:
                 self.config.rotor_radius,
                 clearance,
                 *self.wind_config.packed(),
+                self.config.velocity_ki,
             ]
         )
         self.wind = np.zeros((n, WIND_STATE_SIZE))
@@ -471,6 +500,8 @@ class Vehicles:
         self._no_record = np.zeros((n, 0, 6))
         self.contact_seconds = np.zeros(n)
         self.contact_vz = np.zeros(n)
+        self.integral = np.zeros((n, 3))
+        """Each drone's integrated velocity error (m, world frame), with aerodynamics on."""
 
     STATE = (
         "state",
@@ -482,6 +513,7 @@ class Vehicles:
         "contact_seconds",
         "contact_vz",
         "wind",
+        "integral",
     )
     """The arrays that change as the drones fly (the rest follows from the config)."""
 
@@ -495,6 +527,10 @@ class Vehicles:
             if name == "wind" and name not in state and not self.wind_config.speed > 0.0:
                 # Saved before the wind existed (a calm batch, whose wind is never read).
                 self.wind[...] = 0.0
+                continue
+            if name == "integral" and name not in state and not self.aerodynamics:
+                # Saved before the integral term existed (it is zero without aerodynamics).
+                self.integral[...] = 0.0
                 continue
             getattr(self, name)[...] = state[name]
 
@@ -512,8 +548,15 @@ class Vehicles:
         self.drift_clock[index] = 0.0
         self.motors[index] = True
         self.wind[index] = 0.0
+        self.integral[index] = 0.0
         if self.wind_config.speed > 0.0:  # calm: no draws, the wind state stays zero
             reset_wind(self.wind, np.atleast_1d(np.arange(self.n)[index]), self.seeds, self.aero)
+            if self.config.velocity_ki > 0.0:
+                # The drone has hovered in this wind before the episode: its loop is trimmed
+                # against the mean wind's drag (within the anti-windup cap).
+                trim = -self.config.drag * self.wind[index, MEAN] / self.config.velocity_ki
+                cap = self.config.gravity * math.tan(self.config.max_tilt) / self.config.velocity_ki
+                self.integral[index, :2] = np.clip(trim, -cap, cap)
 
     def advance(
         self,
@@ -553,6 +596,7 @@ class Vehicles:
             self.aero,
             self.wind,
             self.turbulence_every,
+            self.integral,
         )
         self.contact_seconds = (contact_step + 1) * self.dt
         return contact

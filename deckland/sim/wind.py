@@ -151,14 +151,25 @@ def ground_effect(height: float, radius: float) -> float:
     return 1.0 / (1.0 - r * r)
 
 
-def steady_drift(speed: float, kp: float = 5.0, drag: float = 0.58, g: float = 9.81) -> float:
+def steady_drift(
+    speed: float,
+    kp: float = 5.0,
+    drag: float = 0.58,
+    g: float = 9.81,
+    ki: float = 0.0,
+    max_tilt: float = 0.5,
+) -> float:
     """The speed (m/s) at which a drone commanded to hover drifts downwind in a steady wind
-    of ``speed``: the velocity loop has no integral term, so it settles where its tilt's
-    thrust, g tan(kp v / g), balances the drag, drag (speed - v) (solved by bisection)."""
+    of ``speed`` blowing along its heading. With an integral term (``ki > 0``) the loop
+    trims out the drag and holds its place until the tilt reaches its cap; beyond it, it
+    drifts where the capped tilt's thrust, g tan(max_tilt), balances drag (speed - v).
+    Without one it settles where g tan(kp v / g) balances the drag (solved by bisection)."""
+    if ki > 0.0:
+        return max(0.0, speed - g * math.tan(max_tilt) / drag)
     low, high = 0.0, speed
     for _ in range(60):
         v = 0.5 * (low + high)
-        if g * math.tan(min(kp * v / g, 1.5)) < drag * (speed - v):
+        if g * math.tan(min(kp * v / g, max_tilt)) < drag * (speed - v):
             low = v
         else:
             high = v

@@ -24,10 +24,16 @@ from deckland.sim.wind import WindConfig
 TIER_STREAM = 1
 """Second word of the camera tier's seed: its draws never touch the images' own stream."""
 LEG_CLEARANCE = 0.1
+"""Height of the body (and cameras) above the surface the drone stands on, m."""
 NEAR_FLOOR = 4.0
 """m: closer than this to a moving floor, a drone's floor is re-read within a move (a move
 descends at most 2 m, and the sea moves the floor by up to a couple of metres more)."""
-"""Height of the body (and cameras) above the surface the drone stands on, m."""
+CLOSING_SPEED = 3.0
+"""m/s: a bound on how fast the gap to a moving floor closes (the drone's 0.5 m/s descent
+and its gusts, plus the deck's heave, whose RMS speed is 0.66 m/s in sea state 5)."""
+FLOOR_MARGIN = 0.5
+"""m: the gap left when the floor is next read (it covers the deck's height above the
+water, where a drone flies from the water onto the deck)."""
 
 
 @dataclass(frozen=True)
@@ -222,12 +228,14 @@ class World:
         if step is None or record is not None:
             return self._advance(command, np.broadcast_to(seconds, (self.n,)), record, record_every)
         # A heaving deck or sea moves within a move: for drones near it the floor is read
-        # again every `step`; the others, far above, fly the move in one piece.
+        # again as often as the gap could close, at least every `step` close by; the
+        # others, far above, fly the move in one piece.
         remaining = np.array(np.broadcast_to(seconds, (self.n,)), dtype=np.float64)
-        near = self.uav_position[:, 2] - self.floor_height() < NEAR_FLOOR
         contact = np.zeros(self.n, bool)
         while np.any(remaining > 1e-9):
-            piece = np.where(near, np.minimum(remaining, step), remaining)
+            gap = self.uav_position[:, 2] - self.floor_height()
+            closes_in = np.maximum(step, (gap - FLOOR_MARGIN) / CLOSING_SPEED)
+            piece = np.where(gap < NEAR_FLOOR, np.minimum(remaining, closes_in), remaining)
             contact |= self._advance(command, piece, None, 1)
             remaining -= piece
         return contact

@@ -38,7 +38,8 @@ BENCH_AGENTS = (
 class Settings:
     """How much each measure runs (the defaults are the documented protocol)."""
 
-    episodes: int = 100
+    episodes: int | None = None
+    """Episodes per benchmark test; None: the protocol's (and the model targets' own)."""
     flights: int = 20
     workers: int | None = None
     sea_seconds: float = 900.0
@@ -100,7 +101,9 @@ def _bench(suite: str, settings: Settings) -> tuple[str, list[dict], str]:
     from deckland.bench.runner import run_bench
 
     results = run_bench(list(BENCH_AGENTS), [suite], settings.episodes, workers=settings.workers)
-    command = f"deckland bench --suite {suite} --episodes {settings.episodes}"
+    command = f"deckland bench --suite {suite}" + (
+        "" if settings.episodes is None else f" --episodes {settings.episodes}"
+    )
     # The report's own title is the page's (the file is included into one), and its bar
     # charts stay with the report folder.
     text = markdown(results, settings.episodes).split("\n", 2)[2]
@@ -260,9 +263,10 @@ def shipped_models(settings: Settings) -> list[Figure]:
     """The shipped models on their acceptance tests."""
     from deckland.bench.model_targets import evaluate_models, markdown
 
-    rows = evaluate_models(episodes=settings.episodes)
-    command = f"deckland bench-models --episodes {settings.episodes}"
-    return [("models", command, markdown(rows, settings.episodes))]
+    episodes = settings.episodes or 100  # the model targets' own default
+    rows = evaluate_models(episodes=episodes)
+    command = f"deckland bench-models --episodes {episodes}"
+    return [("models", command, markdown(rows, episodes))]
 
 
 FIGURES: dict[str, Callable[[Settings], list[Figure]]] = {
@@ -311,7 +315,8 @@ def regenerate(
     if unknown:
         raise ValueError(f"unknown figures {unknown}; valid: {', '.join(FIGURES)}")
     settings = settings or Settings()
-    checks.positive_int("--episodes", settings.episodes)
+    if settings.episodes is not None:
+        checks.positive_int("--episodes", settings.episodes)
     checks.positive_int("--flights", settings.flights)
     folder = checks.output_folder("--docs", Path(docs) / "figures")
     if readme is not None and not Path(readme).is_file():

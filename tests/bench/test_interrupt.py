@@ -106,7 +106,9 @@ def test_resume_refuses_the_tests_of_another_bench_and_a_rerun_does_not_overwrit
     first = run_bench(AGENTS, ["landing"], episodes=1, workers=1, progress=False, out=tmp_path)
     with pytest.raises(ValueError, match="holds 2 finished tests.*--resume.*--force"):
         run_bench(AGENTS, ["landing"], episodes=1, workers=1, progress=False, out=tmp_path)
-    with pytest.raises(ValueError, match="1 episodes each.*2 episodes: resume with the same"):
+    with pytest.raises(
+        ValueError, match="1 episodes for .static pad.*2 episodes: resume with the same"
+    ):
         run_bench(
             AGENTS, ["landing"], episodes=2, workers=1, progress=False, out=tmp_path, resume=True
         )

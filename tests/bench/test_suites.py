@@ -2,6 +2,8 @@
 the validation split mirrors the test split on the training textures with its own seeds,
 and suite groups resolve."""
 
+from dataclasses import replace
+
 import pytest
 
 from deckland.bench import suites
@@ -27,9 +29,21 @@ def test_the_protocol_hash_changes_with_any_test_parameter_or_seed(monkeypatch):
     changed["detection"] += SUITES["detection"][1:]
     monkeypatch.setattr(suites, "SUITES", changed)
     assert protocol_hash() != before
+    # The episode count sets which seeds a test runs: it is part of the protocol too.
+    changed["detection"] = [replace(first, episodes=first.episodes + 1), *SUITES["detection"][1:]]
+    assert protocol_hash() != before
     monkeypatch.setattr(suites, "SUITES", SUITES)
     monkeypatch.setattr(suites, "SPLITS", {"test": SEED + 1, "validation": VALIDATION_SEED})
     assert protocol_hash() != before
+
+
+def test_thesis_tests_run_100_episodes_and_sea_tests_50_with_the_camera_tier():
+    for name, tests in SUITES.items():
+        for test in tests:
+            at_sea = name.startswith("sea-")
+            assert test.episodes == (50 if at_sea else 100)
+            assert test.kwargs.get("camera_tier") == ("real" if at_sea else None)
+            assert test.kwargs.get("aerodynamics", False) == at_sea
 
 
 def test_the_validation_split_is_the_test_split_on_training_textures():

@@ -22,11 +22,23 @@ def test_full_landing(scenario):
 def test_a_flight_reports_its_touchdown_and_flies_a_sea_state():
     result, _ = fly(FlightConfig(scenario="static", max_seconds=60.0), seed=0)
     assert result.landed and result.impact_speed is not None
-    # The thesis's algorithm cuts the motors 0.75 m above the marker: a free fall of about
-    # 0.6 m, far harder than Landing-v0's 1.0 m/s limit (the docs say so).
-    assert result.impact_speed > 2.0 and result.touchdown_tilt == 0.0
+    # From 0.75 m above the marker the power is reduced progressively (thesis ch. 4): a
+    # steady 0.5 m/s descent, inside Landing-v0's 1.0 m/s limit (a motor cut would fall
+    # at about 3.5 m/s).
+    assert 0.3 < result.impact_speed < 0.7 and result.touchdown_tilt == 0.0
     sea, _ = fly(FlightConfig(scenario="usv-sea-state-2", max_seconds=60.0), seed=0)
-    assert sea.outcome in ("landed", "missed the deck", "timeout", "never saw the marker")
+    outcomes = ("landed", "missed the deck", "too hard", "deck too steep", "timeout")
+    assert sea.outcome in (*outcomes, "never saw the marker")
+
+
+def test_a_touchdown_faster_than_the_limit_is_not_a_landing():
+    gentle, _ = fly(FlightConfig(scenario="static", max_seconds=60.0), seed=0)
+    strict, _ = fly(FlightConfig(scenario="static", max_seconds=60.0, max_impact_speed=0.3), seed=0)
+    assert gentle.landed and gentle.impact_speed > 0.3
+    assert not strict.landed and strict.outcome == "too hard"
+    assert strict.impact_speed == gentle.impact_speed
+    with pytest.raises(ValueError, match="max_impact_speed"):
+        FlightConfig(max_impact_speed=-1.0)
 
 
 def test_offset_starts_put_the_marker_to_the_side_but_in_the_front_cameras_view():

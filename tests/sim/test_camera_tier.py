@@ -92,6 +92,25 @@ def test_noise_raises_the_variance_by_the_models_amount(grey_level):
     assert float(tier.noise_std(grey_level, 2.0, binned=4)) ** 2 == pytest.approx(expected / 4)
 
 
+def test_a_small_frame_is_a_downsample_of_its_real_stream_so_its_noise_averages_down():
+    """A QLaB 84 px frame stands for an agent's downsample of the 320 px bottom stream:
+    the noise is drawn on the stream's pixels and about 3.8 × 3.8 of them average into
+    each frame pixel, so the variance falls by about 14 (not the stream's own variance
+    on 84 px, which would swamp a 3-pixel pad)."""
+    tier = replace(BARE, small_frame_stream_width=320, gain=2.0, read_noise=1.5,
+                   electrons_per_level=5.0)  # fmt: skip
+    qlab = CameraConfig(84, 84, 81.0, None, "bottom")
+    assert tier.stream_size(qlab) == (320, 320)
+    assert replace(tier, small_frame_stream_width=None).stream_size(qlab) == (84, 84)
+    flat = np.full((84, 84), 120, np.uint8)
+    episode = TierEpisode(1.0, 2.0, (0.0, 0.0, 1.0))
+    frame = tier.apply(flat, np.random.default_rng(0), episode, qlab).astype(np.float64)
+    assert frame.shape == (84, 84)
+    stream_variance = (1.5 * 2.0) ** 2 + 120 * 2.0 / 5.0
+    assert stream_variance / 20 < frame.var() < stream_variance / 8
+    assert frame.mean() == pytest.approx(120, abs=0.2)
+
+
 def _smear(image):
     """Columns and rows over which a dot has been spread."""
     lit = image.max(axis=-1) > 2

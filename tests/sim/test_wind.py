@@ -163,14 +163,15 @@ def _bisect(f, low: float, high: float) -> float:
     return 0.5 * (low + high)
 
 
-def test_a_hovering_drone_drifts_downwind_at_the_speed_drag_and_controller_predict():
+def test_without_the_integral_term_a_hovering_drone_drifts_as_drag_and_controller_predict():
     """No integral term: in a steady wind W the velocity loop settles where its tilt's
     thrust balances the drag d (W − v). In the heading frame the tilt gives g tan(pitch)
     forwards and −g tan(roll) / cos(pitch) sideways, with pitch = −kp v_x / g and
     roll = kp v_y / g, so each component of v solves one equation."""
-    config = VehicleConfig()
+    config = VehicleConfig(velocity_ki=0.0)
     kp, d = config.velocity_kp, config.drag
-    v = Vehicles(1, noise=False, drift=False, wind=WindConfig(SPEED, turbulence=False, gusts=False))
+    steady = WindConfig(SPEED, turbulence=False, gusts=False)
+    v = Vehicles(1, config, noise=False, drift=False, wind=steady)
     v.reset(np.array([0]), np.array([[0.0, 0.0, 20.0]]), np.array([0.7]), np.array([11], np.uint64))
     floor = np.full(1, -1e3)  # nothing below: no ground effect
     v.advance(np.zeros((1, 4)), 30.0, floor)
@@ -198,11 +199,42 @@ def test_a_hovering_drone_drifts_downwind_at_the_speed_drag_and_controller_predi
     assert np.linalg.norm(drift[:2]) == pytest.approx(steady_drift(SPEED), rel=0.01)
 
 
-@pytest.mark.parametrize(("speed", "drift"), [(3.0, 0.310), (6.0, 0.607), (10.0, 0.968)])
+def _steady_hover(speed: float, along_heading: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The default drone's hover drift (m/s) and the mean wind, in a steady wind of
+    ``speed``; with ``along_heading`` it faces straight into the wind."""
+    v = Vehicles(1, noise=False, drift=False, wind=WindConfig(speed, turbulence=False, gusts=False))
+    v.reset(np.array([0]), np.array([[0.0, 0.0, 20.0]]), np.array([0.7]), np.array([11], np.uint64))
+    wind = v.wind[0, MEAN].copy()
+    if along_heading:
+        v.state[0, 8] = math.atan2(-wind[1], -wind[0])
+    floor = np.full(1, -1e3)  # nothing below: no ground effect
+    v.advance(np.zeros((1, 4)), 40.0, floor)
+    start = v.position[0].copy()
+    v.advance(np.zeros((1, 4)), 20.0, floor)
+    return (v.position[0] - start) / 20.0, wind
+
+
+def test_the_integral_term_holds_a_hover_in_a_steady_wind_until_the_tilt_cap():
+    """With the integral term the loop trims out the drag: in 6 m/s the drone holds its
+    place. Facing a 10 m/s wind, holding it needs atan(d W / g) = 0.53 rad of pitch, over
+    the 0.5 rad cap, so it drifts downwind where g tan(0.5) = d (W − v)."""
+    config = VehicleConfig()
+    held, _ = _steady_hover(SPEED, along_heading=False)
+    assert np.linalg.norm(held) < 1e-3
+    drift, wind = _steady_hover(10.0, along_heading=True)
+    predicted = steady_drift(
+        10.0, drag=config.drag, ki=config.velocity_ki, max_tilt=config.max_tilt
+    )
+    assert predicted == pytest.approx(10.0 - G * math.tan(0.5) / config.drag)
+    assert drift[:2] @ wind / 10.0 == pytest.approx(predicted, rel=0.01)
+    assert abs(drift[2]) < 1e-3
+
+
+@pytest.mark.parametrize(("speed", "drift"), [(3.0, 0.000), (6.0, 0.000), (10.0, 0.189)])
 def test_steady_hover_drift_per_wind_level_as_the_docs_quote(speed, drift):
     measured = hover_drift(speed, turbulence=False, gusts=False, drones=4, seconds=60.0)
     assert measured["along"] == pytest.approx(drift, abs=0.002)
-    assert abs(measured["across"]) < 0.03 * drift
+    assert abs(measured["across"]) < 0.05 * drift + 1e-3
 
 
 def test_ground_effect_follows_cheeseman_bennett():
@@ -413,7 +445,10 @@ def test_a_windy_drone_is_blown_downwind_in_a_landing_env():
         return info["uav_position"][:2] - start[:2], env.unwrapped.core.world.vehicles.wind[0]
 
     calm, _ = descend()
+    held, _ = descend(wind=6.0)
     windy, wind = descend(wind=10.0)
     assert np.linalg.norm(calm) < 0.5
-    # 18 s of flight at about 1 m/s, along the mean wind.
-    assert windy @ wind[MEAN] / 10.0 > 0.5 * 18.0 * steady_drift(10.0)
+    # In 6 m/s the trimmed loop holds against the turbulence within a metre or so; 10 m/s
+    # is beyond the tilt cap, and its gusts carry the drone away along the mean wind.
+    assert np.linalg.norm(held) < 1.5
+    assert windy @ wind[MEAN] / 10.0 > 18.0 * steady_drift(10.0, ki=1.0)
