@@ -41,6 +41,8 @@ class Settings:
     episodes: int | None = None
     """Episodes per benchmark test; None: the protocol's (and the model targets' own)."""
     flights: int = 20
+    sea_flights: int = 6
+    """Classic-pipeline flights per sea state and wind (18 rows)."""
     workers: int | None = None
     sea_seconds: float = 900.0
     sea_episodes: int = 32
@@ -210,16 +212,45 @@ def bench_sea(settings: Settings) -> list[Figure]:
 
 
 def classic_flights(settings: Settings) -> list[Figure]:
-    """The classic pipeline in the thesis's six scenarios and at sea states 0-5."""
-    from deckland.classic.scenario import SCENARIOS
+    """The classic pipeline in the thesis's six scenarios (the sea states: ``classic-sea``)."""
+    from deckland.classic.scenario import THESIS_LANDING_SECONDS
     from deckland.studies.flights import flights_table, run_flights
 
     with tempfile.TemporaryDirectory() as out:
         table = run_flights(
-            list(SCENARIOS), settings.flights, out, workers=settings.workers or 2, video=False
-        )
-    command = f"deckland fly --scenario all --seeds {settings.flights} --no-video"
+            list(THESIS_LANDING_SECONDS), settings.flights, out,
+            workers=settings.workers or 2, video=False,
+        )  # fmt: skip
+    command = (
+        f"deckland fly --scenario S --seeds {settings.flights} --no-video, for each of the"
+        " thesis's six scenarios"
+    )
     return [("classic-flights", command, flights_table(table))]
+
+
+def classic_sea(settings: Settings) -> list[Figure]:
+    """The classic pipeline at sea states 0-5 in calm air, 6 and 10 m/s, from offset starts,
+    in the sea suite's world."""
+    from deckland.bench.suites import SEA_STATES, SEA_WINDS
+    from deckland.classic.scenario import FlightConfig
+    from deckland.studies.flights import flights_table, run_flights
+
+    scenarios = [f"usv-sea-state-{state}" for state in SEA_STATES]
+    table = {}
+    with tempfile.TemporaryDirectory() as out:
+        for wind in SEA_WINDS:
+            config = FlightConfig(wind=wind, start="offset")
+            flown = run_flights(
+                scenarios, settings.sea_flights, Path(out) / f"wind-{wind:g}", config,
+                workers=settings.workers or 2, video=False,
+            )  # fmt: skip
+            for scenario, summary in flown.items():
+                table[f"{scenario}" + ("" if wind == 0 else f", wind {wind:g} m/s")] = summary
+    command = (
+        f"deckland fly --scenario usv-sea-state-N --wind W --start offset"
+        f" --seeds {settings.sea_flights} --no-video"
+    )
+    return [("classic-sea", command, flights_table(table))]
 
 
 def marker_study(settings: Settings) -> list[Figure]:
@@ -274,6 +305,7 @@ FIGURES: dict[str, Callable[[Settings], list[Figure]]] = {
     "speed": speed,
     "marker-study": marker_study,
     "classic-flights": classic_flights,
+    "classic-sea": classic_sea,
     "models": shipped_models,
     "bench-thesis": bench_thesis,
     "bench-sea": bench_sea,

@@ -71,7 +71,8 @@ def summarise_flights(results: list) -> dict:
     landed = [r for r in results if r.landed]
     errors = [r.touchdown_error for r in landed]
     times = [r.landing_time for r in landed if r.landing_time is not None]
-    impacts = [r.impact_speed for r in landed if r.impact_speed is not None]
+    # Over every touchdown: the hard ones are why a flight did not land.
+    impacts = [r.impact_speed for r in results if r.impact_speed is not None]
     return {
         "runs": len(results),
         "landed": len(landed),
@@ -177,17 +178,22 @@ def _markdown(scenario, summary, results) -> str:
 
 
 def flights_table(table: dict) -> str:
-    """One row per scenario, beside the thesis's landing time."""
+    """One row per scenario, beside the thesis's landing time, with why the others missed."""
     lines = [
         "| scenario | landed | mean touchdown error [m] | mean landing time [s] |"
-        " thesis landing time [s] | marker lost [s] | impact speed [m/s] |",
-        "|---|---:|---:|---:|---:|---:|---:|",
+        " thesis landing time [s] | marker lost [s] | impact speed [m/s] | misses |",
+        "|---|---:|---:|---:|---:|---:|---:|---|",
     ]
     for scenario, s in table.items():
+        misses = ", ".join(
+            f"{count} {outcome}"
+            for outcome, count in sorted(s.get("outcomes", {}).items())
+            if outcome != "landed"
+        )
         lines.append(
             f"| {scenario} | {s['landed']}/{s['runs']} | "
             f"{_fmt(s['mean_touchdown_error_m'])} | {_fmt(s['mean_landing_time_s'], 1)} |"
             f" {_fmt(s['thesis_landing_time_s'], 0)} | {s['mean_time_lost_s']:.1f} |"
-            f" {_fmt(s.get('mean_impact_speed'))} |"
+            f" {_fmt(s.get('mean_impact_speed'))} | {misses or '–'} |"
         )
     return "\n".join(lines) + "\n"

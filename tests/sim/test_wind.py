@@ -403,7 +403,7 @@ def test_calm_drones_fly_bit_for_bit_as_before_the_wind():
         assert np.array_equal(v.state, _hex(REFERENCE["vehicles"]))
 
 
-def test_a_calm_world_at_sea_lands_bit_for_bit_as_before_the_wind():
+def test_a_calm_world_at_sea_lands_bit_for_bit_as_saved():
     world = World(2, WorldConfig(platform="usv-sea-state-3", wind=WindConfig(0.0)))
     world.reset(np.arange(2), np.random.default_rng(5), np.zeros((2, 3)), np.array([0.1, -2.0]),
                 ["water-11"] * 2, [None] * 2)  # fmt: skip

@@ -40,3 +40,19 @@ def test_each_scenario_says_the_codec_of_its_video(tmp_path, monkeypatch):
     table = run_flights(["static"], 1, tmp_path, workers=1, progress=False)
     assert table["static"]["video_codec"] == "mp4v"
     assert (tmp_path / "static" / "flight.mp4").stat().st_size > 1000
+
+
+def test_the_table_says_why_the_flights_that_did_not_land_missed():
+    from deckland.classic.scenario import FlightResult
+    from deckland.studies.flights import flights_table, summarise_flights
+
+    def flight(outcome, landed, impact):
+        return FlightResult("static", 0, landed, 0.1, 20.0, 3.0, 1.0, outcome, impact, 0.0)
+
+    results = [flight("landed", True, 0.5), flight("too hard", False, 1.5)]
+    results.append(flight("timeout", False, None))
+    summary = summarise_flights(results)
+    # The impact speed is over every touchdown, the hard one included.
+    assert summary["mean_impact_speed"] == pytest.approx(1.0)
+    row = flights_table({"static": {**summary, "thesis_landing_time_s": 37.0}}).splitlines()[-1]
+    assert row.startswith("| static | 1/3 |") and row.endswith("| 1.00 | 1 timeout, 1 too hard |")
