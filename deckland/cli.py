@@ -82,6 +82,7 @@ def _cmd_bench(args) -> int:
         out=args.out,
         resume=args.resume,
         force=args.force,
+        ray=args.ray,
     )
     path = write_report(results, args.episodes, args.out)
     for r in results:
@@ -591,6 +592,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="episodes per test (default: the protocol's, 100 per thesis test and 50 per sea test)",
     )
     p.add_argument("--workers", type=workers, default=None, help="processes (default: the cores)")
+    p.add_argument(
+        "--ray",
+        metavar="ADDRESS",
+        help="send the jobs to Ray: 'local' starts it on this machine, HOST:PORT joins a"
+        " cluster (the ray extra)",
+    )
     p.add_argument("--human", help="folder of saved `deckland play` sessions")
     p.add_argument("--out", type=out_folder, default="results/bench", help="output folder")
     group = p.add_mutually_exclusive_group()

@@ -9,7 +9,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parent.parent / "deckland"
 
 LAYERS = (
-    ("checks", "files"),
+    ("checks", "files", "cluster"),
     ("sim", "models"),
     ("envs",),
     ("classic", "evaluation", "viz"),

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from deckland import checks, files
+from deckland import checks, cluster, files
 from deckland.agents.factory import agent_tasks, make_agent
 from deckland.bench.suites import (
     SPLITS,
@@ -172,6 +172,7 @@ def run_bench(
     out: str | Path | None = None,
     resume: bool = False,
     force: bool = False,
+    ray: str | None = None,
 ) -> list[dict]:
     """Every agent × every test of its task in ``suites`` (names or groups) of ``split``;
     one result dict per pair, each with the protocol's hash. Each test runs the episodes
@@ -182,6 +183,9 @@ def run_bench(
     the results are those of an unbroken run) or ``force`` (delete them and start over).
     SIGINT or SIGTERM stops the workers and raises :class:`deckland.files.Interrupted`,
     whose message says how many tests were saved and how to finish.
+
+    With ``ray`` (``local``, or a cluster's address) the jobs go to Ray tasks, one core
+    each, instead of the local process pool; the results are the same.
     """
     if episodes is not None:
         episodes = checks.positive_int("--episodes", episodes)
@@ -193,6 +197,8 @@ def run_bench(
         raise ValueError("resume needs the output folder (out) that holds the saved tests")
     if resume and force:
         raise ValueError("--resume keeps the saved tests and --force deletes them: give one")
+    if ray is not None and workers is not None:
+        raise ValueError("--workers sets the local pool and --ray sends the jobs to Ray: give one")
     available = split_suites(split)
     suites = [s for s in resolve_suites(suites) if s in available]
     if human and split != "test":
@@ -247,7 +253,9 @@ def run_bench(
     bar = tqdm(total=len(jobs), initial=len(done), desc="bench", unit="test", disable=not progress)
     try:
         with _stop_on_signals():
-            if workers <= 1:
+            if ray is not None:
+                _run_ray(todo, episodes, split, ray, finished)
+            elif workers <= 1:
                 for job in todo:
                     finished(_job(*job, episodes, split))
             else:
@@ -272,6 +280,26 @@ def run_bench(
             if (r["suite"], r["test"]) in wanted
         ]
     return results
+
+
+def _run_ray(todo: list, episodes: int | None, split: str, address: str, finished) -> None:
+    """The jobs as Ray tasks of one core each, ``finished`` called as each ends; on
+    :class:`_Stop` the running and waiting ones are cancelled."""
+    if not todo:
+        return
+    with cluster.session(address) as ray:
+        # max_retries=0: a job that fails fails the bench, as in the local pool.
+        remote_job = ray.remote(num_cpus=1, max_retries=0)(_job)
+        pending = [remote_job.remote(*job, episodes, split) for job in todo]
+        try:
+            while pending:
+                ready, pending = ray.wait(pending, num_returns=1)
+                for ref in ready:
+                    finished(ray.get(ref))
+        except BaseException:
+            for ref in pending:
+                ray.cancel(ref, force=True)
+            raise
 
 
 def _run_pool(todo: list, episodes: int | None, split: str, workers: int, finished) -> None:

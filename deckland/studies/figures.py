@@ -41,8 +41,8 @@ class Settings:
     episodes: int | None = None
     """Episodes per benchmark test; None: the protocol's (and the model targets' own)."""
     flights: int = 20
-    sea_flights: int = 6
-    """Classic-pipeline flights per sea state and wind (18 rows)."""
+    sea_flights: int = 4
+    """Classic-pipeline flights per sea state and wind (9 rows)."""
     workers: int | None = None
     sea_seconds: float = 900.0
     sea_episodes: int = 32
@@ -228,18 +228,26 @@ def classic_flights(settings: Settings) -> list[Figure]:
     return [("classic-flights", command, flights_table(table))]
 
 
+CLASSIC_SEA_STATES = (0, 3, 5)
+"""The sea states the classic pipeline's figure flies: calm, moderate and rough (each
+flight renders the 1280 × 720 front camera through the camera tier, ~0.1 s a frame)."""
+CLASSIC_SEA_SECONDS = 60.0
+"""A classic flight at sea that has not landed by then fails (the thesis's landings took
+23–37 s, ours about 30 s)."""
+
+
 def classic_sea(settings: Settings) -> list[Figure]:
-    """The classic pipeline at sea states 0-5 in calm air, 6 and 10 m/s, from offset starts,
-    in the sea suite's world."""
-    from deckland.bench.suites import SEA_STATES, SEA_WINDS
+    """The classic pipeline at sea states 0, 3 and 5 in calm air, 6 and 10 m/s, from offset
+    starts, in the sea suite's world."""
+    from deckland.bench.suites import SEA_WINDS
     from deckland.classic.scenario import FlightConfig
     from deckland.studies.flights import flights_table, run_flights
 
-    scenarios = [f"usv-sea-state-{state}" for state in SEA_STATES]
+    scenarios = [f"usv-sea-state-{state}" for state in CLASSIC_SEA_STATES]
     table = {}
     with tempfile.TemporaryDirectory() as out:
         for wind in SEA_WINDS:
-            config = FlightConfig(wind=wind, start="offset")
+            config = FlightConfig(wind=wind, start="offset", max_seconds=CLASSIC_SEA_SECONDS)
             flown = run_flights(
                 scenarios, settings.sea_flights, Path(out) / f"wind-{wind:g}", config,
                 workers=settings.workers or 2, video=False,
@@ -247,8 +255,8 @@ def classic_sea(settings: Settings) -> list[Figure]:
             for scenario, summary in flown.items():
                 table[f"{scenario}" + ("" if wind == 0 else f", wind {wind:g} m/s")] = summary
     command = (
-        f"deckland fly --scenario usv-sea-state-N --wind W --start offset"
-        f" --seeds {settings.sea_flights} --no-video"
+        "deckland fly --scenario usv-sea-state-N --wind W --start offset"
+        f" --max-seconds {CLASSIC_SEA_SECONDS:g} --seeds {settings.sea_flights} --no-video"
     )
     return [("classic-sea", command, flights_table(table))]
 

@@ -15,6 +15,7 @@ import shutil
 import signal
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -100,9 +101,11 @@ def _act(state: RunState) -> np.ndarray:
     return np.where(explore, _explore(state, n_actions, n), greedy)
 
 
-def _evaluate_and_keep_best(state: RunState, out: Path, log, write, pretraining: bool = False):
+def _evaluate_and_keep_best(
+    state: RunState, out: Path, log, write, pretraining: bool = False, on_evaluation=None
+):
     """Evaluate the policy weights; keep them as ``best.safetensors`` if no earlier evaluation beat
-    them."""
+    them; ``on_evaluation(step, success)`` hears of each (a sweep's scheduler)."""
     config = state.config
     policy = state.learner.policy_network
     result = evaluate(
@@ -128,9 +131,13 @@ def _evaluate_and_keep_best(state: RunState, out: Path, log, write, pretraining:
         export_model(policy, config.task, out / BEST)
         when = f"pre-training update {state.pretrained}" if pretraining else f"step {state.step}"
         write(f"{when}: evaluation {success:.3f} (best)")
+    if on_evaluation is not None:
+        on_evaluation(state.step, success)
 
 
-def _pretrain(state: RunState, out: Path, log, progress: bool, requested: list[str]) -> None:
+def _pretrain(
+    state: RunState, out: Path, log, progress: bool, requested: list[str], on_evaluation=None
+) -> None:
     """DQfD's pre-training phase: updates on the demonstrations of the pre-fill alone.
 
     Why: on the land detection, DQN training had plateaued, and supervised updates on
@@ -157,7 +164,9 @@ def _pretrain(state: RunState, out: Path, log, progress: bool, requested: list[s
                 state.learner.sync_target()
             done = state.pretrained == config.pretrain_updates
             if state.pretrained % eval_every == 0 or done:
-                _evaluate_and_keep_best(state, out, log, bar.write, pretraining=True)
+                _evaluate_and_keep_best(
+                    state, out, log, bar.write, pretraining=True, on_evaluation=on_evaluation
+                )
             bar.update(1)
             state.seconds = seconds_before + time.perf_counter() - started
             if state.pretrained % checkpoint_every == 0 or done:
@@ -173,8 +182,10 @@ def train(
     resume: bool = False,
     progress: bool = True,
     force: bool = False,
+    on_evaluation: Callable[[int, float], None] | None = None,
 ) -> RunState:
-    """Run (or continue) a training run into folder ``out``.
+    """Run (or continue) a training run into folder ``out``; ``on_evaluation(step,
+    success)`` is called after each periodic evaluation.
 
     A folder that holds a run is refused unless ``resume`` (continue it) or ``force``
     (delete its run files and start over). Everything is checked and built before the
@@ -205,17 +216,19 @@ def train(
     with _stop_requests() as requested, contextlib.ExitStack() as closing:
         closing.callback(log.close)
         closing.callback(bar.close)
-        _train_loop(state, out, log, bar, progress, requested)
+        _train_loop(state, out, log, bar, progress, requested, on_evaluation)
     return state
 
 
-def _train_loop(state: RunState, out: Path, log, bar, progress: bool, requested: list) -> None:
+def _train_loop(
+    state: RunState, out: Path, log, bar, progress: bool, requested: list, on_evaluation=None
+) -> None:
     """The acting, learning, evaluating and checkpointing loop up to ``config.steps``."""
     config, n = state.config, state.config.num_envs
     started, started_step, seconds_before = time.perf_counter(), state.step, state.seconds
     while state.step < config.steps:
         if state.step >= config.prefill and state.pretrained < config.pretrain_updates:
-            _pretrain(state, out, log, progress, requested)
+            _pretrain(state, out, log, progress, requested, on_evaluation)
         actions = _act(state)
         next_obs, rewards, terminated, truncated, infos = state.envs.step(actions)
         for i in range(n):
@@ -275,7 +288,7 @@ def _train_loop(state: RunState, out: Path, log, bar, progress: bool, requested:
             bar.set_postfix(success=f"{np.mean([s for _, s in state.recent]):.2f}")
         # Evaluations start with the learning: during the pre-fill the weights stand still.
         if previous // config.eval_every != state.step // config.eval_every and state.updates > 0:
-            _evaluate_and_keep_best(state, out, log, bar.write)
+            _evaluate_and_keep_best(state, out, log, bar.write, on_evaluation=on_evaluation)
         state.seconds = seconds_before + time.perf_counter() - started
         if previous // config.checkpoint_every != state.step // config.checkpoint_every:
             save_checkpoint(state, out)
