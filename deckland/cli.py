@@ -4,10 +4,11 @@ Simulator: ``render`` (camera views), ``episode`` (one episode as a video),
 ``pad-visibility`` (how well the pad stands out from each ground), ``sea-states`` (how
 much each sea state moves the deck), ``ring-thresholds`` (the touchdown detector's scores),
 ``bench-speed``.
-Agents: ``train``, ``eval``, ``register-model`` (ship a run's model), ``convert-model``
-(an old pickled model file to the safe format), ``bench-models`` (the shipped models on
-their acceptance tests). Benchmark: ``bench`` (agents × suites →
-report), ``play`` (fly a test yourself). Classic pipeline: ``fly``, ``marker-study``.
+Agents: ``train``, ``sweep`` (training settings as Ray Tune trials), ``eval``,
+``register-model`` (ship a run's model), ``convert-model`` (an old pickled model file to
+the safe format), ``bench-models`` (the shipped models on their acceptance tests).
+Benchmark: ``bench`` (agents × suites → report), ``play`` (fly a test yourself).
+Classic pipeline: ``fly``, ``marker-study``.
 The landing demo: ``demo``. Every figure of the README and docs: ``figures``.
 ``deckland COMMAND --help`` tells each one's options.
 """
@@ -22,7 +23,7 @@ from pathlib import Path
 from deckland import checks, files
 from deckland.envs.tasks import DISCRETE_TASKS, ENV_IDS, TASKS, task_of_env
 
-WORLD_OPTIONS = ("textures", "platform", "marker")
+WORLD_OPTIONS = ("textures", "platform", "marker", "wind", "aerodynamics", "camera_tier")
 """The env arguments every command that builds an env takes (one parent parser)."""
 DETECTION_ENV = TASKS["detection"].env_id
 OPTIONAL_MODULES = {"torch": "learn", "safetensors": "learn", "stable_baselines3": "sb3"}
@@ -271,6 +272,19 @@ def _cmd_train(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    """Training configurations as Ray Tune trials, ASHA on the validation figure."""
+    from deckland.training.config import config_from
+    from deckland.training.sweep import parse_params, run_sweep, summary_table
+
+    grid = parse_params(args.param or [])
+    base = config_from(args.preset, args.config, task_required=True, steps=args.steps)
+    rows = run_sweep(base, grid, args.seeds, args.out, address=args.ray)
+    print(summary_table(rows, grid), end="")
+    print(f"run folders and summary.md in {args.out}")
+    return 0
+
+
 def _cmd_marker_study(args) -> int:
     """The largest detection distance against marker size (thesis table 4.1)."""
     from deckland.studies.marker_study import marker_study_report, marker_table
@@ -319,6 +333,25 @@ def _world_parser(textures: str | None = None) -> argparse.ArgumentParser:
         "--platform", default=None, help="static, usv-roll-pitch, usv-sea-state-N, … (env docs)"
     )
     group.add_argument("--marker", default=None, help="mbzirc, mbzirc-corrupted, aruco, apriltag")
+    group.add_argument(
+        "--wind",
+        type=_checked(_non_negative_number, "--wind"),
+        default=None,
+        help="mean wind, m/s, with Dryden turbulence and gusts (the sea suites': 0, 6, 10)",
+    )
+    group.add_argument(
+        "--aerodynamics",
+        action="store_const",
+        const=True,
+        default=None,
+        help="drag, ground effect and the velocity loop's integral term in calm air too",
+    )
+    group.add_argument(
+        "--camera-tier",
+        choices=("off", "real"),
+        default=None,
+        help="real: a real camera's frames (noise, blur, exposure, glint), as the sea suites",
+    )
     return world
 
 
@@ -519,6 +552,28 @@ def build_parser() -> argparse.ArgumentParser:
         "--force", action="store_true", help="delete the run already in --out and start over"
     )
     p.set_defaults(func=_cmd_train)
+
+    p = _command(sub, "sweep", "training configurations as Ray Tune trials (the ray extra)")
+    p.add_argument("config", help="TOML file of TrainConfig fields: the settings all trials share")
+    p.add_argument(
+        "--param",
+        action="append",
+        metavar="NAME=V1,V2",
+        help="a setting's values to try (repeatable: the trials are the grid of them all)",
+    )
+    _count(p, "--seeds", 1, "training seeds per setting (0, 1, ...)")
+    _count(p, "--steps", None, "macro-steps per trial (default: the config's)")
+    p.add_argument(
+        "--preset", default="cpu", choices=list(PRESETS), help="the settings a config starts from"
+    )
+    p.add_argument(
+        "--ray",
+        metavar="ADDRESS",
+        default="local",
+        help="'local' starts Ray on this machine; HOST:PORT joins a cluster (default: local)",
+    )
+    p.add_argument("--out", type=out_folder, default="results/sweep", help="output folder")
+    p.set_defaults(func=_cmd_sweep)
 
     p = _command(sub, "eval", "success rate of an agent on a task", [env])
     p.add_argument("agent", help=AGENT_KINDS)

@@ -9,7 +9,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parent.parent / "deckland"
 
 LAYERS = (
-    ("checks", "files", "cluster"),
+    ("checks", "files", "cluster", "hardware"),
     ("sim", "models"),
     ("envs",),
     ("classic", "evaluation", "viz"),

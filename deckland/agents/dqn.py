@@ -22,6 +22,7 @@ except ImportError as error:  # pragma: no cover - exercised only without the ex
         name="torch",
     ) from error
 
+from deckland import hardware
 from deckland.agents.base import INPUT_NORMS
 from deckland.agents.symmetry import SYMMETRIES, symmetric_q
 from deckland.envs.tasks import get_task
@@ -30,7 +31,11 @@ LAYOUTS = {
     # (out channels, kernel, stride) per conv layer.
     "qlab": ((32, 8, 4), (64, 4, 2), (64, 3, 1)),
     "thesis": ((32, 4, 2), (64, 4, 2), (64, 3, 1)),
+    "nature": ((32, 8, 4), (64, 4, 2), (64, 3, 1)),
 }
+VALID_PADDING = frozenset({"nature"})
+"""Layouts whose convolutions pad nothing (Mnih et al. 2015: 84 → 20 → 9 → 7, so the
+first dense layer takes 3136 inputs, not the 7744 of QLaB's SAME-padded 11 × 11 maps)."""
 
 FRAME_STD_FLOOR = 0.02
 """Added to a frame's standard deviation (in [0, 1] units) so that a nearly flat frame is
@@ -79,7 +84,10 @@ class QNetwork(nn.Module):
         layers: list[nn.Module] = []
         channels = frames
         for out_channels, kernel, stride in LAYOUTS[layout]:
-            size, before, after = _same_padding(size, kernel, stride)
+            if layout in VALID_PADDING:
+                size, before, after = (size - kernel) // stride + 1, 0, 0
+            else:
+                size, before, after = _same_padding(size, kernel, stride)
             layers += [
                 nn.ZeroPad2d((before, after, before, after)),
                 nn.Conv2d(channels, out_channels, kernel, stride),
@@ -244,7 +252,9 @@ class DQNLearner:
             raise ValueError(f"unknown optimizer {optimizer!r}; valid: rmsprop, adam")
         self.gamma = gamma
         self.double = double
-        self.bf16 = bf16
+        # bf16 autocast only pays on a CPU with AMX (several times slower without, where
+        # it runs emulated): on any other CPU, or on a GPU, it falls back to fp32.
+        self.bf16 = bool(bf16) and self.device.type == "cpu" and hardware.has_amx()
         self.n_actions = n_actions
         self.expert_weight = expert_weight
         self.expert_margin = expert_margin

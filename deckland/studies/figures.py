@@ -10,8 +10,6 @@ which CPU and from which commit it was measured. The docs pages include these fi
 from __future__ import annotations
 
 import datetime
-import os
-import platform
 import re
 import subprocess
 import tempfile
@@ -19,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from deckland import checks, files
+from deckland import checks, files, hardware
 
 BENCH_AGENTS = (
     "random",
@@ -50,20 +48,7 @@ class Settings:
 
 def machine() -> str:
     """The CPU this runs on, its cores and its vector units, in words."""
-    model = platform.processor() or platform.machine()
-    flags: set[str] = set()
-    cpuinfo = Path("/proc/cpuinfo")
-    if cpuinfo.is_file():
-        for line in cpuinfo.read_text().splitlines():
-            if line.startswith("model name") and model in ("", platform.machine()):
-                model = line.split(":", 1)[1].strip()
-            if line.startswith("flags"):
-                flags = set(line.split(":", 1)[1].split())
-    units = [u for u, flag in (("AVX2", "avx2"), ("AVX-512", "avx512f"), ("AMX", "amx_tile"))]
-    units = [
-        u for u, flag in zip(units, ("avx2", "avx512f", "amx_tile"), strict=True) if flag in flags
-    ]
-    return f"{model}, {os.cpu_count()} cores" + (f", {'/'.join(units)}" if units else "")
+    return hardware.describe()
 
 
 def commit() -> str:

@@ -6,6 +6,7 @@ Gazebo simulation ran at about 5× real time with 2 s actions: about 2.5 macro-s
 
 from __future__ import annotations
 
+import itertools
 import resource
 import time
 
@@ -13,6 +14,7 @@ import cv2
 import gymnasium as gym
 import numpy as np
 
+from deckland import checks, hardware
 from deckland.envs.tasks import TASKS
 
 QLAB_MACRO_STEPS_PER_SECOND = 2.5
@@ -165,20 +167,29 @@ def format_speed(r: dict) -> str:
 
 
 def bench_updates(
-    batch_sizes=(32, 64, 128), threads: int = 2, repeats: int = 8, bf16: bool = True
+    batch_sizes=(32, 64, 128),
+    threads: int = 2,
+    repeats: int = 7,
+    warmup: int = 2,
+    layouts=("qlab", "nature"),
 ) -> list[dict]:
-    """Training updates of the QLaB network per second (double DQN + the cpu preset's
-    auxiliary losses), fp32 against bf16 autocast, channels-last or not, per batch size."""
+    """Training updates of the Q-network (double DQN + the cpu preset's auxiliary losses)
+    per batch size and layout: fp32, fp32 channels-last and, where the CPU has AMX, bf16
+    autocast channels-last. Each variant gets ``warmup`` untimed updates, then ``repeats``
+    timed one by one (at least 5): the median and the fastest are reported, measured side
+    by side in one process so that they compare as ratios (``speedup``: over the first
+    layout's fp32 at the same batch size)."""
     import torch
 
     from deckland.agents.dqn import DQNLearner
     from deckland.agents.replay import Batch
 
+    repeats = checks.integer("repeats", repeats, 5)
     torch.set_num_threads(threads)
     rng = np.random.default_rng(0)
     rows = []
     variants = [("fp32", False, False), ("fp32 channels-last", False, True)]
-    if bf16:
+    if hardware.has_amx():  # elsewhere bf16 is emulated and slower: the learner uses fp32
         variants.append(("bf16 autocast channels-last", True, True))
     for batch_size in batch_sizes:
         stacks = rng.integers(0, 255, (batch_size, 4, 84, 84), dtype=np.uint8)
@@ -189,12 +200,16 @@ def bench_updates(
             stacks,
             rng.random(batch_size) < 0.1,
             rng.integers(0, 5, batch_size),
-            rng.integers(0, 121, batch_size),
+            rng.integers(
+                0, 7 * 7, batch_size
+            ),  # a pad cell of every layout's grid (7 × 7 at least)
             rng.normal(size=(batch_size, 2)).astype(np.float32),
         )
-        for name, use_bf16, channels_last in variants:
+        baseline = None
+        for layout, (name, use_bf16, channels_last) in itertools.product(layouts, variants):
             learner = DQNLearner(
                 5,
+                layout=layout,
                 bf16=use_bf16,
                 expert_weight=1.0,
                 pad_weight=1.0,
@@ -204,27 +219,42 @@ def bench_updates(
             if channels_last:
                 for net in (learner.online, learner.target):
                     net.to(memory_format=torch.channels_last)
-            learner.update(batch)  # warm-up
-            start = time.perf_counter()
-            for _ in range(repeats):
+            for _ in range(warmup):
                 learner.update(batch)
-            seconds = (time.perf_counter() - start) / repeats
+            seconds = []
+            for _ in range(repeats):
+                start = time.perf_counter()
+                learner.update(batch)
+                seconds.append(time.perf_counter() - start)
+            median = float(np.median(seconds))
+            baseline = baseline or median
             rows.append(
                 {
                     "batch": batch_size,
+                    "layout": layout,
                     "variant": name,
-                    "ms_per_update": 1000 * seconds,
-                    "samples_per_s": batch_size / seconds,
+                    "ms_median": 1000 * median,
+                    "ms_min": 1000 * min(seconds),
+                    "samples_per_s": batch_size / median,
+                    "speedup": baseline / median,
+                    "repeats": repeats,
                 }
             )
     return rows
 
 
 def format_updates(rows: list[dict]) -> str:
-    """The DQN update cost as a table."""
-    lines = [f"{'batch':>5s}  {'variant':30s} {'ms/update':>10s} {'samples/s':>10s}"]
+    """The DQN update cost as a table: median and fastest of the repeats, and the median's
+    speed-up over fp32 at the same batch size."""
+    note = "" if hardware.has_amx() else " (no AMX: bf16 not measured, training uses fp32)"
+    lines = [
+        f"updates: median and fastest of {rows[0]['repeats'] if rows else 0} after a warm-up{note}",
+        f"{'batch':>5s}  {'layout':7s} {'variant':28s} {'median ms':>10s} {'min ms':>8s}"
+        f" {'samples/s':>10s} {'vs qlab fp32':>13s}",
+    ]
     lines += [
-        f"{r['batch']:5d}  {r['variant']:30s} {r['ms_per_update']:10.0f} {r['samples_per_s']:10.0f}"
+        f"{r['batch']:5d}  {r['layout']:7s} {r['variant']:28s} {r['ms_median']:10.0f}"
+        f" {r['ms_min']:8.0f} {r['samples_per_s']:10.0f} {r['speedup']:12.2f}×"
         for r in rows
     ]
     return "\n".join(lines)

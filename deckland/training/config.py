@@ -18,7 +18,9 @@ except ImportError:  # Python 3.10
 
 from deckland.agents.base import INPUT_NORMS
 from deckland.envs.tasks import TASKS, get_task
+from deckland.sim.camera_tier import camera_tier
 from deckland.sim.textures import texture_names
+from deckland.sim.wind import WindConfig
 
 
 class ConfigError(ValueError):
@@ -53,12 +55,21 @@ class TrainConfig:
     platform: str = "static"
     """Platform during training (the thesis trained marine models on a fixed deck)."""
     marker: str = "mbzirc"
+    wind: float = 0.0
+    """Mean wind in m/s, with Dryden turbulence and gusts (``deckland.sim.wind``): the sea
+    world's air, in training and its evaluations; 0: calm."""
+    aerodynamics: bool = False
+    """Drag, ground effect and the velocity loop's integral term in calm air too, as in
+    every sea test (a wind turns them on anyway)."""
+    camera_tier: str | None = None
+    """``"real"``: a real camera's frames (``deckland.sim.camera_tier``), as in every sea
+    test; None: the renderer's clean frames."""
     steps: int = 100_000
     """Macro-steps (environment transitions) in all."""
     num_envs: int = 8
     """Envs acting in one batch (one forward pass for all)."""
     layout: str = "qlab"
-    """Q-network layout: ``qlab`` or ``thesis``."""
+    """Q-network layout: ``qlab``, ``thesis`` or ``nature`` (``deckland.agents.dqn.LAYOUTS``)."""
     input_norm: str = "unit"
     """How frames enter the network: ``unit`` ([0, 1], the SPEC's) or ``frame`` (each
     frame standardised, so that a faint pad on a smooth ground is not faint to the
@@ -140,7 +151,8 @@ class TrainConfig:
     eval_episodes: int = 42
     checkpoint_every: int = 10_000
     bf16: bool = False
-    """bfloat16 autocast for the network (fast only on CPUs with AMX)."""
+    """bfloat16 autocast for the network where the CPU has AMX (detected when the run
+    starts; elsewhere the run falls back to fp32, as bf16 is slower there)."""
     torch_threads: int = 1
     seed: int = 0
 
@@ -159,6 +171,11 @@ class TrainConfig:
                     texture_names(getattr(self, name))
                 except ValueError as error:
                     raise ConfigError(name, f"{name}: {error}") from None
+        for name, check in (("wind", WindConfig), ("camera_tier", camera_tier)):
+            try:
+                check(getattr(self, name))
+            except ValueError as error:
+                raise ConfigError(name, f"{name}: {error}") from None
         if self.texture_weights is not None:
             if not isinstance(self.texture_weights, dict):
                 raise ValueError(
@@ -215,6 +232,13 @@ class TrainConfig:
             )
         if not 0.0 <= self.descend_bias < 1.0:
             raise ValueError(f"descend_bias must lie in [0, 1), got {self.descend_bias}")
+
+    def world_kwargs(self) -> dict:
+        """The env arguments of the world the run trains and evaluates in (the air, the
+        aerodynamics and the camera); none when it is the thesis's world."""
+        kwargs = {"wind": self.wind, "aerodynamics": self.aerodynamics}
+        kwargs["camera_tier"] = self.camera_tier
+        return {k: v for k, v in kwargs.items() if v not in (0.0, False, None)}
 
     def _check_types(self) -> None:
         """Each setting of the type its default has (a TOML typo fails here, in one line)."""

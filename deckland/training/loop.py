@@ -117,6 +117,7 @@ def _evaluate_and_keep_best(
         textures=config.eval_textures or config.training_textures(),
         platform=config.platform,
         marker=config.marker,
+        **config.world_kwargs(),
         start_box=config.start_box,
     )
     policy.train()

@@ -75,6 +75,7 @@ def make_envs(config: TrainConfig):
         textures=config.training_textures(),
         platform=config.platform,
         marker=config.marker,
+        **config.world_kwargs(),
         texture_every=config.texture_every,
         start_box=config.start_box,
         pad_shading=config.pad_shading,

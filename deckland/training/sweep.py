@@ -13,8 +13,9 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import json
-import tomllib
 from pathlib import Path
+
+import tomllib
 
 from deckland import checks, cluster, files
 from deckland.training.config import TrainConfig
@@ -82,8 +83,8 @@ def run_sweep(
             f"{out} already holds trial {taken[0]!r}: choose another --out for a new sweep"
         )
     evaluations = max(1, base.steps // base.eval_every)
-    out.mkdir(parents=True, exist_ok=True)
     with cluster.session(address):
+        out.mkdir(parents=True, exist_ok=True)  # once Ray is there: a failed start leaves none
         from ray import tune
         from ray.tune.schedulers import ASHAScheduler
 

@@ -21,6 +21,21 @@ def test_start_box_reaches_the_training_envs():
     assert np.hypot(*wide.pad_offset.T).max() > 1.5
 
 
+def test_the_sea_worlds_wind_aerodynamics_and_camera_reach_training_and_its_evaluation():
+    config = tiny(wind=3.0, camera_tier="real")
+    world = new_state(config).envs.core.world
+    assert world.camera_tier is not None and world.vehicles.wind_config.speed == 3.0
+    assert world.vehicles.aerodynamics
+    assert config.world_kwargs() == {"wind": 3.0, "camera_tier": "real"}
+    calm = new_state(tiny()).envs.core.world
+    assert calm.camera_tier is None and not calm.vehicles.aerodynamics
+    assert tiny().world_kwargs() == {}
+    with pytest.raises(ValueError, match="wind"):
+        tiny(wind=-1.0)
+    with pytest.raises(ValueError, match="camera_tier"):
+        tiny(camera_tier="fancy")
+
+
 def test_time_outs_bootstrap_unless_configured_terminal():
     thesis, finite = TrainConfig(), TrainConfig(terminal_timeouts=True)
     assert stored_done(thesis, True, False) and stored_done(finite, True, False)
