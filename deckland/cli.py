@@ -4,7 +4,8 @@ Simulator: ``render`` (camera views), ``episode`` (one episode as a video),
 ``pad-visibility`` (how well the pad stands out from each ground), ``sea-states`` (how
 much each sea state moves the deck), ``ring-thresholds`` (the touchdown detector's scores),
 ``bench-speed``.
-Agents: ``train``, ``sweep`` (training settings as Ray Tune trials), ``eval``,
+Agents: ``train``, ``pretrain-trunk`` (the trunk from labelled frames), ``sweep``
+(training settings as Ray Tune trials), ``eval``,
 ``register-model`` (ship a run's model), ``convert-model`` (an old pickled model file to
 the safe format), ``bench-models`` (the shipped models on their acceptance tests).
 Benchmark: ``bench`` (agents × suites → report), ``play`` (fly a test yourself).
@@ -285,6 +286,20 @@ def _cmd_sweep(args) -> int:
     return 0
 
 
+def _cmd_pretrain_trunk(args) -> int:
+    """Supervised pre-training of the Q-network's trunk on labelled frames."""
+    from deckland.training.config import config_from
+    from deckland.training.trunk import pretrain_trunk
+
+    config = config_from(
+        args.preset, args.config, task=args.task, task_required=True, **_world(args)
+    )
+    result = pretrain_trunk(config, args.out, frames=args.frames, updates=args.updates)
+    print(json.dumps(result))
+    print(f"use it with init_trunk_from = {str(args.out)!r} (and freeze_trunk = true to keep it)")
+    return 0
+
+
 def _cmd_marker_study(args) -> int:
     """The largest detection distance against marker size (thesis table 4.1)."""
     from deckland.studies.marker_study import marker_study_report, marker_table
@@ -552,6 +567,21 @@ def build_parser() -> argparse.ArgumentParser:
         "--force", action="store_true", help="delete the run already in --out and start over"
     )
     p.set_defaults(func=_cmd_train)
+
+    p = _command(
+        sub, "pretrain-trunk", "pre-train the Q-network's trunk on labelled frames", [world]
+    )
+    p.add_argument(
+        "task", nargs="?", choices=DISCRETE_TASKS, help="the task (default: the config file's)"
+    )
+    p.add_argument("--config", help="TOML file of TrainConfig fields (layout, textures, world)")
+    p.add_argument(
+        "--preset", default="cpu", choices=list(PRESETS), help="the settings a config starts from"
+    )
+    _count(p, "--frames", 20_000, "labelled frames to render")
+    _count(p, "--updates", 2_000, "minibatch updates of 64 frames")
+    p.add_argument("--out", required=True, help="the trunk's model file (.safetensors)")
+    p.set_defaults(func=_cmd_pretrain_trunk)
 
     p = _command(sub, "sweep", "training configurations as Ray Tune trials (the ray extra)")
     p.add_argument("config", help="TOML file of TrainConfig fields: the settings all trials share")

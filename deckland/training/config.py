@@ -111,6 +111,13 @@ class TrainConfig:
     init_from: str | None = None
     """A model file (or shipped model name) whose weights start the run (fine-tuning,
     e.g. a marine model from the land one); None: Glorot initialisation."""
+    init_trunk_from: str | None = None
+    """A model file or shipped model whose convolutional trunk (``features``) the run starts
+    from, as ``deckland pretrain-trunk`` writes one; its layout and input norm must be the
+    run's."""
+    freeze_trunk: bool = False
+    """Keep the trunk's weights fixed (no gradient reaches them): only the dense layers and
+    the auxiliary heads learn. Needs a trained trunk (``init_trunk_from`` or ``init_from``)."""
     update_every: int = 4
     """Macro-steps per gradient update."""
     value_bound: float | None = None
@@ -229,6 +236,11 @@ class TrainConfig:
         if not 0.0 < self.altitude_low_share <= 1.0:
             raise ValueError(
                 f"altitude_low_share must lie in (0, 1], got {self.altitude_low_share}"
+            )
+        if self.freeze_trunk and not (self.init_trunk_from or self.init_from):
+            raise ValueError(
+                "freeze_trunk needs a trained trunk: set init_trunk_from (deckland"
+                " pretrain-trunk writes one) or init_from"
             )
         if not 0.0 <= self.descend_bias < 1.0:
             raise ValueError(f"descend_bias must lie in [0, 1), got {self.descend_bias}")

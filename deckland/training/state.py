@@ -13,7 +13,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from deckland.agents.dqn import DQNLearner, pad_cells
+from deckland.agents.dqn import DQNLearner, QNetwork, pad_cells
 from deckland.agents.expert import body_offsets, expert_actions_from_infos
 from deckland.agents.replay import PartitionedReplay, ReplayBuffer
 from deckland.agents.zoo import load_model, model_names
@@ -84,6 +84,19 @@ def make_envs(config: TrainConfig):
     )
 
 
+def load_trunk(network: QNetwork, source: str | Path) -> None:
+    """Copy the convolutional trunk (``features``) of model file or shipped model
+    ``source`` into ``network``; the layouts and input norms must match."""
+    trunk = load_model(str(source)).network
+    for name in ("layout", "input_norm"):
+        if getattr(trunk, name) != getattr(network, name):
+            raise ValueError(
+                f"init_trunk_from={str(source)!r} has {name} {getattr(trunk, name)!r} and this"
+                f" run {getattr(network, name)!r}: pre-train a trunk of the run's {name}"
+            )
+    network.features.load_state_dict(trunk.features.state_dict())
+
+
 def new_state(config: TrainConfig) -> RunState:
     """A fresh run: seeded networks and envs, an empty replay."""
     if config.init_from and not (
@@ -93,12 +106,22 @@ def new_state(config: TrainConfig) -> RunState:
             f"init_from={config.init_from!r} is neither a shipped model nor a model file: train"
             " the run it names first (scripts/train_models.sh runs the stages in order)"
         )
+    if config.init_trunk_from and not (
+        config.init_trunk_from in model_names() or Path(config.init_trunk_from).is_file()
+    ):
+        raise ValueError(
+            f"init_trunk_from={config.init_trunk_from!r} is neither a shipped model nor a model"
+            " file: make one with deckland pretrain-trunk TASK --out FILE.safetensors"
+        )
     torch.manual_seed(config.seed)
     envs = make_envs(config)
     obs, infos = envs.reset(seed=config.seed)
     learner = make_learner(config)
     if config.init_from:
         learner.reset_weights(load_model(config.init_from).network.state_dict())
+    if config.init_trunk_from:
+        load_trunk(learner.online, config.init_trunk_from)
+        learner.reset_weights(learner.online.state_dict())
     n = config.num_envs
     return RunState(
         config,
@@ -126,7 +149,7 @@ def labels(task: str, infos: dict, grid: int) -> dict[str, np.ndarray]:
 
 def make_learner(config: TrainConfig) -> DQNLearner:
     """The run's networks, losses and optimiser, as the config sets them."""
-    return DQNLearner(
+    learner = DQNLearner(
         TASKS[config.task].n_actions,
         config.layout,
         config.lr,
@@ -142,3 +165,7 @@ def make_learner(config: TrainConfig) -> DQNLearner:
         value_bound=config.value_bound,
         input_norm=config.input_norm,
     )
+    if config.freeze_trunk:
+        # No gradient reaches the trunk, so the optimiser leaves it as loaded.
+        learner.online.features.requires_grad_(False)
+    return learner
