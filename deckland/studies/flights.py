@@ -73,13 +73,14 @@ def summarise_flights(results: list) -> dict:
     times = [r.landing_time for r in landed if r.landing_time is not None]
     # Over every touchdown: the hard ones are why a flight did not land.
     impacts = [r.impact_speed for r in results if r.impact_speed is not None]
+    seen = np.array([r.first_detection_distance for r in results], float)  # NaN: never seen
     return {
         "runs": len(results),
         "landed": len(landed),
         "mean_touchdown_error_m": float(np.mean(errors)) if errors else None,
         "mean_landing_time_s": float(np.mean(times)) if times else None,
         "mean_impact_speed": float(np.mean(impacts)) if impacts else None,
-        "mean_first_detection_m": float(np.nanmean([r.first_detection_distance for r in results])),
+        "mean_first_detection_m": float(np.nanmean(seen)) if np.isfinite(seen).any() else None,
         "mean_time_lost_s": float(np.mean([r.time_lost for r in results])),
         "outcomes": {o: sum(r.outcome == o for r in results) for o in {r.outcome for r in results}},
     }
