@@ -61,9 +61,9 @@ def test_pretraining_learns_from_the_prefill_before_acting(tmp_path):
     seen = []
     original = train_module._pretrain
 
-    def spy(state, out, log, progress, requested):
+    def spy(state, *args):
         seen.append((state.step, len(state.replay)))
-        original(state, out, log, progress, requested)
+        original(state, *args)
 
     train_module._pretrain = spy
     try:
