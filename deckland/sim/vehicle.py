@@ -333,9 +333,9 @@ def integrate(
     windy = aero_on and aero[WIND_SPEED] > 0.0
     drag, radius, clearance = aero[DRAG], aero[ROTOR_RADIUS], aero[CLEARANCE]
     ki_v = aero[VELOCITY_KI] if aero_on else 0.0
-    # Anti-windup: the integral's correction never asks for more than the tilt cap gives
-    # horizontally, nor for more than half of g vertically.
-    trim_xy = g * math.tan(max_tilt) / ki_v if ki_v > 0.0 else 0.0
+    # Anti-windup: the integral's share of each tilt set-point never exceeds the tilt cap
+    # (per heading axis, as the cap acts), nor its vertical share half of g.
+    trim_xy = g * max_tilt / ki_v if ki_v > 0.0 else 0.0
     trim_z = 0.5 * g / ki_v if ki_v > 0.0 else 0.0
     n = state.shape[0]
     n_record = record.shape[1]
@@ -381,15 +381,17 @@ def integrate(
             roll_sp = -(kp_v * (cmd[1] - vhy) - kd_v * ahy) / g
             az_sp = kp_v * (cmd[2] - s[5]) - kd_v * s[14]
             if ki_v > 0.0:
-                # Integrated in the world frame, so that a turn does not turn the trim.
-                ex, ey = cmd[0] - vhx, cmd[1] - vhy
-                if not contact[i]:
-                    e = integral[i]
-                    e[0] = min(max(e[0] + (cy * ex - sy * ey) * dt, -trim_xy), trim_xy)
-                    e[1] = min(max(e[1] + (sy * ex + cy * ey) * dt, -trim_xy), trim_xy)
-                    e[2] = min(max(e[2] + (cmd[2] - s[5]) * dt, -trim_z), trim_z)
+                # Kept in the world frame, so that a turn does not turn the trim; capped in
+                # the heading frame, where the tilt cap acts.
                 ihx = cy * integral[i, 0] + sy * integral[i, 1]
                 ihy = -sy * integral[i, 0] + cy * integral[i, 1]
+                if s[2] > floor_z[i]:  # resting on a surface, the loop does not wind up
+                    ihx = min(max(ihx + (cmd[0] - vhx) * dt, -trim_xy), trim_xy)
+                    ihy = min(max(ihy + (cmd[1] - vhy) * dt, -trim_xy), trim_xy)
+                    integral[i, 0] = cy * ihx - sy * ihy
+                    integral[i, 1] = sy * ihx + cy * ihy
+                    vertical = integral[i, 2] + (cmd[2] - s[5]) * dt
+                    integral[i, 2] = min(max(vertical, -trim_z), trim_z)
                 pitch_sp += ki_v * ihx / g
                 roll_sp -= ki_v * ihy / g
                 az_sp += ki_v * integral[i, 2]
@@ -554,9 +556,15 @@ class Vehicles:
             if self.config.velocity_ki > 0.0:
                 # The drone has hovered in this wind before the episode: its loop is trimmed
                 # against the mean wind's drag (within the anti-windup cap).
-                trim = -self.config.drag * self.wind[index, MEAN] / self.config.velocity_ki
-                cap = self.config.gravity * math.tan(self.config.max_tilt) / self.config.velocity_ki
-                self.integral[index, :2] = np.clip(trim, -cap, cap)
+                # Within the anti-windup cap of the heading frame (set by the yaw at reset).
+                ki, yaw = self.config.velocity_ki, self.state[index, 8]
+                trim = -self.config.drag * self.wind[index, MEAN] / ki
+                c, s = np.cos(yaw), np.sin(yaw)
+                cap = self.config.gravity * self.config.max_tilt / ki
+                hx = np.clip(c * trim[..., 0] + s * trim[..., 1], -cap, cap)
+                hy = np.clip(-s * trim[..., 0] + c * trim[..., 1], -cap, cap)
+                self.integral[index, 0] = c * hx - s * hy
+                self.integral[index, 1] = s * hx + c * hy
 
     def advance(
         self,

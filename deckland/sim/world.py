@@ -25,9 +25,6 @@ TIER_STREAM = 1
 """Second word of the camera tier's seed: its draws never touch the images' own stream."""
 LEG_CLEARANCE = 0.1
 """Height of the body (and cameras) above the surface the drone stands on, m."""
-NEAR_FLOOR = 4.0
-"""m: closer than this to a moving floor, a drone's floor is re-read within a move (a move
-descends at most 2 m, and the sea moves the floor by up to a couple of metres more)."""
 CLOSING_SPEED = 3.0
 """m/s: a bound on how fast the gap to a moving floor closes (the drone's 0.5 m/s descent
 and its gusts, plus the deck's heave, whose RMS speed is 0.66 m/s in sea state 5)."""
@@ -227,15 +224,17 @@ class World:
         step = self.platform.floor_refresh
         if step is None or record is not None:
             return self._advance(command, np.broadcast_to(seconds, (self.n,)), record, record_every)
-        # A heaving deck or sea moves within a move: for drones near it the floor is read
-        # again as often as the gap could close, at least every `step` close by; the
-        # others, far above, fly the move in one piece.
+        # A heaving deck or sea moves within a move: the floor is read again as often as
+        # the gap to it could close, at least every `step` close by (far above, a move
+        # goes in one piece). Pieces are whole physics steps, so the world's clock and
+        # the drones' stay together.
+        dt = self.vehicles.dt
         remaining = np.array(np.broadcast_to(seconds, (self.n,)), dtype=np.float64)
         contact = np.zeros(self.n, bool)
         while np.any(remaining > 1e-9):
             gap = self.uav_position[:, 2] - self.floor_height()
-            closes_in = np.maximum(step, (gap - FLOOR_MARGIN) / CLOSING_SPEED)
-            piece = np.where(gap < NEAR_FLOOR, np.minimum(remaining, closes_in), remaining)
+            closes_in = np.floor((gap - FLOOR_MARGIN) / CLOSING_SPEED / dt) * dt
+            piece = np.minimum(remaining, np.maximum(step, closes_in))
             contact |= self._advance(command, piece, None, 1)
             remaining -= piece
         return contact

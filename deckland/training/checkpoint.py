@@ -170,6 +170,9 @@ def config_differences(saved: dict, config: TrainConfig) -> tuple[str, str] | No
     ``config`` differ, ``steps`` aside: ("lr=0.0001, gamma=0.99", "lr=0.0003,
     gamma=0.9"), the checkpoint's values first; None where they agree."""
     now = dataclasses.asdict(config)
+    # A setting added since the checkpoint was saved had its default in that run.
+    defaults = {f.name: f.default for f in dataclasses.fields(TrainConfig)}
+    saved = {**{k: v for k, v in defaults.items() if k not in saved}, **saved}
     names = [k for k in {**saved, **now} if k != "steps" and saved.get(k) != now.get(k)]
     if not names:
         return None

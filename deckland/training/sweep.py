@@ -40,6 +40,8 @@ def parse_params(items: list[str]) -> dict[str, list]:
             )
         if name in grid:
             raise ValueError(f"--param {name!r} is given twice: list its values in one")
+        if name == "seed":
+            raise ValueError("--param seed: the training seeds are --seeds N (0 … N − 1)")
         grid[name] = [_value(v.strip()) for v in values.split(",")]
     return grid
 
@@ -75,8 +77,9 @@ def run_sweep(
 ) -> list[dict]:
     """Train every trial of :func:`trials` on Ray, ASHA stopping the laggards after at
     least ``grace_evaluations`` evaluations; returns (and writes) the summary rows."""
-    out = checks.output_folder("--out", out)
-    configs = trials(base, grid, seeds)
+    # Ray Tune runs each trial in a folder of its own: every path is made absolute first.
+    out = checks.output_folder("--out", out).resolve()
+    configs = {name: _absolute_paths(config) for name, config in trials(base, grid, seeds).items()}
     taken = [name for name in configs if (out / name).exists()]
     if taken:
         raise ValueError(
@@ -121,6 +124,16 @@ def run_sweep(
     files.write_text(out / SUMMARY, json.dumps(rows, indent=2))
     files.write_text(out / "summary.md", summary_table(rows, grid))
     return rows
+
+
+def _absolute_paths(config: TrainConfig) -> TrainConfig:
+    """``config`` with its settings that name existing files or folders made absolute."""
+    changes = {}
+    for name in ("init_from", "init_trunk_from", "textures", "eval_textures"):
+        value = getattr(config, name)
+        if isinstance(value, str) and Path(value).exists():
+            changes[name] = str(Path(value).resolve())
+    return dataclasses.replace(config, **changes)
 
 
 def _row(name, config, grid, folder: Path, curve: list[float], error) -> dict:

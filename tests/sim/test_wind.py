@@ -452,3 +452,19 @@ def test_a_windy_drone_is_blown_downwind_in_a_landing_env():
     # is beyond the tilt cap, and its gusts carry the drone away along the mean wind.
     assert np.linalg.norm(held) < 1.5
     assert windy @ wind[MEAN] / 10.0 > 18.0 * steady_drift(10.0, ki=1.0)
+
+
+def test_at_sea_the_worlds_clock_and_the_drones_physics_steps_stay_together():
+    """The floor is re-read in pieces of whole physics steps: after a move the world's
+    time is the steps each drone integrated, whatever its height above the waves."""
+    world = World(3, WorldConfig(platform="usv-sea-state-4", wind=WindConfig(6.0)))
+    world.reset(np.arange(3), np.random.default_rng(1), np.zeros((3, 3)), np.zeros(3),
+                ["water-11"] * 3, [None] * 3)  # fmt: skip
+    pad, _ = world.pad_pose()
+    world.vehicles.state[:, 0:3] = pad + [[0.0, 0.0, 1.2], [3.0, 0.0, 2.7], [0.0, 1.0, 18.0]]
+    start = world.vehicles.counters.copy()
+    for _ in range(3):
+        world.advance(np.tile([0.2, 0.0, 0.0, 0.0], (3, 1)), 2.0)
+    steps = world.vehicles.counters - start
+    assert np.array_equal(steps, [600, 600, 600])
+    assert np.allclose(world.time, steps * world.vehicles.dt, atol=1e-9)
