@@ -85,7 +85,10 @@ def run_sweep(
         raise ValueError(
             f"{out} already holds trial {taken[0]!r}: choose another --out for a new sweep"
         )
-    evaluations = max(1, base.steps // base.eval_every)
+    # Every evaluation reports, the DQfD pre-training's too (one per eval_every's worth of
+    # updates): ASHA's rungs count reports.
+    per = max(1, base.eval_every // max(1, base.update_every))
+    evaluations = max(1, base.steps // base.eval_every + base.pretrain_updates // per + 1)
     with cluster.session(address):
         out.mkdir(parents=True, exist_ok=True)  # once Ray is there: a failed start leaves none
         from ray import tune
