@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from deckland.classic.tracker import LandingPipeline, PipelineConfig
-from deckland.envs.landing import MAX_DECK_TILT, MAX_IMPACT_SPEED
+from deckland.envs.landing import MAX_DECK_TILT, MAX_IMPACT_SPEED, check_touchdown_limits
 from deckland.sim.geometry import matrix_to_euler
 from deckland.sim.sensors import Sensors
 from deckland.sim.vehicle import normalised_to_setpoints
@@ -76,10 +76,7 @@ class FlightConfig:
         if not (math.isfinite(self.max_seconds) and self.max_seconds > 0):
             raise ValueError(f"max_seconds must be positive, got {self.max_seconds}")
         WindConfig(self.wind)  # checks the speed
-        for name, top in (("max_impact_speed", 10.0), ("max_deck_tilt", 90.0)):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and 0 < value <= top):
-                raise ValueError(f"{name}={value!r} must be a number in (0, {top:g}]")
+        check_touchdown_limits(self.max_impact_speed, self.max_deck_tilt)
         if self.start not in STARTS:
             raise ValueError(f"unknown start {self.start!r}; valid: {', '.join(STARTS)}")
 

@@ -18,6 +18,16 @@ MAX_DECK_TILT = 15.0
 """°: the steepest deck a touchdown may meet and be a landing."""
 
 
+def check_touchdown_limits(max_impact_speed, max_deck_tilt) -> None:
+    """The touchdown limits a landing is judged by, or a ValueError naming the bad one."""
+    for name, value, top in (
+        ("max_impact_speed", max_impact_speed, 10.0),
+        ("max_deck_tilt", max_deck_tilt, 90.0),
+    ):
+        if not 0 < number_argument(name, value) <= top:
+            raise ValueError(f"{name}={value!r} must be a number in (0, {top:g}]")
+
+
 class LandingCore(TaskCore):
     """The whole landing's rules: moves, hover, descend and land; success is a touchdown on
     the marker."""
@@ -39,12 +49,7 @@ class LandingCore(TaskCore):
         max_deck_tilt: float = MAX_DECK_TILT,
         **kwargs,
     ) -> None:
-        for name, value, top in (
-            ("max_impact_speed", max_impact_speed, 10.0),
-            ("max_deck_tilt", max_deck_tilt, 90.0),
-        ):
-            if not 0 < number_argument(name, value) <= top:
-                raise ValueError(f"{name}={value!r} must be a number in (0, {top:g}]")
+        check_touchdown_limits(max_impact_speed, max_deck_tilt)
         super().__init__(n, **kwargs)
         self.max_impact_speed = float(max_impact_speed)
         self.max_deck_tilt = float(max_deck_tilt)
