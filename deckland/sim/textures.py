@@ -633,13 +633,92 @@ def _check_whole_image(path: Path) -> None:
         ImageFile.LOAD_TRUNCATED_IMAGES = truncated_allowed
 
 
+SCALE_FILE = "scale.toml"
+"""A photograph folder's (or sub-folder's) record of how much ground its images cover:
+``metres = 10`` (each image's longer side) or ``metres_per_pixel = 0.02`` as the folder's
+default, and ``[files."NAME.jpg"]`` tables with either key for single images."""
+SCALE_KEYS = ("metres", "metres_per_pixel")
+
+
+def _scale_entry(value, where: str) -> tuple[str, float]:
+    """One scale table: exactly one of ``metres`` and ``metres_per_pixel``, a positive number."""
+    if not isinstance(value, dict):
+        raise ValueError(f"{where} must be a table with metres or metres_per_pixel")
+    keys = [k for k in SCALE_KEYS if k in value]
+    unknown = [k for k in value if k not in (*SCALE_KEYS, "files")]
+    if unknown:
+        raise ValueError(f"{where}: unknown key {unknown[0]!r}; use metres or metres_per_pixel")
+    if len(keys) > 1:
+        raise ValueError(f"{where} sets both metres and metres_per_pixel; keep one")
+    if not keys:
+        return ("", 0.0)
+    number = value[keys[0]]
+    if isinstance(number, bool) or not isinstance(number, (int, float)):
+        raise ValueError(f"{where}: {keys[0]} = {number!r} is not a number")
+    if not math.isfinite(number) or number <= 0:
+        raise ValueError(f"{where}: {keys[0]} = {number!r} must be a positive, finite number")
+    return (keys[0], float(number))
+
+
+def _scale_file(path: Path) -> tuple[tuple[str, float], dict[str, tuple[str, float]]]:
+    """A scale file's folder default and its per-file entries, checked."""
+    import tomllib
+
+    try:
+        table = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
+        raise ValueError(f"scale file {str(path)!r} is not valid TOML ({error}); fix it") from None
+    default = _scale_entry(table, f"scale file {str(path)!r}")
+    entries = table.get("files", {})
+    if not isinstance(entries, dict):
+        raise ValueError(f"scale file {str(path)!r}: files must be a table of file names")
+    per_file = {
+        name: _scale_entry(entry, f"scale file {str(path)!r}, files.{name!r}")
+        for name, entry in entries.items()
+    }
+    for name, (key, _) in per_file.items():
+        if not key:
+            raise ValueError(
+                f"scale file {str(path)!r}, files.{name!r} sets neither metres nor"
+                " metres_per_pixel; give one"
+            )
+        if not (path.parent / name).is_file():
+            raise ValueError(
+                f"scale file {str(path)!r} names {name!r}, which is not in its folder;"
+                " fix the name or remove the entry"
+            )
+    return default, per_file
+
+
+def image_scale(path: Path, root: Path, metres: float) -> tuple[str, float]:
+    """How much ground one photograph covers: an entry that names it in any scale file
+    from its folder up to ``root``, else the nearest folder default, else ``metres`` per
+    image."""
+    chain, folder = [], path.parent
+    while True:
+        if (folder / SCALE_FILE).is_file():
+            chain.append((folder, *_scale_file(folder / SCALE_FILE)))
+        if folder == root or root not in folder.parents:
+            break
+        folder = folder.parent
+    for folder, _, per_file in chain:
+        name = path.relative_to(folder).as_posix()
+        if name in per_file:
+            return per_file[name]
+    for _, default, _ in chain:
+        if default[0]:
+            return default
+    return ("metres", metres)
+
+
 def load_texture_folder(folder: str | os.PathLike, metres: float = TILE_METRES) -> list[Texture]:
-    """Every image under ``folder`` as a texture covering ``metres`` (a 10 m tile by default).
+    """Every image under ``folder`` as a texture, at the scale its folder's
+    :data:`SCALE_FILE` gives (``metres`` per image, a 10 m tile, without one).
 
     A sub-folder's name, or else the file name up to its first ``-``/``_``, names the
     family. Raises ``ValueError``, naming the file, for a missing folder, a folder with no
-    images, an image that cannot be read or is cut short (a truncated download), or one
-    under :data:`MIN_PHOTO_PIXELS` on a side.
+    images, an image that cannot be read or is cut short (a truncated download), one
+    under :data:`MIN_PHOTO_PIXELS` on a side, or a scale file that is not understood.
     """
     root = Path(folder)
     if not root.is_dir():
@@ -661,14 +740,14 @@ def load_texture_folder(folder: str | os.PathLike, metres: float = TILE_METRES) 
         if min(h, w) < MIN_PHOTO_PIXELS:
             raise ValueError(
                 f"texture {str(path)!r} is {w} × {h} px; a photograph must be at least"
-                f" {MIN_PHOTO_PIXELS} px a side to cover a {metres:g} m tile: use a larger one"
+                f" {MIN_PHOTO_PIXELS} px a side, or its ground renders as blocks: use a larger one"
             )
         family = path.parent.name if path.parent != root else path.stem.split("-")[0].split("_")[0]
-        metres_per_texel = metres / max(image.shape[:2])
+        key, value = image_scale(path, root, metres)
+        metres_per_texel = value if key == "metres_per_pixel" else value / max(h, w)
         resized = even_size(image)
-        metres_per_texel *= max(image.shape[:2]) / max(resized.shape[:2])
-        image = resized
-        textures.append(Texture(f"{family}/{path.stem}", image, metres_per_texel))
+        metres_per_texel *= max(h, w) / max(resized.shape[:2])
+        textures.append(Texture(f"{family}/{path.stem}", resized, metres_per_texel))
     return textures
 
 
@@ -680,12 +759,10 @@ TEXTURE_SETS = ("single", "train", "test", "water-train", "water-test", "mosaic"
 def texture_names(spec) -> list[str]:
     """Resolve an env's ``textures`` argument into texture names (folders into paths)."""
     if isinstance(spec, (list, tuple)):
-        names = [str(s) for s in spec]
-        if not names:
+        if not spec:
             raise ValueError("textures list is empty; give at least one texture name")
-        for name in names:
-            parse_texture_name(name)  # validates
-        return names
+        # Each entry may be a name, a set or a folder: photographs beside procedural ground.
+        return [name for entry in spec for name in texture_names(str(entry))]
     if isinstance(spec, str) and not spec.strip():
         # Path("") is the working folder: an empty name must not read every image under it.
         raise ValueError("textures is empty; give a texture set, names or a folder")

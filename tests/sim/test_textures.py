@@ -50,3 +50,63 @@ def test_an_empty_textures_name_is_refused_not_read_as_the_working_folder():
 
     with pytest.raises(ValueError, match="textures is empty"):
         texture_names("")
+
+
+def _scaled_folder(tmp_path: Path, scale: str, size: int = 200) -> Path:
+    (tmp_path / "grass").mkdir()
+    for name in ("grass/a.png", "grass/b.png", "sand-1.png"):
+        cv2.imwrite(str(tmp_path / name), _photo(size))
+    (tmp_path / "scale.toml").write_text(scale)
+    return tmp_path
+
+
+def _metres_across(texture) -> float:
+    return texture.metres_per_texel * max(texture.image.shape[:2])
+
+
+def test_a_scale_file_sets_the_ground_each_photograph_covers(tmp_path: Path):
+    folder = _scaled_folder(
+        tmp_path, 'metres = 4.0\n[files."grass/b.png"]\nmetres_per_pixel = 0.1\n'
+    )
+    (folder / "grass" / "scale.toml").write_text("metres = 25\n")
+    covered = {t.name: _metres_across(t) for t in load_texture_folder(folder)}
+    # The nearest folder default, a file's own entry above it, and the root's default.
+    assert covered["grass/a"] == pytest.approx(25.0)
+    assert covered["grass/b"] == pytest.approx(0.1 * 200)
+    assert covered["sand/sand-1"] == pytest.approx(4.0)
+
+
+def test_without_a_scale_file_each_photograph_covers_a_tile(tmp_path: Path):
+    cv2.imwrite(str(tmp_path / "soil-1.png"), _photo(200))
+    assert _metres_across(load_texture_folder(tmp_path)[0]) == pytest.approx(10.0)
+    assert _metres_across(load_texture_folder(tmp_path, metres=30)[0]) == pytest.approx(30.0)
+
+
+@pytest.mark.parametrize(
+    "scale, problem",
+    [
+        ("metres = -2\n", "must be a positive, finite number"),
+        ("metres = nan\n", "must be a positive, finite number"),
+        ("metres = 'ten'\n", "is not a number"),
+        ("metres = 5\nmetres_per_pixel = 0.1\n", "sets both metres and metres_per_pixel"),
+        ("metre = 5\n", "unknown key 'metre'"),
+        ('[files."grass/c.png"]\nmetres = 3\n', "names 'grass/c.png', which is not in its folder"),
+        ("metres = [\n", "is not valid TOML"),
+    ],
+)
+def test_a_scale_file_that_is_not_understood_is_refused_naming_it(tmp_path: Path, scale, problem):
+    folder = _scaled_folder(tmp_path, scale)
+    with pytest.raises(ValueError, match=problem) as error:
+        load_texture_folder(folder)
+    assert str(folder / "scale.toml") in str(error.value)
+
+
+def test_a_textures_list_mixes_sets_names_and_photograph_folders(tmp_path: Path):
+    from deckland.sim.textures import get_texture, texture_names
+
+    cv2.imwrite(str(tmp_path / "soil-1.png"), _photo(128))
+    names = texture_names(["water-train", "grass-3", str(tmp_path)])
+    assert names[:10] == [f"water-{i}" for i in range(1, 11)] and names[10] == "grass-3"
+    assert get_texture(names[11]).name == "soil/soil-1"
+    with pytest.raises(ValueError, match="unknown texture 'gras-3'"):
+        texture_names(["train", "gras-3"])
