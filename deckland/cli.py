@@ -263,6 +263,7 @@ def _cmd_train(args) -> int:
         seed=args.seed,
         num_envs=args.num_envs,
         init_from=args.init_from,
+        init_trunk_from=args.init_trunk_from,
         eval_textures=args.eval_textures,
     )
     state = train(config, args.out, resume=args.resume, force=args.force)
@@ -286,15 +287,37 @@ def _cmd_sweep(args) -> int:
     return 0
 
 
+def _cmd_recipes(args) -> int:
+    """The recipes' runs as one table and one plot of their validation curves."""
+    from deckland.training.recipes import (
+        RECIPE_MODELS,
+        plot_curves,
+        recipe_record,
+        recipes_markdown,
+    )
+
+    models = args.models or RECIPE_MODELS
+    records = [recipe_record(m, args.runs, seed) for m in models for seed in range(args.seeds)]
+    table = recipes_markdown(records)
+    print(table)
+    if args.out:
+        files.write_text(checks.output_file("--out", args.out), table)
+    if args.plot:
+        print(f"validation curves: {plot_curves(records, checks.output_file('--plot', args.plot))}")
+    return 0
+
+
 def _cmd_pretrain_trunk(args) -> int:
     """Supervised pre-training of the Q-network's trunk on labelled frames."""
     from deckland.training.config import config_from
     from deckland.training.trunk import pretrain_trunk
 
     config = config_from(
-        args.preset, args.config, task=args.task, task_required=True, **_world(args)
+        args.preset, args.config, task=args.task, task_required=True, seed=args.seed, **_world(args)
     )
     result = pretrain_trunk(config, args.out, frames=args.frames, updates=args.updates)
+    # Beside the trunk, so that a recipe's report can count its minutes and accuracy.
+    files.write_text(Path(args.out).with_suffix(".json"), json.dumps(result, indent=2))
     print(json.dumps(result))
     print(f"use it with init_trunk_from = {str(args.out)!r} (and freeze_trunk = true to keep it)")
     return 0
@@ -561,6 +584,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--init-from", default=None, help="start from this model's weights (fine-tuning)"
     )
+    p.add_argument(
+        "--init-trunk-from",
+        default=None,
+        help="the trunk to start from (deckland pretrain-trunk; default: the config's)",
+    )
     group = p.add_mutually_exclusive_group()
     group.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
     group.add_argument(
@@ -580,8 +608,24 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _count(p, "--frames", 20_000, "labelled frames to render")
     _count(p, "--updates", 2_000, "minibatch updates of 64 frames")
+    p.add_argument(
+        "--seed",
+        type=_checked(checks.seed, "--seed"),
+        default=None,
+        help="seed of the frames and the updates (default: the config's)",
+    )
     p.add_argument("--out", required=True, help="the trunk's model file (.safetensors)")
     p.set_defaults(func=_cmd_pretrain_trunk)
+
+    p = _command(sub, "recipes", "the recipes' runs: minutes, rates and validation curves")
+    p.add_argument(
+        "models", nargs="*", help="recipe names (default: the six of scripts/train_models.sh)"
+    )
+    p.add_argument("--runs", default="runs", help="the folder holding runs/<model>/")
+    _count(p, "--seeds", 1, "training seeds per recipe (SEEDS of train_models.sh)")
+    p.add_argument("--out", help="also write the markdown table to this file")
+    p.add_argument("--plot", help="also plot the validation curves to this image file")
+    p.set_defaults(func=_cmd_recipes)
 
     p = _command(sub, "sweep", "training configurations as Ray Tune trials (the ray extra)")
     p.add_argument("config", help="TOML file of TrainConfig fields: the settings all trials share")

@@ -1,39 +1,47 @@
 #!/usr/bin/env bash
-# Train the shipped models on this CPU and ship them into the package, as they were made:
-# every stage's settings are configs/<model>/stageN.toml (over the cpu preset), its run
-# folder runs/<model>/stageN, and each model's notes configs/<model>/notes.json. Two runs
-# go in parallel where the recipe had them so (one torch thread each).
-# Stages 1-4 of the shipped models ran before the simulator's noise fix (docs/changelog),
-# so a rerun gives other figures for them.
-# A killed run resumes from its checkpoint: rerun this script.
+# Train the networks from nothing, each by its recipe configs/<model>/recipe.toml:
+#   pre-train the trunk on labelled frames (runs/<model>/trunk.safetensors), then train
+#   (runs/<model>/run), one network at a time on all cores; then report their minutes and
+#   validation curves (deckland recipes).
+# Usage: bash scripts/train_models.sh [MODEL ...]   (default: all six, as listed below)
+#        SEEDS=3 bash scripts/train_models.sh detection-multi   (seeds 1, 2 in runs/<model>/seedK)
+# Each network's seconds go to runs/<model>/minutes.txt. A killed run resumes from its
+# checkpoint: rerun the script. Shipping a run is a separate step (docs: training).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh learn
 d=.venv/bin/deckland
+models=("$@")
+if [ ${#models[@]} -eq 0 ]; then
+  models=(detection-multi descent-multi detection-marine descent-marine detection-single descent-single)
+fi
+seeds="${SEEDS:-1}"
+for model in "${models[@]}"; do
+  if [ ! -f "configs/$model/recipe.toml" ]; then
+    echo "train_models.sh: no recipe configs/$model/recipe.toml; models with one: $(ls configs/*/recipe.toml | cut -d/ -f2 | tr '\n' ' ')" >&2
+    exit 2
+  fi
+done
 
-stage() {  # stage MODEL STAGE: train configs/MODEL/STAGE.toml into runs/MODEL/STAGE
-  local out="runs/$1/$2" resume=()
-  if [ -f "$out/checkpoint.pt" ]; then resume=(--resume); fi
-  $d train --config "configs/$1/$2.toml" --out "$out" "${resume[@]}"
-}
-
-stage detection-multi stage1
-stage detection-multi stage2 & stage descent-multi stage2 & wait
-stage detection-marine stage3 & stage descent-multi stage3 & wait
-stage descent-marine stage4
-stage descent-multi stage5
-for s in stage6 stage7 stage8 stage9; do stage detection-multi "$s"; done
-
-ship() {  # ship MODEL STAGE
-  $d register-model "$1" "runs/$1/$2" --notes "$(cat "configs/$1/notes.json")"
-}
-ship detection-multi stage9
-ship descent-multi stage5
-ship detection-marine stage3
-ship descent-marine stage4
-$d bench-models --out results/models
-
-# The thesis's negative baseline, one DQN for the whole landing (not shipped; docs table).
-stage landing-single stage1
-$d bench --agents hierarchy,hierarchy-marine,runs/landing-single/stage1/model.safetensors \
-  --suite landing --episodes 100 --out results/bench-landing
+for model in "${models[@]}"; do
+  for ((seed = 0; seed < seeds; seed++)); do
+    out="runs/$model"
+    if [ "$seed" -gt 0 ]; then out="runs/$model/seed$seed"; fi
+    mkdir -p "$out"
+    start=$SECONDS
+    if [ ! -f "$out/trunk.safetensors" ]; then
+      $d pretrain-trunk --config "configs/$model/recipe.toml" --seed "$seed" \
+        --frames 20000 --updates 2000 --out "$out/trunk.safetensors"
+    fi
+    trunk_s=$((SECONDS - start))
+    if [ ! -f "$out/run/summary.json" ]; then
+      resume=()
+      if [ -f "$out/run/checkpoint.pt" ]; then resume=(--resume); fi
+      $d train --config "configs/$model/recipe.toml" --seed "$seed" \
+        --init-trunk-from "$out/trunk.safetensors" --out "$out/run" "${resume[@]}"
+    fi
+    echo "$model seed $seed: trunk ${trunk_s} s, total $((SECONDS - start)) s (this invocation)" \
+      | tee -a "$out/minutes.txt"
+  done
+done
+$d recipes "${models[@]}" --seeds "$seeds"

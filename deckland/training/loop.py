@@ -126,6 +126,8 @@ def _evaluate_and_keep_best(
         log.add("pretrain/eval_success_rate", success, state.pretrained)
     else:
         log.add("eval/success_rate", success, state.step)
+        # The run's clock at each evaluation gives its minutes to a validation target.
+        log.add("eval/wall_clock_s", state.seconds, state.step)
     # Ties go to the later weights: as good, and trained on more data.
     if success >= state.best_success:
         state.best_success, state.best_step = success, state.step

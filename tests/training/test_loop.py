@@ -36,7 +36,9 @@ def test_model_is_the_best_evaluated_weights(tmp_path):
     assert model.read_bytes() == best.read_bytes()
     assert (tmp_path / "last.safetensors").is_file()
     evaluations = [
-        line for line in (tmp_path / "scalars.csv").read_text().splitlines() if "eval/" in line
+        line
+        for line in (tmp_path / "scalars.csv").read_text().splitlines()
+        if "eval/success_rate" in line
     ]
     assert len(evaluations) == 2  # at steps 32 and 48: none in the pre-fill (16 steps)
     # Without evaluations the last weights are the model.

@@ -1,0 +1,152 @@
+"""What the recipes' runs measured (``scripts/train_models.sh``): each network's minutes,
+rates and validation curve, as one markdown table and one plot.
+
+A recipe's run lives in ``runs/<model>/``: ``trunk.safetensors`` with its ``trunk.json``
+(from ``deckland pretrain-trunk``), and the training run in ``run/`` (``config.json``,
+``summary.json``, ``scalars.csv``).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+from deckland import files
+from deckland.bench.model_targets import MODEL_TESTS
+from deckland.training.log import SCALARS
+
+RECIPE_MODELS = (
+    "detection-multi",
+    "descent-multi",
+    "detection-marine",
+    "descent-marine",
+    "detection-single",
+    "descent-single",
+)
+"""The networks ``scripts/train_models.sh`` trains, in its order."""
+
+
+def validation_target(model: str) -> float | None:
+    """The overall success a shipped model must reach on its acceptance tests, used here as
+    the run's validation target; None for the networks that are not shipped."""
+    entry = MODEL_TESTS.get(model)
+    return None if entry is None else entry[3]
+
+
+def evaluations(run: Path) -> list[tuple[int, float, float | None]]:
+    """The run's periodic evaluations as (macro-step, success, training seconds so far)."""
+    success, seconds = {}, {}
+    with (run / SCALARS).open(newline="") as table:
+        for row in csv.DictReader(table):
+            if row["name"] == "eval/success_rate":
+                success[int(row["step"])] = float(row["value"])
+            elif row["name"] == "eval/wall_clock_s":
+                seconds[int(row["step"])] = float(row["value"])
+    return [(step, success[step], seconds.get(step)) for step in sorted(success)]
+
+
+def recipe_folder(model: str, runs: str | Path = "runs", seed: int = 0) -> Path:
+    """Where ``scripts/train_models.sh`` puts a recipe's run: seed 0 in ``runs/<model>``,
+    seed k in ``runs/<model>/seed<k>``."""
+    return Path(runs) / model / (f"seed{seed}" if seed else "")
+
+
+def recipe_record(model: str, runs: str | Path = "runs", seed: int = 0) -> dict:
+    """One recipe's figures from its run folder; a clear error names what is missing."""
+    folder = recipe_folder(model, runs, seed)
+    run = folder / "run"
+    needed = [folder / "trunk.json", run / "summary.json", run / "config.json", run / SCALARS]
+    missing = [str(p) for p in needed if not p.is_file()]
+    if missing:
+        raise ValueError(
+            f"{model}: {', '.join(missing)} not found; train it first"
+            f" ({f'SEEDS={seed + 1} ' if seed else ''}bash scripts/train_models.sh {model})"
+        )
+    trunk = json.loads((folder / "trunk.json").read_text())
+    summary = json.loads((run / "summary.json").read_text())
+    config = json.loads((run / "config.json").read_text())
+    curve = evaluations(run)
+    target = validation_target(model)
+    reached = next(
+        (s for _, success, s in curve if target is not None and success >= target and s), None
+    )
+    last_third = [success for step, success, _ in curve if step >= summary["steps"] * 2 / 3]
+    seconds = summary["wall_clock_s"]
+    return {
+        "model": model if not seed else f"{model}, seed {seed}",
+        "layout": config["layout"],
+        "textures": config["textures"],
+        "steps": summary["steps"],
+        "updates": summary["updates"] + summary["pretrain_updates"],
+        "trunk_s": trunk["seconds"],
+        "trunk_accuracy": trunk["held_out_accuracy"],
+        "train_s": seconds,
+        "macro_steps_per_s": summary["steps"] / seconds,
+        "updates_per_s": (summary["updates"] + summary["pretrain_updates"]) / seconds,
+        "best": summary["best_evaluation"],
+        "best_step": summary["best_step"],
+        "last": curve[-1][1] if curve else None,
+        "last_third_mean": sum(last_third) / len(last_third) if last_third else None,
+        "target": target,
+        "minutes_to_target": None if reached is None else (trunk["seconds"] + reached) / 60,
+        "curve": curve,
+    }
+
+
+def _figure(value, digits: int = 2) -> str:
+    return "—" if value is None else f"{value:.{digits}f}"
+
+
+def recipes_markdown(records: list[dict]) -> str:
+    """One row per recipe: its minutes, rates and validation figures."""
+    lines = [
+        "| network | layout | macro-steps | updates | trunk + training, min | macro-steps/s"
+        " | updates/s | validation: best (step) / last / mean of last third | target"
+        " | minutes to target |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in records:
+        minutes = f"{r['trunk_s'] / 60:.1f} + {r['train_s'] / 60:.1f}"
+        validation = (
+            f"{_figure(r['best'])} ({r['best_step']:,}) / {_figure(r['last'])}"
+            f" / {_figure(r['last_third_mean'])}"
+        )
+        to_target = "—" if r["target"] is None else _figure(r["minutes_to_target"], 1)
+        if r["target"] is not None and r["minutes_to_target"] is None:
+            to_target = "not reached"
+        lines.append(
+            f"| {r['model']} | {r['layout']} | {r['steps']:,} | {r['updates']:,} | {minutes}"
+            f" | {r['macro_steps_per_s']:.0f} | {r['updates_per_s']:.2f} | {validation}"
+            f" | {_figure(r['target'])} | {to_target} |"
+        )
+    total = sum(r["trunk_s"] + r["train_s"] for r in records) / 60
+    lines.append("")
+    lines.append(f"All {len(records)} together: {total:.0f} min.")
+    return "\n".join(lines) + "\n"
+
+
+def plot_curves(records: list[dict], path: str | Path) -> Path:
+    """Each recipe's validation success against its minutes, trunk included."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(figsize=(7, 4))
+    for r in records:
+        points = [(r["trunk_s"] + s) / 60 for _, _, s in r["curve"] if s is not None]
+        values = [success for _, success, s in r["curve"] if s is not None]
+        axes.plot(points, values, marker="o", markersize=3, label=r["model"])
+    axes.set_xlabel("minutes from nothing (trunk pre-training included)")
+    axes.set_ylabel("validation success (64 episodes)")
+    axes.set_ylim(0, 1.02)
+    axes.grid(alpha=0.3)
+    axes.legend(fontsize=8, loc="lower right")
+    figure.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with files.atomic_path(path) as tmp:
+        figure.savefig(tmp, dpi=110, format=path.suffix.lstrip(".") or "png")
+    plt.close(figure)
+    return path
