@@ -6,7 +6,8 @@ a family, the index varies brightness, contrast, grain, pattern and orientation,
 train indices 1–10 and the test indices 11–13 are different grounds of the same kind.
 
 Names: ``"<family>-<index>"`` (``"grass-12"``), ``"mosaic-<k>"``, ``"cluttered-<scene>"``,
-or ``"<folder>/<file>"`` for user photographs loaded with :func:`load_texture_folder`.
+``"wide-<k>"`` (randomised grounds, ``deckland.sim.grounds``), or ``"<folder>/<file>"``
+for user photographs loaded with :func:`load_texture_folder`.
 """
 
 from __future__ import annotations
@@ -753,7 +754,20 @@ def load_texture_folder(folder: str | os.PathLike, metres: float = TILE_METRES) 
 
 # ----------------------------------------------------------------------------- texture sets
 
-TEXTURE_SETS = ("single", "train", "test", "water-train", "water-test", "mosaic", "cluttered")
+TEXTURE_SETS = (
+    "single",
+    "train",
+    "test",
+    "water-train",
+    "water-test",
+    "mosaic",
+    "cluttered",
+    "wide-train",
+    "wide-validation",
+    "wide-unseen",
+)
+"""Named sets; ``wide<W>-train`` is ``wide-train`` at W % of its width
+(``deckland.sim.grounds``)."""
 
 
 def texture_names(spec) -> list[str]:
@@ -780,6 +794,12 @@ def texture_names(spec) -> list[str]:
         return ["mosaic-1", "mosaic-2", "mosaic-3"]
     if spec == "cluttered":
         return [f"cluttered-{s}" for s in CLUTTERED_SCENES]
+    if isinstance(spec, str) and spec.startswith("wide"):
+        from deckland.sim.grounds import ground_set_names
+
+        names = ground_set_names(spec)
+        if names is not None:
+            return names
     if isinstance(spec, (str, os.PathLike)) and Path(spec).is_dir():
         return [f"folder:{Path(spec)}:{i}" for i in range(len(load_texture_folder(spec)))]
     if isinstance(spec, str) and ("/" in spec or os.sep in spec):
@@ -800,6 +820,11 @@ def parse_texture_name(name: str):
         if not folder or not idx.isdigit():
             raise ValueError(f"texture {name!r} is not of the form folder:<path>:<index>")
         return "folder", (folder, int(idx))
+    if name.startswith("wide"):
+        from deckland.sim.grounds import parse_ground_name
+
+        if parse_ground_name(name) is not None:
+            return "wide", name
     family, _, rest = name.rpartition("-")
     if family == "mosaic" and rest.isdigit():
         return "mosaic", int(rest)
@@ -815,6 +840,7 @@ def parse_texture_name(name: str):
     raise ValueError(
         f"unknown texture {name!r}; valid names are <family>-<index> with family one of"
         f" {', '.join(FAMILIES)}, mosaic-<k>, cluttered-<{'|'.join(CLUTTERED_SCENES)}>,"
+        " wide-<k>,"
         f" or a texture set: {', '.join(TEXTURE_SETS)}"
     )
 
@@ -828,6 +854,10 @@ def get_texture(name: str) -> Texture:
         return mosaic(arg)
     if kind == "cluttered":
         return cluttered(arg)
+    if kind == "wide":
+        from deckland.sim.grounds import wide_ground
+
+        return wide_ground(arg)
     folder, idx = arg
     return _folder_textures(folder)[idx]
 

@@ -43,6 +43,8 @@ def default_views() -> list[View]:
         View("snow-12 from 5 m", "snow-12", (0.3, 0.2, 5.0)),
         View("mosaic, 20 m", "mosaic-1", (4.0, -2.0, 20.0)),
         View("mosaic, 10 m", "mosaic-2", (1.0, 1.0, 10.0)),
+        View("randomised ground, 20 m", "wide-6", (3.0, -1.0, 20.0)),
+        View("unseen family (crops), 10 m", "wide-unseen-3", (1.0, 0.5, 10.0)),
     ]
     views += [
         View(f"cluttered {scene}, 15 m", f"cluttered-{scene}", (2.0, 1.0, 15.0))
@@ -156,6 +158,36 @@ def texture_sheet(indices=(1, 2, 3, 11, 12, 13), tile: int = 160) -> np.ndarray:
     return np.concatenate([header, *rows], axis=0)
 
 
+WIDE_SHEET_ROWS = (
+    ("training, 0 % width", [f"wide0-{k}" for k in range(1, 5)]),
+    ("training, 50 %", [f"wide50-{k}" for k in range(1, 5)]),
+    ("training, 100 %", [f"wide-{k}" for k in range(1, 5)]),
+    ("validation", [f"wide-{k}" for k in range(1_000_001, 1_000_005)]),
+    ("unseen family", [f"wide-unseen-{k}" for k in range(1, 5)]),
+)
+"""The randomised grounds the sheet shows: the same six training grounds at three widths,
+then validation grounds of held-out seeds and of the unseen family."""
+
+
+def wide_sheet(tile: int = 160) -> np.ndarray:
+    """One row per kind of randomised ground, each 30 m ground seen whole, top-down."""
+    from deckland.sim.textures import get_texture
+
+    rows = []
+    for title, names in WIDE_SHEET_ROWS:
+        cells = [
+            cv2.resize(get_texture(n).image, (tile, tile), interpolation=cv2.INTER_AREA)
+            for n in names
+        ]
+        label = np.full((tile, 150, 3), 255, np.uint8)
+        cv2.putText(
+            label, title, (6, tile // 2), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (30, 30, 30), 1,
+            cv2.LINE_AA,
+        )  # fmt: skip
+        rows.append(np.concatenate([label, *cells], axis=1))
+    return np.concatenate(rows, axis=0)
+
+
 def _write_png(path: Path, image: np.ndarray) -> Path:
     """``image`` as a PNG at ``path``, written atomically."""
     # cv2.imwrite reports a failure only by returning False; encoding first fails loudly.
@@ -166,7 +198,8 @@ def _write_png(path: Path, image: np.ndarray) -> Path:
 
 
 def render_gallery(out: str | Path, views: list[View] | None = None, progress: bool = True) -> Path:
-    """Write one PNG per view, ``contact_sheet.png`` and ``textures.png``; returns the sheet.
+    """Write one PNG per view, ``contact_sheet.png``, ``textures.png`` and
+    ``wide_grounds.png``; returns the sheet.
     The output folder is checked before the first view is rendered."""
     out = checks.output_folder("--out", out)
     views = views or default_views()
@@ -180,4 +213,5 @@ def render_gallery(out: str | Path, views: list[View] | None = None, progress: b
         out / "contact_sheet.png", contact_sheet(images, [v.label for v in views])
     )
     _write_png(out / "textures.png", texture_sheet())
+    _write_png(out / "wide_grounds.png", wide_sheet())
     return sheet_path

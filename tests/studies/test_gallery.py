@@ -22,4 +22,9 @@ def test_render_writes_whole_pngs(tmp_path):
     sheet = render_gallery(tmp_path, [View("grass from 10 m", "grass-11", (0.5, 0.2, 10.0))])
     assert cv2.imread(str(sheet)) is not None
     names = sorted(p.name for p in tmp_path.iterdir())
-    assert names == ["00_grass_from_10_m.png", "contact_sheet.png", "textures.png"]
+    assert names == [
+        "00_grass_from_10_m.png",
+        "contact_sheet.png",
+        "textures.png",
+        "wide_grounds.png",
+    ]

@@ -1,0 +1,353 @@
+"""Randomised grounds: a training world wide enough that a real ground is inside it.
+
+The procedural families draw each ground at one scale, in one orientation, with the
+family's own look. A *wide* ground is composed from them with everything a real ground
+varies in: each part's scale (0.3–3 ×) and rotation, its colour, brightness, contrast and
+gamma; one family, two blended, or a mosaic of several with seams and kerbs along them;
+road markings and paths; cast shadows; and bright look-alikes of the pad that a detector
+must not trigger on.
+
+Every ground is a pure function of its name, ``wide-<k>`` (or ``wide<W>-<k>``: the same
+draw at ``W`` % of the full width, ``wide0-<k>`` being a plain family tile), so runs and
+their checkpoints name grounds and rebuild them. The names split into:
+
+- training, ``wide-train``: grounds 1 … :data:`TRAIN_GROUNDS`, composed from the
+  families' training indices 1–10;
+- validation, ``wide-validation``: grounds from :data:`VALIDATION_FIRST` on, composed from
+  family indices that training and the benchmark never draw
+  (:data:`VALIDATION_INDICES`: held-out generator seeds);
+- an unseen family, ``wide-unseen``: ``wide-unseen-<k>``, composed only from
+  :data:`UNSEEN_FAMILY` (field crops in rows), which no training ground contains.
+
+The benchmark's test textures (family indices 11–13) are in none of them.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from functools import lru_cache
+
+import cv2
+import numpy as np
+
+from deckland.sim.textures import (
+    LAND_FAMILIES,
+    TEST_INDICES,
+    TRAIN_INDICES,
+    Texture,
+    _finish,
+    _rng,
+    _tint,
+    _white_lookalike,
+    _wrap_blur,
+    procedural,
+    spectral_noise,
+)
+
+GROUND_METRES = 30.0
+"""Side of one wide ground (it repeats beyond): about the view from 20 m."""
+GROUND_PIXELS = 1024
+"""Its pixels a side (2.9 cm each, finer than the descent's last metres need)."""
+TRAIN_GROUNDS = 20_000
+"""Grounds in ``wide-train`` (a 50k-step run draws a few thousand)."""
+VALIDATION_FIRST = 1_000_001
+VALIDATION_GROUNDS = 200
+UNSEEN_GROUNDS = 100
+VALIDATION_INDICES = tuple(range(14, 24))
+"""Family indices only validation grounds are made of (train: 1–10, test: 11–13)."""
+UNSEEN_FAMILY = "crops"
+MAX_LAYERS = 5
+"""Different grounds in one mosaic at most (more regions reuse them)."""
+SCALE_RANGE = (0.3, 3.0)
+"""How much larger or smaller than its 10 m tile a family's ground may be laid."""
+WIDE_SETS = ("wide-train", "wide-validation", "wide-unseen")
+NAME = re.compile(r"^wide(?P<width>\d{1,3})?-(?P<unseen>unseen-)?(?P<k>\d+)$")
+SET_NAME = re.compile(r"^wide(?P<width>\d{1,3})?-(?P<split>train|validation|unseen)$")
+
+assert not set(VALIDATION_INDICES) & (set(TRAIN_INDICES) | set(TEST_INDICES))
+
+
+@dataclass(frozen=True)
+class Layer:
+    """One part of a ground: a family tile laid at a scale and angle, with its own look."""
+
+    family: str
+    index: int
+    scale: float
+    angle: float
+    brightness: float
+    contrast: float
+    gamma: float
+    hue: float
+    """Hue shift in OpenCV's half-degrees."""
+    saturation: float
+
+
+@dataclass(frozen=True)
+class GroundDraw:
+    """Everything a wide ground's picture is made from (a pure function of its name)."""
+
+    name: str
+    layout: str
+    """``single``, ``blend`` or ``mosaic``."""
+    layers: tuple[Layer, ...]
+    regions: int
+    kerbs: bool
+    lines: int
+    shadows: int
+    lookalikes: int
+    seed: int
+
+
+def parse_ground_name(name: str) -> tuple[float, bool, int] | None:
+    """(width, unseen family, k) of a wide ground's name; None when it is not one."""
+    match = NAME.match(name)
+    if match is None:
+        return None
+    width = 100 if match["width"] is None else int(match["width"])
+    k = int(match["k"])
+    if width > 100 or k < 1:
+        raise ValueError(
+            f"wide ground {name!r}: the width is 0-100 % and the ground number >= 1,"
+            " as in wide-17 or wide50-17"
+        )
+    return width / 100, match["unseen"] is not None, k
+
+
+def ground_set_names(spec: str) -> list[str] | None:
+    """The names of a wide set (``wide-train``, ``wide50-train``, ``wide-validation``,
+    ``wide-unseen``); None when ``spec`` is not one."""
+    match = SET_NAME.match(spec)
+    if match is None:
+        return None
+    width = match["width"]
+    prefix = "wide" if width is None else f"wide{int(width)}"
+    if width is not None and int(width) > 100:
+        raise ValueError(f"{spec!r}: the width is 0-100 %, as in wide50-train")
+    split = match["split"]
+    if split == "train":
+        return [f"{prefix}-{k}" for k in range(1, TRAIN_GROUNDS + 1)]
+    if width is not None:
+        # Validation is the one fixed target: the full width, whatever width trained.
+        raise ValueError(f"{spec!r}: validation grounds have one width; use wide-{split}")
+    if split == "validation":
+        return [f"wide-{k}" for k in range(VALIDATION_FIRST, VALIDATION_FIRST + VALIDATION_GROUNDS)]
+    return [f"wide-unseen-{k}" for k in range(1, UNSEEN_GROUNDS + 1)]
+
+
+def is_validation_ground(name: str) -> bool:
+    """Whether a wide ground belongs to validation (held-out seeds or the unseen family)."""
+    _, unseen, k = parse_ground_name(name)
+    return unseen or k >= VALIDATION_FIRST
+
+
+def _spread(rng, width: float, low: float, high: float, neutral: float = 1.0) -> float:
+    """A factor drawn log-uniformly in [low, high], pulled towards ``neutral`` as the width
+    narrows (width 0: always ``neutral``)."""
+    drawn = math.exp(rng.uniform(math.log(low), math.log(high)))
+    return float(math.exp((1 - width) * math.log(neutral) + width * math.log(drawn)))
+
+
+def _layer(rng, width: float, families, indices) -> Layer:
+    return Layer(
+        family=str(rng.choice(families)),
+        index=int(rng.choice(indices)),
+        scale=_spread(rng, width, *SCALE_RANGE),
+        angle=float(width * rng.uniform(0, 2 * math.pi)),
+        brightness=_spread(rng, width, 0.55, 1.6),
+        contrast=_spread(rng, width, 0.5, 1.8),
+        gamma=_spread(rng, width, 0.6, 1.7),
+        hue=float(width * rng.uniform(-12, 12)),
+        saturation=_spread(rng, width, 0.4, 1.6),
+    )
+
+
+def draw_ground(name: str) -> GroundDraw:
+    """The parameters of the wide ground ``name`` (checked; see the module docstring)."""
+    parsed = parse_ground_name(name)
+    if parsed is None:
+        raise ValueError(f"{name!r} is not a wide ground; names are wide-<k> or wide<W>-<k>")
+    width, unseen, k = parsed
+    # Every draw is made at every width, so that a narrower ground is the same ground with
+    # its spread pulled in, not another one.
+    rng = _rng("wide", unseen, k)
+    families = (UNSEEN_FAMILY,) if unseen else LAND_FAMILIES
+    indices = VALIDATION_INDICES if unseen or k >= VALIDATION_FIRST else TRAIN_INDICES
+    layout_draw, mosaic_regions, kerb_draw = rng.random(), int(rng.integers(2, 9)), rng.random()
+    if layout_draw < 0.4 * width:
+        layout, regions = "mosaic", mosaic_regions
+    elif layout_draw < 0.65 * width:
+        layout, regions = "blend", 2
+    else:
+        layout, regions = "single", 1
+    layers = tuple(_layer(rng, width, families, indices) for _ in range(MAX_LAYERS))
+    counts = rng.random(3)
+    return GroundDraw(
+        name=name,
+        layout=layout,
+        layers=layers[: min(regions, MAX_LAYERS)],
+        regions=regions,
+        kerbs=layout == "mosaic" and bool(kerb_draw < 0.5),
+        lines=int(width * counts[0] * 3),
+        shadows=int(width * counts[1] * 4),
+        lookalikes=int(width * counts[2] * 7),
+        seed=int(rng.integers(2**31)),
+    )
+
+
+# ----------------------------------------------------------------------------- rendering
+
+
+def _family_tile(family: str, index: int) -> np.ndarray:
+    if family == UNSEEN_FAMILY:
+        return _crops_tile(index)
+    return procedural(family, index).image
+
+
+@lru_cache(maxsize=16)
+def _crops_tile(index: int, n: int = 512) -> np.ndarray:
+    """The family no training ground holds: a field of crops in rows, 0.4–1 m apart, on
+    bare soil, with gaps, weeds and tractor tramlines."""
+    rng = _rng("texture", UNSEEN_FAMILY, index)
+    rows = int(rng.choice([10, 12, 16, 20, 25]))  # per 10 m tile
+    soil = _tint(rng, rng.choice([(60, 90, 120), (80, 110, 140), (50, 70, 90)]), 10)
+    leaf = _tint(rng, rng.choice([(40, 120, 60), (50, 140, 90), (60, 150, 140)]), 12)
+    y, x = np.mgrid[0:n, 0:n].astype(np.float32)
+    wobble = 3.0 * spectral_noise(rng, n, slope=3.0, kmax=6)
+    phase = 2 * np.pi * rows * (y + wobble) / n
+    growth = rng.uniform(0.2, 0.8)
+    plants = (np.cos(phase) + 1) / 2 > 1 - growth
+    clumps = spectral_noise(rng, n, slope=1.5, kmin=20) > rng.uniform(-1.0, 0.3)
+    cover = (plants & clumps).astype(np.float32)
+    weeds = spectral_noise(rng, n, slope=2.0, kmin=8) > rng.uniform(1.5, 2.5)
+    cover = np.maximum(cover, weeds.astype(np.float32))
+    cover = _wrap_blur(cover, 0.8)[..., None]
+    shade = 1 + 0.15 * spectral_noise(rng, n, slope=2.5, kmin=2)[..., None]
+    img = (soil * (1 - cover) + leaf * cover) * shade
+    if rng.random() < 0.6:  # tramlines: two wheel tracks across the rows
+        xt = int(rng.uniform(0, n))
+        for dx in (0, int(n * 0.18)):
+            cv2.line(
+                img, ((xt + dx) % n, 0), ((xt + dx) % n, n), tuple(float(c) for c in soil * 0.8), 5
+            )
+    return _finish(np.rot90(img, int(rng.integers(0, 4))), rng, 3.0)
+
+
+def _laid(tile: np.ndarray, layer: Layer) -> np.ndarray:
+    """The tile laid over the ground at the layer's scale and angle (repeating)."""
+    metres_per_px = GROUND_METRES / GROUND_PIXELS
+    side = max(8, round(10.0 * layer.scale / metres_per_px))  # the tile's side in pixels
+    interpolation = cv2.INTER_AREA if side < tile.shape[0] else cv2.INTER_LINEAR
+    tile = cv2.resize(tile, (side, side), interpolation=interpolation)
+    c, s = math.cos(layer.angle), math.sin(layer.angle)
+    v, u = np.mgrid[0:GROUND_PIXELS, 0:GROUND_PIXELS].astype(np.float32)
+    map_x = (c * u - s * v) % side
+    map_y = (s * u + c * v) % side
+    return cv2.remap(tile, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
+
+
+def _looked(image: np.ndarray, layer: Layer) -> np.ndarray:
+    """The layer's colour, brightness, contrast and gamma."""
+    hsv = cv2.cvtColor(image, cv2.COLOR_BGR2HSV).astype(np.float32)
+    hsv[..., 0] = (hsv[..., 0] + layer.hue) % 180
+    hsv[..., 1] = np.clip(hsv[..., 1] * layer.saturation, 0, 255)
+    img = cv2.cvtColor(hsv.astype(np.uint8), cv2.COLOR_HSV2BGR).astype(np.float32) / 255
+    mean = float(img.mean())
+    img = np.clip((img - mean) * layer.contrast + mean, 0, 1) ** layer.gamma
+    return np.clip(img * layer.brightness, 0, 1)
+
+
+def _region_masks(draw: GroundDraw, rng) -> np.ndarray:
+    """Per pixel, each layer's weight (layers × H × W), summing to 1."""
+    n, k = GROUND_PIXELS, len(draw.layers)
+    if draw.layout == "single":
+        return np.ones((1, n, n), np.float32)
+    if draw.layout == "blend":
+        # A soft border 0.5-3 m wide between two grounds.
+        field = cv2.resize(spectral_noise(rng, 256, slope=3.5, kmax=6), (n, n))
+        softness = rng.uniform(0.5, 3.0) / (GROUND_METRES / 4)  # in units of the field's std
+        alpha = np.clip(0.5 + field / softness, 0, 1).astype(np.float32)
+        return np.stack([alpha, 1 - alpha])
+    # A mosaic: Voronoi regions (fields, lots, paved areas) with straight seams.
+    small = 256
+    seeds = rng.uniform(0, small, (draw.regions, 2))
+    v, u = np.mgrid[0:small, 0:small].astype(np.float32)
+    distance = np.stack([(u - sx) ** 2 + (v - sy) ** 2 for sx, sy in seeds])
+    labels = cv2.resize(
+        (np.argmin(distance, 0) % k).astype(np.uint8), (n, n), interpolation=cv2.INTER_NEAREST
+    )
+    return np.stack([(labels == i).astype(np.float32) for i in range(k)])
+
+
+def _kerbs(img: np.ndarray, masks: np.ndarray, rng) -> None:
+    """Light or dark bands 0.1-0.3 m wide along the seams: kerbs, field and road borders."""
+    labels = np.argmax(masks, 0).astype(np.uint8)
+    edges = cv2.morphologyEx(labels, cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)) > 0
+    width = max(1, round(rng.uniform(0.1, 0.3) / (GROUND_METRES / GROUND_PIXELS)))
+    band = cv2.dilate(edges.astype(np.uint8), np.ones((width, width), np.uint8)) > 0
+    img[band] = rng.uniform(0.1, 0.3) if rng.random() < 0.4 else rng.uniform(0.6, 0.9)
+
+
+def _lines(img: np.ndarray, count: int, rng) -> None:
+    """Road markings and paths: long straight bands across the ground."""
+    n = GROUND_PIXELS
+    px = GROUND_METRES / n
+    for _ in range(count):
+        p0, p1 = rng.uniform(-0.2 * n, 1.2 * n, (2, 2))
+        shade = rng.uniform(0.75, 0.95) if rng.random() < 0.6 else rng.uniform(0.15, 0.4)
+        thickness = max(1, round(rng.uniform(0.1, 1.5) / px))
+        cv2.line(img, tuple(int(v) for v in p0), tuple(int(v) for v in p1), (shade,) * 3, thickness)
+
+
+def _shadows(img: np.ndarray, count: int, rng) -> np.ndarray:
+    """Shadows of buildings, trees and poles: soft-edged dark shapes 2-12 m across."""
+    n = GROUND_PIXELS
+    ppm = n / GROUND_METRES
+    shade = np.ones((n, n), np.float32)
+    for _ in range(count):
+        centre = rng.uniform(0, n, 2)
+        size = rng.uniform(2.0, 12.0) * ppm
+        if rng.random() < 0.5:  # a building's: a long quadrilateral
+            box = cv2.boxPoints(((float(centre[0]), float(centre[1])),
+                                 (float(size), float(size * rng.uniform(0.2, 1.0))),
+                                 float(rng.uniform(0, 180))))  # fmt: skip
+            cv2.fillConvexPoly(shade, box.astype(np.int32), float(rng.uniform(0.35, 0.75)))
+        else:  # a tree's: a lumpy blob
+            radius = size / 2 * (1 + 0.25 * rng.standard_normal(12))
+            angles = np.linspace(0, 2 * np.pi, 12, endpoint=False)
+            points = centre + np.stack([np.cos(angles), np.sin(angles)], 1) * radius[:, None]
+            cv2.fillPoly(shade, [points.astype(np.int32)], float(rng.uniform(0.35, 0.75)))
+    if count:
+        shade = cv2.GaussianBlur(shade, (0, 0), rng.uniform(0.1, 0.6) * ppm)
+        # Skylight fills shadows: they turn slightly blue as well as dark.
+        tint = np.array([1.08, 1.0, 0.92], np.float32)
+        img = img * (shade[..., None] * (1 + (1 - shade[..., None]) * (tint - 1)))
+    return img
+
+
+def render_ground(draw: GroundDraw) -> np.ndarray:
+    """The BGR picture of a drawn ground."""
+    rng = np.random.default_rng(draw.seed)
+    masks = _region_masks(draw, rng)
+    img = np.zeros((GROUND_PIXELS, GROUND_PIXELS, 3), np.float32)
+    for mask, layer in zip(masks, draw.layers, strict=False):
+        laid = _looked(_laid(_family_tile(layer.family, layer.index), layer), layer)
+        img += mask[..., None] * laid
+    if draw.kerbs:
+        _kerbs(img, masks, rng)
+    _lines(img, draw.lines, rng)
+    img = _shadows(img, draw.shadows, rng)
+    img = np.clip(img * 255, 0, 255)
+    ppm = GROUND_PIXELS / GROUND_METRES
+    for _ in range(draw.lookalikes):  # bright pad look-alikes 0.4-1.5 m across: negatives
+        _white_lookalike(rng, img, rng.uniform(0, GROUND_PIXELS, 2), rng.uniform(0.2, 0.75) * ppm)
+    return img.astype(np.uint8)
+
+
+@lru_cache(maxsize=32)
+def wide_ground(name: str) -> Texture:
+    """The wide ground ``name`` as a texture (cached)."""
+    image = render_ground(draw_ground(name))
+    return Texture(name, image, GROUND_METRES / GROUND_PIXELS)
