@@ -144,6 +144,10 @@ class TrainConfig:
     """Training envs shade the deck at random each episode (``ImageEffects.
     random_pad_shading``), so that the pad's brightness against the ground is no cue;
     evaluations see it unshaded, as the benchmark does."""
+    randomize_images: bool = False
+    """Training envs draw each episode's exposure, contrast, gamma, noise and blur
+    (``ImageEffects.random``): photometric augmentation of the frames; evaluations see
+    them plain."""
     altitude_low: float | None = None
     """Set: training episodes start at a height drawn in [altitude_low, 20 m] (detection),
     so that the net also finds the pad from lower down; evaluations start at 20 m, as the

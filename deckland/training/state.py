@@ -79,6 +79,7 @@ def make_envs(config: TrainConfig):
         texture_every=config.texture_every,
         start_box=config.start_box,
         pad_shading=config.pad_shading,
+        randomize_images=config.randomize_images,
         altitude_low=config.altitude_low,
         altitude_low_share=config.altitude_low_share,
     )
