@@ -122,11 +122,12 @@ def _evaluate_and_keep_best(
     )
     policy.train()
     success = result["success_rate"]
+    # The run's clock at each evaluation gives its minutes to a validation target.
     if pretraining:
         log.add("pretrain/eval_success_rate", success, state.pretrained)
+        log.add("pretrain/eval_wall_clock_s", state.seconds, state.pretrained)
     else:
         log.add("eval/success_rate", success, state.step)
-        # The run's clock at each evaluation gives its minutes to a validation target.
         log.add("eval/wall_clock_s", state.seconds, state.step)
     # Ties go to the later weights: as good, and trained on more data.
     if success >= state.best_success:

@@ -27,6 +27,12 @@ RECIPE_MODELS = (
 """The networks ``scripts/train_models.sh`` trains, in its order."""
 
 
+EVALUATION_MEASURES = {"eval_success_rate": "success", "success_rate": "success",
+                       "eval_wall_clock_s": "seconds", "wall_clock_s": "seconds"}  # fmt: skip
+"""The scalars of an evaluation, in pre-training (``pretrain/eval_…``) and after
+(``eval/…``)."""
+
+
 def validation_target(model: str) -> float | None:
     """The overall success a shipped model must reach on its acceptance tests, used here as
     the run's validation target; None for the networks that are not shipped."""
@@ -35,15 +41,22 @@ def validation_target(model: str) -> float | None:
 
 
 def evaluations(run: Path) -> list[tuple[int, float, float | None]]:
-    """The run's periodic evaluations as (macro-step, success, training seconds so far)."""
-    success, seconds = {}, {}
+    """The run's periodic evaluations as (macro-step, success, training seconds so far),
+    those of DQfD's pre-training first, at macro-step 0 (the agent has not acted yet)."""
+    points: dict[tuple[str, int], dict[str, float]] = {}
     with (run / SCALARS).open(newline="") as table:
         for row in csv.DictReader(table):
-            if row["name"] == "eval/success_rate":
-                success[int(row["step"])] = float(row["value"])
-            elif row["name"] == "eval/wall_clock_s":
-                seconds[int(row["step"])] = float(row["value"])
-    return [(step, success[step], seconds.get(step)) for step in sorted(success)]
+            phase, _, measure = row["name"].partition("/")
+            if phase in ("pretrain", "eval") and measure in EVALUATION_MEASURES:
+                point = points.setdefault((phase, int(row["step"])), {})
+                point[EVALUATION_MEASURES[measure]] = float(row["value"])
+    order = sorted(points, key=lambda key: (key[0] != "pretrain", key[1]))
+    return [
+        (0 if phase == "pretrain" else step, points[(phase, step)]["success"],
+         points[(phase, step)].get("seconds"))
+        for phase, step in order
+        if "success" in points[(phase, step)]
+    ]  # fmt: skip
 
 
 def recipe_folder(model: str, runs: str | Path = "runs", seed: int = 0) -> Path:

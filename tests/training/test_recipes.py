@@ -99,3 +99,16 @@ def test_a_further_seed_lives_in_its_own_folder_under_the_recipe(tmp_path):
     assert recipe_folder("detection-multi", tmp_path, 2) == tmp_path / "detection-multi/seed2"
     with pytest.raises(ValueError, match=r"SEEDS=3 bash scripts/train_models.sh detection-multi"):
         recipe_record("detection-multi", tmp_path, seed=2)
+
+
+def test_an_evaluation_in_pre_training_counts_towards_the_target(tmp_path):
+    target = validation_target("descent-multi")
+    _fake_run(tmp_path, "descent-multi", [(300, target - 0.2, 150.0), (600, target, 250.0)])
+    scalars = tmp_path / "descent-multi" / "run" / "scalars.csv"
+    with scalars.open("a") as table:
+        table.write(f"100,pretrain/eval_success_rate,{target}\n")
+        table.write("100,pretrain/eval_wall_clock_s,90\n")
+        table.write("100,pretrain/loss,0.3\n")
+    record = recipe_record("descent-multi", tmp_path)
+    assert record["curve"][0] == (0, target, 90.0)  # before the agent's first step
+    assert record["minutes_to_target"] == pytest.approx((60.0 + 90.0) / 60)
