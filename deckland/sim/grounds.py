@@ -33,6 +33,8 @@ import cv2
 import numpy as np
 
 from deckland.sim.textures import (
+    CLUTTERED_BASE_INDEX,
+    CLUTTERED_SCENES,
     LAND_FAMILIES,
     TEST_INDICES,
     TRAIN_INDICES,
@@ -55,8 +57,9 @@ TRAIN_GROUNDS = 20_000
 VALIDATION_FIRST = 1_000_001
 VALIDATION_GROUNDS = 200
 UNSEEN_GROUNDS = 100
-VALIDATION_INDICES = tuple(range(14, 24))
-"""Family indices only validation grounds are made of (train: 1–10, test: 11–13)."""
+VALIDATION_INDICES = tuple(range(30, 40))
+"""Family indices only validation grounds are made of (train 1–10; the benchmark's test
+grounds 11–13 and its cluttered scenes' 20–22)."""
 UNSEEN_FAMILY = "crops"
 MAX_LAYERS = 5
 """Different grounds in one mosaic at most (more regions reuse them)."""
@@ -66,23 +69,40 @@ WIDE_SETS = ("wide-train", "wide-validation", "wide-unseen")
 NAME = re.compile(r"^wide(?P<width>\d{1,3})?-(?P<unseen>unseen-)?(?P<k>\d+)$")
 SET_NAME = re.compile(r"^wide(?P<width>\d{1,3})?-(?P<split>train|validation|unseen)$")
 
-assert not set(VALIDATION_INDICES) & (set(TRAIN_INDICES) | set(TEST_INDICES))
+BENCHMARK_INDICES = frozenset(TEST_INDICES) | frozenset(
+    CLUTTERED_BASE_INDEX + i for i in range(len(CLUTTERED_SCENES))
+)
+"""Family indices the benchmark's tests are drawn on."""
+if set(VALIDATION_INDICES) & (set(TRAIN_INDICES) | BENCHMARK_INDICES):
+    raise ImportError("the wide validation indices overlap training or the benchmark")
 
 
 @dataclass(frozen=True)
 class Layer:
-    """One part of a ground: a family tile laid at a scale and angle, with its own look."""
+    """One part of a ground: a family tile laid at a scale and angle, with its own look.
+
+    The tile is laid along the lattice vector (a, b): ``√(a² + b²)`` tiles span the
+    ground's side, at the angle ``atan2(b, a)``, so that the ground repeats seamlessly
+    at its own period whatever the scale and angle."""
 
     family: str
     index: int
-    scale: float
-    angle: float
+    lattice: tuple[int, int]
     brightness: float
     contrast: float
     gamma: float
     hue: float
     """Hue shift in OpenCV's half-degrees."""
     saturation: float
+
+    @property
+    def scale(self) -> float:
+        """The tile's size against its 10 m (0.3–3)."""
+        return GROUND_METRES / (10.0 * math.hypot(*self.lattice))
+
+    @property
+    def angle(self) -> float:
+        return math.atan2(self.lattice[1], self.lattice[0])
 
 
 @dataclass(frozen=True)
@@ -107,13 +127,15 @@ def parse_ground_name(name: str) -> tuple[float, bool, int] | None:
     if match is None:
         return None
     width = 100 if match["width"] is None else int(match["width"])
-    k = int(match["k"])
+    k, unseen = int(match["k"]), match["unseen"] is not None
     if width > 100 or k < 1:
         raise ValueError(
             f"wide ground {name!r}: the width is 0-100 % and the ground number >= 1,"
             " as in wide-17 or wide50-17"
         )
-    return width / 100, match["unseen"] is not None, k
+    if match["width"] is not None and (unseen or k >= VALIDATION_FIRST):
+        raise ValueError(f"wide ground {name!r}: validation grounds have one width; drop the W")
+    return width / 100, unseen, k
 
 
 def ground_set_names(spec: str) -> list[str] | None:
@@ -138,9 +160,9 @@ def ground_set_names(spec: str) -> list[str] | None:
 
 
 def is_validation_ground(name: str) -> bool:
-    """Whether a wide ground belongs to validation (held-out seeds or the unseen family)."""
-    _, unseen, k = parse_ground_name(name)
-    return unseen or k >= VALIDATION_FIRST
+    """Whether ``name`` is a wide validation ground (held-out seeds or the unseen family)."""
+    parsed = parse_ground_name(name)
+    return parsed is not None and (parsed[1] or parsed[2] >= VALIDATION_FIRST)
 
 
 def _spread(rng, width: float, low: float, high: float, neutral: float = 1.0) -> float:
@@ -151,11 +173,14 @@ def _spread(rng, width: float, low: float, high: float, neutral: float = 1.0) ->
 
 
 def _layer(rng, width: float, families, indices) -> Layer:
+    scale = _spread(rng, width, *SCALE_RANGE)
+    angle = width * rng.uniform(-math.pi, math.pi)
+    tiles = GROUND_METRES / (10.0 * scale)  # tiles across the ground's side
+    lattice = (round(tiles * math.cos(angle)), round(tiles * math.sin(angle)))
     return Layer(
         family=str(rng.choice(families)),
         index=int(rng.choice(indices)),
-        scale=_spread(rng, width, *SCALE_RANGE),
-        angle=float(width * rng.uniform(0, 2 * math.pi)),
+        lattice=lattice if lattice != (0, 0) else (1, 0),
         brightness=_spread(rng, width, 0.55, 1.6),
         contrast=_spread(rng, width, 0.5, 1.8),
         gamma=_spread(rng, width, 0.6, 1.7),
@@ -236,15 +261,16 @@ def _crops_tile(index: int, n: int = 512) -> np.ndarray:
 
 
 def _laid(tile: np.ndarray, layer: Layer) -> np.ndarray:
-    """The tile laid over the ground at the layer's scale and angle (repeating)."""
-    metres_per_px = GROUND_METRES / GROUND_PIXELS
-    side = max(8, round(10.0 * layer.scale / metres_per_px))  # the tile's side in pixels
-    interpolation = cv2.INTER_AREA if side < tile.shape[0] else cv2.INTER_LINEAR
-    tile = cv2.resize(tile, (side, side), interpolation=interpolation)
-    c, s = math.cos(layer.angle), math.sin(layer.angle)
-    v, u = np.mgrid[0:GROUND_PIXELS, 0:GROUND_PIXELS].astype(np.float32)
-    map_x = (c * u - s * v) % side
-    map_y = (s * u + c * v) % side
+    """The tile repeated over the ground along the layer's lattice vector (seamless at the
+    ground's period)."""
+    n = GROUND_PIXELS
+    a, b = layer.lattice
+    side = max(8, min(tile.shape[0], round(n / math.hypot(a, b))))  # the tile's pixels
+    tile = cv2.resize(tile, (side, side), interpolation=cv2.INTER_AREA)
+    v, u = np.mgrid[0:n, 0:n].astype(np.float64)
+    # Moving one period (n pixels) along u or v moves a whole number of tiles.
+    map_x = np.mod((a * u + b * v) * side / n, side).astype(np.float32)
+    map_y = np.mod((-b * u + a * v) * side / n, side).astype(np.float32)
     return cv2.remap(tile, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
 
 
@@ -259,94 +285,145 @@ def _looked(image: np.ndarray, layer: Layer) -> np.ndarray:
     return np.clip(img * layer.brightness, 0, 1)
 
 
-def _region_masks(draw: GroundDraw, rng) -> np.ndarray:
-    """Per pixel, each layer's weight (layers × H × W), summing to 1."""
+FEATURES = ("regions", "kerbs", "lines", "shadows", "softness", "lookalikes")
+"""The features of a ground that draw their own random numbers."""
+
+
+def _feature_rng(draw: GroundDraw, feature: str, i: int = 0) -> np.random.Generator:
+    """One stream per feature and per item, so that a narrower ground keeps the first of
+    its wider self's items where they were."""
+    return np.random.default_rng([draw.seed, FEATURES.index(feature), i])
+
+
+def _periodic_labels(seeds: np.ndarray, n: int) -> np.ndarray:
+    """Voronoi regions of ``seeds`` on the torus of side ``n`` (the ground repeats)."""
+    coords = np.arange(n, dtype=np.float32)
+    best = np.full((n, n), np.inf, np.float32)
+    labels = np.zeros((n, n), np.int32)
+    for k, (sx, sy) in enumerate(seeds):
+        dx = np.abs(coords - sx)
+        dy = np.abs(coords - sy)
+        dx, dy = np.minimum(dx, n - dx), np.minimum(dy, n - dy)
+        distance = dy[:, None] ** 2 + dx[None, :] ** 2
+        closer = distance < best
+        best[closer], labels[closer] = distance[closer], k
+    return labels
+
+
+def _region_masks(draw: GroundDraw) -> np.ndarray:
+    """Per pixel, each layer's weight (layers × H × W), summing to 1; periodic."""
     n, k = GROUND_PIXELS, len(draw.layers)
+    rng = _feature_rng(draw, "regions")
     if draw.layout == "single":
         return np.ones((1, n, n), np.float32)
     if draw.layout == "blend":
-        # A soft border 0.5-3 m wide between two grounds.
-        field = cv2.resize(spectral_noise(rng, 256, slope=3.5, kmax=6), (n, n))
-        softness = rng.uniform(0.5, 3.0) / (GROUND_METRES / 4)  # in units of the field's std
-        alpha = np.clip(0.5 + field / softness, 0, 1).astype(np.float32)
+        field = spectral_noise(rng, n, slope=3.5, kmax=6)
+        # A soft border 0.5-3 m wide: the field's slope where it crosses zero sets how
+        # far its ramp from 0 to 1 must run.
+        gy, gx = np.gradient(field)
+        slope = float(np.median(np.hypot(gx, gy)[np.abs(field) < 0.1]))
+        border_px = rng.uniform(0.5, 3.0) * n / GROUND_METRES
+        alpha = np.clip(0.5 + field / (slope * border_px), 0, 1).astype(np.float32)
         return np.stack([alpha, 1 - alpha])
-    # A mosaic: Voronoi regions (fields, lots, paved areas) with straight seams.
-    small = 256
-    seeds = rng.uniform(0, small, (draw.regions, 2))
-    v, u = np.mgrid[0:small, 0:small].astype(np.float32)
-    distance = np.stack([(u - sx) ** 2 + (v - sy) ** 2 for sx, sy in seeds])
-    labels = cv2.resize(
-        (np.argmin(distance, 0) % k).astype(np.uint8), (n, n), interpolation=cv2.INTER_NEAREST
-    )
+    labels = _periodic_labels(rng.uniform(0, n, (draw.regions, 2)), n) % k
     return np.stack([(labels == i).astype(np.float32) for i in range(k)])
 
 
-def _kerbs(img: np.ndarray, masks: np.ndarray, rng) -> None:
+def _wrapped(draw_at, n: int) -> None:
+    """Call ``draw_at(dx, dy)`` at the nine copies of the ground around it, so that what
+    crosses an edge comes back in at the other (the ground repeats)."""
+    for dy in (-n, 0, n):
+        for dx in (-n, 0, n):
+            draw_at(dx, dy)
+
+
+def _kerbs(img: np.ndarray, masks: np.ndarray, draw: GroundDraw) -> None:
     """Light or dark bands 0.1-0.3 m wide along the seams: kerbs, field and road borders."""
-    labels = np.argmax(masks, 0).astype(np.uint8)
-    edges = cv2.morphologyEx(labels, cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)) > 0
+    rng = _feature_rng(draw, "kerbs")
+    labels = np.argmax(masks, 0)
+    edges = (labels != np.roll(labels, 1, 0)) | (labels != np.roll(labels, 1, 1))
     width = max(1, round(rng.uniform(0.1, 0.3) / (GROUND_METRES / GROUND_PIXELS)))
-    band = cv2.dilate(edges.astype(np.uint8), np.ones((width, width), np.uint8)) > 0
+    pad = width + 1
+    padded = np.pad(edges.astype(np.uint8), pad, mode="wrap")
+    band = cv2.dilate(padded, np.ones((width, width), np.uint8))[pad:-pad, pad:-pad] > 0
     img[band] = rng.uniform(0.1, 0.3) if rng.random() < 0.4 else rng.uniform(0.6, 0.9)
 
 
-def _lines(img: np.ndarray, count: int, rng) -> None:
+def _lines(img: np.ndarray, draw: GroundDraw) -> None:
     """Road markings and paths: long straight bands across the ground."""
     n = GROUND_PIXELS
-    px = GROUND_METRES / n
-    for _ in range(count):
-        p0, p1 = rng.uniform(-0.2 * n, 1.2 * n, (2, 2))
+    for i in range(draw.lines):
+        rng = _feature_rng(draw, "lines", i)
+        # Within one period of the ground either way, so the nine copies cover it.
+        p0 = rng.uniform(0, n, 2)
+        p1 = p0 + rng.uniform(-n, n, 2)
         shade = rng.uniform(0.75, 0.95) if rng.random() < 0.6 else rng.uniform(0.15, 0.4)
-        thickness = max(1, round(rng.uniform(0.1, 1.5) / px))
-        cv2.line(img, tuple(int(v) for v in p0), tuple(int(v) for v in p1), (shade,) * 3, thickness)
+        thickness = max(1, round(rng.uniform(0.1, 1.5) * n / GROUND_METRES))
+
+        def line(dx, dy, p0=p0, p1=p1, shade=shade, thickness=thickness):
+            a, b = (int(p0[0] + dx), int(p0[1] + dy)), (int(p1[0] + dx), int(p1[1] + dy))
+            cv2.line(img, a, b, (shade,) * 3, thickness)
+
+        _wrapped(line, n)
 
 
-def _shadows(img: np.ndarray, count: int, rng) -> np.ndarray:
-    """Shadows of buildings, trees and poles: soft-edged dark shapes 2-12 m across."""
+def _shadows(img: np.ndarray, draw: GroundDraw) -> np.ndarray:
+    """Shadows of buildings and trees: soft-edged dark shapes 2-12 m across."""
     n = GROUND_PIXELS
     ppm = n / GROUND_METRES
+    if not draw.shadows:
+        return img
     shade = np.ones((n, n), np.float32)
-    for _ in range(count):
+    for i in range(draw.shadows):
+        rng = _feature_rng(draw, "shadows", i)
         centre = rng.uniform(0, n, 2)
         size = rng.uniform(2.0, 12.0) * ppm
+        depth = float(rng.uniform(0.35, 0.75))
         if rng.random() < 0.5:  # a building's: a long quadrilateral
             box = cv2.boxPoints(((float(centre[0]), float(centre[1])),
                                  (float(size), float(size * rng.uniform(0.2, 1.0))),
                                  float(rng.uniform(0, 180))))  # fmt: skip
-            cv2.fillConvexPoly(shade, box.astype(np.int32), float(rng.uniform(0.35, 0.75)))
         else:  # a tree's: a lumpy blob
             radius = size / 2 * (1 + 0.25 * rng.standard_normal(12))
             angles = np.linspace(0, 2 * np.pi, 12, endpoint=False)
-            points = centre + np.stack([np.cos(angles), np.sin(angles)], 1) * radius[:, None]
-            cv2.fillPoly(shade, [points.astype(np.int32)], float(rng.uniform(0.35, 0.75)))
-    if count:
-        shade = cv2.GaussianBlur(shade, (0, 0), rng.uniform(0.1, 0.6) * ppm)
-        # Skylight fills shadows: they turn slightly blue as well as dark.
-        tint = np.array([1.08, 1.0, 0.92], np.float32)
-        img = img * (shade[..., None] * (1 + (1 - shade[..., None]) * (tint - 1)))
-    return img
+            box = centre + np.stack([np.cos(angles), np.sin(angles)], 1) * radius[:, None]
+
+        def polygon(dx, dy, box=box, depth=depth):
+            cv2.fillPoly(shade, [(box + (dx, dy)).astype(np.int32)], depth)
+
+        _wrapped(polygon, n)
+    shade = _wrap_blur(shade, _feature_rng(draw, "softness").uniform(0.1, 0.6) * ppm)
+    # Skylight fills shadows: they turn slightly blue as well as dark.
+    tint = np.array([1.08, 1.0, 0.92], np.float32)
+    return img * (shade[..., None] * (1 + (1 - shade[..., None]) * (tint - 1)))
+
+
+def _lookalikes(img: np.ndarray, draw: GroundDraw) -> None:
+    """Bright look-alikes of the pad 0.4-1.5 m across, kept off the ground's edge."""
+    ppm = GROUND_PIXELS / GROUND_METRES
+    margin = 0.8 * ppm
+    for i in range(draw.lookalikes):
+        rng = _feature_rng(draw, "lookalikes", i)
+        centre = rng.uniform(margin, GROUND_PIXELS - margin, 2)
+        _white_lookalike(rng, img, centre, rng.uniform(0.2, 0.75) * ppm)
 
 
 def render_ground(draw: GroundDraw) -> np.ndarray:
-    """The BGR picture of a drawn ground."""
-    rng = np.random.default_rng(draw.seed)
-    masks = _region_masks(draw, rng)
+    """The BGR picture of a drawn ground; it repeats seamlessly at its side."""
+    masks = _region_masks(draw)
     img = np.zeros((GROUND_PIXELS, GROUND_PIXELS, 3), np.float32)
-    for mask, layer in zip(masks, draw.layers, strict=False):
+    for mask, layer in zip(masks, draw.layers, strict=True):
         laid = _looked(_laid(_family_tile(layer.family, layer.index), layer), layer)
         img += mask[..., None] * laid
     if draw.kerbs:
-        _kerbs(img, masks, rng)
-    _lines(img, draw.lines, rng)
-    img = _shadows(img, draw.shadows, rng)
-    img = np.clip(img * 255, 0, 255)
-    ppm = GROUND_PIXELS / GROUND_METRES
-    for _ in range(draw.lookalikes):  # bright pad look-alikes 0.4-1.5 m across: negatives
-        _white_lookalike(rng, img, rng.uniform(0, GROUND_PIXELS, 2), rng.uniform(0.2, 0.75) * ppm)
-    return img.astype(np.uint8)
+        _kerbs(img, masks, draw)
+    _lines(img, draw)
+    img = np.clip(_shadows(img, draw) * 255, 0, 255)
+    _lookalikes(img, draw)
+    return (img + 0.5).astype(np.uint8)
 
 
-@lru_cache(maxsize=32)
+@lru_cache(maxsize=16)  # each holds its mip pyramid and tiled levels, ~20 MB
 def wide_ground(name: str) -> Texture:
     """The wide ground ``name`` as a texture (cached)."""
     image = render_ground(draw_ground(name))

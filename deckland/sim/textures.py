@@ -13,11 +13,12 @@ for user photographs loaded with :func:`load_texture_folder`.
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import os
 from dataclasses import dataclass, field
 from functools import lru_cache
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 import cv2
 import numpy as np
@@ -28,6 +29,8 @@ FAMILIES = (*LAND_FAMILIES, "water")
 TRAIN_INDICES = tuple(range(1, 11))
 TEST_INDICES = (11, 12, 13)
 CLUTTERED_SCENES = ("warehouse", "disaster", "powerplant")
+CLUTTERED_BASE_INDEX = 20
+"""Scene i of :data:`CLUTTERED_SCENES` lies on family index ``CLUTTERED_BASE_INDEX + i``."""
 TILE_METRES = 10.0
 TILE_PIXELS = 512
 IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp"}
@@ -476,7 +479,7 @@ GENERATORS = {
 }
 
 
-@lru_cache(maxsize=128)
+@lru_cache(maxsize=256)  # the wide grounds' training and validation tiles, and the tests'
 def procedural(family: str, index: int, pixels: int = TILE_PIXELS) -> Texture:
     """The procedural texture ``family``-``index`` (cached)."""
     if family not in GENERATORS:
@@ -540,7 +543,7 @@ def cluttered(scene: str, pixels: int = 1280) -> Texture:
     metres = 50.0
     ppm = pixels / metres
     base_family = {"warehouse": "pavement", "disaster": "soil", "powerplant": "asphalt"}[scene]
-    tile = procedural(base_family, 20 + CLUTTERED_SCENES.index(scene)).image
+    tile = procedural(base_family, CLUTTERED_BASE_INDEX + CLUTTERED_SCENES.index(scene)).image
     reps = int(math.ceil(metres / TILE_METRES))
     ground = np.tile(tile, (reps, reps, 1))
     img = cv2.resize(ground, (pixels, pixels), interpolation=cv2.INTER_AREA).astype(np.float32)
@@ -641,71 +644,79 @@ default, and ``[files."NAME.jpg"]`` tables with either key for single images."""
 SCALE_KEYS = ("metres", "metres_per_pixel")
 
 
-def _scale_entry(value, where: str) -> tuple[str, float]:
-    """One scale table: exactly one of ``metres`` and ``metres_per_pixel``, a positive number."""
+def _scale_entry(value, where: str, keys=SCALE_KEYS) -> tuple[str, float]:
+    """One scale table: at most one of ``metres`` and ``metres_per_pixel`` (positive and
+    finite) and no other key than ``keys``; ("", 0) when it sets neither."""
     if not isinstance(value, dict):
         raise ValueError(f"{where} must be a table with metres or metres_per_pixel")
-    keys = [k for k in SCALE_KEYS if k in value]
-    unknown = [k for k in value if k not in (*SCALE_KEYS, "files")]
+    unknown = [k for k in value if k not in keys]
     if unknown:
         raise ValueError(f"{where}: unknown key {unknown[0]!r}; use metres or metres_per_pixel")
-    if len(keys) > 1:
+    given = [k for k in SCALE_KEYS if k in value]
+    if len(given) > 1:
         raise ValueError(f"{where} sets both metres and metres_per_pixel; keep one")
-    if not keys:
+    if not given:
         return ("", 0.0)
-    number = value[keys[0]]
+    number = value[given[0]]
     if isinstance(number, bool) or not isinstance(number, (int, float)):
-        raise ValueError(f"{where}: {keys[0]} = {number!r} is not a number")
+        raise ValueError(f"{where}: {given[0]} = {number!r} is not a number; give one, e.g. 10.0")
     if not math.isfinite(number) or number <= 0:
-        raise ValueError(f"{where}: {keys[0]} = {number!r} must be a positive, finite number")
-    return (keys[0], float(number))
+        raise ValueError(f"{where}: {given[0]} = {number!r} must be a positive, finite number")
+    return (given[0], float(number))
 
 
-def _scale_file(path: Path) -> tuple[tuple[str, float], dict[str, tuple[str, float]]]:
-    """A scale file's folder default and its per-file entries, checked."""
+def _scale_file(path: Path, images: set[Path]) -> tuple[tuple[str, float], dict[Path, tuple]]:
+    """A scale file's folder default and its per-file entries (by the image's resolved
+    path; named relative to the scale file's folder), checked against the ``images`` the
+    folder loads."""
     import tomllib
 
     try:
-        table = tomllib.loads(path.read_text())
+        with path.open("rb") as file:  # TOML is UTF-8, whatever the locale
+            table = tomllib.load(file)
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as error:
         raise ValueError(f"scale file {str(path)!r} is not valid TOML ({error}); fix it") from None
-    default = _scale_entry(table, f"scale file {str(path)!r}")
+    default = _scale_entry(table, f"scale file {str(path)!r}", (*SCALE_KEYS, "files"))
     entries = table.get("files", {})
     if not isinstance(entries, dict):
         raise ValueError(f"scale file {str(path)!r}: files must be a table of file names")
-    per_file = {
-        name: _scale_entry(entry, f"scale file {str(path)!r}, files.{name!r}")
-        for name, entry in entries.items()
-    }
-    for name, (key, _) in per_file.items():
-        if not key:
+    per_file = {}
+    for name, entry in entries.items():
+        where = f"scale file {str(path)!r}, files.{json.dumps(name)}"
+        scale = _scale_entry(entry, where)
+        if not scale[0]:
+            raise ValueError(f"{where} sets neither metres nor metres_per_pixel; give one")
+        image = (path.parent / PurePosixPath(name)).resolve()
+        if image not in images:
             raise ValueError(
-                f"scale file {str(path)!r}, files.{name!r} sets neither metres nor"
-                " metres_per_pixel; give one"
+                f"{where} names no image of the folder; fix the name (relative to the scale"
+                " file's folder) or remove the entry"
             )
-        if not (path.parent / name).is_file():
-            raise ValueError(
-                f"scale file {str(path)!r} names {name!r}, which is not in its folder;"
-                " fix the name or remove the entry"
-            )
+        per_file[image] = scale
     return default, per_file
 
 
-def image_scale(path: Path, root: Path, metres: float) -> tuple[str, float]:
+def image_scale(path: Path, root: Path, metres: float, scale_files=None) -> tuple[str, float]:
     """How much ground one photograph covers: an entry that names it in any scale file
-    from its folder up to ``root``, else the nearest folder default, else ``metres`` per
-    image."""
+    from its folder up to ``root`` (the nearest first), else the nearest folder default,
+    else ``metres`` per image. ``scale_files``: each folder's parsed scale file, or None
+    where it has none (filled in as they are read)."""
+    if scale_files is None:
+        scale_files = {}
     chain, folder = [], path.parent
     while True:
-        if (folder / SCALE_FILE).is_file():
-            chain.append((folder, *_scale_file(folder / SCALE_FILE)))
+        if folder not in scale_files:
+            found = folder / SCALE_FILE
+            scale_files[folder] = _scale_file(found, {path.resolve()}) if found.is_file() else None
+        if scale_files[folder] is not None:
+            chain.append((folder, *scale_files[folder]))
         if folder == root or root not in folder.parents:
             break
         folder = folder.parent
-    for folder, _, per_file in chain:
-        name = path.relative_to(folder).as_posix()
-        if name in per_file:
-            return per_file[name]
+    image = path.resolve()
+    for _, _, per_file in chain:
+        if image in per_file:
+            return per_file[image]
     for _, default, _ in chain:
         if default[0]:
             return default
@@ -731,6 +742,15 @@ def load_texture_folder(folder: str | os.PathLike, metres: float = TILE_METRES) 
             f"texture folder {str(root)!r} holds no images ({len(files)} other files); add"
             f" photographs with one of the suffixes {', '.join(sorted(IMAGE_SUFFIXES))}"
         )
+    # Each scale file is read once, and its entries checked against the images loaded.
+    resolved = {p.resolve() for p in images}
+    scale_files = {f.parent: _scale_file(f, resolved) for f in files if f.name == SCALE_FILE}
+    for folder in {p.parent for p in images} | {root}:
+        while folder not in scale_files:
+            scale_files[folder] = None
+            if folder == root:
+                break
+            folder = folder.parent
     textures = []
     for path in images:
         _check_whole_image(path)
@@ -744,7 +764,7 @@ def load_texture_folder(folder: str | os.PathLike, metres: float = TILE_METRES) 
                 f" {MIN_PHOTO_PIXELS} px a side, or its ground renders as blocks: use a larger one"
             )
         family = path.parent.name if path.parent != root else path.stem.split("-")[0].split("_")[0]
-        key, value = image_scale(path, root, metres)
+        key, value = image_scale(path, root, metres, scale_files)
         metres_per_texel = value if key == "metres_per_pixel" else value / max(h, w)
         resized = even_size(image)
         metres_per_texel *= max(h, w) / max(resized.shape[:2])

@@ -19,6 +19,7 @@ except ImportError:  # Python 3.10
 from deckland.agents.base import INPUT_NORMS
 from deckland.envs.tasks import TASKS, get_task
 from deckland.sim.camera_tier import camera_tier
+from deckland.sim.grounds import is_validation_ground
 from deckland.sim.textures import texture_names
 from deckland.sim.wind import WindConfig
 
@@ -179,9 +180,16 @@ class TrainConfig:
         for name in ("textures", "eval_textures"):
             if getattr(self, name) is not None:
                 try:
-                    texture_names(getattr(self, name))
+                    names = texture_names(getattr(self, name))
                 except ValueError as error:
                     raise ConfigError(name, f"{name}: {error}") from None
+                held_out = next((n for n in names if is_validation_ground(n)), None)
+                if name == "textures" and held_out is not None:
+                    raise ConfigError(
+                        name,
+                        f"textures: {held_out!r} is a validation ground, which training never"
+                        " draws; train on wide-train and evaluate on wide-validation",
+                    )
         for name, check in (("wind", WindConfig), ("camera_tier", camera_tier)):
             try:
                 check(getattr(self, name))

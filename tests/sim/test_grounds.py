@@ -1,6 +1,9 @@
 """Randomised grounds: each is a pure function of its name, validation grounds are never
 drawn in training, the width pulls the spread in, and the sets resolve by name."""
 
+import dataclasses
+import hashlib
+
 import numpy as np
 import pytest
 
@@ -13,7 +16,9 @@ from deckland.sim.grounds import (
     render_ground,
     wide_ground,
 )
-from deckland.sim.textures import LAND_FAMILIES, TEST_INDICES, TRAIN_INDICES, texture_names
+from deckland.sim.textures import LAND_FAMILIES, TRAIN_INDICES, texture_names
+
+DRAWS_DIGEST = "d58d691cd28c2093"
 
 
 def test_a_ground_is_the_same_picture_each_time_it_is_made():
@@ -40,8 +45,8 @@ def test_validation_grounds_never_appear_in_training():
             assert layer.family in LAND_FAMILIES and layer.index in VALIDATION_INDICES, name
     for name in texture_names("wide-unseen"):
         assert {layer.family for layer in draw_ground(name).layers} == {UNSEEN_FAMILY}
-    # The benchmark's test grounds are in neither.
-    assert not set(TEST_INDICES) & (set(TRAIN_INDICES) | set(VALIDATION_INDICES))
+    # The benchmark's test and cluttered grounds are in neither.
+    assert not grounds.BENCHMARK_INDICES & (set(TRAIN_INDICES) | set(VALIDATION_INDICES))
 
 
 def test_the_training_grounds_span_the_whole_width():
@@ -59,12 +64,53 @@ def test_width_zero_is_a_plain_family_tile_and_a_narrower_ground_the_same_one():
     plain = draw_ground("wide0-11")
     assert plain.layout == "single" and plain.lines == plain.shadows == plain.lookalikes == 0
     (layer,) = plain.layers
-    assert layer.scale == 1.0 and layer.angle == 0.0 and layer.hue == 0.0
-    full, half = draw_ground("wide-11"), draw_ground("wide50-11")
-    assert [(x.family, x.index) for x in half.layers] == [
-        (x.family, x.index) for x in full.layers[: len(half.layers)]
-    ]
-    assert abs(np.log(half.layers[0].scale)) == pytest.approx(abs(np.log(full.layers[0].scale)) / 2)
+    assert layer.lattice == (3, 0) and layer.scale == 1.0 and layer.angle == 0.0
+    assert layer.hue == 0.0 and layer.gamma == 1.0
+    for k in range(1, 60):
+        full, half = draw_ground(f"wide-{k}"), draw_ground(f"wide50-{k}")
+        assert [(x.family, x.index) for x in half.layers] == [
+            (x.family, x.index) for x in full.layers[: len(half.layers)]
+        ]
+        # Each feature's items come from streams of (seed, feature, item): the narrower
+        # ground's are the first of the wider one's, where they were.
+        assert half.seed == full.seed
+        assert half.lines <= full.lines and half.shadows <= full.shadows
+        assert half.lookalikes <= full.lookalikes
+        assert abs(np.log(half.layers[0].scale)) <= abs(np.log(full.layers[0].scale)) + 0.35
+
+
+def test_a_ground_repeats_without_a_seam():
+    # The pad sits where the ground's corners meet: a seam there would point at it.
+    for name in ("wide-2", "wide-6", "wide-1000002", "wide-unseen-1"):
+        image = wide_ground(name).image.astype(np.float32)
+        across_edge = np.abs(image[0] - image[-1]).mean()
+        inside = np.median([np.abs(image[i] - image[i + 1]).mean() for i in range(0, 1000, 37)])
+        assert across_edge < 2.5 * inside + 2, (name, across_edge, inside)
+        across_edge = np.abs(image[:, 0] - image[:, -1]).mean()
+        inside = np.median(
+            [np.abs(image[:, i] - image[:, i + 1]).mean() for i in range(0, 1000, 37)]
+        )
+        assert across_edge < 2.5 * inside + 2, (name, across_edge, inside)
+
+
+def test_the_draws_are_those_runs_were_trained_on():
+    # Runs and checkpoints store ground names; a change to how a name is drawn would
+    # silently give an old run other grounds. Change this digest only with a new split.
+    names = ("wide-1", "wide-777", "wide-1000005", "wide-unseen-9")
+    assert _digest([draw_ground(n) for n in names]) == DRAWS_DIGEST
+
+
+def _digest(draws) -> str:
+    """The draws' fields, floats to 9 digits (a last-bit difference in a libm is no change)."""
+
+    def flat(value):
+        if dataclasses.is_dataclass(value):
+            return [flat(v) for v in dataclasses.astuple(value)]
+        if isinstance(value, (tuple, list)):
+            return [flat(v) for v in value]
+        return f"{value:.9g}" if isinstance(value, float) else str(value)
+
+    return hashlib.sha256(repr(flat(draws)).encode()).hexdigest()[:16]
 
 
 def test_a_ground_covers_its_side_at_its_texel_size():
@@ -79,6 +125,7 @@ def test_a_ground_covers_its_side_at_its_texel_size():
         ("wide50-validation", "validation grounds have one width"),
         ("wide101-train", "the width is 0-100 %"),
         ("wide-0", "the ground number >= 1"),
+        ("wide50-1000001", "validation grounds have one width"),
     ],
 )
 def test_a_wide_name_out_of_range_is_refused_with_the_rule(spec, problem):

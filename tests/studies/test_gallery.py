@@ -16,9 +16,10 @@ def test_render_checks_its_output_folder_before_rendering(tmp_path, monkeypatch)
         render_gallery(taken / "render")
 
 
-def test_render_writes_whole_pngs(tmp_path):
+def test_render_writes_whole_pngs(tmp_path, monkeypatch):
     import cv2
 
+    monkeypatch.setattr(gallery, "WIDE_SHEET_ROWS", (("training", ["wide0-1", "wide-2"]),))
     sheet = render_gallery(tmp_path, [View("grass from 10 m", "grass-11", (0.5, 0.2, 10.0))])
     assert cv2.imread(str(sheet)) is not None
     names = sorted(p.name for p in tmp_path.iterdir())

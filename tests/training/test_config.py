@@ -114,3 +114,13 @@ def test_a_bad_config_file_is_one_clear_error(tmp_path, line, message):
     toml.write_text(f'task = "detection"\n{line}\n')
     with pytest.raises(ValueError, match=message):
         config_from("cpu", str(toml))
+
+
+def test_training_on_validation_grounds_is_refused():
+    from deckland.training.config import config_from
+
+    for textures in ("wide-validation", "wide-unseen", ["wide-3", "wide-1000004"]):
+        with pytest.raises(ValueError, match="is a validation ground, which training never draws"):
+            config_from("cpu", None, task="detection", textures=textures)
+    # Evaluating on them is what they are for.
+    config_from("cpu", None, task="detection", textures="wide-train", eval_textures="wide-unseen")
