@@ -5,7 +5,7 @@
 #   validation curves (deckland recipes).
 # Usage: bash scripts/train_models.sh [MODEL ...]   (default: all six, as listed below)
 #        SEEDS=3 bash scripts/train_models.sh detection-multi   (seeds 1, 2 in runs/<model>/seedK)
-# Each network's seconds go to runs/<model>/minutes.txt. A killed run resumes from its
+# Each run's seconds go to minutes.txt in its folder. A killed run resumes from its
 # checkpoint: rerun the script. Shipping a run is a separate step (docs: training).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,14 +29,15 @@ for model in "${models[@]}"; do
     if [ "$seed" -gt 0 ]; then out="runs/$model/seed$seed"; fi
     mkdir -p "$out"
     start=$SECONDS
-    if [ ! -f "$out/trunk.safetensors" ]; then
+    if [ ! -f "$out/trunk.json" ]; then  # written after the trunk: both are there
       $d pretrain-trunk --config "configs/$model/recipe.toml" --seed "$seed" \
         --frames 20000 --updates 2000 --out "$out/trunk.safetensors"
     fi
     trunk_s=$((SECONDS - start))
     if [ ! -f "$out/run/summary.json" ]; then
       resume=()
-      if [ -f "$out/run/checkpoint.pt" ]; then resume=(--resume); fi
+      # A run killed before its first checkpoint restarts cleanly under --resume too.
+      if [ -f "$out/run/config.json" ]; then resume=(--resume); fi
       $d train --config "configs/$model/recipe.toml" --seed "$seed" \
         --init-trunk-from "$out/trunk.safetensors" --out "$out/run" "${resume[@]}"
     fi

@@ -167,12 +167,13 @@ def _pretrain(
             if state.pretrained % sync_every == 0:
                 state.learner.sync_target()
             done = state.pretrained == config.pretrain_updates
+            state.seconds = seconds_before + time.perf_counter() - started
             if state.pretrained % eval_every == 0 or done:
                 _evaluate_and_keep_best(
                     state, out, log, bar.write, pretraining=True, on_evaluation=on_evaluation
                 )
+                state.seconds = seconds_before + time.perf_counter() - started
             bar.update(1)
-            state.seconds = seconds_before + time.perf_counter() - started
             if state.pretrained % checkpoint_every == 0 or done:
                 save_checkpoint(state, out)
             _stop_if_requested(state, out, requested)
@@ -290,10 +291,11 @@ def _train_loop(
             )
             log.add("charts/SPS", rate, state.step)
             bar.set_postfix(success=f"{np.mean([s for _, s in state.recent]):.2f}")
+        state.seconds = seconds_before + time.perf_counter() - started
         # Evaluations start with the learning: during the pre-fill the weights stand still.
         if previous // config.eval_every != state.step // config.eval_every and state.updates > 0:
             _evaluate_and_keep_best(state, out, log, bar.write, on_evaluation=on_evaluation)
-        state.seconds = seconds_before + time.perf_counter() - started
+            state.seconds = seconds_before + time.perf_counter() - started
         if previous // config.checkpoint_every != state.step // config.checkpoint_every:
             save_checkpoint(state, out)
         _stop_if_requested(state, out, requested)

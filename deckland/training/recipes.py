@@ -34,15 +34,18 @@ EVALUATION_MEASURES = {"eval_success_rate": "success", "success_rate": "success"
 
 
 def validation_target(model: str) -> float | None:
-    """The overall success a shipped model must reach on its acceptance tests, used here as
-    the run's validation target; None for the networks that are not shipped."""
+    """The overall success a shipped model must reach on its acceptance tests (the test
+    textures, and the floating decks for the marine ones), asked here of the run's own
+    validation (training textures, unseen starts; a fixed deck for the marine ones); None
+    for the networks that are not shipped."""
     entry = MODEL_TESTS.get(model)
     return None if entry is None else entry[3]
 
 
-def evaluations(run: Path) -> list[tuple[int, float, float | None]]:
+def evaluations(run: Path, prefill: int = 0) -> list[tuple[int, float, float | None]]:
     """The run's periodic evaluations as (macro-step, success, training seconds so far),
-    those of DQfD's pre-training first, at macro-step 0 (the agent has not acted yet)."""
+    those of DQfD's pre-training first, at the end of the ``prefill`` (the agent has not
+    acted yet)."""
     points: dict[tuple[str, int], dict[str, float]] = {}
     with (run / SCALARS).open(newline="") as table:
         for row in csv.DictReader(table):
@@ -52,7 +55,7 @@ def evaluations(run: Path) -> list[tuple[int, float, float | None]]:
                 point[EVALUATION_MEASURES[measure]] = float(row["value"])
     order = sorted(points, key=lambda key: (key[0] != "pretrain", key[1]))
     return [
-        (0 if phase == "pretrain" else step, points[(phase, step)]["success"],
+        (prefill if phase == "pretrain" else step, points[(phase, step)]["success"],
          points[(phase, step)].get("seconds"))
         for phase, step in order
         if "success" in points[(phase, step)]
@@ -79,11 +82,11 @@ def recipe_record(model: str, runs: str | Path = "runs", seed: int = 0) -> dict:
     trunk = json.loads((folder / "trunk.json").read_text())
     summary = json.loads((run / "summary.json").read_text())
     config = json.loads((run / "config.json").read_text())
-    curve = evaluations(run)
+    curve = evaluations(run, config.get("prefill", 0))
     target = validation_target(model)
-    reached = next(
-        (s for _, success, s in curve if target is not None and success >= target and s), None
-    )
+    first = next((e for e in curve if target is not None and e[1] >= target), None)
+    # A run logged before evaluations carried their clock has no minutes to show.
+    minutes = None if first is None or first[2] is None else (trunk["seconds"] + first[2]) / 60
     last_third = [success for step, success, _ in curve if step >= summary["steps"] * 2 / 3]
     seconds = summary["wall_clock_s"]
     return {
@@ -95,14 +98,15 @@ def recipe_record(model: str, runs: str | Path = "runs", seed: int = 0) -> dict:
         "trunk_s": trunk["seconds"],
         "trunk_accuracy": trunk["held_out_accuracy"],
         "train_s": seconds,
-        "macro_steps_per_s": summary["steps"] / seconds,
-        "updates_per_s": (summary["updates"] + summary["pretrain_updates"]) / seconds,
+        "steps_per_run_second": summary["steps"] / seconds,
+        "updates_per_run_second": (summary["updates"] + summary["pretrain_updates"]) / seconds,
         "best": summary["best_evaluation"],
         "best_step": summary["best_step"],
         "last": curve[-1][1] if curve else None,
         "last_third_mean": sum(last_third) / len(last_third) if last_third else None,
         "target": target,
-        "minutes_to_target": None if reached is None else (trunk["seconds"] + reached) / 60,
+        "reached_target": first is not None,
+        "minutes_to_target": minutes,
         "curve": curve,
     }
 
@@ -114,9 +118,9 @@ def _figure(value, digits: int = 2) -> str:
 def recipes_markdown(records: list[dict]) -> str:
     """One row per recipe: its minutes, rates and validation figures."""
     lines = [
-        "| network | layout | macro-steps | updates | trunk + training, min | macro-steps/s"
-        " | updates/s | validation: best (step) / last / mean of last third | target"
-        " | minutes to target |",
+        "| network | layout | macro-steps | updates | trunk + training, min | macro-steps per"
+        " s of the run | updates per s of the run | validation: best (step) / last / mean of"
+        " last third | target | minutes to target |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in records:
@@ -125,12 +129,14 @@ def recipes_markdown(records: list[dict]) -> str:
             f"{_figure(r['best'])} ({r['best_step']:,}) / {_figure(r['last'])}"
             f" / {_figure(r['last_third_mean'])}"
         )
-        to_target = "—" if r["target"] is None else _figure(r["minutes_to_target"], 1)
-        if r["target"] is not None and r["minutes_to_target"] is None:
-            to_target = "not reached"
+        to_target = "—"
+        if r["target"] is not None:
+            to_target = _figure(r["minutes_to_target"], 1) if r["reached_target"] else "not reached"
+            if r["reached_target"] and r["minutes_to_target"] is None:
+                to_target = "reached, clock not logged"
         lines.append(
             f"| {r['model']} | {r['layout']} | {r['steps']:,} | {r['updates']:,} | {minutes}"
-            f" | {r['macro_steps_per_s']:.0f} | {r['updates_per_s']:.2f} | {validation}"
+            f" | {r['steps_per_run_second']:.0f} | {r['updates_per_run_second']:.2f} | {validation}"
             f" | {_figure(r['target'])} | {to_target} |"
         )
     total = sum(r["trunk_s"] + r["train_s"] for r in records) / 60

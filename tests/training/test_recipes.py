@@ -39,7 +39,9 @@ def _fake_run(root: Path, model: str, evaluations, steps=900, seconds=300.0):
     folder = root / model
     (folder / "run").mkdir(parents=True)
     (folder / "trunk.json").write_text(json.dumps({"seconds": 60.0, "held_out_accuracy": 0.8}))
-    (folder / "run" / "config.json").write_text(json.dumps({"layout": "qlab", "textures": "train"}))
+    (folder / "run" / "config.json").write_text(
+        json.dumps({"layout": "qlab", "textures": "train", "prefill": 200})
+    )
     summary = {
         "steps": steps,
         "updates": 200,
@@ -64,7 +66,7 @@ def test_the_record_counts_minutes_to_target_from_nothing(tmp_path):
     # The first evaluation at the target, with the trunk's minute before it.
     assert record["minutes_to_target"] == pytest.approx((60.0 + 200.0) / 60)
     assert record["last_third_mean"] == pytest.approx(((target) + (target - 0.05)) / 2)
-    assert record["updates_per_s"] == pytest.approx(300 / 300.0)
+    assert record["updates_per_run_second"] == pytest.approx(300 / 300.0)
     assert record["best_step"] == 600 and record["last"] == pytest.approx(target - 0.05)
     table = recipes_markdown([record])
     assert "| descent-multi | qlab | 900 | 300 | 1.0 + 5.0 |" in table
@@ -110,5 +112,16 @@ def test_an_evaluation_in_pre_training_counts_towards_the_target(tmp_path):
         table.write("100,pretrain/eval_wall_clock_s,90\n")
         table.write("100,pretrain/loss,0.3\n")
     record = recipe_record("descent-multi", tmp_path)
-    assert record["curve"][0] == (0, target, 90.0)  # before the agent's first step
+    # At the end of the pre-fill, before the agent's first step.
+    assert record["curve"][0] == (200, target, 90.0)
     assert record["minutes_to_target"] == pytest.approx((60.0 + 90.0) / 60)
+
+
+def test_a_target_reached_before_the_clock_was_logged_says_so(tmp_path):
+    target = validation_target("descent-multi")
+    _fake_run(tmp_path, "descent-multi", [(300, target - 0.2, 150.0), (600, target, 250.0)])
+    with (tmp_path / "descent-multi" / "run" / "scalars.csv").open("a") as table:
+        table.write(f"100,pretrain/eval_success_rate,{target}\n")  # no clock: an older run
+    record = recipe_record("descent-multi", tmp_path)
+    assert record["reached_target"] and record["minutes_to_target"] is None
+    assert "reached, clock not logged" in recipes_markdown([record])
