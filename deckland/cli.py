@@ -161,9 +161,9 @@ def _cmd_bench_models(args) -> int:
     from deckland.bench.model_targets import evaluate_models, markdown, write_report
 
     names = args.models.split(",") if args.models else None
-    rows = evaluate_models(names, episodes=args.episodes)
-    print(markdown(rows, args.episodes))
-    print(f"written: {write_report(rows, args.episodes, args.out)}")
+    rows = evaluate_models(names, episodes=args.episodes, candidates=args.candidates)
+    print(markdown(rows, args.episodes, args.candidates))
+    print(f"written: {write_report(rows, args.episodes, args.out, args.candidates)}")
     return 0
 
 
@@ -792,6 +792,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--models", help="comma-separated names (default: all)")
     p.add_argument("--episodes", type=episodes, default=100, help="episodes per test")
     p.add_argument("--out", type=out_folder, default="results/models", help="output folder")
+    p.add_argument(
+        "--candidates",
+        metavar="PATTERN",
+        help="model files to test instead, played as the shipped ones, with {model} for the"
+        " name: runs/{model}/run/model.safetensors (scripts/train_models.sh's runs)",
+    )
     p.set_defaults(func=_cmd_bench_models)
 
     p = _command(sub, "bench-speed", "simulator speed against QLaB", [env_id])

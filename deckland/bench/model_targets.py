@@ -75,10 +75,35 @@ def _needed(tests: int, target: float, per_test_target: float | None) -> int:
     return needed
 
 
-def evaluate_models(names=None, episodes: int = 100, seed: int = 0, progress: bool = True):
+def candidate_agent(name: str, candidates: str):
+    """The model file ``candidates`` names for shipped model ``name`` (``{model}`` in it
+    stands for the name, as in ``runs/{model}/run/model.safetensors``), played as the
+    shipped model is: its symmetry averaging and trigger margin."""
+    from deckland.agents.zoo import registry
+
+    path = Path(candidates.replace("{model}", name))
+    if not path.is_file():
+        raise ValueError(
+            f"--candidates: {str(path)!r} (for {name}) is not a model file; train it"
+            f" (bash scripts/train_models.sh {name}) or fix the pattern"
+        )
+    entry = registry()[name]
+    return load_model(
+        str(path), symmetry=entry.get("symmetry", "none"), final_margin=entry.get("final_margin")
+    )
+
+
+def evaluate_models(
+    names=None,
+    episodes: int = 100,
+    seed: int = 0,
+    progress: bool = True,
+    candidates: str | None = None,
+):
     """Every test of every named model; returns one dict per model. ``met`` is None (no
     verdict) when ``episodes`` is below ``episodes_needed``, the count at which the
-    targets can be judged (:func:`episodes_to_judge`)."""
+    targets can be judged (:func:`episodes_to_judge`). ``candidates``: evaluate those model
+    files instead of the shipped ones (:func:`candidate_agent`)."""
     episodes = checks.positive_int("--episodes", episodes)
     seed = checks.seed("--seed", seed)
     rows = []
@@ -86,7 +111,7 @@ def evaluate_models(names=None, episodes: int = 100, seed: int = 0, progress: bo
         if name not in MODEL_TESTS:
             raise ValueError(f"no acceptance tests for {name!r}; valid: {', '.join(MODEL_TESTS)}")
         env_id, tests, thesis, target, per_test_target = MODEL_TESTS[name]
-        agent = load_model(name)
+        agent = load_model(name) if candidates is None else candidate_agent(name, candidates)
         results = [
             (label, evaluate(agent, env_id, episodes, seed=seed, progress=progress, **kwargs))
             for label, kwargs in tests
@@ -114,11 +139,11 @@ def evaluate_models(names=None, episodes: int = 100, seed: int = 0, progress: bo
     return rows
 
 
-def markdown(rows, episodes: int) -> str:
+def markdown(rows, episodes: int, candidates: str | None = None) -> str:
     """The acceptance table: each test's figures, then each model's overall against its target."""
+    what = "Shipped models" if candidates is None else f"`{candidates}`, played as shipped,"
     lines = [
-        f"Shipped models on their held-out tests ({episodes} episodes per test,"
-        " `deckland bench-models`).",
+        f"{what} on their held-out tests ({episodes} episodes per test, `deckland bench-models`).",
         "",
         "| model | test | success | std across textures | steps to success | ends off target |"
         " thesis | target | met |",
@@ -146,8 +171,8 @@ def _verdict(row: dict) -> str:
     return "yes" if row["met"] else "no"
 
 
-def write_report(rows, episodes: int, out: str | Path) -> Path:
+def write_report(rows, episodes: int, out: str | Path, candidates: str | None = None) -> Path:
     """Write ``models.json`` and ``models.md`` into ``out``."""
     out = checks.output_folder("--out", out)
     files.write_text(out / "models.json", json.dumps(rows, indent=2))
-    return files.write_text(out / "models.md", markdown(rows, episodes))
+    return files.write_text(out / "models.md", markdown(rows, episodes, candidates))

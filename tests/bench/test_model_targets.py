@@ -58,3 +58,21 @@ def test_episodes_to_judge_is_where_a_clean_run_first_shows_the_target_met(targe
 def test_bench_models_refuses_a_bad_episode_count(perfect_models):
     with pytest.raises(ValueError, match="--episodes must be >= 1, got 0"):
         evaluate_models(["detection-multi"], episodes=0, progress=False)
+
+
+def test_a_candidate_plays_as_the_shipped_model_it_would_replace(tmp_path):
+    pytest.importorskip("torch", reason="models need the 'learn' extra")
+    import shutil
+
+    from deckland.agents.zoo import load_model, model_path
+    from deckland.bench.model_targets import candidate_agent
+
+    run = tmp_path / "detection-multi" / "run"
+    run.mkdir(parents=True)
+    shutil.copy(model_path("detection-multi"), run / "model.safetensors")
+    agent = candidate_agent("detection-multi", str(tmp_path / "{model}/run/model.safetensors"))
+    shipped = load_model("detection-multi")
+    assert agent.symmetry == shipped.symmetry != "none"
+    assert agent.final_margin == shipped.final_margin > 0
+    with pytest.raises(ValueError, match=r"bash scripts/train_models.sh descent-multi"):
+        candidate_agent("descent-multi", str(tmp_path / "{model}/run/model.safetensors"))
