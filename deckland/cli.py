@@ -775,7 +775,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_convert_model)
 
     p = _command(sub, "figures", "measure every figure of the README and the docs again")
-    p.add_argument("--only", help="comma-separated measures (default: all; see docs/figures)")
+    p.add_argument(
+        "--only",
+        help="comma-separated measures (default: all but the training runs' (recipes,"
+        " recipe-seeds), which need runs/ from scripts/train_models.sh; see docs/figures)",
+    )
     p.add_argument(
         "--episodes",
         type=episodes,

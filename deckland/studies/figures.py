@@ -293,6 +293,107 @@ def shipped_models(settings: Settings) -> list[Figure]:
     return [("models", command, markdown(rows, episodes))]
 
 
+RECIPE_CANDIDATES = "runs/{model}/run/model.safetensors"
+"""Where ``scripts/train_models.sh`` leaves each recipe's network (seed k: ``seed<k>/run``)."""
+SINGLE_MODELS = ("detection-single", "descent-single")
+
+
+def _single_rows(results: list[dict]) -> list[str]:
+    """The single-texture networks on each detection and descent test, beside the thesis's
+    DQN-single."""
+    from deckland.bench.thesis import THESIS_TESTS
+
+    lines = [
+        "| task | test | ours | thesis's DQN-single |",
+        "|---|---|---|---|",
+    ]
+    for r in results:
+        thesis = THESIS_TESTS.get(r["suite"], {}).get(r["test"], {}).get("DQN-single")
+        lines.append(
+            f"| {r['suite']} | {r['test']} | {_cell(r)} | {'–' if thesis is None else thesis} |"
+        )
+    return lines
+
+
+def recipes(settings: Settings) -> list[Figure]:
+    """The recipes' runs (``scripts/train_models.sh``, in ``runs/``): their minutes and
+    validation curves; the shipped networks' recipes on the shipped models' acceptance
+    tests, played as the shipped ones; the single-texture ones on the benchmark's
+    detection and descent tests."""
+    from deckland.bench.model_targets import evaluate_models
+    from deckland.bench.model_targets import markdown as models_markdown
+    from deckland.bench.runner import run_bench
+    from deckland.training.recipes import RECIPE_MODELS, recipe_record, recipes_markdown
+
+    records = [recipe_record(model) for model in RECIPE_MODELS]
+    episodes = settings.episodes or 100
+    rows = evaluate_models(episodes=episodes, candidates=RECIPE_CANDIDATES)
+    singles = [RECIPE_CANDIDATES.replace("{model}", m) for m in SINGLE_MODELS]
+    results = run_bench(singles, ["detection", "descent"], episodes, workers=settings.workers)
+    results = [r for r in results if r["agent"] == singles[SINGLE_MODELS.index(
+        "detection-single" if r["suite"] == "detection" else "descent-single")]]  # fmt: skip
+    text = "\n".join(
+        [
+            recipes_markdown(records),
+            models_markdown(rows, episodes, RECIPE_CANDIDATES),
+            "The single-texture networks on the benchmark's tests (test split, "
+            f"{episodes} episodes each, 95 % Wilson intervals):",
+            "",
+            *_single_rows(results),
+        ]
+    )
+    command = (
+        f"deckland recipes; deckland bench-models --candidates {RECIPE_CANDIDATES}"
+        f" --episodes {episodes}; deckland bench --agents <the single networks>"
+        f" --suite detection,descent --episodes {episodes}"
+    )
+    return [("recipes", command, text + "\n")]
+
+
+def recipe_seeds(settings: Settings) -> list[Figure]:
+    """The land detection's recipe over its three training seeds: validation and test."""
+    import statistics
+
+    from deckland.bench.model_targets import evaluate_models
+    from deckland.training.recipes import recipe_folder, recipe_record
+
+    episodes = settings.episodes or 100
+    lines = [
+        "| seed | minutes | validation: best / mean of last third | acceptance test"
+        " (21 test textures) [95 %] |",
+        "|---|---|---|---|",
+    ]
+    figures = {"best": [], "last_third": [], "test": []}
+    for seed in range(3):
+        record = recipe_record("detection-multi", seed=seed)
+        pattern = str(recipe_folder("{model}", "runs", seed) / "run" / "model.safetensors")
+        row = evaluate_models(["detection-multi"], episodes=episodes, candidates=pattern)[0]
+        (test,) = row["tests"].values()
+        low, high = test["success_ci95"]
+        minutes = (record["trunk_s"] + record["train_s"]) / 60
+        figures["best"].append(record["best"])
+        figures["last_third"].append(record["last_third_mean"])
+        figures["test"].append(test["success_rate"])
+        lines.append(
+            f"| {seed} | {minutes:.1f} | {record['best']:.2f} / {record['last_third_mean']:.2f}"
+            f" | {test['success_rate']:.2f} [{low:.2f}–{high:.2f}] |"
+        )
+
+    def spread(values):
+        return f"{statistics.mean(values):.2f} ± {statistics.stdev(values):.2f}"
+
+    lines.append(
+        f"| mean ± std | | {spread(figures['best'])} / {spread(figures['last_third'])}"
+        f" | {spread(figures['test'])} |"
+    )
+    command = (
+        "SEEDS=3 bash scripts/train_models.sh detection-multi; deckland bench-models"
+        f" --models detection-multi --candidates runs/{{model}}[/seedK]/run/model.safetensors"
+        f" --episodes {episodes}"
+    )
+    return [("recipe-seeds", command, "\n".join(lines) + "\n")]
+
+
 FIGURES: dict[str, Callable[[Settings], list[Figure]]] = {
     "sea-states": sea_states,
     "speed": speed,
@@ -302,8 +403,13 @@ FIGURES: dict[str, Callable[[Settings], list[Figure]]] = {
     "models": shipped_models,
     "bench-thesis": bench_thesis,
     "bench-sea": bench_sea,
+    "recipes": recipes,
+    "recipe-seeds": recipe_seeds,
 }
 """Every measure, by name, and what measures it (one or more files under docs/figures)."""
+NEEDS_RUNS = ("recipes", "recipe-seeds")
+"""Figures of training runs (``scripts/train_models.sh``): measured only when named, since a
+fresh checkout has no runs."""
 
 README_BLOCK = re.compile(
     r"(<!-- figures:(?P<name>[a-z-]+) -->\n)(?P<body>.*?)(<!-- /figures:(?P=name) -->)", re.S
@@ -326,6 +432,11 @@ def update_readme(readme: Path, figures_dir: Path) -> list[str]:
     return replaced
 
 
+def default_figures() -> list[str]:
+    """What ``deckland figures`` measures when no figure is named: all but the runs'."""
+    return [name for name in FIGURES if name not in NEEDS_RUNS]
+
+
 def regenerate(
     names: list[str] | None = None,
     docs: str | Path = "docs",
@@ -335,7 +446,7 @@ def regenerate(
 ) -> list[Path]:
     """Measure each named figure (all by default) into ``docs/figures/NAME.md``, then copy
     them into the README's blocks. Each file is written as soon as it is measured."""
-    names = list(FIGURES) if names is None else names
+    names = default_figures() if names is None else names
     unknown = [n for n in names if n not in FIGURES]
     if unknown:
         raise ValueError(f"unknown figures {unknown}; valid: {', '.join(FIGURES)}")

@@ -90,7 +90,8 @@ def test_without_a_scale_file_each_photograph_covers_a_tile(tmp_path: Path):
         ("metres = 'ten'\n", "is not a number"),
         ("metres = 5\nmetres_per_pixel = 0.1\n", "sets both metres and metres_per_pixel"),
         ("metre = 5\n", "unknown key 'metre'"),
-        ('[files."grass/c.png"]\nmetres = 3\n', "names 'grass/c.png', which is not in its folder"),
+        ('[files."grass/c.png"]\nmetres = 3\n', 'files."grass/c.png" names no image of the folder'),
+        ('[files."grass/a.png".files]\nmetres = 3\n', "unknown key 'files'"),
         ("metres = [\n", "is not valid TOML"),
     ],
 )
@@ -110,3 +111,11 @@ def test_a_textures_list_mixes_sets_names_and_photograph_folders(tmp_path: Path)
     assert get_texture(names[11]).name == "soil/soil-1"
     with pytest.raises(ValueError, match="unknown texture 'gras-3'"):
         texture_names(["train", "gras-3"])
+
+
+def test_the_nearest_entry_for_a_file_wins_and_any_scale_file_beats_the_default(tmp_path: Path):
+    folder = _scaled_folder(tmp_path, '[files."grass/a.png"]\nmetres = 40\n')
+    (folder / "grass" / "scale.toml").write_text('[files."./a.png"]\nmetres = 7\n')
+    covered = {t.name: _metres_across(t) for t in load_texture_folder(folder, metres=99)}
+    assert covered["grass/a"] == pytest.approx(7.0)  # its own folder's entry, "./" and all
+    assert covered["grass/b"] == pytest.approx(99.0)  # no entry, no folder default

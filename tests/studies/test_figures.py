@@ -90,3 +90,13 @@ def test_every_measure_gives_named_files_with_their_command(monkeypatch):
             assert name in {"models", "speed"} and command.startswith("deckland ") and text
     (speed_file,) = figures.speed(Settings())
     assert speed_file[2].startswith("```text\n")  # aligned columns stay aligned in a page
+
+
+def test_the_runs_figures_are_measured_only_when_named(tmp_path, monkeypatch):
+    from deckland.studies import figures
+
+    assert set(figures.NEEDS_RUNS) <= set(figures.FIGURES)
+    assert not set(figures.NEEDS_RUNS) & set(figures.default_figures())
+    monkeypatch.chdir(tmp_path)  # a checkout with no runs: the figure says how to make them
+    with pytest.raises(ValueError, match=r"bash scripts/train_models.sh detection-multi"):
+        figures.recipes(Settings())
