@@ -310,7 +310,8 @@ def _single_rows(results: list[dict]) -> list[str]:
     for r in results:
         thesis = THESIS_TESTS.get(r["suite"], {}).get(r["test"], {}).get("DQN-single")
         lines.append(
-            f"| {r['suite']} | {r['test']} | {_cell(r)} | {'–' if thesis is None else thesis} |"
+            f"| {r['suite']} | {r['test']} | {_cell(r)} |"
+            f" {'–' if thesis is None else f'{thesis:.2f}'} |"
         )
     return lines
 
