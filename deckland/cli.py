@@ -4,8 +4,9 @@ Simulator: ``render`` (camera views), ``episode`` (one episode as a video),
 ``pad-visibility`` (how well the pad stands out from each ground), ``sea-states`` (how
 much each sea state moves the deck), ``ring-thresholds`` (the touchdown detector's scores),
 ``bench-speed``.
-Agents: ``train``, ``pretrain-trunk`` (the trunk from labelled frames), ``sweep``
-(training settings as Ray Tune trials), ``eval``,
+Agents: ``train``, ``pretrain-trunk`` (the trunk from labelled frames), ``recipes`` (the
+recipes' runs: minutes and validation curves), ``sweep`` (training settings as Ray Tune
+trials), ``eval``,
 ``register-model`` (ship a run's model), ``convert-model`` (an old pickled model file to
 the safe format), ``bench-models`` (the shipped models on their acceptance tests).
 Benchmark: ``bench`` (agents × suites → report), ``play`` (fly a test yourself).
@@ -289,7 +290,7 @@ def _cmd_sweep(args) -> int:
 
 def _cmd_recipes(args) -> int:
     """The recipes' runs as one table and one plot of their validation curves."""
-    from deckland.training.recipes import (
+    from deckland.studies.recipes import (
         RECIPE_MODELS,
         plot_curves,
         recipe_record,

@@ -13,7 +13,7 @@ from deckland import checks, files
 from deckland.agents.zoo import MODEL_DIR, registry
 from deckland.bench.suites import PROTOCOL_VERSION, SUITES
 from deckland.bench.thesis import TABLES, THESIS_NAME, THESIS_TESTS
-from deckland.sim.textures import texture_names
+from deckland.sim.texture_sets import texture_names
 from deckland.viz.plots import pyplot, save
 
 MANY_TEXTURES = 6

@@ -16,7 +16,7 @@ import json
 from dataclasses import dataclass, field, replace
 
 from deckland.envs.tasks import TASKS, task_of_env
-from deckland.sim.textures import texture_names
+from deckland.sim.texture_sets import texture_names
 
 DETECTION = TASKS["detection"].env_id
 DESCENT = TASKS["descent"].env_id

@@ -25,7 +25,7 @@ from deckland.envs.tasks import ENV_IDS, TASKS
 from deckland.sim.geometry import euler_to_matrix
 from deckland.sim.render import ImageEffects
 from deckland.sim.sensors import Barometer, DroneSensors, RangeFinder
-from deckland.sim.textures import get_texture, texture_names
+from deckland.sim.texture_sets import get_texture, texture_names
 from deckland.sim.vehicle import VehicleConfig
 from deckland.sim.wind import MAX_WIND, WindConfig
 from deckland.sim.world import World, WorldConfig

@@ -17,7 +17,8 @@ from deckland.sim.geometry import euler_to_matrix
 from deckland.sim.markers import FIDUCIAL_SIZE, MARKERS, PAD_SIZE, deck_size_for, deck_texture
 from deckland.sim.platforms import make_platform
 from deckland.sim.render import DeckView, ImageEffects, Renderer
-from deckland.sim.textures import Texture, get_texture
+from deckland.sim.texture_sets import get_texture
+from deckland.sim.textures import Texture
 from deckland.sim.vehicle import RATES, VEL, VehicleConfig, Vehicles
 from deckland.sim.wind import WindConfig
 

@@ -324,7 +324,7 @@ def recipes(settings: Settings) -> list[Figure]:
     from deckland.bench.model_targets import evaluate_models
     from deckland.bench.model_targets import markdown as models_markdown
     from deckland.bench.runner import run_bench
-    from deckland.training.recipes import RECIPE_MODELS, recipe_record, recipes_markdown
+    from deckland.studies.recipes import RECIPE_MODELS, recipe_record, recipes_markdown
 
     records = [recipe_record(model) for model in RECIPE_MODELS]
     episodes = settings.episodes or 100
@@ -356,7 +356,7 @@ def recipe_seeds(settings: Settings) -> list[Figure]:
     import statistics
 
     from deckland.bench.model_targets import evaluate_models
-    from deckland.training.recipes import recipe_folder, recipe_record
+    from deckland.studies.recipes import recipe_folder, recipe_record
 
     episodes = settings.episodes or 100
     lines = [

@@ -171,7 +171,7 @@ then validation grounds of held-out seeds and of the unseen family."""
 
 def wide_sheet(tile: int = 160) -> np.ndarray:
     """One row per kind of randomised ground, each 30 m ground seen whole, top-down."""
-    from deckland.sim.textures import get_texture
+    from deckland.sim.texture_sets import get_texture
 
     rows = []
     for title, names in WIDE_SHEET_ROWS:

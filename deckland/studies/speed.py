@@ -27,7 +27,7 @@ def _peak_rss_mb() -> float:
 
 def _prepare_textures(core) -> None:
     """Generate the task's textures before timing: generation is a one-off cost per process."""
-    from deckland.sim.textures import get_texture
+    from deckland.sim.texture_sets import get_texture
 
     for name in core.texture_list:
         texture = get_texture(name)

@@ -26,7 +26,7 @@ import numpy as np
 from deckland.envs.detection import DETECTION_ZONE
 from deckland.envs.tasks import TASKS
 from deckland.sim.markers import PAD_SIZE
-from deckland.sim.textures import texture_names
+from deckland.sim.texture_sets import texture_names
 
 LOW_VISIBILITY = 1.5
 """Below this the land detection net mostly fails (see the module)."""

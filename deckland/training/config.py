@@ -20,7 +20,7 @@ from deckland.agents.base import INPUT_NORMS
 from deckland.envs.tasks import TASKS, get_task
 from deckland.sim.camera_tier import camera_tier
 from deckland.sim.grounds import is_validation_ground
-from deckland.sim.textures import texture_names
+from deckland.sim.texture_sets import texture_names
 from deckland.sim.wind import WindConfig
 
 

@@ -14,7 +14,7 @@ BACKGROUND = 95.0  # the flat texture and the deck plate's mean grey
 
 def _world(texture_folder, platform="static"):
     world = World(1, WorldConfig(platform=platform, command_noise=False, drift=False))
-    from deckland.sim.textures import texture_names
+    from deckland.sim.texture_sets import texture_names
 
     name = texture_names(str(texture_folder))[0]
     world.reset(

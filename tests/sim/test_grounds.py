@@ -16,7 +16,8 @@ from deckland.sim.grounds import (
     render_ground,
     wide_ground,
 )
-from deckland.sim.textures import LAND_FAMILIES, TRAIN_INDICES, texture_names
+from deckland.sim.texture_sets import texture_names
+from deckland.sim.textures import LAND_FAMILIES, TRAIN_INDICES
 
 DRAWS_DIGEST = "d58d691cd28c2093"
 

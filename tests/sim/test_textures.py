@@ -46,7 +46,7 @@ def test_a_file_that_is_no_image_is_still_refused(tmp_path: Path):
 
 
 def test_an_empty_textures_name_is_refused_not_read_as_the_working_folder():
-    from deckland.sim.textures import texture_names
+    from deckland.sim.texture_sets import texture_names
 
     with pytest.raises(ValueError, match="textures is empty"):
         texture_names("")
@@ -103,7 +103,7 @@ def test_a_scale_file_that_is_not_understood_is_refused_naming_it(tmp_path: Path
 
 
 def test_a_textures_list_mixes_sets_names_and_photograph_folders(tmp_path: Path):
-    from deckland.sim.textures import get_texture, texture_names
+    from deckland.sim.texture_sets import get_texture, texture_names
 
     cv2.imwrite(str(tmp_path / "soil-1.png"), _photo(128))
     names = texture_names(["water-train", "grass-3", str(tmp_path)])

@@ -93,9 +93,9 @@ def test_killed_run_resumes_its_log_without_the_rows_after_the_checkpoint(tmp_pa
 
     config = tiny(steps=48, eval_every=8, eval_episodes=1, checkpoint_every=24)
 
-    def evaluations(folder):
+    def evaluations(folder, measure="eval/success_rate"):
         lines = (folder / "scalars.csv").read_text().splitlines()
-        return [line for line in lines if line.split(",")[1].startswith("eval/")]
+        return [line for line in lines if line.split(",")[1] == measure]
 
     train(config, tmp_path / "full", progress=False)
     # Killed at the update due at step 44: the evaluations at 32 and 40 are written.
@@ -103,6 +103,9 @@ def test_killed_run_resumes_its_log_without_the_rows_after_the_checkpoint(tmp_pa
     assert len(evaluations(tmp_path / "broken")) == 3  # steps 24, 32, 40
     train(config, tmp_path / "broken", resume=True, progress=False)
     assert evaluations(tmp_path / "broken") == evaluations(tmp_path / "full")
+    # Each evaluation's clock is kept once too (its value is this machine's, not the run's).
+    clocks = evaluations(tmp_path / "broken", "eval/wall_clock_s")
+    assert [line.split(",")[0] for line in clocks] == ["24", "32", "40", "48"]
     assert [line.split(",")[0] for line in evaluations(tmp_path / "full")] == [
         "24",
         "32",

@@ -6,7 +6,7 @@ import pytest
 
 pytest.importorskip("torch", reason="training needs the 'learn' extra")
 
-from deckland.sim.textures import texture_names  # noqa: E402
+from deckland.sim.texture_sets import texture_names  # noqa: E402
 from deckland.training.config import TrainConfig, config_from  # noqa: E402
 from deckland.training.state import new_state, stored_done  # noqa: E402
 

@@ -8,14 +8,14 @@ from pathlib import Path
 
 import pytest
 
-from deckland.training.config import config_from
-from deckland.training.recipes import (
+from deckland.studies.recipes import (
     RECIPE_MODELS,
     plot_curves,
     recipe_record,
     recipes_markdown,
     validation_target,
 )
+from deckland.training.config import config_from
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -95,7 +95,7 @@ def test_the_curves_plot_to_an_image(tmp_path):
 
 
 def test_a_further_seed_lives_in_its_own_folder_under_the_recipe(tmp_path):
-    from deckland.training.recipes import recipe_folder
+    from deckland.studies.recipes import recipe_folder
 
     assert recipe_folder("detection-multi", tmp_path) == tmp_path / "detection-multi"
     assert recipe_folder("detection-multi", tmp_path, 2) == tmp_path / "detection-multi/seed2"
