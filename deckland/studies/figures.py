@@ -329,10 +329,14 @@ def recipes(settings: Settings) -> list[Figure]:
     records = [recipe_record(model) for model in RECIPE_MODELS]
     episodes = settings.episodes or 100
     rows = evaluate_models(episodes=episodes, candidates=RECIPE_CANDIDATES)
-    singles = [RECIPE_CANDIDATES.replace("{model}", m) for m in SINGLE_MODELS]
-    results = run_bench(singles, ["detection", "descent"], episodes, workers=settings.workers)
-    results = [r for r in results if r["agent"] == singles[SINGLE_MODELS.index(
-        "detection-single" if r["suite"] == "detection" else "descent-single")]]  # fmt: skip
+    results = [
+        result
+        for model in SINGLE_MODELS  # each on its own task's suite
+        for result in run_bench(
+            [RECIPE_CANDIDATES.replace("{model}", model)], [model.split("-")[0]], episodes,
+            workers=settings.workers,
+        )
+    ]  # fmt: skip
     text = "\n".join(
         [
             recipes_markdown(records),
