@@ -88,7 +88,7 @@ def test_evaluation_hands_agents_their_sensors_not_the_ground_truth():
     for truth in ("height_above_deck", "offset", "pad_position", "uav_position"):
         with pytest.raises(KeyError, match="ground truth"):
             evaluate(_Peeker(truth), env_id, 1, progress=False, textures="single")
-    for sensor in ("range", "baro_altitude"):
+    for sensor in ("range", "baro_altitude", "range_history"):
         evaluate(_Peeker(sensor), env_id, 1, progress=False, textures="single")
     privileged = _Peeker("offset")
     privileged.privileged = True  # an upper reference, as the expert
@@ -98,9 +98,12 @@ def test_evaluation_hands_agents_their_sensors_not_the_ground_truth():
 def test_sensor_readings_do_not_hand_out_ground_truth_by_get_either():
     from deckland.envs.base import SensorReadings
 
-    readings = SensorReadings({"range": 2.0, "baro_altitude": 2.1, "offset": [1, 2, 3]})
+    history = [[0.0, 2.0, 0.0]]
+    info = {"range": 2.0, "baro_altitude": 2.1, "range_history": history, "offset": [1, 2, 3]}
+    readings = SensorReadings(info)
     assert readings.get("range") == 2.0 and "range" in readings
-    assert "offset" not in readings and list(readings) == ["range", "baro_altitude"]
+    assert "offset" not in readings
+    assert list(readings) == ["range", "baro_altitude", "range_history"]
     with pytest.raises(KeyError, match="ground truth"):
         readings.get("offset")
 

@@ -31,6 +31,9 @@ from deckland.sim.wind import MAX_WIND, WindConfig
 from deckland.sim.world import World, WorldConfig
 
 FRAMES = 4
+REACH_MARGIN = 3.0
+"""m: how far a macro-step may close the gap to the surface below (a 1 m descent and a
+deck rising in a rough sea), for :meth:`TaskCore._within_reach`."""
 WORLD_HALF_SIZE = 50.0  # the QLaB world is 100 m × 100 m
 RESET_OPTIONS = ("uav_position", "uav_yaw", "texture")
 INFO_KEYS = (
@@ -42,13 +45,14 @@ INFO_KEYS = (
     "pad_pixel",
     "range",
     "baro_altitude",
+    "range_history",
     "texture",
     "success",
     "steps",
 )
 TOUCHDOWN_KEYS = ("impact_speed", "touchdown_tilt", "touchdown_offset", "touchdown_on_pad")
 """In ``info`` once the drone has touched a surface (the vector env masks them before)."""
-SENSOR_KEYS = ("range", "baro_altitude")
+SENSOR_KEYS = ("range", "baro_altitude", "range_history")
 """What a real drone measures besides its camera; the rest of ``info`` is ground truth."""
 
 
@@ -182,6 +186,7 @@ def _checked_arguments(
     settle_seconds,
     physics_hz,
     frame_hz,
+    range_hz,
     start_box,
     texture_every,
     marker_size,
@@ -223,17 +228,22 @@ def _checked_arguments(
             f"physics_hz={physics_hz!r} must be in [100, {MAX_PHYSICS_HZ:g}] Hz (the attitude"
             " loop needs 100 Hz)"
         )
-    if frame_hz is not None:
-        if isinstance(frame_hz, (str, bytes)):
-            raise ValueError(f"frame_hz must be a number, got {frame_hz!r}")
+    for name, rate, what in (
+        ("frame_hz", frame_hz, "one frame per macro-step"),
+        ("range_hz", range_hz, "one range reading per macro-step"),
+    ):
+        if rate is None:
+            continue
+        if isinstance(rate, (str, bytes)):
+            raise ValueError(f"{name} must be a number, got {rate!r}")
         try:
-            checks.positive_number("frame_hz", frame_hz)
+            checks.positive_number(name, rate)
         except ValueError as error:
-            raise ValueError(f"{error} (None: one frame per macro-step)") from None
-        if float(frame_hz) > hz:
+            raise ValueError(f"{error} (None: {what})") from None
+        if float(rate) > hz:
             raise ValueError(
-                f"frame_hz={frame_hz!r} must be at most physics_hz={hz:g}: a frame per"
-                " physics step is the most there is"
+                f"{name}={rate!r} must be at most physics_hz={hz:g}: one per physics step"
+                " is the most there is"
             )
     if start_box is not None:
         start_box = number_argument("start_box", start_box)
@@ -318,6 +328,7 @@ class TaskCore:
         settle_seconds: float = 2.0,
         physics_hz: float = 100.0,
         frame_hz: float | None = None,
+        range_hz: float | None = None,
         start_box: float | None = None,
         wind: float = 0.0,
         wind_gusts: bool = True,
@@ -332,6 +343,7 @@ class TaskCore:
             settle_seconds=settle_seconds,
             physics_hz=physics_hz,
             frame_hz=frame_hz,
+            range_hz=range_hz,
             start_box=start_box,
             texture_every=texture_every,
             marker_size=marker_size,
@@ -365,6 +377,7 @@ class TaskCore:
         self.altitude_low = None if altitude_low is None else float(altitude_low)
         self.altitude_low_share = float(altitude_low_share)
         self.frame_hz = None if frame_hz is None else float(frame_hz)
+        self.range_hz = None if range_hz is None else float(range_hz)
         self.world = World(
             n,
             WorldConfig(
@@ -607,22 +620,41 @@ class TaskCore:
         full_seconds = np.zeros(self.n)
         full_seconds[index] = seconds
         contact = np.zeros(self.n, bool)
-        if self.frame_hz:
-            # Same physics in shorter calls, with a frame after each for videos.
-            chunk = 1.0 / self.frame_hz
+        rate = self.range_hz if self._within_reach(index) else None
+        periods = [1.0 / hz for hz in (self.frame_hz, rate) if hz]
+        if periods:
+            # Same physics in shorter calls, with a frame (for videos) or a range reading
+            # (for the sensor history) whenever the drone's clock passes its period.
+            chunk = min(periods)
             remaining = full_seconds.copy()
             while np.any(remaining > 1e-9):
                 part = np.minimum(remaining, chunk)
+                before = world.time.copy()
                 contact |= world.advance(full_command, part)
                 remaining -= part
                 moved = index[part[index] > 0]
-                for i, frame in zip(moved, world.images(moved), strict=True):
-                    self.frames[i].append(frame)
-                    self.trajectory[i].append(world.uav_position[i].copy())
+                if self.frame_hz:
+                    due = moved[_passes(before[moved], world.time[moved], 1.0 / self.frame_hz)]
+                    for i, frame in zip(due, world.images(due), strict=True):
+                        self.frames[i].append(frame)
+                        self.trajectory[i].append(world.uav_position[i].copy())
+                if rate:
+                    self.sensors.record(
+                        world, moved[_passes(before[moved], world.time[moved], 1.0 / rate)]
+                    )
         else:
             # Drones not in this step hold still: zero seconds is zero physics steps.
             contact |= world.advance(full_command, full_seconds)
         return contact[index]
+
+    def _within_reach(self, index: np.ndarray) -> bool:
+        """Whether any drone of ``index`` could get an echo within a macro-step: the
+        history's readings in between are taken only then, as far above the range
+        finder's reach they would all read no echo."""
+        if not self.range_hz:
+            return False
+        gap = self.world.uav_position[index, 2] - self.world.floor_height()[index]
+        return bool(np.any(gap <= self.sensors.range_finder.max_range + REACH_MARGIN))
 
     def step(self, index: np.ndarray, actions: np.ndarray):
         """Run ``actions`` for envs ``index``; returns reward, terminated, truncated (k,)."""
@@ -669,6 +701,8 @@ class TaskCore:
             "pad_pixel": self.pad_pixels(index, pad),
             "range": self.range[index].copy(),
             "baro_altitude": self.baro_altitude[index].copy(),
+            # (rows, 3): time, range and climb rate (``deckland.sim.sensors.HISTORY_COLUMNS``).
+            "range_history": self.sensors.history[index].copy(),
             "texture": np.array([self.texture[i] for i in index], dtype=object),
             "success": self.success[index].copy(),
             "steps": self.steps[index].copy(),
@@ -747,6 +781,12 @@ def replay_memory_bytes(env, transitions: int, next_observations: bool = True) -
         action_bytes = int(np.prod(action.shape)) * np.dtype(dtype).itemsize
     frames = _space_bytes(observation) * (2 if next_observations else 1)
     return transitions * (frames + action_bytes + 3 * np.dtype(np.float32).itemsize)
+
+
+def _passes(before: np.ndarray, after: np.ndarray, period: float) -> np.ndarray:
+    """Which clocks passed a multiple of ``period`` going from ``before`` to ``after``."""
+    # The tolerance keeps float sums of whole physics steps on the multiple they reach.
+    return np.floor(after / period + 1e-6) > np.floor(before / period + 1e-6)
 
 
 def _reset_needed(what: str) -> ResetNeeded:

@@ -128,9 +128,12 @@ class Barometer:
     """m/√s: the random walk of its offset."""
     bias: float = 0.5
     """m: each episode's starting offset is drawn in [−bias, bias]."""
+    climb_rate_noise: float = 0.05
+    """m/s: standard deviation of the vertical speed that the autopilot estimates from
+    the barometer and the accelerometer (in the sensor history beside each range)."""
 
     def __post_init__(self) -> None:
-        _check(self, ("noise", "drift", "bias"), positive=False)
+        _check(self, ("noise", "drift", "bias", "climb_rate_noise"), positive=False)
 
 
 def _check(config, names, positive: bool) -> None:
@@ -144,14 +147,26 @@ def _check(config, names, positive: bool) -> None:
             )
 
 
+HISTORY_ROWS = 80
+"""Rows of ``range_history``: the last 8 s at 10 Hz, longer than any macro-step."""
+HISTORY_COLUMNS = ("time", "range", "climb_rate")
+EMPTY_ROW = (-np.inf, np.inf, 0.0)
+"""A history row before there is a reading: no time, no echo (comparable, unlike NaN)."""
+"""``range_history``'s columns: the drone's clock (s since the episode began), the range
+finder's reading (m; infinite without an echo) and the autopilot's vertical speed (m/s,
+up)."""
+
 SENSOR_STREAM = np.uint64(0x94D049BB133111EB)
 """XOR-ed into a drone's seed for its sensors' generator (no draw from the env's own)."""
+HISTORY_STREAM = np.uint64(0xBF58476D1CE4E5B9)
+"""XOR-ed into a drone's seed for the sensor history's own noise, so that keeping a
+history changes none of the readings at a macro-step's end."""
 
 
 class DroneSensors:
     """The range finder and barometer of ``n`` drones, read after every step."""
 
-    STATE = ("range_bias", "baro_offset", "last_time")
+    STATE = ("range_bias", "baro_offset", "last_time", "history")
 
     def __init__(self, n: int, range_finder: RangeFinder, barometer: Barometer) -> None:
         self.range_finder = range_finder
@@ -159,18 +174,28 @@ class DroneSensors:
         self.range_bias = np.zeros(n)
         self.baro_offset = np.zeros(n)
         self.last_time = np.zeros(n)
+        self.history = np.empty((n, HISTORY_ROWS, len(HISTORY_COLUMNS)))
+        self.history[...] = EMPTY_ROW
+        """Each drone's last readings, oldest first (:data:`EMPTY_ROW` before there are
+        enough)."""
         self.rngs = [np.random.default_rng(i) for i in range(n)]
+        self.history_rngs = [np.random.default_rng(i) for i in range(n)]
 
     def get_state(self) -> dict:
         return {
             **{name: getattr(self, name).copy() for name in self.STATE},
             "rngs": [rng.bit_generator.state for rng in self.rngs],
+            "history_rngs": [rng.bit_generator.state for rng in self.history_rngs],
         }
 
     def set_state(self, state: dict) -> None:
-        for name in self.STATE:
+        # A state saved before the history existed restores with an empty one.
+        self.history[...] = state.get("history", EMPTY_ROW)
+        for name in self.STATE[:-1]:
             getattr(self, name)[...] = state[name]
         for rng, saved in zip(self.rngs, state["rngs"], strict=True):
+            rng.bit_generator.state = saved
+        for rng, saved in zip(self.history_rngs, state.get("history_rngs", ()), strict=False):
             rng.bit_generator.state = saved
 
     def reset(self, index: np.ndarray, seeds: np.ndarray) -> None:
@@ -181,14 +206,17 @@ class DroneSensors:
             self.range_bias[i] = rng.uniform(-1, 1) * self.range_finder.bias
             self.baro_offset[i] = rng.uniform(-1, 1) * self.barometer.bias
             self.last_time[i] = 0.0
+            self.history_rngs[i] = np.random.default_rng(int(np.uint64(seeds[i]) ^ HISTORY_STREAM))
+        self.history[index] = EMPTY_ROW
 
-    def read(self, world, index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Range (m; infinite without an echo) and barometric altitude (m) of ``index``."""
+    def _ranges(self, world, index: np.ndarray, rngs) -> np.ndarray:
+        """One range reading of each drone of ``index`` (infinite without an echo), its
+        noise and dropout drawn from ``rngs`` (one generator per drone)."""
         true_range, incidence = downward_range(world, index)
-        finder, baro = self.range_finder, self.barometer
-        ranges, altitudes = np.full(len(index), np.inf), np.zeros(len(index))
+        finder = self.range_finder
+        ranges = np.full(len(index), np.inf)
         for k, i in enumerate(index):
-            rng = self.rngs[i]
+            rng = rngs[i]
             r = true_range[k]
             sigma = finder.noise + finder.noise_per_metre * (0.0 if np.isnan(r) else r)
             reading = r + self.range_bias[i] + rng.normal(0.0, sigma)
@@ -199,12 +227,43 @@ class DroneSensors:
                 and rng.random() >= finder.dropout
             )
             ranges[k] = max(reading, 0.0) if echo else np.inf
+        return ranges
+
+    def record(self, world, index: np.ndarray, ranges: np.ndarray | None = None) -> None:
+        """Append a row to the history of each drone of ``index``: its clock, a range
+        reading (``ranges``, the macro-step's own, else one drawn now) and its vertical
+        speed, both noisy from the history's own generators."""
+        index = np.asarray(index)
+        if len(index) == 0:
+            return
+        if ranges is None:
+            ranges = self._ranges(world, index, self.history_rngs)
+        noise = self.barometer.climb_rate_noise
+        climb = np.array(
+            [world.vehicles.velocity[i][2] + self.history_rngs[i].normal(0.0, noise) for i in index]
+        )
+        rows = np.column_stack([world.time[index], ranges, climb])
+        # The macro-step's own reading replaces a sample taken at the same instant.
+        again = self.history[index, -1, 0] == world.time[index]
+        shift = index[~again]
+        self.history[shift, :-1] = self.history[shift, 1:]
+        self.history[index, -1] = rows
+
+    def read(self, world, index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Range (m; infinite without an echo) and barometric altitude (m) of ``index``;
+        the range also ends the history."""
+        ranges = self._ranges(world, index, self.rngs)
+        baro = self.barometer
+        altitudes = np.zeros(len(index))
+        for k, i in enumerate(index):
+            rng = self.rngs[i]
             elapsed = max(0.0, float(world.time[i] - self.last_time[i]))
             self.baro_offset[i] += rng.normal(0.0, baro.drift * np.sqrt(elapsed))
             self.last_time[i] = world.time[i]
             altitudes[k] = (
                 world.uav_position[i, 2] + self.baro_offset[i] + rng.normal(0, baro.noise)
             )
+        self.record(world, index, ranges)
         return ranges, altitudes
 
 

@@ -73,15 +73,17 @@ def test_bad_action():
         env.unwrapped.step(9)
 
 
-@pytest.mark.parametrize("frame_hz", [-1, 0, 0.0, float("nan"), float("inf"), "2", True])
-def test_frame_hz_must_be_a_positive_number(frame_hz):
+@pytest.mark.parametrize("name", ["frame_hz", "range_hz"])
+@pytest.mark.parametrize("rate", [-1, 0, 0.0, float("nan"), float("inf"), "2", True])
+def test_frame_and_range_rates_must_be_positive_numbers(name, rate):
     """Issue 18, row 4: ``frame_hz=-1`` made every move loop for ever; 0 and NaN did too
-    (or were taken as "no frames"). None alone means one frame per macro-step."""
-    with pytest.raises(ValueError, match="frame_hz") as error:
-        gym.make(DETECTION, textures="single", frame_hz=frame_hz)
-    if isinstance(frame_hz, (int, float)) and not isinstance(frame_hz, bool) and frame_hz <= 0:
-        assert "frame_hz must be > 0" in str(error.value)
-    env = gym.make(DETECTION, textures="single", frame_hz=None)
+    (or were taken as "no frames"). None alone means one per macro-step. The range
+    finder's history rate (issue 16) follows the same rule."""
+    with pytest.raises(ValueError, match=name) as error:
+        gym.make(DETECTION, textures="single", **{name: rate})
+    if isinstance(rate, (int, float)) and not isinstance(rate, bool) and rate <= 0:
+        assert f"{name} must be > 0" in str(error.value)
+    env = gym.make(DETECTION, textures="single", **{name: None})
     env.reset(seed=0)
     assert len(env.unwrapped.core.frames[0]) == 1
 

@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 
 import deckland  # noqa: F401  (registers the envs)
-from deckland.sim.sensors import Barometer, RangeFinder, downward_range
+from deckland.sim.sensors import (
+    EMPTY_ROW,
+    HISTORY_COLUMNS,
+    HISTORY_ROWS,
+    Barometer,
+    RangeFinder,
+    downward_range,
+)
 from deckland.sim.world import World, WorldConfig
 
 QUIET = {"textures": "single", "drift": False, "command_noise": False}
@@ -107,3 +114,54 @@ def test_an_env_takes_its_sensors():
     env = gym.make("deckland/VerticalDescent-v0", range_finder=RangeFinder(max_range=20.0), **QUIET)
     _, info = env.reset(seed=0, options={"uav_position": [0.0, 0.0, 12.0]})
     assert np.isfinite(info["range"])
+
+
+def _hover_over_the_deck(range_hz, seed=3, steps=3):
+    env = gym.make(
+        "deckland/Landing-v0", platform="usv-sea-state-4", textures="water-test", range_hz=range_hz
+    )
+    _, info = env.reset(seed=seed)
+    start = info["pad_position"] + np.array([0.0, 0.0, 2.5])
+    _, info = env.reset(seed=seed, options={"uav_position": start})
+    infos = [info]
+    for _ in range(steps):
+        infos.append(env.step(4)[4])  # stop: hover
+    return env, infos
+
+
+def test_the_range_history_holds_the_readings_within_a_step_at_its_rate():
+    """Issue 16: an agent timing its touchdown to the deck needs the range finder's
+    readings between its decisions, with their times and the drone's vertical speed."""
+    _, infos = _hover_over_the_deck(10.0)
+    history = infos[-1]["range_history"]
+    assert history.shape == (HISTORY_ROWS, len(HISTORY_COLUMNS))
+    times = history[:, 0]
+    assert np.allclose(np.diff(times), 0.1)  # 10 Hz, oldest first, one row per instant
+    assert times[-1] == pytest.approx(12.0)  # three hovers of 2 + 2 s
+    assert history[-1, 1] == infos[-1]["range"]  # the step's own reading ends it
+    assert np.std(history[np.isfinite(history[:, 1]), 1]) > 0.1  # the deck heaves
+    assert np.all(np.abs(history[:, 2]) < 0.5)  # the hovering drone's climb rate
+
+
+def test_keeping_a_range_history_changes_neither_the_flight_nor_the_step_readings():
+    _, plain = _hover_over_the_deck(None)
+    _, sampled = _hover_over_the_deck(10.0)
+    for a, b in zip(plain, sampled, strict=True):
+        assert np.allclose(a["uav_position"], b["uav_position"], atol=1e-9)
+        assert a["range"] == pytest.approx(b["range"], abs=1e-9)
+        assert a["baro_altitude"] == pytest.approx(b["baro_altitude"], abs=1e-9)
+    # Without a rate, the history holds one reading per step, at its end.
+    history = plain[-1]["range_history"]
+    assert np.allclose(history[-4:, 0], [0.0, 4.0, 8.0, 12.0])
+    assert np.all(history[:-4] == EMPTY_ROW)
+
+
+def test_a_restored_env_continues_its_range_history_exactly():
+    env, _ = _hover_over_the_deck(10.0, steps=1)
+    core = env.unwrapped.core
+    saved = core.get_state()
+    first = [env.step(4)[4]["range_history"] for _ in range(2)]
+    core.set_state(saved)
+    again = [env.step(4)[4]["range_history"] for _ in range(2)]
+    for a, b in zip(first, again, strict=True):
+        assert np.array_equal(a, b, equal_nan=True)
