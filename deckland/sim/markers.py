@@ -61,6 +61,14 @@ def fiducial(kind: str, pixels: int) -> np.ndarray:
     return cv2.aruco.generateImageMarker(dictionary, MARKER_ID, pixels, borderBits=1)
 
 
+LOOK_CACHE = 64
+"""Plates with their own shadow and wear kept at once (one per recent episode)."""
+DUST_GREY = 150.0
+"""The grey level that dust and scuffs pull the plate towards."""
+SHADOW_PENUMBRA = 0.05
+"""m: the width of a shadow's soft edge on the plate."""
+
+
 @dataclass
 class DeckTexture:
     """The deck plate's top face: grey plate with the marker in the middle."""
@@ -72,6 +80,7 @@ class DeckTexture:
     marker: str
     marker_size: float
     _pyramids: dict = field(default_factory=dict, repr=False)
+    _looks: dict = field(default_factory=dict, repr=False)
 
     @property
     def metres_per_texel(self) -> float:
@@ -91,7 +100,49 @@ class DeckTexture:
     def __getstate__(self):
         state = self.__dict__.copy()
         state["_pyramids"] = {}
+        state["_looks"] = {}
         return state
+
+    def look(self, shadow: float, angle: float, edge: float, wear: float, seed: int):
+        """This plate with a cast shadow and wear, as an episode sees it (cached).
+
+        ``shadow``: the share of light taken away beyond a soft straight edge, whose normal
+        points along ``angle`` (rad, deck frame) at ``edge`` m from the centre; ``wear``
+        (0-1): dust blotches and scuffs, drawn from ``seed``, that pull the plate's greys
+        towards a dusty mid-grey, lowering the marker's contrast where they lie."""
+        key = (round(shadow, 4), round(angle, 4), round(edge, 4), round(wear, 4), int(seed))
+        if key not in self._looks:
+            if len(self._looks) >= LOOK_CACHE:
+                self._looks.pop(next(iter(self._looks)))  # the oldest episode's look
+            self._looks[key] = self._draw_look(shadow, angle, edge, wear, int(seed))
+        return self._looks[key]
+
+    def _draw_look(self, shadow, angle, edge, wear, seed) -> DeckTexture:
+        image = self.image.astype(np.float32)
+        rows, cols = image.shape
+        texel = self.metres_per_texel
+        x = (np.arange(cols) + 0.5) * texel - self.size[0] / 2
+        y = self.size[1] / 2 - (np.arange(rows) + 0.5) * texel  # rows run along -y
+        if wear > 0:
+            rng = np.random.default_rng(seed)
+            dust = spectral_noise(rng, max(rows, cols), slope=2.5, kmin=2)[:rows, :cols]
+            # The worst-worn share of the plate (a quarter at full wear) takes the dust.
+            cover = np.clip((dust - np.quantile(dust, 1 - 0.25 * wear)) / 0.5 + 0.5, 0, 1)
+            scuffs = np.zeros_like(image)
+            for _ in range(int(12 * wear)):
+                a, b = rng.uniform(0, [cols, rows]), rng.uniform(-60, 60, 2)
+                thickness = int(rng.integers(1, 3))
+                ends = (tuple(np.int32(a)), tuple(np.int32(a + b)))
+                cv2.line(scuffs, *ends, 1.0, thickness, cv2.LINE_AA)
+            cover = np.maximum(cover, 0.7 * scuffs)
+            strength = 0.7 * min(wear, 1.0) * cover
+            image = image * (1 - strength) + DUST_GREY * strength
+        if shadow > 0:
+            along = x[None, :] * math.cos(angle) + y[:, None] * math.sin(angle) - edge
+            beyond = np.clip(0.5 + along / SHADOW_PENUMBRA, 0.0, 1.0)
+            image = image * (1 - shadow * beyond)
+        worn = np.clip(image + 0.5, 0, 255).astype(np.uint8)
+        return DeckTexture(worn, self.size, self.marker, self.marker_size)
 
 
 def deck_size_for(

@@ -52,6 +52,16 @@ class ImageEffects:
     """The deck plate's grey levels, pad included, times this (shade, dust, exposure)."""
     pad_offset: float = 0.0
     """…plus this, in grey levels (applied where the plate covers the pixel)."""
+    pad_shadow: float = 0.0
+    """The share of light a shadow cast across part of the plate takes away (0: none)."""
+    pad_shadow_angle: float = 0.0
+    """rad, deck frame: the direction, from the plate's centre, in which the shadow lies."""
+    pad_shadow_edge: float = 0.0
+    """m: how far from the plate's centre the shadow's edge runs, along that direction."""
+    pad_wear: float = 0.0
+    """Dust and scuffs on the plate, 0-1 (``DeckTexture.look``)."""
+    pad_wear_seed: int = 0
+    """Where the dust and scuffs lie."""
 
     def __post_init__(self) -> None:
         for name in (
@@ -62,6 +72,10 @@ class ImageEffects:
             "blur_sigma",
             "pad_gain",
             "pad_offset",
+            "pad_shadow",
+            "pad_shadow_angle",
+            "pad_shadow_edge",
+            "pad_wear",
         ):
             value = getattr(self, name)
             if not math.isfinite(value):
@@ -72,6 +86,8 @@ class ImageEffects:
             or self.noise_std < 0
             or self.blur_sigma < 0
             or self.pad_gain < 0
+            or not 0 <= self.pad_shadow < 1
+            or not 0 <= self.pad_wear <= 1
         ):
             raise ValueError(f"ImageEffects out of range: {self}")
 
@@ -97,11 +113,37 @@ class ImageEffects:
         no cue and a net must learn its ring-and-cross pattern (whose contrast stays ≥ 90
         grey levels). Why: the land detection net failed where the pad's mean matches the
         ground's, though a matched filter finds the pattern there."""
-        return {"pad_gain": float(rng.uniform(0.35, 1.0)), "pad_offset": float(rng.uniform(0, 90))}
+        look = {"pad_gain": float(rng.uniform(0.35, 1.0)), "pad_offset": float(rng.uniform(0, 90))}
+        # Half the plates lie partly in a shadow (of a mast, a crane, the drone's own),
+        # and each is worn and dusty to its own degree.
+        if rng.random() < 0.5:
+            look["pad_shadow"] = float(rng.uniform(0.3, 0.7))
+            look["pad_shadow_angle"] = float(rng.uniform(-math.pi, math.pi))
+            look["pad_shadow_edge"] = float(rng.uniform(-0.6, 0.6))
+        look["pad_wear"] = float(rng.uniform(0.0, 0.8))
+        look["pad_wear_seed"] = int(rng.integers(2**31))
+        return look
 
     @property
     def shades_pad(self) -> bool:
         return (self.pad_gain, self.pad_offset) != (1.0, 0.0)
+
+    @property
+    def marks_pad(self) -> bool:
+        """Whether the plate itself looks different: a shadow on it, dust or wear."""
+        return self.pad_shadow > 0 or self.pad_wear > 0
+
+    def deck_texture(self, texture: DeckTexture) -> DeckTexture:
+        """``texture`` as this episode's plate looks: shadowed, dusty and worn, or as it is."""
+        if not self.marks_pad:
+            return texture
+        return texture.look(
+            self.pad_shadow,
+            self.pad_shadow_angle,
+            self.pad_shadow_edge,
+            self.pad_wear,
+            self.pad_wear_seed,
+        )
 
     def apply(self, image: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         if self.identity:
@@ -504,7 +546,7 @@ class Renderer:
             )
 
     def _deck(self, image, centre, world_to_cam, deck: DeckView, grey, effects=None):
-        tex = deck.texture
+        tex = deck.texture if effects is None else effects.deck_texture(deck.texture)
         w, h = self.size
         status, x0, y0, x1, y1 = _deck_window(
             self.K,
