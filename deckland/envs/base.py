@@ -24,7 +24,7 @@ import deckland.checks as checks
 from deckland.envs.tasks import ENV_IDS, TASKS
 from deckland.sim.geometry import euler_to_matrix
 from deckland.sim.render import ImageEffects
-from deckland.sim.sensors import Barometer, DroneSensors, RangeFinder
+from deckland.sim.sensors import HISTORY_ROWS, Barometer, DroneSensors, RangeFinder
 from deckland.sim.texture_sets import get_texture, texture_names
 from deckland.sim.vehicle import VehicleConfig
 from deckland.sim.wind import MAX_WIND, WindConfig
@@ -245,6 +245,14 @@ def _checked_arguments(
                 f"{name}={rate!r} must be at most physics_hz={hz:g}: one per physics step"
                 " is the most there is"
             )
+        steps = hz / float(rate)
+        if name == "range_hz" and abs(steps - round(steps)) > 1e-9:
+            # A reading between physics steps would leave the drone's clock and its
+            # physics apart.
+            raise ValueError(
+                f"range_hz={rate!r} must divide physics_hz={hz:g} (a reading every whole"
+                " number of physics steps), e.g. 10, 20 or 25"
+            )
     if start_box is not None:
         start_box = number_argument("start_box", start_box)
         if not 0 <= start_box <= 60:
@@ -411,7 +419,12 @@ class TaskCore:
         self.trajectory: list[list[np.ndarray]] = [[] for _ in range(n)]
         self.frames: list[list[np.ndarray]] = [[] for _ in range(n)]
         self.last_reward = np.zeros(n)
-        self.sensors = DroneSensors(n, range_finder or RangeFinder(), barometer or Barometer())
+        # The history holds a whole macro-step's readings, its settle included.
+        longest = max(a.seconds for a in self.actions) + self.settle_seconds
+        rows = max(HISTORY_ROWS, math.ceil((self.range_hz or 0.0) * longest) + 1)
+        self.sensors = DroneSensors(
+            n, range_finder or RangeFinder(), barometer or Barometer(), history_rows=rows
+        )
         self.range = np.full(n, np.inf)
         """The range finder's last reading of each drone (infinite: no echo)."""
         self.baro_altitude = np.zeros(n)
@@ -620,7 +633,8 @@ class TaskCore:
         full_seconds = np.zeros(self.n)
         full_seconds[index] = seconds
         contact = np.zeros(self.n, bool)
-        rate = self.range_hz if self._within_reach(index) else None
+        near = self._within_reach()
+        rate = self.range_hz if np.any(near[index]) else None
         periods = [1.0 / hz for hz in (self.frame_hz, rate) if hz]
         if periods:
             # Same physics in shorter calls, with a frame (for videos) or a range reading
@@ -634,27 +648,29 @@ class TaskCore:
                 remaining -= part
                 moved = index[part[index] > 0]
                 if self.frame_hz:
-                    due = moved[_passes(before[moved], world.time[moved], 1.0 / self.frame_hz)]
+                    # A frame each period, and one where this piece of the step ends.
+                    passed = _passes(before[moved], world.time[moved], 1.0 / self.frame_hz)
+                    due = moved[passed | (remaining[moved] <= 1e-9)]
                     for i, frame in zip(due, world.images(due), strict=True):
                         self.frames[i].append(frame)
                         self.trajectory[i].append(world.uav_position[i].copy())
                 if rate:
-                    self.sensors.record(
-                        world, moved[_passes(before[moved], world.time[moved], 1.0 / rate)]
-                    )
+                    reading = moved[near[moved]]
+                    passed = _passes(before[reading], world.time[reading], 1.0 / rate)
+                    self.sensors.record(world, reading[passed])
         else:
             # Drones not in this step hold still: zero seconds is zero physics steps.
             contact |= world.advance(full_command, full_seconds)
         return contact[index]
 
-    def _within_reach(self, index: np.ndarray) -> bool:
-        """Whether any drone of ``index`` could get an echo within a macro-step: the
-        history's readings in between are taken only then, as far above the range
-        finder's reach they would all read no echo."""
+    def _within_reach(self) -> np.ndarray:
+        """Which drones could get an echo within a macro-step (n,): only they take the
+        history's readings in between, as far above the range finder's reach they would
+        all read no echo."""
         if not self.range_hz:
-            return False
-        gap = self.world.uav_position[index, 2] - self.world.floor_height()[index]
-        return bool(np.any(gap <= self.sensors.range_finder.max_range + REACH_MARGIN))
+            return np.zeros(self.n, bool)
+        gap = self.world.uav_position[:, 2] - self.world.floor_height()
+        return gap <= self.sensors.range_finder.max_range + REACH_MARGIN
 
     def step(self, index: np.ndarray, actions: np.ndarray):
         """Run ``actions`` for envs ``index``; returns reward, terminated, truncated (k,)."""

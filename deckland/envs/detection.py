@@ -80,11 +80,14 @@ class LandmarkDetectionEnv(TaskEnv):
     ``marker`` (``mbzirc``, ``mbzirc-corrupted``, ``aruco``, ``apriltag``),
     ``marker_size`` (0.05–10 m), ``altitude`` (in (1.5, 45] m), ``drift``,
     ``command_noise``, ``camera`` (profile), ``randomize_images`` (brightness, contrast,
-    gamma, noise, blur per episode), ``pad_shading`` (a random gain and offset of the
-    deck's grey levels per episode, for training), ``altitude_low`` (start heights drawn in
+    gamma, noise, blur per episode), ``pad_shading`` (the deck's own look per episode:
+    a random gain and offset of its greys, a shadow across part of it, dust and wear; for
+    training), ``altitude_low`` (start heights drawn in
     [altitude_low, altitude], for training), ``settle_seconds`` (0–60 s), ``physics_hz``
     (100–1000 Hz), ``frame_hz`` (extra frames during moves, for videos: > 0 and at most
-    ``physics_hz``; None, the default, takes one frame per macro-step), ``start_box``
+    ``physics_hz``; None, the default, takes one frame per macro-step), ``range_hz``
+    (range-finder readings per second within a step in ``info["range_history"]``, the
+    sea tests' 10; None: one per step), ``start_box``
     (side of the start square, 0–60 m: 15 here, 3 for the descent), ``range_finder`` and
     ``barometer`` (``deckland.sim.sensors.RangeFinder`` / ``Barometer``: the drone's
     sensors; by default the AR.Drone 2.0's 6 m ultrasound), ``render_mode``. A value out

@@ -107,12 +107,13 @@ class ImageEffects:
         )
 
     @staticmethod
-    def random_pad_shading(rng: np.random.Generator) -> dict[str, float]:
-        """A draw of the deck's own shading, for training only: the pad's mean grey then
-        ranges over the grounds' (~65–250), so that its brightness against the ground is
-        no cue and a net must learn its ring-and-cross pattern (whose contrast stays ≥ 90
-        grey levels). Why: the land detection net failed where the pad's mean matches the
-        ground's, though a matched filter finds the pattern there."""
+    def random_pad_shading(rng: np.random.Generator) -> dict[str, float | int]:
+        """A draw of the deck's own look, for training only. Its gain and offset spread the
+        pad's mean grey over the grounds' (~65–250), so that its brightness against the
+        ground is no cue and a net must learn its ring-and-cross pattern. Why: the land
+        detection net failed where the pad's mean matches the ground's, though a matched
+        filter finds the pattern there. A shadow across part of it and dust and scuffs
+        lower the pattern's contrast where they lie, as on a real deck."""
         look = {"pad_gain": float(rng.uniform(0.35, 1.0)), "pad_offset": float(rng.uniform(0, 90))}
         # Half the plates lie partly in a shadow (of a mast, a crane, the drone's own),
         # and each is worn and dusty to its own degree.

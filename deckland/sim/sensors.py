@@ -148,13 +148,14 @@ def _check(config, names, positive: bool) -> None:
 
 
 HISTORY_ROWS = 80
-"""Rows of ``range_history``: the last 8 s at 10 Hz, longer than any macro-step."""
+"""Rows of ``range_history`` at least: 8 s at 10 Hz, longer than any macro-step; an env
+with a higher rate or a longer settle keeps more (``TaskCore``)."""
 HISTORY_COLUMNS = ("time", "range", "climb_rate")
-EMPTY_ROW = (-np.inf, np.inf, 0.0)
-"""A history row before there is a reading: no time, no echo (comparable, unlike NaN)."""
 """``range_history``'s columns: the drone's clock (s since the episode began), the range
 finder's reading (m; infinite without an echo) and the autopilot's vertical speed (m/s,
 up)."""
+EMPTY_ROW = (-np.inf, np.inf, 0.0)
+"""A history row before there is a reading: no time, no echo (comparable, unlike NaN)."""
 
 SENSOR_STREAM = np.uint64(0x94D049BB133111EB)
 """XOR-ed into a drone's seed for its sensors' generator (no draw from the env's own)."""
@@ -168,13 +169,19 @@ class DroneSensors:
 
     STATE = ("range_bias", "baro_offset", "last_time", "history")
 
-    def __init__(self, n: int, range_finder: RangeFinder, barometer: Barometer) -> None:
+    def __init__(
+        self,
+        n: int,
+        range_finder: RangeFinder,
+        barometer: Barometer,
+        history_rows: int = HISTORY_ROWS,
+    ) -> None:
         self.range_finder = range_finder
         self.barometer = barometer
         self.range_bias = np.zeros(n)
         self.baro_offset = np.zeros(n)
         self.last_time = np.zeros(n)
-        self.history = np.empty((n, HISTORY_ROWS, len(HISTORY_COLUMNS)))
+        self.history = np.empty((n, history_rows, len(HISTORY_COLUMNS)))
         self.history[...] = EMPTY_ROW
         """Each drone's last readings, oldest first (:data:`EMPTY_ROW` before there are
         enough)."""
@@ -189,14 +196,18 @@ class DroneSensors:
         }
 
     def set_state(self, state: dict) -> None:
-        # A state saved before the history existed restores with an empty one.
-        self.history[...] = state.get("history", EMPTY_ROW)
-        for name in self.STATE[:-1]:
+        for name in self.STATE:
+            if name == "history" and name not in state:
+                # A state saved before the history existed restores with an empty one,
+                # and its generators as a new env's, so that restoring it repeats.
+                self.history[...] = EMPTY_ROW
+                self.history_rngs = [np.random.default_rng(i) for i in range(len(self.rngs))]
+                continue
             getattr(self, name)[...] = state[name]
         for rng, saved in zip(self.rngs, state["rngs"], strict=True):
             rng.bit_generator.state = saved
-        for rng, saved in zip(self.history_rngs, state.get("history_rngs", ()), strict=False):
-            rng.bit_generator.state = saved
+        for rng, saved in zip(self.history_rngs, state.get("history_rngs", []), strict=False):
+            rng.bit_generator.state = saved  # none in a state saved before the history
 
     def reset(self, index: np.ndarray, seeds: np.ndarray) -> None:
         """New episodes: each drone's generator from its own seed, new offsets."""
@@ -231,8 +242,8 @@ class DroneSensors:
 
     def record(self, world, index: np.ndarray, ranges: np.ndarray | None = None) -> None:
         """Append a row to the history of each drone of ``index``: its clock, a range
-        reading (``ranges``, the macro-step's own, else one drawn now) and its vertical
-        speed, both noisy from the history's own generators."""
+        reading (``ranges``, the macro-step's own, else one drawn now from the history's
+        own generators) and its vertical speed (noisy from those generators too)."""
         index = np.asarray(index)
         if len(index) == 0:
             return

@@ -187,3 +187,14 @@ def test_bad_seeds(seed):
         env.reset(seed=seed)
     # A numpy integer is a seed like any other (gymnasium's check refused it).
     assert np.array_equal(env.reset(seed=np.int64(3))[0], env.reset(seed=3)[0])
+
+
+def test_frames_during_moves_end_each_step_with_its_own_frame():
+    """A frame rate that does not divide a move still ends each piece of the step with a
+    frame, as the videos assume (their last frame is the step's)."""
+    env = gym.make(DETECTION, textures="single", frame_hz=3.0)
+    env.reset(seed=0)
+    env.step(0)
+    core = env.unwrapped.core
+    assert np.allclose(core.trajectory[0][-1], core.world.uav_position[0])
+    assert len(core.frames[0]) == 1 + 2 * 6  # a move of 2 s and a settle of 2 s, at 3 Hz

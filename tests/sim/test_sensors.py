@@ -165,3 +165,42 @@ def test_a_restored_env_continues_its_range_history_exactly():
     again = [env.step(4)[4]["range_history"] for _ in range(2)]
     for a, b in zip(first, again, strict=True):
         assert np.array_equal(a, b, equal_nan=True)
+
+
+def test_a_range_rate_must_divide_the_physics_rate():
+    with pytest.raises(ValueError, match="range_hz=30.*divide physics_hz=100"):
+        gym.make("deckland/Landing-v0", textures="single", range_hz=30.0)
+
+
+def test_a_longer_settle_keeps_a_whole_steps_readings():
+    env = gym.make("deckland/Landing-v0", textures="single", range_hz=20.0, settle_seconds=6.0)
+    _, info = env.reset(seed=0)
+    assert info["range_history"].shape[0] >= 20 * (4 + 6)  # a descent's 4 s and its settle
+
+
+def test_a_state_saved_before_the_history_restores_the_same_way_each_time():
+    env, _ = _hover_over_the_deck(10.0, steps=1)
+    core = env.unwrapped.core
+    saved = core.get_state()
+    for key in ("history", "history_rngs"):
+        del saved["sensors"][key]
+    runs = []
+    for _ in range(2):
+        core.set_state(saved)
+        runs.append(env.step(4)[4]["range_history"])
+    assert np.array_equal(runs[0], runs[1])
+
+
+def test_only_drones_within_the_range_finders_reach_take_readings_between_steps():
+    env = gym.make_vec(
+        "deckland/VerticalDescent-v0", num_envs=2, range_hz=10.0, textures="single",
+        vectorization_mode="vector_entry_point",
+    )  # fmt: skip
+    env.reset(seed=0)
+    core = env.core
+    core.world.vehicles.state[0, 2] = 20.0  # far above its reach
+    core.world.vehicles.state[1, 2] = 3.0
+    env.step(np.array([4, 4]))  # both descend
+    history = core.sensors.history
+    assert np.isfinite(history[0, :, 0]).sum() == 2  # the reset's and the step's end
+    assert np.isfinite(history[1, :, 0]).sum() > 40
