@@ -9,7 +9,8 @@ recipes' runs: minutes and validation curves), ``sweep`` (training settings as R
 trials), ``eval``,
 ``register-model`` (ship a run's model), ``convert-model`` (an old pickled model file to
 the safe format), ``bench-models`` (the shipped models on their acceptance tests).
-Benchmark: ``bench`` (agents × suites → report), ``play`` (fly a test yourself).
+Benchmark: ``bench`` (agents × suites → report), ``play`` (fly a test yourself),
+``heave-timing`` (the hierarchy's timed touchdown against landing at once, at sea).
 Classic pipeline: ``fly``, ``marker-study``.
 The landing demo: ``demo``. Every figure of the README and docs: ``figures``.
 ``deckland COMMAND --help`` tells each one's options.
@@ -25,7 +26,15 @@ from pathlib import Path
 from deckland import checks, files
 from deckland.envs.tasks import DISCRETE_TASKS, ENV_IDS, TASKS, task_of_env
 
-WORLD_OPTIONS = ("textures", "platform", "marker", "wind", "aerodynamics", "camera_tier")
+WORLD_OPTIONS = (
+    "textures",
+    "platform",
+    "marker",
+    "wind",
+    "aerodynamics",
+    "camera_tier",
+    "range_hz",
+)
 """The env arguments every command that builds an env takes (one parent parser)."""
 DETECTION_ENV = TASKS["detection"].env_id
 OPTIONAL_MODULES = {"torch": "learn", "safetensors": "learn", "stable_baselines3": "sb3"}
@@ -391,6 +400,13 @@ def _world_parser(textures: str | None = None) -> argparse.ArgumentParser:
         default=None,
         help="real: a real camera's frames (noise, blur, exposure, glint), as the sea suites",
     )
+    group.add_argument(
+        "--range-hz",
+        type=_checked(checks.positive_number, "--range-hz"),
+        default=None,
+        help="range-finder readings per second in the sensor history, as the sea suites'"
+        " 10 (the hierarchy times its touchdown to the deck's heave from them)",
+    )
     return world
 
 
@@ -436,6 +452,20 @@ def _cmd_sea_states(args) -> int:
     return 0
 
 
+def _cmd_heave_timing(args) -> int:
+    """The shipped hierarchy at sea in calm air, landing at once and heave-timed."""
+    from deckland.studies import heave_timing as study
+
+    if args.trials:
+        rows = study.touchdown_trials(args.split, args.episodes or 40)
+        text = study.touchdown_markdown(rows)
+    else:
+        rows = study.heave_timing(args.split, args.episodes)
+        text = study.heave_timing_markdown(rows, args.split)
+    print(json.dumps(rows, indent=2, default=str) if args.json else text, end="")
+    return 0
+
+
 class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
     """Every option's help ends with its default (unless it says it already, or there is
     none to give); descriptions keep their line breaks."""
@@ -470,6 +500,13 @@ def _amount(parser, flag: str, default: float, help: str) -> None:
     )
 
 
+def _split(parser, default: str, help: str) -> None:
+    """``--split``: the benchmark's test or validation seeds and grounds."""
+    from deckland.bench.suites import SPLITS
+
+    parser.add_argument("--split", default=default, choices=list(SPLITS), help=help)
+
+
 def _choice(parser, flag: str, choices: tuple[str, ...], help: str) -> None:
     """An option that picks one of ``choices``; the first is the default."""
     parser.add_argument(flag, default=choices[0], choices=list(choices), help=help)
@@ -484,7 +521,8 @@ def _command(sub, name: str, help: str, parents=()) -> argparse.ArgumentParser:
 AGENT_KINDS = (
     "random, expert (privileged), ar-tracker, a shipped model (deckland bench-models lists"
     " them), a model file (runs/NAME/model.safetensors), hierarchy, hierarchy-marine,"
-    " sb3:PATH.zip, module:callable"
+    " hierarchy-timed (its touchdown timed to the deck's heave), sb3:PATH.zip,"
+    " module:callable"
 )
 
 
@@ -695,6 +733,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
     p.set_defaults(func=_cmd_sea_states)
 
+    p = _command(
+        sub, "heave-timing", "the hierarchy's heave-timed touchdown vs landing at once, at sea"
+    )
+    _split(p, "validation", "validation (where its settings were chosen) or test")
+    p.add_argument(
+        "--episodes",
+        type=episodes,
+        default=None,
+        help="per sea state (default: the suite's 50; 40 with --trials)",
+    )
+    p.add_argument(
+        "--trials",
+        action="store_true",
+        help="the touchdown alone, in each timing it was chosen among (sea states 3-5)",
+    )
+    p.add_argument("--json", action="store_true", help="print the rows as JSON")
+    p.set_defaults(func=_cmd_heave_timing)
+
     p = _command(sub, "bench", "the evaluation protocol: agents x suites -> report")
     p.add_argument(
         "--agents",
@@ -709,12 +765,7 @@ def build_parser() -> argparse.ArgumentParser:
         " floating-descent, landing, sea-detection, sea-descent, sea-landing; thesis, sea,"
         " all",
     )
-    p.add_argument(
-        "--split",
-        default="test",
-        choices=["test", "validation"],
-        help="test (report) or validation (training textures, own seeds: choose on it)",
-    )
+    _split(p, "test", "test (report) or validation (training textures, own seeds: choose on it)")
     p.add_argument(
         "--episodes",
         type=episodes,

@@ -3,7 +3,8 @@
 * ``random``, ``ar-tracker``, ``expert`` (the privileged teacher, an upper reference);
 * a shipped model (``detection-multi``, …) or a model file (``runs/NAME/model.pt``);
 * ``hierarchy`` / ``hierarchy-marine`` (detection → descent → touchdown with the
-  multi / marine models) for the landing task;
+  multi / marine models) for the landing task; ``hierarchy-timed``: the multi models'
+  hierarchy with its touchdown timed to the deck's heave (``HeaveTimer``);
 * ``sb3:PATH.zip``: a Stable-Baselines3 model; ``module:callable``: a Python factory
   returning an object with ``act(observation)`` (and optionally ``reset()``).
 
@@ -26,7 +27,7 @@ from gymnasium import spaces
 from deckland.envs.base import check_plays, declared_action_space, same_action_space
 from deckland.envs.tasks import DISCRETE_TASKS, TASKS, Task, task_of_env
 
-BUILT_IN = ("random", "ar-tracker", "expert", "hierarchy", "hierarchy-marine")
+BUILT_IN = ("random", "ar-tracker", "expert", "hierarchy", "hierarchy-marine", "hierarchy-timed")
 HIERARCHY_TASK = "landing"
 """The one task the hierarchy plays (detection → descent → touchdown)."""
 
@@ -209,7 +210,8 @@ def _build(name: str, task: Task, seed: int):
             raise ValueError(f"{name} plays {TASKS[HIERARCHY_TASK].env_id}, not {env_id}")
         from deckland.agents.hierarchy import shipped_hierarchy
 
-        return shipped_hierarchy("marine" if name == "hierarchy-marine" else "multi", seed)
+        models = "marine" if name == "hierarchy-marine" else "multi"
+        return shipped_hierarchy(models, seed, heave_timed=name == "hierarchy-timed")
     if name == "expert":
         from deckland.agents.expert import EXPERT_TASKS, ExpertAgent
 

@@ -128,16 +128,125 @@ def land_now(
     wait: float,
     max_impact_speed: float,
     margin: float = 0.8,
+    drone_height: float = 0.0,
 ) -> bool:
-    """Whether a hovering drone should start its touchdown now rather than hover ``wait``
-    seconds more. The fit is of the deck's height relative to the hovering drone (minus
-    the range finder's reading), so the drone sits at 0 in its frame. Now if no fit is
-    ready (a calm deck needs none), if a touchdown now is predicted gentle (below
-    ``margin`` × ``max_impact_speed``), or if waiting is predicted no gentler."""
+    """Whether a hovering drone at ``drone_height`` (in the fit's frame; 0 when the fit is
+    of the deck relative to the drone, minus the range) should start its touchdown now
+    rather than hover ``wait`` seconds more. Now if no fit is ready (a calm deck needs
+    none), if a touchdown now is predicted gentle (below ``margin`` ×
+    ``max_impact_speed``), or if waiting is predicted no gentler."""
     if fit is None:
         return True
-    _, impact_now = predicted_touchdown(fit, now, descent_speed)
+    _, impact_now = predicted_touchdown(fit, now, descent_speed, drone_height)
     if impact_now <= margin * max_impact_speed:
         return True
-    later = [predicted_touchdown(fit, now + d, descent_speed)[1] for d in (wait, 2 * wait)]
+    later = [
+        predicted_touchdown(fit, now + d, descent_speed, drone_height)[1] for d in (wait, 2 * wait)
+    ]
     return impact_now <= min(later)
+
+
+class HeaveTimer:
+    """Follows the deck under a drone from its sensor history (``range_history``: the
+    range finder's readings and the autopilot's vertical speed, with their times) and
+    says when a touchdown should start.
+
+    The drone's own height is dead-reckoned from its vertical speed, so the deck's
+    height, that height minus the range, stays in one frame while the drone descends.
+    A gap of more than ``max_gap`` seconds between readings (above the range finder's
+    reach the history holds one reading per macro-step) starts the series again.
+    ``calm`` (m): a deck whose heights over the last ``recent`` seconds spread less than
+    this needs no timing."""
+
+    def __init__(
+        self,
+        predictor: HeavePredictor | None = None,
+        descent_speed: float = 0.5,
+        max_impact_speed: float = 1.0,
+        margin: float = 0.8,
+        max_gap: float = 0.5,
+        calm: float = 0.1,
+        recent: float = 20.0,
+    ) -> None:
+        # A 3-s memory: a touchdown comes after a descent of about 20 s in the range
+        # finder's reach, too short a series for a longer model.
+        self.predictor = predictor or HeavePredictor(memory=3.0)
+        self.descent_speed = descent_speed
+        self.max_impact_speed = max_impact_speed
+        self.margin = margin
+        self.max_gap = max_gap
+        self.calm = calm
+        self.recent = recent
+        self.reset()
+
+    def reset(self) -> None:
+        self.predictor.reset()
+        self.last_time: float | None = None
+        self.last_climb = 0.0
+        self.drone_height = 0.0
+        self.step_start: float | None = None
+        self.step_seconds = 0.0
+
+    def observe(self, readings) -> None:
+        """Take in the history's rows that are new since the last call."""
+        history = np.asarray(readings["range_history"], np.float64)
+        rows = history[np.isfinite(history[:, 0])]
+        if self.last_time is not None:
+            rows = rows[rows[:, 0] > self.last_time]
+        for t, measured, climb in rows:
+            if self.last_time is not None and t - self.last_time > self.max_gap:
+                self.predictor.reset()
+            elif self.last_time is not None:
+                # Trapezoidal dead reckoning of the drone's own height between readings.
+                self.drone_height += 0.5 * (climb + self.last_climb) * (t - self.last_time)
+            self.last_time, self.last_climb = float(t), float(climb)
+            if math.isfinite(measured):
+                self.predictor.add(float(t), self.drone_height - float(measured))
+        if self.last_time is not None:
+            if self.step_start is not None:
+                self.step_seconds = self.last_time - self.step_start
+            self.step_start = self.last_time
+
+    def _recent_heights(self) -> np.ndarray:
+        # The last ``recent`` seconds only: the dead reckoning drifts over a longer span.
+        times = np.asarray(self.predictor.times)
+        heights = np.asarray(self.predictor.heights)
+        return heights[times >= times[-1] - self.recent] if len(times) else heights
+
+    @property
+    def deck_height(self) -> float:
+        """The deck's middle height of late, in the drone's dead-reckoned frame."""
+        return float(np.median(self._recent_heights()))
+
+    @property
+    def spread(self) -> float:
+        """How far the deck's heights of late spread (m, a standard deviation from their
+        median absolute deviation): a beam that strays off the deck onto the water now and
+        then does not make a calm deck look moving."""
+        heights = self._recent_heights()
+        if len(heights) < 2:
+            return 0.0
+        return 1.4826 * float(np.median(np.abs(heights - np.median(heights))))
+
+    @property
+    def moving(self) -> bool:
+        """Whether the deck's heights seen so far spread more than ``calm``."""
+        return self.spread > self.calm
+
+    def land_now(self) -> bool:
+        """Whether to start the touchdown now rather than hover one more macro-step (as
+        long as the last one): now on a calm deck; otherwise not before the deck has been
+        seen long enough to fit, then when :func:`land_now` says so."""
+        fit = self.predictor.fit()
+        if fit is None:
+            return not self.moving
+        wait = max(self.step_seconds, self.predictor.dt)
+        return land_now(
+            fit,
+            self.last_time,
+            self.descent_speed,
+            wait,
+            self.max_impact_speed,
+            self.margin,
+            self.drone_height,
+        )

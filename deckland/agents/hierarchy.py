@@ -14,7 +14,13 @@ drone's offset from it. (The thesis hands over at 1.5 m, but a ~1 m descent step
 From ≤ 2.5 m the last step ends ≥ 1.3 m.)
 While the offset exceeds ``land_within`` (0.5 m, the pad's half-side is 0.74 m) the
 drone makes the ~1 m move towards it (at most ``max_corrections``); once centred it
-lands (the env's ``land``: descend at 0.5 m/s until contact).
+lands (the env's ``land``: descend at 0.5 m/s until contact). With a ``heave`` timer
+(:class:`~deckland.agents.heave.HeaveTimer`) a centred drone over a heaving deck hovers
+instead, up to ``max_waits`` macro-steps, until a touchdown started now is predicted
+gentle (or no gentler than one started later). First it descends one step, so that the
+touchdown it times comes sooner (``step_down``), if it then stays ``min_wait_height``
+(1 m) over the deck's middle height and ``crest_clearance`` (2.5) standard deviations of its
+heights, so that no crest meets it while it waits. On a calm deck it lands at once.
 
 Failure paths, never an exception, and none of them lands off the pad:
 
@@ -43,7 +49,9 @@ from __future__ import annotations
 import numpy as np
 
 from deckland.agents.base import HeightEstimate
+from deckland.agents.heave import HeaveTimer
 from deckland.classic.detector import PadRingDetector
+from deckland.envs.descent import descend_action
 from deckland.envs.tasks import DescentAction, DetectionAction
 from deckland.envs.tasks import LandingAction as Landing
 
@@ -51,6 +59,8 @@ PHASES = ("detection", "descent", "touchdown", "abort")
 TRIGGER = DetectionAction.TRIGGER
 SUB_DESCEND = DescentAction.DESCEND
 """The sub-tasks' own last actions; their moves 0-3 are Landing-v0's moves."""
+LOWER_STEP = -descend_action().command[2] * descend_action().seconds
+"""m: how far one descend step takes the drone."""
 
 
 class HierarchicalLandingAgent:
@@ -70,6 +80,11 @@ class HierarchicalLandingAgent:
         ring_min_height: float = 1.0,
         touchdown: PadRingDetector | None = None,
         detection_centres_above: float | None = None,
+        heave: HeaveTimer | None = None,
+        max_waits: int = 5,
+        step_down: bool = True,
+        min_wait_height: float = 1.0,
+        crest_clearance: float = 2.5,
     ) -> None:
         self.detection = detection
         self.descent = descent
@@ -83,6 +98,11 @@ class HierarchicalLandingAgent:
         self.ring_min_height = ring_min_height
         self.touchdown = touchdown or PadRingDetector()
         self.detection_centres_above = detection_centres_above
+        self.heave = heave
+        self.max_waits = max_waits
+        self.step_down = step_down
+        self.min_wait_height = min_wait_height
+        self.crest_clearance = crest_clearance
         self.reset()
 
     def reset(self) -> None:
@@ -95,15 +115,63 @@ class HierarchicalLandingAgent:
         self.corrections = 0
         self.unconfirmed = 0
         self.confirmed = False
+        self.waits = 0
+        self.lowered = False
         self.events: list[tuple[int, str]] = []
         self.height_estimate = HeightEstimate()
         self.detection.reset()
         self.descent.reset()
+        if self.heave is not None:
+            self.heave.reset()
 
     def observe(self, readings) -> None:
         """The drone's height above what is below it, from its range finder (its barometer
-        beyond the range finder's reach)."""
+        beyond the range finder's reach), and the deck's motion for the heave timer."""
         self.height = self.height_estimate.update(readings)
+        if self.heave is not None:
+            self.heave.observe(readings)
+
+    def _timed_touchdown(self, observation: np.ndarray) -> int:
+        """Lowered over a heaving deck, one step after the camera found the drone centred:
+        correct a drift the camera sees, else wait for a quiet deck and land. The failure
+        paths are the touchdown's: the pad not found in three frames in a row, or a
+        drift the corrections cannot take out, and the drone hovers, never lands."""
+        offset = self.touchdown.offset(observation[-1], self.height)
+        if offset is None:
+            # This low a crest may fill the frame with the pad; a few frames may miss it.
+            self.unconfirmed += 1
+            if self.unconfirmed >= 3:
+                self._enter("abort", "marker not confirmed at the timed touchdown")
+            return Landing.STOP
+        self.unconfirmed = 0
+        if np.any(np.abs(offset) > self.land_within):
+            if self.corrections >= self.max_corrections:
+                self._enter("abort", "not centred: corrections used up")
+                return Landing.STOP
+            self.corrections += 1
+            return _move_towards(offset)
+        if self.waits < self.max_waits and not self.heave.land_now():
+            self.waits += 1
+            return Landing.STOP
+        self.events.append((self.steps, "land"))
+        return Landing.LAND
+
+    def _clearance(self) -> float:
+        """How high over the deck's middle height the drone must stay while it waits, so that a
+        crest does not meet it."""
+        return max(self.min_wait_height, self.crest_clearance * self.heave.spread)
+
+    def _height_over_deck(self) -> float:
+        """The drone's height over the deck: over its middle height when a heave timer
+        sees it move (a rising deck is no drifting hover), else the range finder's."""
+        if self.heave is not None and self.heave.moving:
+            return self.heave.drone_height - self.heave.deck_height
+        return self.height
+
+    def enter_touchdown(self) -> None:
+        """Start at the touchdown phase, as at the touchdown height (for trials of the
+        touchdown alone, ``deckland.studies.heave_timing``)."""
+        self._enter("touchdown", "at the touchdown height")
 
     def _enter(self, phase: str, why: str) -> None:
         self.events.append((self.steps, why))
@@ -162,8 +230,10 @@ class HierarchicalLandingAgent:
                     self._enter("detection", "marker lost")
                     return Landing.STOP
                 return Landing.DESCEND if action == SUB_DESCEND else action
+        if self.phase == "touchdown" and self.lowered:
+            return self._timed_touchdown(observation)  # may enter "abort"
         if self.phase == "touchdown":
-            if self.height < self.ring_min_height:
+            if self._height_over_deck() < self.ring_min_height:
                 # Only a drifting hover gets this low; the pad overfills the frame and its
                 # ring is not whole, and landing unseen is what must never happen.
                 self._enter("abort", "too low to see the pad whole")
@@ -183,16 +253,32 @@ class HierarchicalLandingAgent:
                 return Landing.STOP  # look again
             self.unconfirmed = 0
             if np.all(np.abs(offset) <= self.land_within):
+                if self.heave is not None and self.heave.moving:
+                    lowered = self._height_over_deck() - LOWER_STEP
+                    if self.step_down and lowered >= self._clearance():
+                        # Closer to the deck the touchdown comes sooner, and the deck's
+                        # motion is predictable only a few seconds ahead.
+                        self.lowered = True
+                        self.events.append((self.steps, "lowered over a heaving deck"))
+                        return Landing.DESCEND
+                    if self.waits < self.max_waits and not self.heave.land_now():
+                        self.waits += 1
+                        return Landing.STOP  # the deck would meet the drone too hard
                 self.events.append((self.steps, "land"))
                 return Landing.LAND
             if self.corrections >= self.max_corrections:
                 self._enter("abort", "not centred: corrections used up")
                 return Landing.STOP
             self.corrections += 1
-            if abs(offset[0]) >= abs(offset[1]):
-                return Landing.FORWARD if offset[0] > 0 else Landing.BACKWARD
-            return Landing.LEFT if offset[1] > 0 else Landing.RIGHT
+            return _move_towards(offset)
         return Landing.STOP  # abort: hover until the episode times out
+
+
+def _move_towards(offset) -> int:
+    """The ~1 m move along the larger of the pad's offsets (forward, left positive)."""
+    if abs(offset[0]) >= abs(offset[1]):
+        return Landing.FORWARD if offset[0] > 0 else Landing.BACKWARD
+    return Landing.LEFT if offset[1] > 0 else Landing.RIGHT
 
 
 HIERARCHY_DESCENT_SYMMETRY = "none"
@@ -209,12 +295,24 @@ there, from 20 m, the descent net drifted off the pad over a few grounds. Chosen
 validation landings (training textures, seeds 60000+); the figures are in the docs."""
 
 
-def shipped_hierarchy(models: str = "multi", seed: int = 0) -> HierarchicalLandingAgent:
-    """The hierarchy over the shipped ``detection-<models>`` and ``descent-<models>``."""
+TIMED_TOUCHDOWN = False
+"""Whether the shipped hierarchy times its touchdown to the deck's heave. Not: on the
+validation split's full landings at sea (sea states 2-5, calm air) it landed no more
+often than landing at once, and more of its touchdowns at sea state 5 were too hard,
+though on the touchdown alone it was gentler at sea states 3 and 4 (the figures are in
+the docs, benchmark page). ``hierarchy-timed`` plays it."""
+
+
+def shipped_hierarchy(
+    models: str = "multi", seed: int = 0, heave_timed: bool = TIMED_TOUCHDOWN
+) -> HierarchicalLandingAgent:
+    """The hierarchy over the shipped ``detection-<models>`` and ``descent-<models>``;
+    ``heave_timed``: with its touchdown timed to the deck's heave."""
     from deckland.agents.zoo import load_model
 
     return HierarchicalLandingAgent(
         load_model(f"detection-{models}", seed=seed),
         load_model(f"descent-{models}", seed=seed, symmetry=HIERARCHY_DESCENT_SYMMETRY),
         detection_centres_above=DETECTION_CENTRES_ABOVE.get(models),
+        heave=HeaveTimer() if heave_timed else None,
     )

@@ -28,11 +28,12 @@ VALIDATION_SEED = 50_000
 """Base seed of the validation split: apart from the test split's and from the seeds of
 training's own periodic evaluation."""
 SPLITS = {"test": SEED, "validation": VALIDATION_SEED}
-PROTOCOL_VERSION = 4
+PROTOCOL_VERSION = 5
 """1: the thesis's suites; 2: with the sea suites, the splits and the hash; 3: the sea
 suites in wind, with drag and ground effect in every sea test; 4: the camera tier in every
 sea test, the velocity loop's integral term that comes with the aerodynamic model, and
-each test's episode count (50 per sea test)."""
+each test's episode count (50 per sea test); 5: the range finder's readings at 10 Hz in the
+sensor history of every sea test."""
 SEA_STATES = tuple(range(6))
 """The sea suites' sea states (``usv-sea-state-N``, calm to rough)."""
 EPISODES = 100
@@ -40,6 +41,8 @@ EPISODES = 100
 SEA_EPISODES = 50
 """Episodes per test of the sea suites: 54 tests, so that the whole sea group runs in
 minutes; ``--episodes`` overrides it for tighter intervals."""
+SEA_RANGE_HZ = 10.0
+"""The sea tests' range-finder rate in the sensor history (``range_hz``)."""
 SEA_WINDS = (0.0, 6.0, 10.0)
 """The sea suites' mean winds, m/s (calm, 6 and 10), each with Dryden turbulence and
 gusts (``deckland.sim.wind``)."""
@@ -70,6 +73,8 @@ def _sea_test(env_id: str, state: int, wind: float) -> Test:
     name = f"sea state {state}" + ("" if wind == 0 else f", wind {wind:g} m/s")
     kwargs = {"textures": "water-test", "platform": f"usv-sea-state-{state}"}
     kwargs = {**kwargs, "wind": wind, "aerodynamics": True, "camera_tier": "real"}
+    # The range finder's readings within each step, so an agent can time its touchdown.
+    kwargs["range_hz"] = SEA_RANGE_HZ
     return Test(name, env_id, kwargs, SEA_EPISODES)
 
 

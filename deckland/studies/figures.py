@@ -266,6 +266,33 @@ def sea_states(settings: Settings) -> list[Figure]:
     return [("sea-states", command, sea_state_table(rows))]
 
 
+def heave_timing(settings: Settings) -> list[Figure]:
+    """The hierarchy at sea in calm air, landing at once and heave-timed: validation (where
+    its settings were chosen) and test."""
+    from deckland.studies.heave_timing import heave_timing as measure
+    from deckland.studies.heave_timing import (
+        heave_timing_markdown,
+        touchdown_markdown,
+        touchdown_trials,
+    )
+
+    text = "\n".join(
+        [
+            touchdown_markdown(touchdown_trials(progress=False)),
+            *(
+                heave_timing_markdown(measure(split, settings.episodes, progress=False), split)
+                for split in ("validation", "test")
+            ),
+        ]
+    )
+    episodes = "" if settings.episodes is None else f" --episodes {settings.episodes}"
+    command = (
+        f"deckland heave-timing --trials; deckland heave-timing --split validation{episodes};"
+        " the same with --split test"
+    )
+    return [("heave-timing", command, text)]
+
+
 def speed(settings: Settings) -> list[Figure]:
     """Simulator speed against QLaB, and the cost of a training update."""
     from deckland.studies.speed import bench_speed, bench_updates, format_speed, format_updates
@@ -408,6 +435,7 @@ FIGURES: dict[str, Callable[[Settings], list[Figure]]] = {
     "models": shipped_models,
     "bench-thesis": bench_thesis,
     "bench-sea": bench_sea,
+    "heave-timing": heave_timing,
     "recipes": recipes,
     "recipe-seeds": recipe_seeds,
 }

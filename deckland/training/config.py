@@ -65,6 +65,10 @@ class TrainConfig:
     camera_tier: str | None = None
     """``"real"``: a real camera's frames (``deckland.sim.camera_tier``), as in every sea
     test; None: the renderer's clean frames."""
+    range_hz: float | None = None
+    """The range finder's readings per second in the sensor history (``range_hz`` of the
+    envs), as in every sea test; None: one per macro-step. The networks read frames only,
+    so it matters to the evaluations' agents that read the history."""
     steps: int = 100_000
     """Macro-steps (environment transitions) in all."""
     num_envs: int = 8
@@ -142,9 +146,10 @@ class TrainConfig:
     texture_every: int = 50
     """Episodes between texture changes (thesis: 50)."""
     pad_shading: bool = False
-    """Training envs shade the deck at random each episode (``ImageEffects.
-    random_pad_shading``), so that the pad's brightness against the ground is no cue;
-    evaluations see it unshaded, as the benchmark does."""
+    """Training envs give the deck its own look at random each episode (``ImageEffects.
+    random_pad_shading``: its shade, a shadow across part of it, dust and wear), so that
+    the pad's brightness against the ground is no cue and a worn pad is no stranger;
+    evaluations see it plain, as the benchmark does."""
     randomize_images: bool = False
     """Training envs draw each episode's exposure, contrast, gamma, noise and blur
     (``ImageEffects.random``): photometric augmentation of the frames; evaluations see
@@ -262,6 +267,7 @@ class TrainConfig:
         aerodynamics and the camera); none when it is the thesis's world."""
         kwargs = {"wind": self.wind, "aerodynamics": self.aerodynamics}
         kwargs["camera_tier"] = self.camera_tier
+        kwargs["range_hz"] = self.range_hz
         return {k: v for k, v in kwargs.items() if v not in (0.0, False, None)}
 
     def _check_types(self) -> None:
