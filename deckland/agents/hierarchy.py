@@ -19,7 +19,7 @@ lands (the env's ``land``: descend at 0.5 m/s until contact). With a ``heave`` t
 instead, up to ``max_waits`` macro-steps, until a touchdown started now is predicted
 gentle (or no gentler than one started later). First it descends one step, so that the
 touchdown it times comes sooner (``step_down``), if it then stays ``min_wait_height``
-(1 m) over the deck's middle height and ``crest_clearance`` (2.5) standard deviations of its
+(1 m) over the deck's middle height and ``crest_clearance`` (2) standard deviations of its
 heights, so that no crest meets it while it waits. On a calm deck it lands at once.
 
 Failure paths, never an exception, and none of them lands off the pad:
@@ -84,7 +84,7 @@ class HierarchicalLandingAgent:
         max_waits: int = 5,
         step_down: bool = True,
         min_wait_height: float = 1.0,
-        crest_clearance: float = 2.5,
+        crest_clearance: float = 2.0,
     ) -> None:
         self.detection = detection
         self.descent = descent

@@ -21,11 +21,11 @@ TOUCHDOWN_CHOICES = {
     "at once": None,
     "timed, no step down": {"step_down": False},
     "timed, step down": {"crest_clearance": 0.0},
-    "timed, step down clear of 2 sd": {"crest_clearance": 2.0},
     "timed, step down clear of 2.5 sd": {"crest_clearance": 2.5},
+    "timed, step down clear of 2 sd": {"crest_clearance": 2.0},
 }
 """The touchdown timings compared on validation (hierarchy arguments; None: no timer).
-``hierarchy-timed`` has the last, one of the two that landed most (docs: benchmark)."""
+``hierarchy-timed`` has the last, the one that landed most (docs: benchmark)."""
 TOUCHDOWN_HEIGHT = 2.4
 """m over the pad where a touchdown trial starts, under the hierarchy's 2.5 m."""
 
