@@ -297,8 +297,8 @@ validation landings (training textures, seeds 60000+); the figures are in the do
 
 TIMED_TOUCHDOWN = False
 """Whether the shipped hierarchy times its touchdown to the deck's heave. Not: on the
-validation split's full landings at sea (sea states 2-5, calm air) it landed no more
-often than landing at once, and more of its touchdowns at sea state 5 were too hard,
+validation split's full landings at sea (sea states 2-5, calm air) it landed about as
+often as landing at once, one landing apart, and more of its touchdowns were too hard,
 though on the touchdown alone it was gentler at sea states 3 and 4 (the figures are in
 the docs, benchmark page). ``hierarchy-timed`` plays it."""
 
