@@ -59,7 +59,8 @@ PHASES = ("detection", "descent", "touchdown", "abort")
 TRIGGER = DetectionAction.TRIGGER
 SUB_DESCEND = DescentAction.DESCEND
 """The sub-tasks' own last actions; their moves 0-3 are Landing-v0's moves."""
-LOWER_STEP = -descend_action().command[2] * descend_action().seconds
+_DESCEND = descend_action()
+LOWER_STEP = -_DESCEND.command[2] * _DESCEND.seconds
 """m: how far one descend step takes the drone."""
 
 

@@ -134,7 +134,7 @@ class ImageEffects:
         """Whether the plate itself looks different: a shadow on it, dust or wear."""
         return self.pad_shadow > 0 or self.pad_wear > 0
 
-    def deck_texture(self, texture: DeckTexture) -> DeckTexture:
+    def deck_look(self, texture: DeckTexture) -> DeckTexture:
         """``texture`` as this episode's plate looks: shadowed, dusty and worn, or as it is."""
         if not self.marks_pad:
             return texture
@@ -547,7 +547,7 @@ class Renderer:
             )
 
     def _deck(self, image, centre, world_to_cam, deck: DeckView, grey, effects=None):
-        tex = deck.texture if effects is None else effects.deck_texture(deck.texture)
+        tex = deck.texture if effects is None else effects.deck_look(deck.texture)
         w, h = self.size
         status, x0, y0, x1, y1 = _deck_window(
             self.K,

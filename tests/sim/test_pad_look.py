@@ -21,7 +21,7 @@ def _halves(image):
 def test_a_shadow_darkens_the_plate_beyond_its_edge_only():
     # The shadow lies towards +x (the columns' direction) beyond an edge 0.2 m past centre.
     shadowed = ImageEffects(pad_shadow=0.5, pad_shadow_angle=0.0, pad_shadow_edge=0.2)
-    look = shadowed.deck_texture(PLATE).image.astype(float)
+    look = shadowed.deck_look(PLATE).image.astype(float)
     plain = PLATE.image.astype(float)
     column_of_edge = int((0.2 + PLATE.size[0] / 2) / PLATE.metres_per_texel)
     near, far = column_of_edge - 20, column_of_edge + 20
@@ -31,7 +31,7 @@ def test_a_shadow_darkens_the_plate_beyond_its_edge_only():
 
 def test_wear_lowers_the_markers_contrast_more_the_more_worn():
     spreads = [
-        ImageEffects(pad_wear=wear, pad_wear_seed=3).deck_texture(PLATE).image.std()
+        ImageEffects(pad_wear=wear, pad_wear_seed=3).deck_look(PLATE).image.std()
         for wear in (0.0, 0.4, 0.8)
     ]
     assert spreads[0] > spreads[1] > spreads[2]
@@ -39,13 +39,13 @@ def test_wear_lowers_the_markers_contrast_more_the_more_worn():
 
 def test_each_look_is_a_pure_function_of_its_draw_and_a_plain_plate_is_left_alone():
     draw = ImageEffects.random_pad_shading(np.random.default_rng(5))
-    first = ImageEffects(**draw).deck_texture(PLATE).image
+    first = ImageEffects(**draw).deck_look(PLATE).image
     PLATE._looks.clear()  # drawn again, not taken from the cache
-    assert np.array_equal(first, ImageEffects(**draw).deck_texture(PLATE).image)
+    assert np.array_equal(first, ImageEffects(**draw).deck_look(PLATE).image)
     other = ImageEffects(**{**draw, "pad_wear": 0.5, "pad_wear_seed": draw["pad_wear_seed"] + 1})
-    assert not np.array_equal(first, other.deck_texture(PLATE).image)
-    assert ImageEffects().deck_texture(PLATE) is PLATE
-    assert ImageEffects(pad_gain=0.5).deck_texture(PLATE) is PLATE  # shade alone: no redraw
+    assert not np.array_equal(first, other.deck_look(PLATE).image)
+    assert ImageEffects().deck_look(PLATE) is PLATE
+    assert ImageEffects(pad_gain=0.5).deck_look(PLATE) is PLATE  # shade alone: no redraw
 
 
 @pytest.mark.parametrize(
