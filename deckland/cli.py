@@ -33,6 +33,7 @@ WORLD_OPTIONS = (
     "wind",
     "aerodynamics",
     "camera_tier",
+    "gimbal",
     "range_hz",
 )
 """The env arguments every command that builds an env takes (one parent parser)."""
@@ -399,6 +400,13 @@ def _world_parser(textures: str | None = None) -> argparse.ArgumentParser:
         choices=("off", "real"),
         default=None,
         help="real: a real camera's frames (noise, blur, exposure, glint), as the sea suites",
+    )
+    group.add_argument(
+        "--gimbal",
+        action="store_const",
+        const=True,
+        default=None,
+        help="the bottom camera on a gimbal, level whatever the drone's tilt, as the sea suites",
     )
     group.add_argument(
         "--range-hz",

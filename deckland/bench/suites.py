@@ -28,12 +28,12 @@ VALIDATION_SEED = 50_000
 """Base seed of the validation split: apart from the test split's and from the seeds of
 training's own periodic evaluation."""
 SPLITS = {"test": SEED, "validation": VALIDATION_SEED}
-PROTOCOL_VERSION = 5
+PROTOCOL_VERSION = 6
 """1: the thesis's suites; 2: with the sea suites, the splits and the hash; 3: the sea
 suites in wind, with drag and ground effect in every sea test; 4: the camera tier in every
 sea test, the velocity loop's integral term that comes with the aerodynamic model, and
 each test's episode count (50 per sea test); 5: the range finder's readings at 10 Hz in the
-sensor history of every sea test."""
+sensor history of every sea test; 6: the bottom camera on a gimbal in every sea test."""
 SEA_STATES = tuple(range(6))
 """The sea suites' sea states (``usv-sea-state-N``, calm to rough)."""
 EPISODES = 100
@@ -75,6 +75,9 @@ def _sea_test(env_id: str, state: int, wind: float) -> Test:
     kwargs = {**kwargs, "wind": wind, "aerodynamics": True, "camera_tier": "real"}
     # The range finder's readings within each step, so an agent can time its touchdown.
     kwargs["range_hz"] = SEA_RANGE_HZ
+    # Holding its place in the wind tilts the drone up to its tilt cap; a gimbal keeps the
+    # camera looking straight down, as on the drones that land at sea.
+    kwargs["gimbal"] = True
     return Test(name, env_id, kwargs, SEA_EPISODES)
 
 

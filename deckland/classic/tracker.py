@@ -135,9 +135,10 @@ class LandingPipeline:
     def _marker_offset(self, pose: MarkerPose, camera: str, drone: DroneReadings) -> np.ndarray:
         """Marker centre relative to the drone, world-aligned axes, from the camera pose."""
         cam = self.cameras[camera]
+        # The lens sits on the body; the camera's axes turn with its mount (body or gimbal).
+        in_mount = cam.body_to_camera_axes @ pose.translation
         body = euler_to_matrix(drone.attitude)
-        in_body = cam.body_to_camera_axes @ pose.translation + np.asarray(cam.offset)
-        return body @ in_body
+        return cam.mount_rotation(drone.attitude) @ in_mount + body @ np.asarray(cam.offset)
 
     def compute(self, dt: float, observation: dict) -> PipelineStep:
         """One tick: ``observation`` has ``image``, ``camera`` and ``drone`` (readings)."""

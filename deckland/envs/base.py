@@ -342,6 +342,7 @@ class TaskCore:
         wind_gusts: bool = True,
         turbulence: bool = True,
         aerodynamics: bool = False,
+        gimbal: bool = False,
         camera_tier: str | None = None,
     ) -> None:
         start_box = _checked_arguments(
@@ -364,6 +365,7 @@ class TaskCore:
                 "wind_gusts": wind_gusts,
                 "turbulence": turbulence,
                 "aerodynamics": aerodynamics,
+                "gimbal": gimbal,
             },
             range_finder=range_finder,
             barometer=barometer,
@@ -400,6 +402,7 @@ class TaskCore:
                 # on the drag and ground effect that `aerodynamics` adds in calm air.
                 wind=WindConfig(float(wind), turbulence=bool(turbulence), gusts=bool(wind_gusts)),
                 aerodynamics=bool(aerodynamics),
+                gimbal=bool(gimbal),
                 # A real camera's blur, noise, exposure and glint (None: clean frames).
                 camera_tier=camera_tier,
             ),
@@ -736,7 +739,7 @@ class TaskCore:
         world = self.world
         config = world.cameras["bottom"]
         body = euler_to_matrix(world.uav_attitude[index])
-        rotations = body @ config.body_to_camera_axes
+        rotations = config.rotation(world.uav_attitude[index])
         centres = world.uav_position[index] + body @ np.asarray(config.offset)
         in_camera = np.einsum("kji,kj->ki", rotations, pad - centres)
         depth = in_camera[:, 2]

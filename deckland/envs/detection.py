@@ -87,7 +87,8 @@ class LandmarkDetectionEnv(TaskEnv):
     (100–1000 Hz), ``frame_hz`` (extra frames during moves, for videos: > 0 and at most
     ``physics_hz``; None, the default, takes one frame per macro-step), ``range_hz``
     (range-finder readings per second within a step in ``info["range_history"]``, the
-    sea tests' 10; None: one per step), ``start_box``
+    sea tests' 10; None: one per step), ``gimbal`` (the bottom camera held level in roll
+    and pitch, as in the sea tests; False: fixed to the body, as the thesis's), ``start_box``
     (side of the start square, 0–60 m: 15 here, 3 for the descent), ``range_finder`` and
     ``barometer`` (``deckland.sim.sensors.RangeFinder`` / ``Barometer``: the drone's
     sensors; by default the AR.Drone 2.0's 6 m ultrasound), ``render_mode``. A value out

@@ -1,4 +1,5 @@
-"""Pinhole cameras fixed to the drone body, with the QLaB and AR.Drone profiles."""
+"""Pinhole cameras on the drone, fixed to its body or on a gimbal, with the QLaB and AR.Drone
+profiles."""
 
 from __future__ import annotations
 
@@ -6,6 +7,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from deckland.sim.geometry import euler_to_matrix
 
 # Columns: the camera's x (right), y (down) and z (out of the lens) axes in the body frame.
 _MOUNTS = {
@@ -34,6 +37,11 @@ class CameraConfig:
     """Lens position in the body frame, m."""
     supersample: int = 2
     """Render at this many times the resolution, then area-average down (anti-aliasing)."""
+    gimbal: bool = False
+    """On a two-axis gimbal that holds the camera level in roll and pitch, so that it turns
+    with the body's yaw alone (a drone made to land at sea carries one: holding its place in
+    a 6 m/s wind tilts the AR.Drone 20°, which turns a fixed camera's view 7 m off the point
+    below it from 20 m). False: fixed to the body, as the thesis's AR.Drone."""
     mip_filter: str = "trilinear"
     """``trilinear``: blend the two mip levels around each pixel's footprint (smooth as the
     height changes); ``nearest``: the single nearest level, bilinear within it — still a
@@ -77,11 +85,23 @@ class CameraConfig:
         """Rotation whose columns are the camera axes in the body frame."""
         return _MOUNTS[self.mount]
 
-    def pose(self, position: np.ndarray, body_rotation: np.ndarray):
-        """Camera centre and camera-to-world rotation for a body at ``position``."""
-        rotation = body_rotation @ self.body_to_camera_axes
-        centre = position + body_rotation @ np.asarray(self.offset)
-        return centre, rotation
+    def mount_rotation(self, attitude: np.ndarray) -> np.ndarray:
+        """Rotations (..., 3, 3) of what the camera is fixed to, for body attitudes (..., 3)
+        (roll, pitch, yaw): the body's, or on a gimbal a frame that turns with its yaw alone."""
+        attitude = np.asarray(attitude, dtype=np.float64)
+        if self.gimbal:
+            attitude = attitude * np.array([0.0, 0.0, 1.0])
+        return euler_to_matrix(attitude)
+
+    def rotation(self, attitude: np.ndarray) -> np.ndarray:
+        """Camera-to-world rotations (..., 3, 3) for body attitudes (..., 3)."""
+        return self.mount_rotation(attitude) @ self.body_to_camera_axes
+
+    def pose(self, position: np.ndarray, attitude: np.ndarray):
+        """Camera centre and camera-to-world rotation for a body at ``position`` with
+        ``attitude`` (roll, pitch, yaw); the lens sits at ``offset`` on the body either way."""
+        centre = position + euler_to_matrix(attitude) @ np.asarray(self.offset)
+        return centre, self.rotation(attitude)
 
 
 CAMERA_PROFILES: dict[str, dict[str, CameraConfig]] = {

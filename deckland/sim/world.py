@@ -7,7 +7,7 @@ rewards or agents.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -60,6 +60,9 @@ class WorldConfig:
     """The air: calm by default (see ``deckland.sim.wind``)."""
     aerodynamics: bool = False
     """Drag and ground effect in calm air too; any wind turns them on."""
+    gimbal: bool = False
+    """The bottom camera on a two-axis gimbal, level whatever the drone's roll and pitch
+    (``CameraConfig.gimbal``); False: the profile's mount, fixed to the body."""
     camera_tier: CameraTier | str | None = None
     """The real-camera model on every frame: None or ``"off"`` (clean frames), ``"real"``
     (the calibrated AR.Drone 2 front camera) or a ``CameraTier`` (see
@@ -101,10 +104,10 @@ class World:
         self.platform = make_platform(config.platform, n, deck)
         self.deck_texture = deck_texture(config.marker, config.resolved_marker_size, deck)
         profile = camera_profile(config.camera)
-        self.cameras = {
-            "bottom": config.bottom_camera or profile["bottom"],
-            "front": config.front_camera or profile["front"],
-        }
+        bottom = config.bottom_camera or profile["bottom"]
+        if config.gimbal:
+            bottom = replace(bottom, gimbal=True)
+        self.cameras = {"bottom": bottom, "front": config.front_camera or profile["front"]}
         self._renderers: dict[str, Renderer] = {}
         self.time = np.zeros(n)
         self._pad_cache = None
@@ -342,15 +345,14 @@ class World:
         return DeckView(position[i], rotation[i], self.deck_texture, self.platform.shape.hull)
 
     def camera_pose(self, i: int, camera: str = "bottom"):
-        body = euler_to_matrix(self.uav_attitude[i])
-        return self.cameras[camera].pose(self.uav_position[i], body)
+        return self.cameras[camera].pose(self.uav_position[i], self.uav_attitude[i])
 
     def images(self, index: np.ndarray, camera: str = "bottom") -> list[np.ndarray]:
         """What ``camera`` of each drone in ``index`` sees now."""
         renderer = self.renderer(camera)
         config = self.cameras[camera]
         body = euler_to_matrix(self.uav_attitude[index])
-        rotations = body @ config.body_to_camera_axes
+        rotations = config.rotation(self.uav_attitude[index])
         centres = self.uav_position[index] + body @ np.asarray(config.offset)
         pad, deck_rotation = self.pad_pose()
         hull = self.platform.shape.hull
@@ -371,21 +373,28 @@ class World:
                 glint=None if tier is None else tier.glint(self.tier_episodes[i]),
             )
             if tier is not None:
-                motion = self._camera_motion(i, rotations[k], config, centres[k], surface[i])
+                motion = self._camera_motion(
+                    i, config, body[k], rotations[k], centres[k], surface[i]
+                )
                 frame = tier.apply(frame, self.tier_rngs[i], self.tier_episodes[i], config, motion)
             frames.append(frame)
         return frames
 
-    def _camera_motion(self, i, rotation, config: CameraConfig, centre, surface) -> Motion:
+    def _camera_motion(self, i, config: CameraConfig, body, rotation, centre, surface) -> Motion:
         """Drone ``i``'s camera's turn and travel now, in the camera frame, and the depth of
         the surface at its image centre (for the tier's motion blur)."""
         rates = self.vehicles.state[i, RATES]
+        if config.gimbal:
+            # The gimbal takes out the roll and pitch rates: the camera turns with the yaw.
+            turn = rotation.T @ ((body @ rates) * np.array([0.0, 0.0, 1.0]))
+        else:
+            turn = config.body_to_camera_axes.T @ rates
         velocity = self.vehicles.state[i, VEL]
         axis = rotation[:, 2]
         below = centre[2] - surface
         depth = below / -axis[2] if axis[2] < -1e-6 and below > 0 else np.inf
         return Motion(
-            tuple(config.body_to_camera_axes.T @ rates),
+            tuple(turn),
             tuple(rotation.T @ velocity),
             float(depth),
         )

@@ -65,6 +65,9 @@ class TrainConfig:
     camera_tier: str | None = None
     """``"real"``: a real camera's frames (``deckland.sim.camera_tier``), as in every sea
     test; None: the renderer's clean frames."""
+    gimbal: bool = False
+    """The bottom camera on a two-axis gimbal, level whatever the drone's tilt, as in every
+    sea test; False: fixed to the body, as the thesis's."""
     range_hz: float | None = None
     """The range finder's readings per second in the sensor history (``range_hz`` of the
     envs), as in every sea test; None: one per macro-step. The networks read frames only,
@@ -267,6 +270,7 @@ class TrainConfig:
         aerodynamics and the camera); none when it is the thesis's world."""
         kwargs = {"wind": self.wind, "aerodynamics": self.aerodynamics}
         kwargs["camera_tier"] = self.camera_tier
+        kwargs["gimbal"] = self.gimbal
         kwargs["range_hz"] = self.range_hz
         return {k: v for k, v in kwargs.items() if v not in (0.0, False, None)}
 
