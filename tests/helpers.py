@@ -35,3 +35,17 @@ class NoTorch:
 sys.meta_path.insert(0, NoTorch())
 """
 """Python source that makes torch unimportable, as in a venv without the 'learn' extra."""
+
+
+def one_drone_world(texture_folder, **config):
+    """A one-drone ``World`` without command noise or drift over the first image of
+    ``texture_folder``, reset with the drone 10 m up at the origin; ``config``: more
+    ``WorldConfig`` fields."""
+    from deckland.sim.texture_sets import texture_names
+    from deckland.sim.world import World, WorldConfig
+
+    world = World(1, WorldConfig(command_noise=False, drift=False, **config))
+    name = texture_names(str(texture_folder))[0]
+    origin = np.array([[0.0, 0.0, 10.0]])
+    world.reset(np.array([0]), np.random.default_rng(0), origin, np.array([0.0]), [name], [None])
+    return world

@@ -7,25 +7,14 @@ import pytest
 
 from deckland.sim.geometry import euler_to_matrix
 from deckland.sim.markers import PAD_SIZE, mbzirc_pad
-from deckland.sim.world import World, WorldConfig
+
+from ..helpers import one_drone_world
 
 BACKGROUND = 95.0  # the flat texture and the deck plate's mean grey
 
 
 def _world(texture_folder, platform="static"):
-    world = World(1, WorldConfig(platform=platform, command_noise=False, drift=False))
-    from deckland.sim.texture_sets import texture_names
-
-    name = texture_names(str(texture_folder))[0]
-    world.reset(
-        np.array([0]),
-        np.random.default_rng(0),
-        np.array([[0.0, 0.0, 10.0]]),
-        np.array([0.0]),
-        [name],
-        [None],
-    )
-    return world
+    return one_drone_world(texture_folder, platform=platform)
 
 
 def _place(world, position, rpy=(0.0, 0.0, 0.0)):

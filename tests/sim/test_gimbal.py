@@ -9,24 +9,15 @@ import pytest
 
 import deckland  # noqa: F401  (registers the envs)
 from deckland.bench.suites import GROUPS, SUITES
-from deckland.sim.texture_sets import texture_names
 from deckland.sim.vehicle import ATT, POS, RATES
 from deckland.sim.world import World, WorldConfig
 from deckland.training.config import TrainConfig
 
+from ..helpers import one_drone_world
+
 
 def _world(texture_folder, gimbal):
-    world = World(1, WorldConfig(command_noise=False, drift=False, gimbal=gimbal))
-    name = texture_names(str(texture_folder))[0]
-    world.reset(
-        np.array([0]),
-        np.random.default_rng(0),
-        np.array([[0.0, 0.0, 10.0]]),
-        np.array([0.0]),
-        [name],
-        [None],
-    )
-    return world
+    return one_drone_world(texture_folder, gimbal=gimbal)
 
 
 def _frame(world, rpy, position=(1.0, -0.5, 12.0)):
