@@ -40,8 +40,8 @@ class CameraConfig:
     gimbal: bool = False
     """On a two-axis gimbal that holds the camera level in roll and pitch, so that it turns
     with the body's yaw alone (a drone made to land at sea carries one: holding its place in
-    a 6 m/s wind tilts the AR.Drone 20°, which turns a fixed camera's view 7 m off the point
-    below it from 20 m). False: fixed to the body, as the thesis's AR.Drone."""
+    a wind tilts the drone into it, and a fixed camera's view with it). False: fixed to the
+    body, as the thesis's AR.Drone's."""
     mip_filter: str = "trilinear"
     """``trilinear``: blend the two mip levels around each pixel's footprint (smooth as the
     height changes); ``nearest``: the single nearest level, bilinear within it — still a

@@ -7,6 +7,7 @@ rewards or agents.
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
@@ -19,7 +20,7 @@ from deckland.sim.platforms import make_platform
 from deckland.sim.render import DeckView, ImageEffects, Renderer
 from deckland.sim.texture_sets import get_texture
 from deckland.sim.textures import Texture
-from deckland.sim.vehicle import RATES, VEL, VehicleConfig, Vehicles
+from deckland.sim.vehicle import ATT, RATES, VEL, VehicleConfig, Vehicles
 from deckland.sim.wind import WindConfig
 
 TIER_STREAM = 1
@@ -380,13 +381,16 @@ class World:
             frames.append(frame)
         return frames
 
-    def _camera_motion(self, i, config: CameraConfig, body, rotation, centre, surface) -> Motion:
+    def _camera_motion(self, i, config: CameraConfig, rotation, centre, surface) -> Motion:
         """Drone ``i``'s camera's turn and travel now, in the camera frame, and the depth of
         the surface at its image centre (for the tier's motion blur)."""
         rates = self.vehicles.state[i, RATES]
         if config.gimbal:
-            # The gimbal takes out the roll and pitch rates: the camera turns with the yaw.
-            turn = rotation.T @ ((body @ rates) * np.array([0.0, 0.0, 1.0]))
+            # The gimballed camera turns with the yaw alone, at the Euler yaw rate of the
+            # body rates (not the world-z part of the body's turn, which roll adds to).
+            roll, pitch = self.vehicles.state[i, ATT][:2]
+            yaw_rate = (math.sin(roll) * rates[1] + math.cos(roll) * rates[2]) / math.cos(pitch)
+            turn = config.body_to_camera_axes.T @ np.array([0.0, 0.0, yaw_rate])
         else:
             turn = config.body_to_camera_axes.T @ rates
         velocity = self.vehicles.state[i, VEL]

@@ -58,18 +58,35 @@ def test_the_pad_projects_below_a_tilted_gimbal_drone(flat_texture_folder):
     assert np.allclose(in_camera[:2], 0.0, atol=1e-9) and in_camera[2] == pytest.approx(15.0)
 
 
-def test_the_gimbal_takes_the_roll_and_pitch_rates_out_of_the_motion_blur():
-    world = World(1, WorldConfig(gimbal=True, camera_tier="real"))
+def _euler_rates(rpy, rates):
+    """d(roll, pitch, yaw)/dt of ZYX Euler angles for body rates (p, q, r)."""
+    roll, pitch, _ = rpy
+    p, q, r = rates
+    turn = q * math.sin(roll) + r * math.cos(roll)
+    return np.array(
+        [
+            p + turn * math.tan(pitch),
+            q * math.cos(roll) - r * math.sin(roll),
+            turn / math.cos(pitch),
+        ]
+    )
+
+
+@pytest.mark.parametrize("gimbal", [False, True])
+def test_the_motion_blur_turns_the_camera_as_its_pose_turns(gimbal):
+    world = World(1, WorldConfig(gimbal=gimbal, camera_tier="real"))
     config = world.cameras["bottom"]
-    world.vehicles.state[0, ATT] = (0.2, -0.1, 0.5)
-    body = np.eye(3)
-    rotation = config.rotation(np.zeros(3))
-    world.vehicles.state[0, RATES] = (0.8, -0.6, 0.0)  # roll and pitch rates alone
-    motion = world._camera_motion(0, config, body, rotation, np.array([0, 0, 10.0]), 0.0)
-    assert np.allclose(motion.angular_velocity, 0.0)
-    world.vehicles.state[0, RATES] = (0.0, 0.0, 0.5)  # a yaw rate turns the camera
-    motion = world._camera_motion(0, config, body, rotation, np.array([0, 0, 10.0]), 0.0)
-    assert np.linalg.norm(motion.angular_velocity) == pytest.approx(0.5)
+    rpy, rates = np.array([0.1, 0.34, 0.5]), np.array([0.8, -0.3, 0.2])
+    world.vehicles.state[0, ATT], world.vehicles.state[0, RATES] = rpy, rates
+    rotation = config.rotation(rpy)
+    motion = world._camera_motion(0, config, rotation, np.array([0, 0, 10.0]), 0.0)
+    # The camera's own turn, from its pose a moment later: R(t)ᵀ Ṙ = [ω]×.
+    dt = 1e-6
+    change = rotation.T @ (config.rotation(rpy + _euler_rates(rpy, rates) * dt) - rotation) / dt
+    expected = np.array([change[2, 1], change[0, 2], change[1, 0]])
+    assert np.allclose(motion.angular_velocity, expected, atol=1e-4)
+    if gimbal:  # a level camera turns about its optical axis alone
+        assert np.allclose(motion.angular_velocity[:2], 0.0, atol=1e-4)
 
 
 def test_in_a_steady_wind_the_gimbal_camera_looks_at_the_point_below_the_drone():
