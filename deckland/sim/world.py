@@ -374,9 +374,7 @@ class World:
                 glint=None if tier is None else tier.glint(self.tier_episodes[i]),
             )
             if tier is not None:
-                motion = self._camera_motion(
-                    i, config, body[k], rotations[k], centres[k], surface[i]
-                )
+                motion = self._camera_motion(i, config, rotations[k], centres[k], surface[i])
                 frame = tier.apply(frame, self.tier_rngs[i], self.tier_episodes[i], config, motion)
             frames.append(frame)
         return frames
