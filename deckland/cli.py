@@ -528,9 +528,9 @@ def _command(sub, name: str, help: str, parents=()) -> argparse.ArgumentParser:
 
 AGENT_KINDS = (
     "random, expert (privileged), ar-tracker, a shipped model (deckland bench-models lists"
-    " them), a model file (runs/NAME/model.safetensors), hierarchy, hierarchy-marine,"
-    " hierarchy-timed (its touchdown timed to the deck's heave), sb3:PATH.zip,"
-    " module:callable"
+    " them), a model file (runs/NAME/model.safetensors), hierarchy, hierarchy-X over the"
+    " shipped detection-X and descent-X (hierarchy-marine), hierarchy-timed (its"
+    " touchdown timed to the deck's heave), sb3:PATH.zip, module:callable"
 )
 
 

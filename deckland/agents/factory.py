@@ -2,9 +2,10 @@
 
 * ``random``, ``ar-tracker``, ``expert`` (the privileged teacher, an upper reference);
 * a shipped model (``detection-multi``, …) or a model file (``runs/NAME/model.pt``);
-* ``hierarchy`` / ``hierarchy-marine`` (detection → descent → touchdown with the
-  multi / marine models) for the landing task; ``hierarchy-timed``: the multi models'
-  hierarchy with its touchdown timed to the deck's heave (``HeaveTimer``);
+* ``hierarchy`` (detection → descent → touchdown with the multi models) for the landing
+  task, ``hierarchy-X`` with any other shipped pair ``detection-X`` and ``descent-X``
+  (``hierarchy-marine``, …); ``hierarchy-timed``: the multi models' hierarchy with its
+  touchdown timed to the deck's heave (``HeaveTimer``);
 * ``sb3:PATH.zip``: a Stable-Baselines3 model; ``module:callable``: a Python factory
   returning an object with ``act(observation)`` (and optionally ``reset()``).
 
@@ -201,6 +202,19 @@ def make_agent(name: str, env_id: str, seed: int = 0):
     return agent
 
 
+def hierarchy_sets() -> tuple[str, ...]:
+    """The model sets ``X`` with both a ``detection-X`` and a ``descent-X`` shipped: each
+    flies as agent ``hierarchy-X``."""
+    from deckland.agents.zoo import model_names
+
+    names = set(model_names())
+    return tuple(
+        n.removeprefix("detection-")
+        for n in sorted(names)
+        if n.startswith("detection-") and "descent-" + n.removeprefix("detection-") in names
+    )
+
+
 def _build(name: str, task: Task, seed: int):
     from deckland.agents.zoo import model_names
 
@@ -210,8 +224,16 @@ def _build(name: str, task: Task, seed: int):
             raise ValueError(f"{name} plays {TASKS[HIERARCHY_TASK].env_id}, not {env_id}")
         from deckland.agents.hierarchy import shipped_hierarchy
 
-        models = "marine" if name == "hierarchy-marine" else "multi"
-        return shipped_hierarchy(models, seed, heave_timed=name == "hierarchy-timed")
+        if name in ("hierarchy", "hierarchy-timed"):
+            return shipped_hierarchy("multi", seed, heave_timed=name == "hierarchy-timed")
+        models = name.removeprefix("hierarchy-")
+        if models not in hierarchy_sets():
+            valid = ", ".join(f"hierarchy-{m}" for m in hierarchy_sets())
+            raise ValueError(
+                f"unknown agent {name!r}: no shipped detection-{models} and descent-{models}"
+                f" to fly it; valid: hierarchy, hierarchy-timed, {valid}"
+            )
+        return shipped_hierarchy(models, seed)
     if name == "expert":
         from deckland.agents.expert import EXPERT_TASKS, ExpertAgent
 

@@ -8,7 +8,13 @@ import deckland  # noqa: F401  (registers the envs)
 from deckland.agents.ar_tracker import ARTrackerAgent
 from deckland.agents.base import RandomAgent
 from deckland.agents.expert import ExpertAgent
-from deckland.agents.factory import CallableAgent, SB3Agent, agent_tasks, make_agent
+from deckland.agents.factory import (
+    CallableAgent,
+    SB3Agent,
+    agent_tasks,
+    hierarchy_sets,
+    make_agent,
+)
 from deckland.envs.tasks import DISCRETE_TASKS, TASKS, DetectionAction
 
 DETECTION = TASKS["detection"].env_id
@@ -124,6 +130,16 @@ def test_random_and_expert_agents_play_the_continuous_env():
     expert = make_agent("expert", CONTINUOUS)
     assert isinstance(expert, ExpertAgent) and expert.task == "continuous"
     assert agent_tasks("expert") == agent_tasks("random")
+
+
+def test_a_hierarchy_flies_over_each_shipped_pair_of_networks_and_no_other():
+    from deckland.agents.hierarchy import HierarchicalLandingAgent
+
+    assert {"multi", "marine"} <= set(hierarchy_sets())
+    landing = TASKS["landing"].env_id
+    assert isinstance(make_agent("hierarchy-marine", landing), HierarchicalLandingAgent)
+    with pytest.raises(ValueError, match="no shipped detection-lake and descent-lake.*marine"):
+        make_agent("hierarchy-lake", landing)
 
 
 def test_dqn_models_and_the_hierarchy_are_refused_on_the_continuous_env():
