@@ -193,19 +193,19 @@ def test_conversion_never_runs_a_crafted_pickle_even_when_trusted(tmp_path):
 
 
 SHIPPED_Q_VALUES = {
-    "descent-marine": [-0.17738768, -0.35596836, -0.01109254, -0.48232180, -0.48491624],
     "descent-multi": [-0.04537478, -0.04527175, -0.04286386, -0.04545491, -0.04514202],
-    "detection-marine": [0.37399933, 0.36895424, 0.38584968, 0.38209414, -0.43854734],
     "detection-multi": [0.27110055, -0.28392664, -0.16103696, -0.28157902, -0.80242288],
 }
-"""Each shipped model's Q-values on ``_frames(18, 1)``, computed from its old pickled
-``.pt`` file (deckland-model-1) before it was converted to safetensors."""
+"""Each shipped model converted from a pickled ``.pt`` file (deckland-model-1): its
+Q-values on ``_frames(18, 1)``, computed from that file before the conversion. (The
+marine networks were retrained since, straight into safetensors.)"""
 
 
 def test_the_shipped_models_are_safetensors_giving_their_old_q_values():
     """The conversion of the shipped models kept their weights: the same Q-values as the
     pickled files gave on a fixed frame, from fp16 safetensors files."""
     frame = _frames(18, 1)
+    assert all(zoo.model_path(name).suffix == ".safetensors" for name in zoo.model_names())
     for name, expected in SHIPPED_Q_VALUES.items():
         path = zoo.model_path(name)
         assert path.suffix == ".safetensors"
