@@ -19,6 +19,7 @@ from deckland.sim.textures import (
     LAND_FAMILIES,
     TEST_INDICES,
     TRAIN_INDICES,
+    WATER_VALIDATION_INDICES,
     Texture,
     cluttered,
     load_texture_folder,
@@ -32,6 +33,7 @@ TEXTURE_SETS = (
     "test",
     "water-train",
     "water-test",
+    "water-validation",
     "mosaic",
     "cluttered",
     "wide-train",
@@ -62,6 +64,8 @@ def texture_names(spec) -> list[str]:
         return [f"water-{i}" for i in TRAIN_INDICES]
     if spec == "water-test":
         return [f"water-{i}" for i in TEST_INDICES]
+    if spec == "water-validation":
+        return [f"water-{i}" for i in WATER_VALIDATION_INDICES]
     if spec == "mosaic":
         return ["mosaic-1", "mosaic-2", "mosaic-3"]
     if spec == "cluttered":

@@ -26,6 +26,9 @@ LAND_FAMILIES = ("asphalt", "brick", "grass", "pavement", "sand", "snow", "soil"
 FAMILIES = (*LAND_FAMILIES, "water")
 TRAIN_INDICES = tuple(range(1, 11))
 TEST_INDICES = (11, 12, 13)
+WATER_VALIDATION_INDICES = tuple(range(41, 51))
+"""Waters that neither training (``water-train``) nor the benchmark's test (``water-test``)
+draws: ``water-validation``, to choose marine networks on waters they never saw."""
 CLUTTERED_SCENES = ("warehouse", "disaster", "powerplant")
 CLUTTERED_BASE_INDEX = 20
 """Scene i of :data:`CLUTTERED_SCENES` lies on family index ``CLUTTERED_BASE_INDEX + i``."""

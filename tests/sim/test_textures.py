@@ -119,3 +119,15 @@ def test_the_nearest_entry_for_a_file_wins_and_any_scale_file_beats_the_default(
     covered = {t.name: _metres_across(t) for t in load_texture_folder(folder, metres=99)}
     assert covered["grass/a"] == pytest.approx(7.0)  # its own folder's entry, "./" and all
     assert covered["grass/b"] == pytest.approx(99.0)  # no entry, no folder default
+
+
+def test_the_validation_waters_are_neither_training_nor_test_waters():
+    from deckland.sim.texture_sets import get_texture, texture_names
+
+    validation = texture_names("water-validation")
+    assert len(validation) == len(set(validation)) == 10
+    assert not set(validation) & set(texture_names("water-train") + texture_names("water-test"))
+    # Each is its own procedural water, the same every time it is made.
+    first = get_texture(validation[0]).image
+    assert np.array_equal(first, get_texture(validation[0]).image)
+    assert not np.array_equal(first, get_texture(validation[1]).image)
