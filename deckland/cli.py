@@ -374,8 +374,8 @@ def _world_parser(textures: str | None = None) -> argparse.ArgumentParser:
     group.add_argument(
         "--textures",
         default=textures,
-        help="train, test, water-train, water-test, mosaic, cluttered, single, a folder of"
-        " photographs, or comma-free texture names"
+        help="train, test, water-train, water-test, water-validation, mosaic, cluttered,"
+        " single, wide-train, a folder of photographs, or comma-free texture names"
         + ("" if textures else " (default: the config's, else the env's: train)"),
     )
     group.add_argument(
