@@ -22,7 +22,6 @@ from gymnasium.vector.utils import batch_space
 
 import deckland.checks as checks
 from deckland.envs.tasks import ENV_IDS, TASKS
-from deckland.sim.geometry import euler_to_matrix
 from deckland.sim.render import ImageEffects
 from deckland.sim.sensors import HISTORY_ROWS, Barometer, DroneSensors, RangeFinder
 from deckland.sim.texture_sets import get_texture, texture_names
@@ -738,9 +737,7 @@ class TaskCore:
         image; it may lie outside the image, and is NaN when the pad is behind the camera."""
         world = self.world
         config = world.cameras["bottom"]
-        body = euler_to_matrix(world.uav_attitude[index])
-        rotations = config.rotation(world.uav_attitude[index])
-        centres = world.uav_position[index] + body @ np.asarray(config.offset)
+        centres, rotations = config.pose(world.uav_position[index], world.uav_attitude[index])
         in_camera = np.einsum("kji,kj->ki", rotations, pad - centres)
         depth = in_camera[:, 2]
         depth = np.where(depth > 1e-6, depth, np.nan)

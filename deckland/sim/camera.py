@@ -98,10 +98,12 @@ class CameraConfig:
         return self.mount_rotation(attitude) @ self.body_to_camera_axes
 
     def pose(self, position: np.ndarray, attitude: np.ndarray):
-        """Camera centre and camera-to-world rotation for a body at ``position`` with
-        ``attitude`` (roll, pitch, yaw); the lens sits at ``offset`` on the body either way."""
-        centre = position + euler_to_matrix(attitude) @ np.asarray(self.offset)
-        return centre, self.rotation(attitude)
+        """Camera centres (..., 3) and camera-to-world rotations (..., 3, 3) for bodies at
+        ``position`` (..., 3) with ``attitude`` (..., 3: roll, pitch, yaw); the lens sits at
+        ``offset`` on the body either way."""
+        body = euler_to_matrix(attitude)
+        mount = self.mount_rotation(attitude) if self.gimbal else body
+        return position + body @ np.asarray(self.offset), mount @ self.body_to_camera_axes
 
 
 CAMERA_PROFILES: dict[str, dict[str, CameraConfig]] = {

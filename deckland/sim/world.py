@@ -14,7 +14,6 @@ import numpy as np
 
 from deckland.sim.camera import CameraConfig, camera_profile
 from deckland.sim.camera_tier import CameraTier, Motion, TierEpisode, camera_tier
-from deckland.sim.geometry import euler_to_matrix
 from deckland.sim.markers import FIDUCIAL_SIZE, MARKERS, PAD_SIZE, deck_size_for, deck_texture
 from deckland.sim.platforms import make_platform
 from deckland.sim.render import DeckView, ImageEffects, Renderer
@@ -352,9 +351,7 @@ class World:
         """What ``camera`` of each drone in ``index`` sees now."""
         renderer = self.renderer(camera)
         config = self.cameras[camera]
-        body = euler_to_matrix(self.uav_attitude[index])
-        rotations = config.rotation(self.uav_attitude[index])
-        centres = self.uav_position[index] + body @ np.asarray(config.offset)
+        centres, rotations = config.pose(self.uav_position[index], self.uav_attitude[index])
         pad, deck_rotation = self.pad_pose()
         hull = self.platform.shape.hull
         # The water is drawn as a plane at the height the waves give it under the camera.
