@@ -3,8 +3,9 @@
 Episode k of a test is ``reset(seed=seed + k)`` for every agent, so all agents meet the
 same start poses and textures. The ``test`` split (seeds from :data:`SEED`, the test
 textures) is for reporting; the ``validation`` split has the same structure on the
-training textures with seeds of its own (:data:`VALIDATION_SEED`), and every choice
-(thresholds, switches, models to ship) is made there, never on test figures. The
+validation textures (:data:`VALIDATION_TEXTURES`) with seeds of its own
+(:data:`VALIDATION_SEED`), and every choice (thresholds, switches, models to ship) is
+made there, never on test figures. The
 protocol is frozen: :func:`protocol_hash` fingerprints every test's parameters and seeds,
 and each result carries it.
 """
@@ -81,8 +82,10 @@ def _sea_test(env_id: str, state: int, wind: float) -> Test:
     return Test(name, env_id, kwargs, SEA_EPISODES)
 
 
-VALIDATION_TEXTURES = {"test": "train", "water-test": "water-train"}
-"""Each test texture set's training counterpart; tests on sets without one (the mosaic and
+VALIDATION_TEXTURES = {"test": "train", "water-test": "water-validation"}
+"""Each test texture set's validation counterpart: the land's training textures, and for
+water the held-out waters no training set draws (a marine network trained on wide sea
+grounds has seen every training water); tests on sets without one (the mosaic and
 cluttered scenes) have no validation test."""
 
 

@@ -19,6 +19,11 @@ their checkpoints name grounds and rebuild them. The names split into:
 - an unseen family, ``wide-unseen``: ``wide-unseen-<k>``, composed only from
   :data:`UNSEEN_FAMILY` (field crops in rows), which no training ground contains.
 
+*Sea* grounds, ``wide-sea-<k>``, are the same for open water: one water or two blended,
+each at its own scale, angle and look, under the soft shadows of clouds. ``wide-sea-train``
+is composed from the training waters (indices 1–10) and ``wide-sea-validation`` from the
+held-out ones of ``water-validation`` (41–50).
+
 The benchmark's test textures (family indices 11–13) are in none of them.
 """
 
@@ -38,6 +43,7 @@ from deckland.sim.textures import (
     LAND_FAMILIES,
     TEST_INDICES,
     TRAIN_INDICES,
+    WATER_VALIDATION_INDICES,
     Texture,
     _finish,
     _rng,
@@ -65,9 +71,15 @@ MAX_LAYERS = 5
 """Different grounds in one mosaic at most (more regions reuse them)."""
 SCALE_RANGE = (0.3, 3.0)
 """How much larger or smaller than its 10 m tile a family's ground may be laid."""
-WIDE_SETS = ("wide-train", "wide-validation", "wide-unseen")
-NAME = re.compile(r"^wide(?P<width>\d{1,3})?-(?P<unseen>unseen-)?(?P<k>\d+)$")
-SET_NAME = re.compile(r"^wide(?P<width>\d{1,3})?-(?P<split>train|validation|unseen)$")
+WIDE_SETS = (
+    "wide-train",
+    "wide-validation",
+    "wide-unseen",
+    "wide-sea-train",
+    "wide-sea-validation",
+)
+NAME = re.compile(r"^wide(?P<width>\d{1,3})?-(?P<kind>unseen-|sea-)?(?P<k>\d+)$")
+SET_NAME = re.compile(r"^wide(?P<width>\d{1,3})?-(?P<sea>sea-)?(?P<split>train|validation|unseen)$")
 
 BENCHMARK_INDICES = frozenset(TEST_INDICES) | frozenset(
     CLUTTERED_BASE_INDEX + i for i in range(len(CLUTTERED_SCENES))
@@ -121,21 +133,23 @@ class GroundDraw:
     seed: int
 
 
-def parse_ground_name(name: str) -> tuple[float, bool, int] | None:
-    """(width, unseen family, k) of a wide ground's name; None when it is not one."""
+def parse_ground_name(name: str) -> tuple[float, str, int] | None:
+    """(width, kind, k) of a wide ground's name, kind being ``land``, ``unseen`` or
+    ``sea``; None when it is not one."""
     match = NAME.match(name)
     if match is None:
         return None
     width = 100 if match["width"] is None else int(match["width"])
-    k, unseen = int(match["k"]), match["unseen"] is not None
+    k = int(match["k"])
+    kind = (match["kind"] or "land-").rstrip("-")
     if width > 100 or k < 1:
         raise ValueError(
             f"wide ground {name!r}: the width is 0-100 % and the ground number >= 1,"
             " as in wide-17 or wide50-17"
         )
-    if match["width"] is not None and (unseen or k >= VALIDATION_FIRST):
+    if match["width"] is not None and (kind == "unseen" or k >= VALIDATION_FIRST):
         raise ValueError(f"wide ground {name!r}: validation grounds have one width; drop the W")
-    return width / 100, unseen, k
+    return width / 100, kind, k
 
 
 def ground_set_names(spec: str) -> list[str] | None:
@@ -148,21 +162,24 @@ def ground_set_names(spec: str) -> list[str] | None:
     prefix = "wide" if width is None else f"wide{int(width)}"
     if width is not None and int(width) > 100:
         raise ValueError(f"{spec!r}: the width is 0-100 %, as in wide50-train")
-    split = match["split"]
+    split, sea = match["split"], "sea-" if match["sea"] else ""
+    if sea and split == "unseen":
+        raise ValueError(f"{spec!r}: sea grounds have no unseen family; use wide-sea-validation")
     if split == "train":
-        return [f"{prefix}-{k}" for k in range(1, TRAIN_GROUNDS + 1)]
+        return [f"{prefix}-{sea}{k}" for k in range(1, TRAIN_GROUNDS + 1)]
     if width is not None:
         # Validation is the one fixed target: the full width, whatever width trained.
-        raise ValueError(f"{spec!r}: validation grounds have one width; use wide-{split}")
+        raise ValueError(f"{spec!r}: validation grounds have one width; use wide-{sea}{split}")
     if split == "validation":
-        return [f"wide-{k}" for k in range(VALIDATION_FIRST, VALIDATION_FIRST + VALIDATION_GROUNDS)]
+        first = VALIDATION_FIRST
+        return [f"wide-{sea}{k}" for k in range(first, first + VALIDATION_GROUNDS)]
     return [f"wide-unseen-{k}" for k in range(1, UNSEEN_GROUNDS + 1)]
 
 
 def is_validation_ground(name: str) -> bool:
     """Whether ``name`` is a wide validation ground (held-out seeds or the unseen family)."""
     parsed = parse_ground_name(name)
-    return parsed is not None and (parsed[1] or parsed[2] >= VALIDATION_FIRST)
+    return parsed is not None and (parsed[1] == "unseen" or parsed[2] >= VALIDATION_FIRST)
 
 
 def _spread(rng, width: float, low: float, high: float, neutral: float = 1.0) -> float:
@@ -194,7 +211,10 @@ def draw_ground(name: str) -> GroundDraw:
     parsed = parse_ground_name(name)
     if parsed is None:
         raise ValueError(f"{name!r} is not a wide ground; names are wide-<k> or wide<W>-<k>")
-    width, unseen, k = parsed
+    width, kind, k = parsed
+    if kind == "sea":
+        return _draw_sea(name, width, k)
+    unseen = kind == "unseen"
     # Every draw is made at every width, so that a narrower ground is the same ground with
     # its spread pulled in, not another one.
     rng = _rng("wide", unseen, k)
@@ -218,6 +238,27 @@ def draw_ground(name: str) -> GroundDraw:
         lines=int(width * counts[0] * 3),
         shadows=int(width * counts[1] * 4),
         lookalikes=int(width * counts[2] * 7),
+        seed=int(rng.integers(2**31)),
+    )
+
+
+def _draw_sea(name: str, width: float, k: int) -> GroundDraw:
+    """Open water: no seams, markings or look-alikes, but every water's scale, angle and
+    look, two waters blended (a current's edge, a slick) and cloud shadows."""
+    rng = _rng("wide-sea", k)
+    indices = WATER_VALIDATION_INDICES if k >= VALIDATION_FIRST else TRAIN_INDICES
+    blend = rng.random() < 0.35 * width
+    layers = tuple(_layer(rng, width, ("water",), indices) for _ in range(2))
+    clouds = rng.random()
+    return GroundDraw(
+        name=name,
+        layout="blend" if blend else "single",
+        layers=layers if blend else layers[:1],
+        regions=2 if blend else 1,
+        kerbs=False,
+        lines=0,
+        shadows=int(clouds < 0.6 * width),
+        lookalikes=0,
         seed=int(rng.integers(2**31)),
     )
 
@@ -285,7 +326,7 @@ def _looked(image: np.ndarray, layer: Layer) -> np.ndarray:
     return np.clip(img * layer.brightness, 0, 1)
 
 
-FEATURES = ("regions", "kerbs", "lines", "shadows", "softness", "lookalikes")
+FEATURES = ("regions", "kerbs", "lines", "shadows", "softness", "lookalikes", "clouds")
 """The features of a ground that draw their own random numbers."""
 
 
@@ -398,6 +439,18 @@ def _shadows(img: np.ndarray, draw: GroundDraw) -> np.ndarray:
     return img * (shade[..., None] * (1 + (1 - shade[..., None]) * (tint - 1)))
 
 
+def _cloud_shadows(img: np.ndarray, draw: GroundDraw) -> np.ndarray:
+    """A cloud's shadow on the sea: a soft-edged darker patch tens of metres across, so a
+    view holds its edge or lies wholly in or out of it."""
+    if not draw.shadows:
+        return img
+    rng = _feature_rng(draw, "clouds")
+    cover = spectral_noise(rng, GROUND_PIXELS, slope=3.5, kmax=3)
+    edge = rng.uniform(0.3, 1.5)  # the edge's width, in units of the field's spread
+    shade = 1 - rng.uniform(0.15, 0.5) * np.clip(0.5 + cover / edge, 0, 1)
+    return img * shade[..., None].astype(np.float32)
+
+
 def _lookalikes(img: np.ndarray, draw: GroundDraw) -> None:
     """Bright look-alikes of the pad 0.4-1.5 m across, kept off the ground's edge."""
     ppm = GROUND_PIXELS / GROUND_METRES
@@ -418,7 +471,8 @@ def render_ground(draw: GroundDraw) -> np.ndarray:
     if draw.kerbs:
         _kerbs(img, masks, draw)
     _lines(img, draw)
-    img = np.clip(_shadows(img, draw) * 255, 0, 255)
+    sea = draw.layers[0].family == "water"
+    img = np.clip((_cloud_shadows if sea else _shadows)(img, draw) * 255, 0, 255)
     _lookalikes(img, draw)
     return (img + 0.5).astype(np.uint8)
 
@@ -426,5 +480,6 @@ def render_ground(draw: GroundDraw) -> np.ndarray:
 @lru_cache(maxsize=16)  # each holds its mip pyramid and tiled levels, ~20 MB
 def wide_ground(name: str) -> Texture:
     """The wide ground ``name`` as a texture (cached)."""
-    image = render_ground(draw_ground(name))
-    return Texture(name, image, GROUND_METRES / GROUND_PIXELS)
+    draw = draw_ground(name)
+    water = draw.layers[0].family == "water"
+    return Texture(name, render_ground(draw), GROUND_METRES / GROUND_PIXELS, water=water)

@@ -2,8 +2,8 @@
 cluttered scenes, randomised grounds (``deckland.sim.grounds``) and photograph folders.
 
 Names: ``"<family>-<index>"`` (``"grass-12"``), ``"mosaic-<k>"``, ``"cluttered-<scene>"``,
-``"wide-<k>"``, or ``"folder:<path>:<i>"`` for the i-th photograph of a folder; sets:
-:data:`TEXTURE_SETS`, a folder's path, or a list of any of them.
+``"wide-<k>"``, ``"wide-sea-<k>"``, or ``"folder:<path>:<i>"`` for the i-th photograph of a
+folder; sets: :data:`TEXTURE_SETS`, a folder's path, or a list of any of them.
 """
 
 from __future__ import annotations
@@ -39,6 +39,8 @@ TEXTURE_SETS = (
     "wide-train",
     "wide-validation",
     "wide-unseen",
+    "wide-sea-train",
+    "wide-sea-validation",
 )
 """Named sets; ``wide<W>-train`` is ``wide-train`` at W % of its width
 (``deckland.sim.grounds``)."""
@@ -112,7 +114,7 @@ def parse_texture_name(name: str):
     raise ValueError(
         f"unknown texture {name!r}; valid names are <family>-<index> with family one of"
         f" {', '.join(FAMILIES)}, mosaic-<k>, cluttered-<{'|'.join(CLUTTERED_SCENES)}>,"
-        " wide-<k>,"
+        " wide-<k>, wide-sea-<k>,"
         f" or a texture set: {', '.join(TEXTURE_SETS)}"
     )
 

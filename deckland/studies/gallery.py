@@ -164,9 +164,11 @@ WIDE_SHEET_ROWS = (
     ("training, 100 %", [f"wide-{k}" for k in range(1, 5)]),
     ("validation", [f"wide-{k}" for k in range(1_000_001, 1_000_005)]),
     ("unseen family", [f"wide-unseen-{k}" for k in range(1, 5)]),
+    ("sea, training", [f"wide-sea-{k}" for k in range(1, 5)]),
+    ("sea, validation", [f"wide-sea-{k}" for k in range(1_000_001, 1_000_005)]),
 )
-"""The randomised grounds the sheet shows: the same six training grounds at three widths,
-then validation grounds of held-out seeds and of the unseen family."""
+"""The randomised grounds the sheet shows: the same four training grounds at three widths,
+validation grounds of held-out seeds and of the unseen family, then sea grounds."""
 
 
 def wide_sheet(tile: int = 160) -> np.ndarray:

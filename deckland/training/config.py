@@ -32,6 +32,12 @@ class ConfigError(ValueError):
         self.field = field
 
 
+def _held_out(name: str) -> bool:
+    """Whether a texture is kept for validation: a wide validation ground or a held-out
+    water of ``water-validation``."""
+    return is_validation_ground(name) or name in texture_names("water-validation")
+
+
 VALIDATION_SEED = 10_000
 """First seed of the periodic evaluation's episodes; training's own episodes never reach it."""
 
@@ -191,12 +197,13 @@ class TrainConfig:
                     names = texture_names(getattr(self, name))
                 except ValueError as error:
                     raise ConfigError(name, f"{name}: {error}") from None
-                held_out = next((n for n in names if is_validation_ground(n)), None)
+                held_out = next((n for n in names if _held_out(n)), None)
                 if name == "textures" and held_out is not None:
                     raise ConfigError(
                         name,
                         f"textures: {held_out!r} is a validation ground, which training never"
-                        " draws; train on wide-train and evaluate on wide-validation",
+                        " draws; train on wide-train, wide-sea-train or water-train and"
+                        " evaluate on the validation sets",
                     )
         for name, check in (("wind", WindConfig), ("camera_tier", camera_tier)):
             try:

@@ -46,11 +46,12 @@ def test_thesis_tests_run_100_episodes_and_sea_tests_50_with_the_camera_tier():
             assert test.kwargs.get("aerodynamics", False) == at_sea
 
 
-def test_the_validation_split_is_the_test_split_on_training_textures():
+def test_the_validation_split_is_the_test_split_on_validation_textures():
     validation = split_suites("validation")
     for name, tests in validation.items():
         for test in tests:
-            assert test.kwargs["textures"] in ("train", "water-train")
+            # The land's training textures; for water the held-out waters, never the test's.
+            assert test.kwargs["textures"] in ("train", "water-validation")
             original = next(t for t in SUITES[name] if t.name == test.name)
             assert {**test.kwargs, "textures": original.kwargs["textures"]} == original.kwargs
     # The mosaic and cluttered scenes have no training counterpart: no validation test.

@@ -119,8 +119,18 @@ def test_a_bad_config_file_is_one_clear_error(tmp_path, line, message):
 def test_training_on_validation_grounds_is_refused():
     from deckland.training.config import config_from
 
-    for textures in ("wide-validation", "wide-unseen", ["wide-3", "wide-1000004"]):
+    for textures in (
+        "wide-validation",
+        "wide-unseen",
+        ["wide-3", "wide-1000004"],
+        "wide-sea-validation",
+        "water-validation",
+        ["water-3", "water-45"],
+    ):
         with pytest.raises(ValueError, match="is a validation ground, which training never draws"):
             config_from("cpu", None, task="detection", textures=textures)
     # Evaluating on them is what they are for.
     config_from("cpu", None, task="detection", textures="wide-train", eval_textures="wide-unseen")
+    config_from(
+        "cpu", None, task="descent", textures="wide-sea-train", eval_textures="water-validation"
+    )
