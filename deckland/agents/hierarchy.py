@@ -46,6 +46,8 @@ from the camera frames.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from deckland.agents.base import HeightEstimate
@@ -282,18 +284,31 @@ def _move_towards(offset) -> int:
     return Landing.LEFT if offset[1] > 0 else Landing.RIGHT
 
 
-HIERARCHY_DESCENT_SYMMETRY = "none"
-"""The hierarchy flies its descent net alone, not averaged over the frame's quarter turns
-as ``load_model`` does for the descent task: averaged, the descent centres more carefully
-high up, and its runs of lateral moves read as a lost marker. Chosen on validation
-landings (training textures); the figures are in the docs (models page)."""
+@dataclass(frozen=True)
+class HierarchySettings:
+    """How the hierarchy flies one set of shipped networks."""
+
+    descent_symmetry: str = "none"
+    """The descent net's symmetry averaging in the hierarchy (the descent task's own,
+    ``load_model``'s, may differ)."""
+    detection_centres_above: float | None = None
+    """The height above which the detection net, not the descent net, centres the drone
+    in the descent (None: the descent net all the way)."""
+    lost_after: int = 6
+    """Lateral moves in a row, above the confirmation height, that read as a lost marker."""
 
 
-DETECTION_CENTRES_ABOVE = {"multi": 12.0}
-"""Per model set: the height above which the detection net, not the descent net, centres
-the drone in the descent. Only the land detection learnt to find the pad from 10-20 m;
-there, from 20 m, the descent net drifted off the pad over a few grounds. Chosen on
-validation landings (training textures, seeds 60000+); the figures are in the docs."""
+HIERARCHY_SETTINGS = {
+    # Averaged over the frame's turns the land descent centres more carefully high up, and
+    # its runs of lateral moves read as a lost marker; from 20 m it drifted off the pad
+    # over a few grounds, where the land detection, which learnt 10-20 m, centres it.
+    "multi": HierarchySettings("none", 12.0, 6),
+    # At sea the marine descent needs its averaging and more patience: the wind and the
+    # deck's sway take more lateral moves to centre on than a still pad does.
+    "marine": HierarchySettings("rotations", 12.0, 14),
+}
+"""Per model set, chosen on validation landings (the figures are in the docs: benchmark
+page); any other set flies with the defaults."""
 
 
 TIMED_TOUCHDOWN = False
@@ -311,9 +326,11 @@ def shipped_hierarchy(
     ``heave_timed``: with its touchdown timed to the deck's heave."""
     from deckland.agents.zoo import load_model
 
+    settings = HIERARCHY_SETTINGS.get(models, HierarchySettings())
     return HierarchicalLandingAgent(
         load_model(f"detection-{models}", seed=seed),
-        load_model(f"descent-{models}", seed=seed, symmetry=HIERARCHY_DESCENT_SYMMETRY),
-        detection_centres_above=DETECTION_CENTRES_ABOVE.get(models),
+        load_model(f"descent-{models}", seed=seed, symmetry=settings.descent_symmetry),
+        detection_centres_above=settings.detection_centres_above,
+        lost_after=settings.lost_after,
         heave=HeaveTimer() if heave_timed else None,
     )

@@ -121,14 +121,15 @@ def test_a_descent_onto_bare_ground_aborts_instead_of_landing():
     assert all(action != Landing.LAND for _, action, _ in trace) and not info["success"]
 
 
-def test_shipped_hierarchy_flies_its_descent_net_alone(monkeypatch):
+@pytest.mark.parametrize("models", ["multi", "marine"])
+def test_shipped_hierarchy_flies_each_set_with_its_own_settings(monkeypatch, models):
     """The benchmark's and the demo's hierarchy: the detection net as shipped (its
-    registry symmetry and trigger margin), the descent net without symmetry averaging
-    (HIERARCHY_DESCENT_SYMMETRY, measured better in the whole landing), asked of
-    ``load_model`` rather than set on the agent afterwards."""
+    registry symmetry and trigger margin), the descent net with the set's own symmetry
+    (HIERARCHY_SETTINGS, measured in the whole landing), asked of ``load_model`` rather
+    than set on the agent afterwards; the set's centring height and patience."""
     pytest.importorskip("torch")
     from deckland.agents import zoo
-    from deckland.agents.hierarchy import HIERARCHY_DESCENT_SYMMETRY, shipped_hierarchy
+    from deckland.agents.hierarchy import HIERARCHY_SETTINGS, shipped_hierarchy
 
     asked, load_model = [], zoo.load_model
 
@@ -137,13 +138,20 @@ def test_shipped_hierarchy_flies_its_descent_net_alone(monkeypatch):
         return load_model(name, *args, **kwargs)
 
     monkeypatch.setattr(zoo, "load_model", spy)
-    agent = shipped_hierarchy("multi")
-    assert asked == [("detection-multi", None), ("descent-multi", HIERARCHY_DESCENT_SYMMETRY)]
-    shipped = zoo.registry()["detection-multi"]
+    settings = HIERARCHY_SETTINGS[models]
+    agent = shipped_hierarchy(models)
+    assert asked == [
+        (f"detection-{models}", None),
+        (f"descent-{models}", settings.descent_symmetry),
+    ]
+    shipped = zoo.registry()[f"detection-{models}"]
     assert agent.detection.symmetry == shipped.get("symmetry", "none")
     assert agent.detection.final_margin == shipped.get("final_margin", 0.0)
-    assert agent.descent.symmetry == HIERARCHY_DESCENT_SYMMETRY == "none"
-    assert agent.detection_centres_above == 12.0
+    assert agent.descent.symmetry == settings.descent_symmetry
+    assert agent.detection_centres_above == settings.detection_centres_above
+    assert agent.lost_after == settings.lost_after
+    # The land set as chosen on its validation landings: the descent net alone.
+    assert HIERARCHY_SETTINGS["multi"].descent_symmetry == "none"
 
 
 def test_above_the_set_height_the_detection_net_centres_the_descent():
