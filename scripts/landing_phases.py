@@ -1,0 +1,60 @@
+"""Where the hierarchies' sea landings are lost, on the validation split: for each agent,
+how its episodes ended (a landing, how a touchdown failed, or the phase the time-out
+found it in and the abort's reason), over the sea landing tests of the chosen winds.
+
+Usage: python scripts/landing_phases.py OUT.json AGENTS EPISODES WINDS
+  e.g. python scripts/landing_phases.py out.json hierarchy-marine,hierarchy 20 0,6
+"""
+
+import collections
+import json
+import sys
+
+import gymnasium as gym
+
+from deckland.agents.factory import make_agent
+from deckland.bench.suites import SPLITS, split_suites
+from deckland.evaluation import run_episode
+
+ABORTS = ("time out", "marker", "not centred", "too low")
+
+
+def ending(record: dict, agent) -> str:
+    if record["success"]:
+        return "landed"
+    if "impact_speed" in record:
+        if not record["touchdown_on_pad"]:
+            return "touchdown off the pad"
+        return "touchdown too hard" if record["impact_speed"] > 1.0 else "touchdown too steep"
+    aborts = [why for _, why in agent.events if why.startswith(ABORTS)]
+    return f"time-out in {agent.phase}" + (f" ({aborts[-1]})" if aborts else "")
+
+
+def main(out: str, agents: list[str], episodes: int, winds: list[float]) -> None:
+    tests = [t for t in split_suites("validation")["sea-landing"] if t.kwargs["wind"] in winds]
+    rows = []
+    for name in agents:
+        for test in tests:
+            agent, env = make_agent(name, test.env_id), gym.make(test.env_id, **test.kwargs)
+            for k in range(episodes):
+                record = run_episode(agent, env, SPLITS["validation"] + k)
+                rows.append({"agent": name, "test": test.name, "seed": record["seed"],
+                             "ending": ending(record, agent),
+                             "events": [why for _, why in agent.events]})  # fmt: skip
+        endings = collections.Counter(r["ending"] for r in rows if r["agent"] == name)
+        print(f"{name}, {episodes * len(tests)} episodes:")
+        for why, count in endings.most_common():
+            print(f"  {count:4d}  {why}")
+        ours = [r for r in rows if r["agent"] == name]
+        relost = sum("no trigger" in r["ending"] and "marker lost" in r["events"] for r in ours)
+        lost = sum("marker lost" in r["events"] for r in ours)
+        print(f"  a lost marker in {lost}; no trigger after one in {relost}", flush=True)
+    with open(out, "w") as file:
+        json.dump(rows, file, indent=1)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 5:
+        sys.exit(__doc__)
+    winds = [float(w) for w in sys.argv[4].split(",")]
+    main(sys.argv[1], sys.argv[2].split(","), int(sys.argv[3]), winds)
