@@ -132,6 +132,11 @@ class GroundDraw:
     lookalikes: int
     seed: int
 
+    @property
+    def sea(self) -> bool:
+        """Whether it is open water (rendered and shaded as the sea)."""
+        return self.layers[0].family == "water"
+
 
 def parse_ground_name(name: str) -> tuple[float, str, int] | None:
     """(width, kind, k) of a wide ground's name, kind being ``land``, ``unseen`` or
@@ -177,7 +182,8 @@ def ground_set_names(spec: str) -> list[str] | None:
 
 
 def is_validation_ground(name: str) -> bool:
-    """Whether ``name`` is a wide validation ground (held-out seeds or the unseen family)."""
+    """Whether ``name`` is a wide validation ground (held-out seeds, land or sea, or the
+    unseen family)."""
     parsed = parse_ground_name(name)
     return parsed is not None and (parsed[1] == "unseen" or parsed[2] >= VALIDATION_FIRST)
 
@@ -471,8 +477,7 @@ def render_ground(draw: GroundDraw) -> np.ndarray:
     if draw.kerbs:
         _kerbs(img, masks, draw)
     _lines(img, draw)
-    sea = draw.layers[0].family == "water"
-    img = np.clip((_cloud_shadows if sea else _shadows)(img, draw) * 255, 0, 255)
+    img = np.clip((_cloud_shadows if draw.sea else _shadows)(img, draw) * 255, 0, 255)
     _lookalikes(img, draw)
     return (img + 0.5).astype(np.uint8)
 
@@ -481,5 +486,4 @@ def render_ground(draw: GroundDraw) -> np.ndarray:
 def wide_ground(name: str) -> Texture:
     """The wide ground ``name`` as a texture (cached)."""
     draw = draw_ground(name)
-    water = draw.layers[0].family == "water"
-    return Texture(name, render_ground(draw), GROUND_METRES / GROUND_PIXELS, water=water)
+    return Texture(name, render_ground(draw), GROUND_METRES / GROUND_PIXELS, water=draw.sea)

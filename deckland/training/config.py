@@ -32,10 +32,13 @@ class ConfigError(ValueError):
         self.field = field
 
 
+_HELD_OUT_WATERS = frozenset(texture_names("water-validation"))
+
+
 def _held_out(name: str) -> bool:
     """Whether a texture is kept for validation: a wide validation ground or a held-out
     water of ``water-validation``."""
-    return is_validation_ground(name) or name in texture_names("water-validation")
+    return is_validation_ground(name) or name in _HELD_OUT_WATERS
 
 
 VALIDATION_SEED = 10_000
