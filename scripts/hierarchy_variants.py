@@ -4,63 +4,97 @@ episodes read a lost marker. Used to choose HIERARCHY_SETTINGS["marine"].
 
 Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES
   VARIANTS: comma-separated, each "base" or "+"-joined settings among desc=<set>
-  (the descent net's set), sym=<symmetry>, above=<m>, lost=<moves>; e.g.
+  (the descent net's set), sym=<symmetry>, above=<m>, lost=<moves>, floor=<m> (the
+  last step down's floor before the touchdown), timed=1 (the heave-timed touchdown),
+  waits=<steps> (its longest wait for a quiet deck), steady=<m/s> (the last step down only
+  when the camera saw the drone drift no faster), ring=<ratio> (the touchdown's ring
+  detector also searches pads up to that many times the size the altimeter gives),
+  agree=1 (land only when the pad's size agrees with the altimeter); e.g.
   python scripts/hierarchy_variants.py out.json 20 base,sym=rotations+above=12+lost=14 1,3,5
+STATES: comma-separated sea states; WINDS (optional, default 0,6): the winds in m/s.
 """
 
 import json
+import math
 import sys
 import time
 
 import gymnasium as gym
 
+from deckland.agents.heave import HeaveTimer
 from deckland.agents.hierarchy import HierarchicalLandingAgent, HierarchySettings
 from deckland.agents.zoo import load_model
 from deckland.bench.suites import SPLITS, split_suites
+from deckland.classic.detector import PadRingDetector
 from deckland.evaluation import run_episode
 
 
 def variant(spec: str) -> HierarchicalLandingAgent:
     default = HierarchySettings()
-    chosen = {"desc": "marine", "sym": default.descent_symmetry, "above": None, "lost": "6"}
+    chosen = {"desc": "marine", "sym": default.descent_symmetry, "above": None, "lost": "6",
+              "floor": None, "timed": "0", "waits": "5", "steady": None,
+              "ring": None, "agree": "0"}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
             chosen[key] = value
         elif key != "base":
-            raise SystemExit(f"unknown setting {key!r}; use desc, sym, above or lost")
+            known = ", ".join(chosen)
+            raise SystemExit(f"unknown setting {key!r}; use one of {known}")
+    scales = (0.88, 1.0, 1.12)
+    if chosen["ring"] is not None:
+        steps = math.floor(math.log(float(chosen["ring"])) / math.log(1.12) + 1e-9)
+        scales = (0.88, 1.0, *(1.12**k for k in range(1, steps + 1)))
     return HierarchicalLandingAgent(
         load_model("detection-marine"),
         load_model(f"descent-{chosen['desc']}", symmetry=chosen["sym"]),
         detection_centres_above=None if chosen["above"] is None else float(chosen["above"]),
         lost_after=int(chosen["lost"]),
+        last_step_floor=None if chosen["floor"] is None else float(chosen["floor"]),
+        heave=HeaveTimer() if chosen["timed"] == "1" else None,
+        max_waits=int(chosen["waits"]),
+        steady_drift=None if chosen["steady"] is None else float(chosen["steady"]),
+        touchdown=PadRingDetector(scales=scales),
+        land_on_agreement=chosen["agree"] == "1",
     )
 
 
-def main(out: str, episodes: int, variants: list[str], states: list[int]) -> None:
+def main(out: str, episodes: int, variants: list[str], states: list[int], winds) -> None:
     tests = [
         t
         for t in split_suites("validation")["sea-landing"]
-        if t.kwargs["wind"] < 10 and int(t.kwargs["platform"].rsplit("-", 1)[1]) in states
+        if t.kwargs["wind"] in winds and int(t.kwargs["platform"].rsplit("-", 1)[1]) in states
     ]
     results = {}
     for spec in variants:
-        agent, landed, lost, start = variant(spec), 0, 0, time.time()
+        agent, start = variant(spec), time.time()
+        landed = lost = off_pad = too_hard = 0
+        per_test = {}
         for test in tests:
             env = gym.make(test.env_id, **test.kwargs)
+            per_test[test.name] = 0
             for k in range(episodes):
-                landed += run_episode(agent, env, SPLITS["validation"] + k)["success"]
+                record = run_episode(agent, env, SPLITS["validation"] + k)
+                landed += record["success"]
+                per_test[test.name] += record["success"]
                 lost += any(why == "marker lost" for _, why in agent.events)
+                if "impact_speed" in record:
+                    off_pad += not record["touchdown_on_pad"]
+                    too_hard += record["impact_speed"] > 1.0
         n = episodes * len(tests)
-        results[spec] = {"landed": landed / n, "lost_marker": lost / n, "episodes": n}
-        print(f"{spec}: landed {landed}/{n} = {landed / n:.3f}, a lost marker in {lost}"
-              f" ({time.time() - start:.0f} s)", flush=True)  # fmt: skip
+        results[spec] = {"landed": landed / n, "lost_marker": lost / n, "episodes": n,
+                         "off_pad": off_pad, "too_hard": too_hard,
+                         "landed_per_test": per_test}  # fmt: skip
+        print(f"{spec}: landed {landed}/{n} = {landed / n:.3f}, a lost marker in {lost},"
+              f" off the pad {off_pad}, too hard {too_hard} ({time.time() - start:.0f} s)",
+              flush=True)  # fmt: skip
     with open(out, "w") as file:
         json.dump(results, file, indent=1)
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 5:
+    if len(sys.argv) not in (5, 6):
         sys.exit(__doc__)
     states = [int(s) for s in sys.argv[4].split(",")]
-    main(sys.argv[1], int(sys.argv[2]), sys.argv[3].split(","), states)
+    winds = [float(w) for w in (sys.argv[5] if len(sys.argv) == 6 else "0,6").split(",")]
+    main(sys.argv[1], int(sys.argv[2]), sys.argv[3].split(","), states, winds)

@@ -17,6 +17,7 @@ from deckland.bench.suites import SPLITS, split_suites
 from deckland.evaluation import run_episode
 
 ABORTS = ("time out", "marker", "not centred", "too low")
+TOUCHDOWN = ("impact_speed", "touchdown_tilt", "touchdown_error", "steps")
 
 
 def ending(record: dict, agent) -> str:
@@ -40,7 +41,8 @@ def main(out: str, agents: list[str], episodes: int, winds: list[float]) -> None
                 record = run_episode(agent, env, SPLITS["validation"] + k)
                 rows.append({"agent": name, "test": test.name, "seed": record["seed"],
                              "ending": ending(record, agent),
-                             "events": [why for _, why in agent.events]})  # fmt: skip
+                             "events": [why for _, why in agent.events],
+                             **{k: record[k] for k in TOUCHDOWN if k in record}})  # fmt: skip
         endings = collections.Counter(r["ending"] for r in rows if r["agent"] == name)
         print(f"{name}, {episodes * len(tests)} episodes:")
         for why, count in endings.most_common():

@@ -4,8 +4,8 @@
 * a shipped model (``detection-multi``, …) or a model file (``runs/NAME/model.pt``);
 * ``hierarchy`` (detection → descent → touchdown with the multi models) for the landing
   task, ``hierarchy-X`` with any other shipped pair ``detection-X`` and ``descent-X``
-  (``hierarchy-marine``, …); ``hierarchy-timed``: the multi models' hierarchy with its
-  touchdown timed to the deck's heave (``HeaveTimer``);
+  (``hierarchy-marine``, …); with ``-timed`` (``hierarchy-timed``,
+  ``hierarchy-marine-timed``): its touchdown timed to the deck's heave (``HeaveTimer``);
 * ``sb3:PATH.zip``: a Stable-Baselines3 model; ``module:callable``: a Python factory
   returning an object with ``act(observation)`` (and optionally ``reset()``).
 
@@ -28,7 +28,15 @@ from gymnasium import spaces
 from deckland.envs.base import check_plays, declared_action_space, same_action_space
 from deckland.envs.tasks import DISCRETE_TASKS, TASKS, Task, task_of_env
 
-BUILT_IN = ("random", "ar-tracker", "expert", "hierarchy", "hierarchy-marine", "hierarchy-timed")
+BUILT_IN = (
+    "random",
+    "ar-tracker",
+    "expert",
+    "hierarchy",
+    "hierarchy-marine",
+    "hierarchy-timed",
+    "hierarchy-marine-timed",
+)
 HIERARCHY_TASK = "landing"
 """The one task the hierarchy plays (detection → descent → touchdown)."""
 
@@ -224,16 +232,16 @@ def _build(name: str, task: Task, seed: int):
             raise ValueError(f"{name} plays {TASKS[HIERARCHY_TASK].env_id}, not {env_id}")
         from deckland.agents.hierarchy import shipped_hierarchy
 
-        if name in ("hierarchy", "hierarchy-timed"):
-            return shipped_hierarchy("multi", seed, heave_timed=name == "hierarchy-timed")
-        models = name.removeprefix("hierarchy-")
+        timed = name.endswith("-timed")
+        flown = name.removesuffix("-timed")
+        models = "multi" if flown == "hierarchy" else flown.removeprefix("hierarchy-")
         if models not in hierarchy_sets():
             valid = ", ".join(f"hierarchy-{m}" for m in hierarchy_sets())
             raise ValueError(
                 f"unknown agent {name!r}: no shipped detection-{models} and descent-{models}"
-                f" to fly it; valid: hierarchy, hierarchy-timed, {valid}"
+                f" to fly it; valid: hierarchy, {valid}, each also with -timed"
             )
-        return shipped_hierarchy(models, seed)
+        return shipped_hierarchy(models, seed, heave_timed=timed)
     if name == "expert":
         from deckland.agents.expert import EXPERT_TASKS, ExpertAgent
 

@@ -22,6 +22,14 @@ touchdown it times comes sooner (``step_down``), if it then stays ``min_wait_hei
 (1 m) over the deck's middle height and ``crest_clearance`` (2) standard deviations of its
 heights, so that no crest meets it while it waits. On a calm deck it lands at once.
 
+Options tried on validation and not shipped (the docs, benchmark page, give the figures):
+``last_step_floor``, the same last step down without a heave timer, where it ends no lower
+than that; ``steady_drift``, that step only when the camera's last two fixes of the pad
+show the drone drifting no faster (m/s) than that; ``land_on_agreement``, land only when
+the ring detector's pad has the size the range finder's height gives (a larger pad means
+the tilted beam reads the water past the deck), with a ring detector that searches larger
+sizes (``PadRingDetector(scales=...)``).
+
 Failure paths, never an exception, and none of them lands off the pad:
 
 * marker lost — in the descent the descent DQN asks for ``lost_after`` (6) lateral
@@ -54,6 +62,7 @@ from deckland.agents.base import HeightEstimate
 from deckland.agents.heave import HeaveTimer
 from deckland.classic.detector import PadRingDetector
 from deckland.envs.descent import descend_action
+from deckland.envs.landing import LandingCore
 from deckland.envs.tasks import DescentAction, DetectionAction
 from deckland.envs.tasks import LandingAction as Landing
 
@@ -64,6 +73,10 @@ SUB_DESCEND = DescentAction.DESCEND
 _DESCEND = descend_action()
 LOWER_STEP = -_DESCEND.command[2] * _DESCEND.seconds
 """m: how far one descend step takes the drone."""
+_STEPS = {Landing(k): action for k, action in enumerate(LandingCore.actions)}
+STEP_MOVE = {k: np.array(a.command[:2]) * a.seconds for k, a in _STEPS.items() if a.seconds > 0}
+"""m, body forward and left: where each timed step moves the drone in still air."""
+STEP_SECONDS = {k: a.seconds for k, a in _STEPS.items() if a.seconds > 0}
 
 
 class HierarchicalLandingAgent:
@@ -88,6 +101,9 @@ class HierarchicalLandingAgent:
         step_down: bool = True,
         min_wait_height: float = 1.0,
         crest_clearance: float = 2.0,
+        last_step_floor: float | None = None,
+        steady_drift: float | None = None,
+        land_on_agreement: bool = False,
     ) -> None:
         self.detection = detection
         self.descent = descent
@@ -106,6 +122,9 @@ class HierarchicalLandingAgent:
         self.step_down = step_down
         self.min_wait_height = min_wait_height
         self.crest_clearance = crest_clearance
+        self.last_step_floor = last_step_floor
+        self.steady_drift = steady_drift
+        self.land_on_agreement = land_on_agreement
         self.reset()
 
     def reset(self) -> None:
@@ -122,6 +141,9 @@ class HierarchicalLandingAgent:
         self.lowered = False
         self.events: list[tuple[int, str]] = []
         self.height_estimate = HeightEstimate()
+        self.fix: np.ndarray | None = None
+        self.last_fix: tuple[np.ndarray, int] | None = None
+        self.drift: float | None = None
         self.detection.reset()
         self.descent.reset()
         if self.heave is not None:
@@ -139,7 +161,7 @@ class HierarchicalLandingAgent:
         correct a drift the camera sees, else wait for a quiet deck and land. The failure
         paths are the touchdown's: the pad not found in three frames in a row, or a
         drift the corrections cannot take out, and the drone hovers, never lands."""
-        offset = self.touchdown.offset(observation[-1], self.height)
+        offset = self._locate(observation)
         if offset is None:
             # This low a crest may fill the frame with the pad; a few frames may miss it.
             self.unconfirmed += 1
@@ -153,11 +175,32 @@ class HierarchicalLandingAgent:
                 return Landing.STOP
             self.corrections += 1
             return _move_towards(offset)
-        if self.waits < self.max_waits and not self.heave.land_now():
+        return self._land_or_wait()
+
+    def _land_or_wait(self) -> int:
+        """Centred: land, or hover a step (at most ``max_waits``) while the heave timer
+        predicts a hard touchdown or, with ``land_on_agreement``, while the range finder
+        reads past the deck (the pad looks nearer than it says: a gust's tilt or an
+        offset points the beam at the water), the moment a touchdown drifts off the pad."""
+        timed = self.heave is not None and self.heave.moving
+        hard = timed and not self.heave.land_now()
+        beside = self.land_on_agreement and not self.touchdown.altimeter_agrees
+        if (hard or beside) and self.waits < self.max_waits:
             self.waits += 1
+            return Landing.STOP
+        if beside:
+            self._enter("abort", "range finder off the deck")
             return Landing.STOP
         self.events.append((self.steps, "land"))
         return Landing.LAND
+
+    def _step_floor(self) -> float | None:
+        """The lowest height over the deck a last descend step before the touchdown may
+        end at, or None for no such step: clear of the crests over a heaving deck the
+        heave timer watches, else ``last_step_floor``."""
+        if self.heave is not None and self.heave.moving and self.step_down:
+            return self._clearance()
+        return self.last_step_floor
 
     def _clearance(self) -> float:
         """How high over the deck's middle height the drone must stay while it waits, so that a
@@ -195,7 +238,31 @@ class HierarchicalLandingAgent:
             return SUB_DESCEND if action == TRIGGER else action
         return int(self.descent.act(observation))
 
+    def _locate(self, observation: np.ndarray) -> np.ndarray | None:
+        """The pad's offset by the ring detector, and from it and the last one the drift:
+        how fast (m/s) the pad moved in the image beyond what the step between them
+        commanded (the wind's push and the deck's sway)."""
+        self.fix = self.touchdown.offset(observation[-1], self.height)
+        if self.fix is not None and self.last_fix is not None:
+            before, step = self.last_fix
+            unexplained = self.fix - (before - STEP_MOVE[step])
+            self.drift = float(np.hypot(*unexplained)) / STEP_SECONDS[step]
+        return self.fix
+
+    def _steady(self) -> bool:
+        """Whether the camera saw the drone hold still enough for a last step down: the
+        step takes seconds, and in a gusty wind they are what drifts a touchdown off."""
+        return self.steady_drift is None or (
+            self.drift is not None and self.drift <= self.steady_drift
+        )
+
     def act(self, observation: np.ndarray) -> int:
+        self.fix = None
+        action = self._act(observation)
+        self.last_fix = (self.fix, action) if self.fix is not None and action in STEP_MOVE else None
+        return action
+
+    def _act(self, observation: np.ndarray) -> int:
         self.steps += 1
         self.phase_steps += 1
         if self.phase == "detection":
@@ -213,13 +280,16 @@ class HierarchicalLandingAgent:
             else:
                 if not self.confirmed and self.height is not None:
                     if self.height <= self.confirm_height:
-                        if self.touchdown.offset(observation[-1], self.height) is not None:
+                        if self._locate(observation) is not None:
                             self.confirmed = True
                         else:
                             self.unconfirmed += 1
                             if self.unconfirmed >= 2:
                                 self._enter("abort", "marker not confirmed in the descent")
                             return Landing.STOP  # hold the height and look again
+                elif self.steady_drift is not None and self.height is not None:
+                    if self.height <= self.confirm_height:
+                        self._locate(observation)  # the drift, for the touchdown's step down
                 action = self._descent_action(observation)
                 # Lateral moves mean "searching" only while the pad is unconfirmed: once
                 # the camera has found it below 3 m they are the rocking deck's sway.
@@ -241,7 +311,7 @@ class HierarchicalLandingAgent:
                 # ring is not whole, and landing unseen is what must never happen.
                 self._enter("abort", "too low to see the pad whole")
                 return Landing.STOP
-            offset = self.touchdown.offset(observation[-1], self.height)
+            offset = self._locate(observation)
             if offset is None:
                 # Not in view: a rolling deck may have tipped it away, or the descent
                 # ended up to 0.75 m off and part of the pad lies outside the frame.
@@ -256,19 +326,16 @@ class HierarchicalLandingAgent:
                 return Landing.STOP  # look again
             self.unconfirmed = 0
             if np.all(np.abs(offset) <= self.land_within):
-                if self.heave is not None and self.heave.moving:
-                    lowered = self._height_over_deck() - LOWER_STEP
-                    if self.step_down and lowered >= self._clearance():
-                        # Closer to the deck the touchdown comes sooner, and the deck's
-                        # motion is predictable only a few seconds ahead.
-                        self.lowered = True
-                        self.events.append((self.steps, "lowered over a heaving deck"))
-                        return Landing.DESCEND
-                    if self.waits < self.max_waits and not self.heave.land_now():
-                        self.waits += 1
-                        return Landing.STOP  # the deck would meet the drone too hard
-                self.events.append((self.steps, "land"))
-                return Landing.LAND
+                floor = self._step_floor()
+                lowered = self._height_over_deck() - LOWER_STEP
+                if floor is not None and lowered >= floor and self._steady():
+                    # Closer to the deck the touchdown comes sooner: the deck's motion is
+                    # predictable only a few seconds ahead, and the wind has less time to
+                    # drift the open-loop land off the pad.
+                    self.lowered = True
+                    self.events.append((self.steps, "lowered for the touchdown"))
+                    return Landing.DESCEND
+                return self._land_or_wait()
             if self.corrections >= self.max_corrections:
                 self._enter("abort", "not centred: corrections used up")
                 return Landing.STOP

@@ -183,6 +183,11 @@ class PadDetector:
         return best
 
 
+ALTIMETER_BAND = 1.12
+"""The largest pad size over the altimeter's, as a ratio, that its error and the deck's
+tilt explain (the ring detector's default search: ±12 %)."""
+
+
 class PadRingDetector:
     """The pad's offset from the drone (forward, left; m) in a bottom-camera frame taken
     ``height`` m above the deck, or None when the pad is not in it.
@@ -211,7 +216,11 @@ class PadRingDetector:
         pad_size: float = PAD_SIZE,
         threshold: float = 0.35,
         threshold_per_metre: float = 0.08,
+        scales: tuple[float, ...] = (0.88, 1.0, ALTIMETER_BAND),
     ) -> None:
+        if not scales or not all(math.isfinite(x) and x > 0 for x in scales):
+            raise ValueError(f"PadRingDetector scales={scales!r} must be positive numbers")
+        self.scales = tuple(float(x) for x in scales)
         self.f = (image_size / 2) / math.tan(math.radians(hfov_deg) / 2)
         self.centre = (image_size - 1) / 2
         self.pad_size = pad_size
@@ -219,6 +228,9 @@ class PadRingDetector:
         self.threshold_per_metre = threshold_per_metre
         self.score = 0.0
         """The best match of the last call (for diagnostics)."""
+        self.altimeter_agrees = True
+        """Whether the last call's best match had the size the altimeter gives, within
+        its error band: else the altimeter reads past the deck."""
         self._templates: dict[int, list[np.ndarray]] = {}
 
     def threshold_at(self, height: float) -> float:
@@ -230,7 +242,7 @@ class PadRingDetector:
         key = int(round(side * 4))  # quarter-pixel steps of pad size share templates
         if key not in self._templates:
             templates = []
-            for scale in (0.88, 1.0, 1.12):
+            for scale in self.scales:
                 size = side * scale
                 n = int(math.ceil(size * 0.98)) | 1
                 y, x = np.mgrid[0:n, 0:n].astype(np.float32) - (n - 1) / 2
@@ -247,17 +259,22 @@ class PadRingDetector:
     def offset(self, frame: np.ndarray, height: float) -> np.ndarray | None:
         side = self.f * self.pad_size / max(height, 0.3)
         grey = frame.astype(np.float32)
-        best, where = -1.0, None
-        for template in self._ring_templates(side):
+        best, where, matched = -1.0, None, 1.0
+        for scale, template in zip(self.scales, self._ring_templates(side), strict=True):
             half = template.shape[0] // 2
             padded = cv2.copyMakeBorder(grey, half, half, half, half, cv2.BORDER_REPLICATE)
             ncc = cv2.matchTemplate(padded, template, cv2.TM_CCOEFF_NORMED)
             _, value, _, loc = cv2.minMaxLoc(ncc)
             if value > best:
-                best, where = value, loc  # top-left in padded = centre in the frame
+                best, where, matched = value, loc, scale  # top-left in padded = centre
         self.score = float(best)
+        self.altimeter_agrees = matched <= ALTIMETER_BAND
         if where is None or best < self.threshold_at(height):
             return None
-        forward = (self.centre - where[1]) * height / self.f
-        left = (self.centre - where[0]) * height / self.f
+        # Within the altimeter's own error band its height stands; a match larger than
+        # that means the reading is not the deck's distance (a tilted beam past the deck's
+        # edge reads the water below), and the pad's own size in the image gives it.
+        distance = height / matched if matched > ALTIMETER_BAND else height
+        forward = (self.centre - where[1]) * distance / self.f
+        left = (self.centre - where[0]) * distance / self.f
         return np.array([forward, left])

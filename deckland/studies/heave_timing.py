@@ -4,9 +4,10 @@
   heaving deck after 20 s of hovering over it (as after a descent through the range
   finder's reach), then left to land; the variants of the timing it was chosen among,
   on the validation split's grounds and seeds.
-* The full landing (:func:`heave_timing`): the shipped hierarchy on the sea suite's full
-  landings in calm air, with its heave timer (``hierarchy-timed``) and without it
-  (``hierarchy``), on the same episodes.
+* The full landing (:func:`heave_timing`): the shipped marine hierarchy, the one that
+  flies at sea, on the sea suite's full landings in calm air, with its heave timer
+  (``hierarchy-marine-timed``) and without it (``hierarchy-marine``), on the same
+  episodes.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ TOUCHDOWN_CHOICES = {
     "timed, step down clear of 2 sd": {"crest_clearance": 2.0},
 }
 """The touchdown timings compared on validation (hierarchy arguments; None: no timer).
-``hierarchy-timed`` has the last, the one that landed most (docs: benchmark)."""
+The ``-timed`` hierarchies have the last, the one that landed most (docs: benchmark)."""
 TOUCHDOWN_HEIGHT = 2.4
 """m over the pad where a touchdown trial starts, under the hierarchy's 2.5 m."""
 
@@ -143,7 +144,7 @@ def heave_timing(
     rows = []
     for test in _calm_landing_tests(split, states):
         for variant in VARIANTS:
-            agent = shipped_hierarchy(heave_timed=variant == "heave-timed")
+            agent = shipped_hierarchy("marine", heave_timed=variant == "heave-timed")
             result = evaluate(
                 agent,
                 test.env_id,
@@ -159,7 +160,7 @@ def heave_timing(
 def heave_timing_markdown(rows: list[dict], split: str) -> str:
     lines = [
         f"Full landings at sea in calm air, {split} split ({rows[0]['episodes']} episodes per"
-        " row, 95 % Wilson intervals), the shipped hierarchy landing as soon as it is"
+        " row, 95 % Wilson intervals), the shipped marine hierarchy landing as soon as it is"
         " centred and with its heave-timed touchdown:",
         "",
         "| test | touchdown | success [95 %] | touchdowns | too hard or steep | off the pad"

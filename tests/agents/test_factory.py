@@ -133,13 +133,21 @@ def test_random_and_expert_agents_play_the_continuous_env():
 
 
 def test_a_hierarchy_flies_over_each_shipped_pair_of_networks_and_no_other():
-    from deckland.agents.hierarchy import HierarchicalLandingAgent
+    from deckland.agents.hierarchy import HIERARCHY_SETTINGS, HierarchicalLandingAgent
 
     assert {"multi", "marine"} <= set(hierarchy_sets())
     landing = TASKS["landing"].env_id
     assert isinstance(make_agent("hierarchy-marine", landing), HierarchicalLandingAgent)
     with pytest.raises(ValueError, match="no shipped detection-lake and descent-lake.*marine"):
         make_agent("hierarchy-lake", landing)
+    # Each set also flies with its touchdown timed to the heave, on its own networks.
+    for name, models in (("hierarchy-timed", "multi"), ("hierarchy-marine-timed", "marine")):
+        timed, untimed = make_agent(name, landing), make_agent(name.removesuffix("-timed"), landing)
+        assert timed.heave is not None and untimed.heave is None
+        settings = HIERARCHY_SETTINGS[models]
+        assert timed.lost_after == untimed.lost_after == settings.lost_after
+    with pytest.raises(ValueError, match="no shipped detection-lake"):
+        make_agent("hierarchy-lake-timed", landing)
 
 
 def test_dqn_models_and_the_hierarchy_are_refused_on_the_continuous_env():

@@ -109,6 +109,30 @@ def test_touchdown_measures_the_pad_offset_and_sees_no_pad_over_bare_ground():
             assert found is not None and np.all(np.abs(found - true) < 0.1), (found, true)
 
 
+def test_a_wider_ring_search_finds_a_pad_nearer_than_the_altimeter_reads():
+    """A range finder whose tilted beam reads the water past the deck's edge says the deck
+    is further than it is: at the read height the pad is too large for the default ±12 %
+    search, and a search of larger sizes finds it, its offset scaled to the distance its
+    size gives."""
+    from deckland.agents.expert import body_offsets
+    from deckland.classic.detector import PadRingDetector
+
+    env = gym.make("deckland/Landing-v0", textures="test")
+    narrow, wide = PadRingDetector(), PadRingDetector(scales=(0.88, 1.0, 1.12, 1.25, 1.4))
+    for k, (dx, dy) in enumerate([(0.5, -0.3), (-0.4, 0.6)]):
+        options = _above_pad(env, height=1.8)
+        x, y, z = options["uav_position"]
+        options["uav_position"] = (x + dx, y + dy, z)
+        obs, info = env.reset(seed=k, options=options)
+        read = info["height_above_deck"] + 0.6  # the freeboard and a wave below it
+        assert narrow.offset(obs[-1], read) is None, narrow.score
+        true = body_offsets(info["offset"], info["uav_yaw"])[0]
+        found = wide.offset(obs[-1], read)
+        assert found is not None and np.all(np.abs(found - true) < 0.12), (found, true)
+    with pytest.raises(ValueError, match="scales"):
+        PadRingDetector(scales=(1.0, float("nan")))
+
+
 def test_a_descent_onto_bare_ground_aborts_instead_of_landing():
     env = gym.make("deckland/Landing-v0", textures="test")
     # A wrong trigger 8 m from the pad, and a descent network that just descends.
@@ -119,6 +143,46 @@ def test_a_descent_onto_bare_ground_aborts_instead_of_landing():
     assert agent.phase == "abort"
     assert trace[-1][2] > 2.0  # it hovers where the check failed, well above the ground
     assert all(action != Landing.LAND for _, action, _ in trace) and not info["success"]
+
+
+def _touchdown_from(height: float, last_step_floor, steady_drift=None, must_land=True):
+    env = gym.make("deckland/Landing-v0", textures="test")
+    agent = HierarchicalLandingAgent(
+        Scripted([Detection.TRIGGER]),
+        Scripted([Descent.DESCEND]),
+        last_step_floor=last_step_floor,
+        steady_drift=steady_drift,
+    )
+    trace, info, terminated = _run(agent, env, _above_pad(env, dx=0.2, height=height))
+    if must_land:
+        assert terminated and info["success"] and trace[-1][1] == Landing.LAND
+    return trace, [why for _, why in agent.events]
+
+
+def test_the_last_step_down_lands_from_lower_when_it_stays_above_its_floor():
+    """Centred at the touchdown height, the hierarchy with a last-step floor descends once
+    more, finds the pad again at the lower height and lands from there; where one step would
+    end below the floor, or with no floor, it lands from the touchdown height."""
+    trace, reasons = _touchdown_from(2.4, last_step_floor=1.2)
+    touchdown = [(action, height) for phase, action, height in trace if phase == "touchdown"]
+    assert touchdown[0][0] == Landing.DESCEND and "lowered for the touchdown" in reasons
+    assert touchdown[-1][1] < 1.7  # the open-loop land starts a step lower
+    for height, floor in ((2.4, None), (2.0, 1.2)):
+        trace, reasons = _touchdown_from(height, floor)
+        assert "lowered for the touchdown" not in reasons
+        assert Landing.DESCEND not in [action for phase, action, _ in trace if phase == "touchdown"]
+        assert trace[-1][2] > height - 0.3
+
+
+def test_the_last_step_down_waits_for_the_camera_to_see_the_drone_hold_still():
+    """With a drift bound, the step down needs the camera's two last fixes of the pad (at
+    the 3 m check and at the touchdown height) to show the drone drifting no faster than
+    the bound: in still air over a still pad it drifts a few cm/s, over no bound at all
+    and under a generous one, never under a bound of zero. (The floor is set low for the
+    test's sake: from 1.8 m the step ends too low to see the pad whole.)"""
+    for steady, steps_down in ((None, True), (0.5, True), (0.0, False)):
+        _, reasons = _touchdown_from(2.9, 0.8, steady_drift=steady, must_land=False)
+        assert ("lowered for the touchdown" in reasons) == steps_down, steady
 
 
 @pytest.mark.parametrize("models", ["multi", "marine"])
@@ -173,3 +237,38 @@ def test_above_the_set_height_the_detection_net_centres_the_descent():
     # same way, here the script's next action); then the script, its trigger → descend.
     assert high[:4] == [Landing.LEFT, Landing.DESCEND, Landing.RIGHT, Landing.DESCEND]
     assert low and all(action == Landing.DESCEND for action in low)  # the descent script
+
+
+class _CentredPad:
+    """A ring detector that always sees the pad under the drone, at a size that does or
+    does not agree with the altimeter."""
+
+    def __init__(self, agrees: bool):
+        self.altimeter_agrees = agrees
+
+    def offset(self, frame, height):
+        return np.zeros(2)
+
+
+def test_with_land_on_agreement_it_lands_only_where_the_range_finder_sees_the_deck():
+    """Centred, a hierarchy that lands on agreement hovers while the pad's size says the
+    range finder reads past the deck, and after its waits gives up instead of landing; where
+    they agree it lands at once, as one without the check always does."""
+    for agrees, check, expected in (
+        (False, True, [Landing.STOP] * 4),
+        (True, True, [Landing.LAND]),
+        (False, False, [Landing.LAND]),
+    ):
+        agent = HierarchicalLandingAgent(
+            Scripted([Detection.TRIGGER]),
+            Scripted([Descent.DESCEND]),
+            touchdown=_CentredPad(agrees),
+            land_on_agreement=check,
+            max_waits=3,
+        )
+        agent.height = 2.4
+        agent.enter_touchdown()
+        actions = [agent.act(np.zeros((4, 84, 84), np.uint8)) for _ in range(len(expected))]
+        assert actions == expected, (agrees, check)
+        if expected[-1] == Landing.STOP:
+            assert agent.phase == "abort" and agent.events[-1][1] == "range finder off the deck"
