@@ -23,12 +23,12 @@ touchdown it times comes sooner (``step_down``), if it then stays ``min_wait_hei
 heights, so that no crest meets it while it waits. On a calm deck it lands at once.
 
 Options tried on validation and not shipped (the docs, benchmark page, give the figures):
-``last_step_floor``, the same last step down without a heave timer, where it ends no lower
-than that; ``steady_drift``, that step only when the camera's last two fixes of the pad
-show the drone drifting no faster (m/s) than that; ``land_on_agreement``, land only when
-the ring detector's pad has the size the range finder's height gives (a larger pad means
-the tilted beam reads the water past the deck), with a ring detector that searches larger
-sizes (``PadRingDetector(scales=...)``).
+``last_step_floor``, the same last step down without a heave timer, where it ends no
+lower than that; ``steady_drift``, that step (and the heave timer's waits) only when the
+camera's last two fixes of the pad show the drone drifting no faster (m/s) than that;
+``land_on_agreement``, land only when the ring detector's pad has the size the range
+finder's height gives (a larger pad means the tilted beam reads the water past the deck),
+with a ring detector that searches larger sizes (``PadRingDetector(scales=...)``).
 
 Failure paths, never an exception, and none of them lands off the pad:
 
@@ -47,9 +47,10 @@ Failure paths, never an exception, and none of them lands off the pad:
   re-acquisitions used up: ``abort``.
 
 ``abort``: the drone hovers (``stop``) and never lands, so the episode ends as a timeout,
-not as a landing off the pad. The agent reads the drone's range finder (its barometer
-beyond the range finder's reach) through :meth:`observe`; everything else it decides
-from the camera frames.
+not as a landing off the pad; at sea, though, a heaving deck or a wave may rise to meet a
+drone hovering low, and Landing-v0 has no climb to keep it clear. The agent reads the
+drone's range finder (its barometer beyond the range finder's reach) through
+:meth:`observe`; everything else it decides from the camera frames.
 """
 
 from __future__ import annotations
@@ -182,7 +183,8 @@ class HierarchicalLandingAgent:
         predicts a hard touchdown or, with ``land_on_agreement``, while the range finder
         reads past the deck (the pad looks nearer than it says: a gust's tilt or an
         offset points the beam at the water), the moment a touchdown drifts off the pad."""
-        timed = self.heave is not None and self.heave.moving
+        # Waiting for a quiet deck pays in still air; in a gust the drone drifts off as it waits.
+        timed = self.heave is not None and self.heave.moving and self._steady()
         hard = timed and not self.heave.land_now()
         beside = self.land_on_agreement and not self.touchdown.altimeter_agrees
         if (hard or beside) and self.waits < self.max_waits:
@@ -380,10 +382,10 @@ page); any other set flies with the defaults."""
 
 TIMED_TOUCHDOWN = False
 """Whether the shipped hierarchy times its touchdown to the deck's heave. Not: on the
-validation split's full landings at sea (sea states 2-5, calm air) it landed about as
-often as landing at once, one landing apart, and more of its touchdowns were too hard,
-though on the touchdown alone it was gentler at sea states 3 and 4 (the figures are in
-the docs, benchmark page). ``hierarchy-timed`` plays it."""
+validation split's sea landings it lands more often at sea states 4 and 5 in calm air,
+but in wind its waits let the drone drift off, and over calm air and 6 m/s together it
+landed less often than landing at once (the figures are in the docs, benchmark page).
+The ``-timed`` agents (``hierarchy-marine-timed``) play it."""
 
 
 def shipped_hierarchy(
