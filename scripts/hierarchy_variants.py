@@ -9,7 +9,9 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES
   waits=<steps> (its longest wait for a quiet deck), steady=<m/s> (the last step down only
   when the camera saw the drone drift no faster), ring=<ratio> (the touchdown's ring
   detector also searches pads up to that many times the size the altimeter gives),
-  agree=1 (land only when the pad's size agrees with the altimeter); e.g.
+  agree=1 (land only when the pad's size agrees with the altimeter), det=<model> (the
+  detection net: a shipped name or a model file) and detsym=<symmetry> (its averaging;
+  default: a shipped model's own, none for a file); e.g.
   python scripts/hierarchy_variants.py out.json 20 base,sym=rotations+above=12+lost=14 1,3,5
 STATES: comma-separated sea states; WINDS (optional, default 0,6): the winds in m/s.
 """
@@ -33,7 +35,7 @@ def variant(spec: str) -> HierarchicalLandingAgent:
     default = HierarchySettings()
     chosen = {"desc": "marine", "sym": default.descent_symmetry, "above": None, "lost": "6",
               "floor": None, "timed": "0", "waits": "5", "steady": None,
-              "ring": None, "agree": "0"}  # fmt: skip
+              "ring": None, "agree": "0", "det": "detection-marine", "detsym": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -46,7 +48,7 @@ def variant(spec: str) -> HierarchicalLandingAgent:
         steps = math.floor(math.log(float(chosen["ring"])) / math.log(1.12) + 1e-9)
         scales = (0.88, 1.0, *(1.12**k for k in range(1, steps + 1)))
     return HierarchicalLandingAgent(
-        load_model("detection-marine"),
+        load_model(chosen["det"], symmetry=chosen["detsym"]),
         load_model(f"descent-{chosen['desc']}", symmetry=chosen["sym"]),
         detection_centres_above=None if chosen["above"] is None else float(chosen["above"]),
         lost_after=int(chosen["lost"]),
