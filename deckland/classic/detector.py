@@ -195,7 +195,8 @@ class PadRingDetector:
     From 1.5 m the pad is ~50 px of the 84 px frame and its black ring is the feature to
     match: round, so the pad's yaw does not matter, and its size is fixed by the
     altimeter (f·S/h px; ±12 % searched, for the deck's tilt and the altimeter's
-    error). The template is the ring with white bands either side, neutral grey
+    error; ``scales`` widens the search, and a match above that band puts the pad at the
+    distance its size gives). The template is the ring with white bands either side, neutral grey
     elsewhere (the cross turns with the pad); normalised cross-correlation over the frame
     padded by half a template, so that a pad half out of view is still found. Offsets
     follow from the pinhole model and the measured height; image up is body forward,
