@@ -6,7 +6,7 @@ much each sea state moves the deck), ``ring-thresholds`` (the touchdown detector
 ``bench-speed``.
 Agents: ``train``, ``pretrain-trunk`` (the trunk from labelled frames), ``recipes`` (the
 recipes' runs: minutes and validation curves), ``sweep`` (training settings as Ray Tune
-trials), ``eval``,
+trials), ``train-sb3`` (SB3's PPO on the continuous landing at sea), ``eval``,
 ``register-model`` (ship a run's model), ``convert-model`` (an old pickled model file to
 the safe format), ``bench-models`` (the shipped models on their acceptance tests).
 Benchmark: ``bench`` (agents × suites → report), ``play`` (fly a test yourself),
@@ -318,6 +318,20 @@ def _cmd_recipes(args) -> int:
     return 0
 
 
+def _cmd_train_sb3(args) -> int:
+    """Train (or resume) Stable-Baselines3's PPO on the continuous landing at sea."""
+    from deckland.training.sb3 import MODEL, config_from_file, train_sb3
+
+    config = config_from_file(args.config, steps=args.steps, seed=args.seed)
+    summary = train_sb3(config, args.out, resume=args.resume, force=args.force)
+    print(
+        f"trained {summary['steps']} steps in {summary['seconds'] / 60:.1f} min; best"
+        f" evaluation {summary['best']:.2f} at step {summary['best_step']}; model:"
+        f" sb3:{Path(args.out) / MODEL}"
+    )
+    return 0
+
+
 def _cmd_pretrain_trunk(args) -> int:
     """Supervised pre-training of the Q-network's trunk on labelled frames."""
     from deckland.training.config import config_from
@@ -530,7 +544,8 @@ AGENT_KINDS = (
     "random, expert (privileged), ar-tracker, a shipped model (deckland bench-models lists"
     " them), a model file (runs/NAME/model.safetensors), hierarchy, hierarchy-X over the"
     " shipped detection-X and descent-X (hierarchy-marine), hierarchy-timed (its"
-    " touchdown timed to the deck's heave), sb3:PATH.zip, module:callable"
+    " touchdown timed to the deck's heave), hierarchy-marine-continuous (on the continuous"
+    " landing, its last descent closed loop), sb3:PATH.zip, module:callable"
 )
 
 
@@ -642,6 +657,26 @@ def build_parser() -> argparse.ArgumentParser:
         "--force", action="store_true", help="delete the run already in --out and start over"
     )
     p.set_defaults(func=_cmd_train)
+
+    p = _command(
+        sub, "train-sb3", "train SB3's PPO on the continuous landing at sea (the sb3 extra)"
+    )
+    p.add_argument(
+        "--config", help="TOML file of SB3Config fields (configs/sb3-ppo-sea/recipe.toml)"
+    )
+    p.add_argument(
+        "--out", type=out_folder, required=True, help="run folder (config, scalars, model.zip)"
+    )
+    _count(p, "--steps", None, "PPO's env steps in all (default: the config's)")
+    p.add_argument(
+        "--seed", type=_checked(checks.seed, "--seed"), default=None, help="training seed"
+    )
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
+    group.add_argument(
+        "--force", action="store_true", help="delete the run already in --out and start over"
+    )
+    p.set_defaults(func=_cmd_train_sb3)
 
     p = _command(
         sub, "pretrain-trunk", "pre-train the Q-network's trunk on labelled frames", [world]

@@ -6,12 +6,15 @@
   task, ``hierarchy-X`` with any other shipped pair ``detection-X`` and ``descent-X``
   (``hierarchy-marine``, …); with ``-timed`` (``hierarchy-timed``,
   ``hierarchy-marine-timed``): its touchdown timed to the deck's heave (``HeaveTimer``);
+  with ``-continuous`` after that (``hierarchy-marine-continuous``): on the continuous
+  landing, its last descent closed loop (``SetPointHierarchy``);
 * ``sb3:PATH.zip``: a Stable-Baselines3 model; ``module:callable``: a Python factory
   returning an object with ``act(observation)`` (and optionally ``reset()``).
 
 On ``deckland/LandingContinuous-v0`` (a ``Box``) ``random`` samples the box and the
-expert sets velocities; DQN models and the hierarchy are refused there. Every agent is
-checked against the env's action space before it plays (:func:`make_agent`).
+expert sets velocities; DQN models and the hierarchy (but its ``-continuous`` form) are
+refused there. Every agent is checked against the env's action space before it plays
+(:func:`make_agent`).
 
 Only the learning agents need PyTorch, and they import it when they are built, so
 ``random`` and ``ar-tracker`` work without the ``learn`` extra.
@@ -25,6 +28,7 @@ from pathlib import Path
 import numpy as np
 from gymnasium import spaces
 
+from deckland.agents.sb3 import SB3Agent
 from deckland.envs.base import check_plays, declared_action_space, same_action_space
 from deckland.envs.tasks import DISCRETE_TASKS, TASKS, Task, task_of_env
 
@@ -36,9 +40,13 @@ BUILT_IN = (
     "hierarchy-marine",
     "hierarchy-timed",
     "hierarchy-marine-timed",
+    "hierarchy-marine-continuous",
 )
 HIERARCHY_TASK = "landing"
-"""The one task the hierarchy plays (detection → descent → touchdown)."""
+"""The task the hierarchy plays (detection → descent → touchdown)."""
+CONTINUOUS_SUFFIX = "-continuous"
+"""``hierarchy…-continuous``: the hierarchy on the continuous landing, its steps as
+set-points and its touchdown a closed-loop descent (``SetPointHierarchy``)."""
 
 
 def _as_action(action):
@@ -90,47 +98,6 @@ class RandomBoxAgent:
         return self.action_space.sample()
 
 
-class SB3Agent:
-    """A saved Stable-Baselines3 model (DQN, PPO or A2C), played deterministically."""
-
-    def __init__(self, path: str) -> None:
-        try:
-            from stable_baselines3.common.base_class import BaseAlgorithm
-        except ImportError as error:
-            raise ValueError(
-                "sb3: agents need stable-baselines3: pip install 'deckland[sb3]'"
-            ) from error
-        import zipfile
-
-        import stable_baselines3 as sb3
-
-        if not zipfile.is_zipfile(path):
-            raise ValueError(f"sb3 model {path!r} is missing or not a Stable-Baselines3 zip")
-        # The zip does not name its algorithm outside pickled data: try the usual ones.
-        for cls in (sb3.DQN, sb3.PPO, sb3.A2C):
-            try:
-                self.model: BaseAlgorithm = cls.load(path, device="cpu")
-                break
-            except Exception:  # noqa: BLE001 - not this algorithm; the next one
-                continue
-        else:
-            raise ValueError(f"sb3 model {path!r} is not a DQN, PPO or A2C model")
-
-    @property
-    def action_space(self) -> spaces.Space:
-        """The action space the model was trained in (``make_agent`` checks it)."""
-        return self.model.action_space
-
-    def reset(self) -> None:
-        pass
-
-    def act(self, observation):
-        action, _ = self.model.predict(observation, deterministic=True)
-        if isinstance(self.action_space, spaces.Box):
-            return np.asarray(action, self.action_space.dtype)
-        return _as_action(action)
-
-
 def _is_model_file(name: str) -> bool:
     return name.endswith((".pt", ".safetensors")) or Path(name).is_file()
 
@@ -159,7 +126,7 @@ def agent_tasks(name: str) -> tuple[str, ...]:
     if name == "ar-tracker":
         return ARTrackerAgent.PLAYS
     if name.startswith("hierarchy"):
-        return (HIERARCHY_TASK,)
+        return ("continuous",) if name.endswith(CONTINUOUS_SUFFIX) else (HIERARCHY_TASK,)
     shipped = registry()
     if name in shipped:
         return (shipped[name]["task"],)
@@ -228,20 +195,25 @@ def _build(name: str, task: Task, seed: int):
 
     env_id = task.env_id
     if name.startswith("hierarchy"):
-        if task.name != HIERARCHY_TASK:
-            raise ValueError(f"{name} plays {TASKS[HIERARCHY_TASK].env_id}, not {env_id}")
-        from deckland.agents.hierarchy import shipped_hierarchy
+        continuous = name.endswith(CONTINUOUS_SUFFIX)
+        plays = "continuous" if continuous else HIERARCHY_TASK
+        if task.name != plays:
+            raise ValueError(f"{name} plays {TASKS[plays].env_id}, not {env_id}")
+        from deckland.agents.hierarchy import SetPointHierarchy, shipped_hierarchy
 
-        timed = name.endswith("-timed")
-        flown = name.removesuffix("-timed")
+        flown = name.removesuffix(CONTINUOUS_SUFFIX)
+        timed = flown.endswith("-timed")
+        flown = flown.removesuffix("-timed")
         models = "multi" if flown == "hierarchy" else flown.removeprefix("hierarchy-")
         if models not in hierarchy_sets():
             valid = ", ".join(f"hierarchy-{m}" for m in hierarchy_sets())
             raise ValueError(
                 f"unknown agent {name!r}: no shipped detection-{models} and descent-{models}"
-                f" to fly it; valid: hierarchy, {valid}, each also with -timed"
+                f" to fly it; valid: hierarchy, {valid}, each also with -timed and then"
+                f" {CONTINUOUS_SUFFIX}"
             )
-        return shipped_hierarchy(models, seed, heave_timed=timed)
+        hierarchy = shipped_hierarchy(models, seed, heave_timed=timed)
+        return SetPointHierarchy(hierarchy) if continuous else hierarchy
     if name == "expert":
         from deckland.agents.expert import EXPERT_TASKS, ExpertAgent
 

@@ -45,6 +45,42 @@ VALIDATION_SEED = 10_000
 """First seed of the periodic evaluation's episodes; training's own episodes never reach it."""
 
 
+def check_field_types(config) -> None:
+    """Each field of dataclass ``config`` of the type its default has (a TOML typo fails
+    here, in one line)."""
+    for f in dataclasses.fields(config):
+        value, default = getattr(config, f.name), f.default
+        if default is None or default is dataclasses.MISSING:
+            continue
+        if isinstance(default, bool):
+            ok = isinstance(value, bool)
+        elif isinstance(default, int):
+            ok = type(value) is int
+        elif isinstance(default, float):
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        elif isinstance(default, tuple):
+            ok = isinstance(value, tuple)
+        elif f.name == "textures":
+            ok = isinstance(value, (str, tuple))
+        else:
+            ok = isinstance(value, type(default))
+        if not ok:
+            kind = (
+                "true or false"
+                if isinstance(default, bool)
+                else "a whole number"
+                if isinstance(default, int)
+                else "a number"
+                if isinstance(default, float)
+                else "a list"
+                if isinstance(default, tuple)
+                else f"a {type(default).__name__}"
+            )
+            raise ConfigError(
+                f.name, f"{f.name} = {value!r} must be {kind}, like its default {default!r}"
+            )
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """Every setting of a training run (saved as ``config.json`` beside it)."""
@@ -191,7 +227,7 @@ class TrainConfig:
         for name in ("textures", "eval_textures", "replay_capacities", "replay_fractions"):
             if isinstance(getattr(self, name), list):
                 object.__setattr__(self, name, tuple(getattr(self, name)))
-        self._check_types()
+        check_field_types(self)
         get_task(self.task, discrete=True)
         # Resolved now, so an unknown name fails at the start, not at the first evaluation.
         for name in ("textures", "eval_textures"):
@@ -284,40 +320,6 @@ class TrainConfig:
         kwargs["range_hz"] = self.range_hz
         return {k: v for k, v in kwargs.items() if v not in (0.0, False, None)}
 
-    def _check_types(self) -> None:
-        """Each setting of the type its default has (a TOML typo fails here, in one line)."""
-        for f in dataclasses.fields(self):
-            value, default = getattr(self, f.name), f.default
-            if default is None or default is dataclasses.MISSING:
-                continue
-            if isinstance(default, bool):
-                ok = isinstance(value, bool)
-            elif isinstance(default, int):
-                ok = type(value) is int
-            elif isinstance(default, float):
-                ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-            elif isinstance(default, tuple):
-                ok = isinstance(value, tuple)
-            elif f.name == "textures":
-                ok = isinstance(value, (str, tuple))
-            else:
-                ok = isinstance(value, type(default))
-            if not ok:
-                kind = (
-                    "true or false"
-                    if isinstance(default, bool)
-                    else "a whole number"
-                    if isinstance(default, int)
-                    else "a number"
-                    if isinstance(default, float)
-                    else "a list"
-                    if isinstance(default, tuple)
-                    else f"a {type(default).__name__}"
-                )
-                raise ConfigError(
-                    f.name, f"{f.name} = {value!r} must be {kind}, like its default {default!r}"
-                )
-
     @property
     def env_id(self) -> str:
         return TASKS[self.task].env_id
@@ -381,6 +383,17 @@ PRESETS = {
 }
 
 
+def read_toml(toml_path: str) -> dict:
+    """The settings of a TOML config file, or a one-line error naming the file."""
+    path = Path(toml_path)
+    if not path.is_file():
+        raise ValueError(f"config file {str(path)!r} does not exist")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"config file {str(path)!r} is not valid TOML ({error})") from error
+
+
 def config_from(
     preset: str = "cpu", toml_path: str | None = None, task_required: bool = False, **overrides
 ) -> TrainConfig:
@@ -388,15 +401,7 @@ def config_from(
     ``task_required``: the file or the overrides must name the task (the command line)."""
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; valid: {', '.join(PRESETS)}")
-    from_file = {}
-    if toml_path:
-        path = Path(toml_path)
-        if not path.is_file():
-            raise ValueError(f"config file {str(path)!r} does not exist")
-        try:
-            from_file = tomllib.loads(path.read_text())
-        except tomllib.TOMLDecodeError as error:
-            raise ValueError(f"config file {str(path)!r} is not valid TOML ({error})") from error
+    from_file = read_toml(toml_path) if toml_path else {}
     given = {k: v for k, v in overrides.items() if v is not None}
     if "task" in given and "task" in from_file and given["task"] != from_file["task"]:
         raise ValueError(

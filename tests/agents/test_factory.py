@@ -8,13 +8,8 @@ import deckland  # noqa: F401  (registers the envs)
 from deckland.agents.ar_tracker import ARTrackerAgent
 from deckland.agents.base import RandomAgent
 from deckland.agents.expert import ExpertAgent
-from deckland.agents.factory import (
-    CallableAgent,
-    SB3Agent,
-    agent_tasks,
-    hierarchy_sets,
-    make_agent,
-)
+from deckland.agents.factory import CallableAgent, agent_tasks, hierarchy_sets, make_agent
+from deckland.agents.sb3 import SB3Agent
 from deckland.envs.tasks import DISCRETE_TASKS, TASKS, DetectionAction
 
 DETECTION = TASKS["detection"].env_id
@@ -148,6 +143,15 @@ def test_a_hierarchy_flies_over_each_shipped_pair_of_networks_and_no_other():
         assert timed.lost_after == untimed.lost_after == settings.lost_after
     with pytest.raises(ValueError, match="no shipped detection-lake"):
         make_agent("hierarchy-lake-timed", landing)
+    # And on the continuous landing, with its final descent closed loop.
+    from deckland.agents.hierarchy import SetPointHierarchy
+
+    for name in ("hierarchy-marine-continuous", "hierarchy-marine-timed-continuous"):
+        agent = make_agent(name, CONTINUOUS)
+        assert isinstance(agent, SetPointHierarchy) and agent_tasks(name) == ("continuous",)
+        assert (agent.hierarchy.heave is not None) == ("timed" in name)
+    with pytest.raises(ValueError, match=f"plays {CONTINUOUS}, not {landing}"):
+        make_agent("hierarchy-marine-continuous", landing)
 
 
 def test_dqn_models_and_the_hierarchy_are_refused_on_the_continuous_env():

@@ -1,0 +1,525 @@
+"""``deckland train-sb3``: Stable-Baselines3's PPO on the continuous landing at sea.
+
+The continuous-control baseline that the thesis left as future work (§6.3.1): one policy
+that flies the whole landing with velocity set-points on
+``deckland/LandingContinuous-v0``, in the sea suites' world, seeing what a real drone
+sees: the bottom camera's frames and its range finder and barometer
+(:func:`deckland.agents.sb3.sensor_features`).
+
+From nothing, PPO meets the pad too rarely in 20 m of descent to learn from it, so the
+run starts the way the DQNs do, from the privileged expert's demonstrations: the policy is
+cloned from them (the expert's set-points' log-likelihood, the value regressed on the
+demonstrations' returns), then PPO trains it on its own flights. The evaluation on the
+training waters' own seeds picks the model (``model.zip``); the benchmark's validation
+and test splits are never seen.
+
+A run writes into its folder as it goes: ``config.json``, ``scalars.csv``, ``model.zip``
+(the best evaluation), ``last.zip`` and ``checkpoint/``. A killed run resumes exactly from
+its last checkpoint, taken between PPO's rollouts.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import io
+import json
+import pickle
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from deckland import checks, files
+from deckland.agents.expert import expert_setpoints
+from deckland.agents.sb3 import FRAMES, SENSORS, SB3Agent, sensor_features
+from deckland.agents.sb3 import sensor_observation_space as _sensor_space
+from deckland.sim.waves import SEA_STATES
+from deckland.training.config import VALIDATION_SEED, ConfigError, check_field_types, read_toml
+from deckland.training.log import ScalarLog, progress_bar
+from deckland.training.loop import _stop_requests
+
+CONFIG = "config.json"
+MODEL = "model.zip"
+"""The best evaluation's policy: what ``sb3:RUN/model.zip`` plays."""
+LAST = "last.zip"
+CHECKPOINT = "checkpoint"
+SUMMARY = "summary.json"
+"""Written when the run ends: its steps, seconds and best evaluation."""
+RUN_FILES = (CONFIG, MODEL, LAST, CHECKPOINT, SUMMARY, "scalars.csv", "tensorboard")
+
+
+@dataclass(frozen=True)
+class SB3Config:
+    """Every setting of a ``train-sb3`` run (saved as ``config.json`` beside it)."""
+
+    steps: int = 200_000
+    """PPO's environment steps in all (demonstrations not counted)."""
+    num_envs: int = 8
+    textures: str = "water-train"
+    sea_state: int = 3
+    """The training deck's sea state (``usv-sea-state-N``), the middle of the suites' 0–5."""
+    wind: float = 6.0
+    """Mean wind in m/s, with turbulence and gusts, as the marine DQNs train in."""
+    camera_tier: str = "real"
+    gimbal: bool = True
+    aerodynamics: bool = True
+    range_hz: float = 10.0
+    """The rest of the sea tests' world: a real camera's frames from a gimballed camera,
+    drag and ground effect, the range finder's readings at 10 Hz."""
+    demonstrations: int = 20_000
+    """Expert transitions that the policy is cloned from before PPO; 0: PPO from nothing."""
+    demonstration_noise: float = 0.3
+    """Standard deviation of the noise added to the expert's flown set-points (its labels
+    stay clean), so that the clone also sees how to come back from a drift."""
+    clone_updates: int = 2_000
+    clone_batch: int = 128
+    clone_lr: float = 3e-4
+    lr: float = 1e-4
+    n_steps: int = 128
+    """Steps per env in each PPO rollout."""
+    batch_size: int = 256
+    n_epochs: int = 4
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    clip_range: float = 0.1
+    """Small, so that PPO's first updates, with a value still rough, keep the clone."""
+    ent_coef: float = 0.0
+    eval_every: int = 16_384
+    eval_episodes: int = 6
+    """Episodes per evaluation test."""
+    eval_sea_states: tuple[int, ...] = (0, 1, 2, 3, 4, 5)
+    eval_winds: tuple[float, ...] = (0.0, 6.0)
+    """The evaluation's tests: each sea state in each wind, as the sea suites fly them."""
+    checkpoint_every: int = 16_384
+    torch_threads: int = 2
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("eval_sea_states", "eval_winds"):  # TOML and config.json give lists
+            if isinstance(getattr(self, name), list):
+                object.__setattr__(self, name, tuple(getattr(self, name)))
+        check_field_types(self)
+        from deckland.sim.texture_sets import texture_names
+
+        texture_names(self.textures)  # an unknown set fails at the start
+        for name in ("steps", "num_envs", "clone_batch", "n_steps", "batch_size", "n_epochs"):
+            checks.positive_int(name, getattr(self, name))
+        for name in ("eval_every", "eval_episodes", "checkpoint_every", "torch_threads"):
+            checks.positive_int(name, getattr(self, name))
+        for name in ("demonstrations", "clone_updates"):
+            checks.integer(name, getattr(self, name), minimum=0)
+        for name in ("lr", "clone_lr", "clip_range", "gamma", "gae_lambda"):
+            checks.positive_number(name, getattr(self, name))
+        for name in ("wind", "demonstration_noise", "ent_coef"):
+            checks.number(name, getattr(self, name), minimum=0.0)
+        for state in (self.sea_state, *self.eval_sea_states):
+            if state not in SEA_STATES:
+                valid = ", ".join(map(str, SEA_STATES))
+                raise ConfigError("sea_state", f"sea state {state!r} must be one of {valid}")
+        if not self.eval_sea_states or not self.eval_winds:
+            raise ConfigError("eval_winds", "eval_sea_states and eval_winds need an entry each")
+        for wind in self.eval_winds:
+            checks.number("eval_winds", wind, minimum=0.0)
+
+    def world(self, sea_state: int | None = None, wind: float | None = None) -> dict:
+        """The env arguments of the run's world, at its own (or the given) sea state and
+        wind."""
+        state = self.sea_state if sea_state is None else sea_state
+        return {
+            "textures": self.textures,
+            "platform": f"usv-sea-state-{state}",
+            "wind": self.wind if wind is None else wind,
+            "aerodynamics": self.aerodynamics,
+            "camera_tier": self.camera_tier,
+            "range_hz": self.range_hz,
+            "gimbal": self.gimbal,
+        }
+
+
+def config_from_file(path: str | None, **overrides) -> SB3Config:
+    """A config from a TOML file (or the defaults), then the options that were given."""
+    values = read_toml(path) if path else {}
+    values.update({k: v for k, v in overrides.items() if v is not None})
+    names = {f.name for f in dataclasses.fields(SB3Config)}
+    unknown = set(values) - names
+    if unknown:
+        valid = ", ".join(sorted(names))
+        raise ValueError(f"unknown config keys {sorted(unknown)}; valid: {valid}")
+    try:
+        return SB3Config(**values)
+    except ValueError as error:
+        raise ValueError(f"{path}: {error}" if path else str(error)) from None
+
+
+class LandingVecEnv:
+    """``deckland/LandingContinuous-v0`` batched, as Stable-Baselines3's ``VecEnv``: the
+    observation a ``Dict`` of frames and sensor features, each finished episode reset in
+    the same step (its last observation in ``info["terminal_observation"]``)."""
+
+    def __new__(cls, *args, **kwargs):
+        # Built on SB3's base class only here, so importing this module needs no SB3.
+        from stable_baselines3.common.vec_env import VecEnv
+
+        class _Landing(_LandingVecEnv, VecEnv):
+            pass
+
+        return _Landing(*args, **kwargs)
+
+
+class _LandingVecEnv:
+    def __init__(self, num_envs: int, seed: int, **world) -> None:
+        from deckland.envs.continuous import LandingContinuousVectorEnv
+
+        self.batch = LandingContinuousVectorEnv(num_envs, **world)
+        self.core = self.batch.core
+        self.all = np.arange(num_envs)
+        self.seed_value = seed
+        frames = self.batch.single_observation_space
+        super().__init__(num_envs, _sensor_space(frames), self.batch.single_action_space)
+        self.actions = None
+        self.returns = np.zeros(num_envs)
+
+    # --- what SB3 calls
+    def reset(self):
+        self.batch.reset(seed=self.seed_value)
+        self.returns[:] = 0.0
+        return self._observation(self.all)
+
+    def step_async(self, actions) -> None:
+        self.actions = np.clip(np.asarray(actions, np.float32), -1.0, 1.0)
+
+    def step_wait(self):
+        rewards, terminated, truncated = self.core.step(self.all, self.actions)
+        self.returns += rewards
+        done = terminated | truncated
+        infos = [{} for _ in self.all]
+        if done.any():
+            last = self._observation(self.all)
+            flags = self.core.infos(self.all)["success"]
+            for i in np.flatnonzero(done):
+                infos[i] = {
+                    "terminal_observation": {key: value[i] for key, value in last.items()},
+                    "TimeLimit.truncated": bool(truncated[i] and not terminated[i]),
+                    "is_success": bool(flags[i]),
+                    "episode": {"r": float(self.returns[i]), "l": int(self.core.steps[i])},
+                }
+            restart = np.flatnonzero(done)
+            self.core.reset(restart, self.batch.np_random)
+            self.returns[restart] = 0.0
+        return self._observation(self.all), rewards.astype(np.float32), done, infos
+
+    def close(self) -> None:
+        pass
+
+    def get_attr(self, attr_name, indices=None):
+        return [getattr(self, attr_name, None) for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name, value, indices=None) -> None:
+        setattr(self, attr_name, value)
+
+    def env_method(self, method_name, *args, indices=None, **kwargs):
+        raise AttributeError(f"the landing batch has no per-env method {method_name!r}")
+
+    def env_is_wrapped(self, wrapper_class, indices=None):
+        return [False for _ in self._get_indices(indices)]
+
+    # --- deckland's own
+    def _observation(self, index: np.ndarray) -> dict:
+        infos = self.core.infos(index)
+        features = sensor_features(infos["range"], infos["baro_altitude"], infos["range_history"])
+        return {FRAMES: self.core.obs[index].copy(), SENSORS: features}
+
+    def expert(self) -> np.ndarray:
+        """The privileged expert's set-points for every drone (training only)."""
+        infos = self.core.infos(self.all)
+        return expert_setpoints(infos["offset"], infos["uav_yaw"])
+
+    def get_state(self) -> dict:
+        return {"batch": self.batch.get_state(), "returns": self.returns.copy()}
+
+    def set_state(self, state: dict) -> None:
+        self.batch.set_state(state["batch"])
+        self.returns[...] = state["returns"]
+
+
+def demonstrations(config: SB3Config, progress: bool) -> dict[str, np.ndarray]:
+    """``config.demonstrations`` expert transitions: observations, the expert's clean
+    set-points, and the discounted return from each (episodes cut off by the end of the
+    collection are dropped, having no return yet)."""
+    envs = LandingVecEnv(config.num_envs, config.seed + 1, **config.world())
+    rng = np.random.default_rng(config.seed + 1)
+    obs = envs.reset()
+    kept: dict[str, list] = {FRAMES: [], SENSORS: [], "actions": [], "returns": []}
+    pending = [[] for _ in range(config.num_envs)]
+    bar = progress_bar(config.demonstrations, 0, "demonstrations", "step", progress)
+    collected = 0
+    while collected < config.demonstrations:
+        label = envs.expert()
+        flown = np.clip(label + rng.normal(0.0, config.demonstration_noise, label.shape), -1, 1)
+        envs.step_async(flown)
+        next_obs, rewards, done, _ = envs.step_wait()
+        for i in range(config.num_envs):
+            pending[i].append((obs[FRAMES][i], obs[SENSORS][i], label[i], float(rewards[i])))
+            if done[i]:
+                value = 0.0
+                for frames, sensors, action, reward in reversed(pending[i]):
+                    value = reward + config.gamma * value
+                    kept[FRAMES].append(frames)
+                    kept[SENSORS].append(sensors)
+                    kept["actions"].append(action)
+                    kept["returns"].append(value)
+                collected += len(pending[i])
+                bar.update(len(pending[i]))
+                pending[i] = []
+        obs = next_obs
+    bar.close()
+    return {key: np.asarray(value) for key, value in kept.items()}
+
+
+def clone(model, data: dict[str, np.ndarray], config: SB3Config, log: ScalarLog, progress: bool):
+    """Behaviour cloning of PPO's policy on ``data``: the expert's set-points'
+    log-likelihood, and the value regressed on the returns."""
+    import torch
+
+    policy = model.policy
+    optimizer = torch.optim.Adam(policy.parameters(), lr=config.clone_lr)
+    rng = np.random.default_rng(config.seed + 2)
+    bar = progress_bar(config.clone_updates, 0, "cloning", "update", progress)
+    n = len(data["actions"])
+    for update in range(config.clone_updates):
+        pick = rng.integers(0, n, config.clone_batch)
+        obs = {
+            FRAMES: torch.as_tensor(data[FRAMES][pick]),
+            SENSORS: torch.as_tensor(data[SENSORS][pick]),
+        }
+        obs = policy.obs_to_tensor({k: v.numpy() for k, v in obs.items()})[0]
+        actions = torch.as_tensor(data["actions"][pick])
+        returns = torch.as_tensor(data["returns"][pick], dtype=torch.float32)
+        values, log_prob, _ = policy.evaluate_actions(obs, actions)
+        value_loss = torch.nn.functional.mse_loss(values.flatten(), returns)
+        loss = -log_prob.mean() + 0.5 * value_loss
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+        if update % 50 == 0 or update == config.clone_updates - 1:
+            log.add("pretrain/log_likelihood", float(log_prob.mean().detach()), update)
+            log.add("pretrain/value_loss", float(value_loss.detach()), update)
+        bar.update(1)
+    bar.close()
+
+
+def evaluation_tests(config: SB3Config) -> list[tuple[str, dict]]:
+    """The periodic evaluation's tests: each of its sea states in each of its winds, in
+    the training waters (seeds from ``VALIDATION_SEED``, which training never draws)."""
+    return [
+        (f"sea state {state}, wind {wind:g}", config.world(sea_state=state, wind=wind))
+        for wind in config.eval_winds
+        for state in config.eval_sea_states
+    ]
+
+
+def evaluate_policy(model, config: SB3Config) -> float:
+    """The policy's landing rate on :func:`evaluation_tests`, as the benchmark plays it."""
+    from deckland.envs.tasks import TASKS
+    from deckland.evaluation import evaluate
+
+    agent = SB3Agent(model)
+    env_id = TASKS["continuous"].env_id
+    rates = [
+        evaluate(agent, env_id, config.eval_episodes, VALIDATION_SEED, False, **kwargs)[
+            "success_rate"
+        ]
+        for _, kwargs in evaluation_tests(config)
+    ]
+    return float(np.mean(rates))
+
+
+def _new_model(config: SB3Config, envs):
+    from stable_baselines3 import PPO
+
+    return PPO(
+        "MultiInputPolicy",
+        envs,
+        learning_rate=config.lr,
+        n_steps=config.n_steps,
+        batch_size=config.batch_size,
+        n_epochs=config.n_epochs,
+        gamma=config.gamma,
+        gae_lambda=config.gae_lambda,
+        clip_range=config.clip_range,
+        ent_coef=config.ent_coef,
+        policy_kwargs={"net_arch": {"pi": [256], "vf": [256]}},
+        seed=config.seed,
+        device="cpu",
+        verbose=0,
+    )
+
+
+def _save_checkpoint(model, envs, out: Path, extra: dict) -> None:
+    """The run's state between rollouts, written whole or not at all."""
+    import torch
+
+    buffer = io.BytesIO()
+    model.save(buffer)
+    state = {
+        "model": buffer.getvalue(),
+        "envs": envs.get_state(),
+        "last_obs": model._last_obs,
+        "last_episode_starts": model._last_episode_starts,
+        "num_timesteps": model.num_timesteps,
+        "n_updates": model._n_updates,
+        "torch_rng": torch.get_rng_state(),
+        # SB3 draws PPO's minibatches from numpy's legacy global generator.
+        "numpy_rng": np.random.get_state(),  # noqa: NPY002
+        **extra,
+    }
+    folder = out / CHECKPOINT
+    folder.mkdir(exist_ok=True)
+    files.write_bytes(folder / "state.pkl", pickle.dumps(state))
+
+
+def _check_same_settings(out: Path, config: SB3Config) -> None:
+    """Refuse to resume a run under settings other than its own."""
+    saved = json.loads((out / CONFIG).read_text())
+    current = json.loads(json.dumps(dataclasses.asdict(config)))  # tuples as JSON lists
+    if saved != current:
+        changed = sorted(k for k in current if saved.get(k) != current[k])
+        raise ValueError(
+            f"{out} was trained with other settings ({', '.join(changed)}): resume it with"
+            " its own config.json, or start over with --force"
+        )
+
+
+def _load_checkpoint(out: Path, config: SB3Config, envs):
+    import torch
+    from stable_baselines3 import PPO
+
+    path = out / CHECKPOINT / "state.pkl"
+    try:
+        state = pickle.loads(path.read_bytes())
+        model = PPO.load(io.BytesIO(state["model"]), env=envs, device="cpu")
+    except Exception as error:  # noqa: BLE001 - any damage reads as one clear message
+        raise ValueError(
+            f"checkpoint {path} is unreadable ({type(error).__name__}): start over with --force"
+        ) from None
+    envs.set_state(state["envs"])
+    model._last_obs = state["last_obs"]
+    model._last_episode_starts = state["last_episode_starts"]
+    model.num_timesteps = state["num_timesteps"]
+    model._n_updates = state["n_updates"]
+    torch.set_rng_state(state["torch_rng"])
+    np.random.set_state(state["numpy_rng"])  # noqa: NPY002
+    return model, state
+
+
+def train_sb3(
+    config: SB3Config, out: str | Path, resume: bool = False, force: bool = False, progress=True
+) -> dict:
+    """Run (or continue) a ``train-sb3`` run into ``out``; its summary (steps, seconds,
+    best evaluation and its step). A folder that holds a run is refused unless ``resume``
+    or ``force``; SIGINT/SIGTERM save a checkpoint at the next rollout and raise
+    ``deckland.files.Interrupted``."""
+    import torch
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    out = checks.output_folder("--out", out)
+    existing = [out / name for name in RUN_FILES if (out / name).exists()]
+    if resume and (out / CONFIG).is_file():
+        _check_same_settings(out, config)
+    if resume and (out / SUMMARY).is_file():
+        return json.loads((out / SUMMARY).read_text())  # finished: nothing left to run
+    if resume and not (out / CHECKPOINT / "state.pkl").is_file():
+        resume, force = False, True  # stopped before its first checkpoint: nothing to lose
+    if existing and not (resume or force):
+        raise ValueError(
+            f"{out} holds a run; use --resume to continue it, or --force to start over"
+        )
+    torch.set_num_threads(config.torch_threads)
+    envs = LandingVecEnv(config.num_envs, config.seed, **config.world())
+    if resume:
+        model, state = _load_checkpoint(out, config, envs)
+        log = ScalarLog(out, (model.num_timesteps, config.clone_updates))
+    else:
+        for path in existing:
+            shutil.rmtree(path) if path.is_dir() else path.unlink()
+        out.mkdir(parents=True, exist_ok=True)
+        files.write_text(out / CONFIG, json.dumps(dataclasses.asdict(config), indent=2))
+        log = ScalarLog(out)
+        started = time.perf_counter()
+        model = _new_model(config, envs)
+        if config.demonstrations:
+            clone(model, demonstrations(config, progress), config, log, progress)
+        cloned_seconds = time.perf_counter() - started
+        model._last_obs = envs.reset()
+        model._last_episode_starts = np.ones(config.num_envs, bool)
+        score = evaluate_policy(model, config)
+        log.add("eval/success", score, 0)
+        model.save(out / MODEL)
+        state = {"best": score, "best_step": 0, "seconds": time.perf_counter() - started}
+        state["cloning_seconds"] = cloned_seconds
+        state.update(next_eval=config.eval_every, next_checkpoint=config.checkpoint_every)
+        _save_checkpoint(model, envs, out, state)
+    keep = ("best", "best_step", "seconds", "cloning_seconds", "next_eval", "next_checkpoint")
+    run = {key: state[key] for key in keep}
+    bar = progress_bar(config.steps, model.num_timesteps, "train-sb3 ppo", "step", progress)
+    clock = {"since": time.perf_counter(), "seconds": run["seconds"]}
+
+    def seconds() -> float:
+        return clock["seconds"] + time.perf_counter() - clock["since"]
+
+    class Run(BaseCallback):
+        def __init__(self, requested: list) -> None:
+            super().__init__()
+            self.requested = requested
+            self.stop = False
+
+        def _on_rollout_start(self) -> None:
+            steps = self.model.num_timesteps
+            # PPO's last update's figures (approximate KL, clip fraction, losses, std).
+            for name, value in self.model.logger.name_to_value.items():
+                if name.startswith("train/") and name != "train/n_updates":
+                    log.add("ppo/" + name.removeprefix("train/"), float(value), steps)
+            if steps >= run["next_eval"]:
+                score = evaluate_policy(self.model, config)
+                log.add("eval/success", score, steps)
+                if score > run["best"]:
+                    run.update(best=score, best_step=steps)
+                    self.model.save(out / MODEL)
+                run["next_eval"] += config.eval_every
+            if steps >= run["next_checkpoint"] or self.requested:
+                run["seconds"] = seconds()
+                _save_checkpoint(self.model, envs, out, run)
+                run["next_checkpoint"] = steps + config.checkpoint_every
+                self.stop = bool(self.requested)
+
+        def _on_step(self) -> bool:
+            bar.update(config.num_envs)
+            for info in self.locals["infos"]:
+                if "episode" in info:
+                    log.add("train/success", float(info["is_success"]), self.model.num_timesteps)
+            return not self.stop
+
+    with _stop_requests() as requested, contextlib.ExitStack() as closing:
+        closing.callback(log.close)
+        closing.callback(bar.close)
+        remaining = config.steps - model.num_timesteps
+        if remaining > 0:
+            model.learn(remaining, callback=Run(requested), reset_num_timesteps=False)
+        if requested:
+            raise files.Interrupted(
+                f"stopped by {requested[0]} at step {model.num_timesteps}; the checkpoint is"
+                f" saved: rerun with --resume to continue"
+            )
+        score = evaluate_policy(model, config)
+        log.add("eval/success", score, model.num_timesteps)
+        if score > run["best"]:
+            run.update(best=score, best_step=model.num_timesteps)
+            model.save(out / MODEL)
+        model.save(out / LAST)
+        run["seconds"] = seconds()
+    summary = {"steps": model.num_timesteps, **{k: run[k] for k in keep[:4]}}
+    files.write_text(out / SUMMARY, json.dumps(summary, indent=2))
+    return summary

@@ -1,0 +1,160 @@
+"""``deckland train-sb3``: PPO on the continuous landing, its resume and its agent."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import deckland  # noqa: F401  (registers the envs)
+from deckland.agents.sb3 import SENSOR_FEATURES, SB3Agent, readings_features, sensor_features
+from deckland.envs.tasks import TASKS
+
+sb3 = pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed")
+torch = pytest.importorskip("torch")
+
+from deckland.training import sb3 as training  # noqa: E402
+
+CONTINUOUS = TASKS["continuous"].env_id
+TINY = dict(
+    steps=192,
+    num_envs=2,
+    demonstrations=40,
+    clone_updates=3,
+    clone_batch=16,
+    n_steps=32,
+    batch_size=32,
+    n_epochs=1,
+    eval_every=64,
+    checkpoint_every=64,
+    eval_episodes=1,
+    eval_sea_states=(3,),
+    eval_winds=(0.0,),
+    torch_threads=1,
+)
+
+
+def _weights(path) -> list[np.ndarray]:
+    model = sb3.PPO.load(path, device="cpu")
+    return [p.detach().numpy().copy() for p in model.policy.parameters()]
+
+
+def test_the_run_flies_in_the_sea_tests_world():
+    """Training and its evaluation fly each sea test's own world (camera, gimbal, drag,
+    range finder rate), on the training waters."""
+    from deckland.bench.suites import SUITES
+
+    config = training.SB3Config()
+    for test in SUITES["sea-landing"]:
+        state = int(test.kwargs["platform"].rsplit("-", 1)[1])
+        world = config.world(sea_state=state, wind=test.kwargs["wind"])
+        assert world == {**test.kwargs, "textures": "water-train"}
+
+
+def test_sensor_features_are_finite_and_mark_a_missing_echo():
+    history = np.array([[[0.0, 2.0, 0.1], [0.1, np.inf, -0.2]]])
+    features = sensor_features([np.inf], [7.0], history)
+    assert features.shape == (1, SENSOR_FEATURES) and np.all(np.isfinite(features))
+    assert features[0, 0] == 0.0 and features[0, 1] == 0.0  # no echo now: flag and range 0
+    assert features[0, 2] == pytest.approx(7.0 / 20.0)
+    # The history's last two rows come last: an echo at 2 m, then none.
+    assert features[0, -6:].tolist() == pytest.approx([1.0, 2.0 / 6.0, 0.2, 0.0, 0.0, -0.4])
+
+
+def test_a_killed_run_resumes_exactly(tmp_path, monkeypatch):
+    """A run stopped by a signal after its first checkpoint and resumed ends with the same
+    weights as a run that was never stopped."""
+    config = training.SB3Config(**TINY)
+    training.train_sb3(config, tmp_path / "whole", progress=False)
+
+    real_evaluate = training.evaluate_policy
+    requested_list = []
+
+    def evaluate_then_signal(model, cfg):
+        score = real_evaluate(model, cfg)
+        if model.num_timesteps >= 64:
+            requested_list.append("SIGTERM")  # as the signal handler does
+        return score
+
+    class Requests:
+        def __enter__(self):
+            return requested_list
+
+        def __exit__(self, *error):
+            return False
+
+    monkeypatch.setattr(training, "evaluate_policy", evaluate_then_signal)
+    monkeypatch.setattr(training, "_stop_requests", Requests)
+    with pytest.raises(deckland.files.Interrupted, match="--resume"):
+        training.train_sb3(config, tmp_path / "killed", progress=False)
+    assert not (tmp_path / "killed" / training.LAST).exists()
+    monkeypatch.undo()
+    with pytest.raises(ValueError, match="holds a run; use --resume"):
+        training.train_sb3(config, tmp_path / "killed", progress=False)
+    summary = training.train_sb3(config, tmp_path / "killed", resume=True, progress=False)
+    assert summary["steps"] == config.steps
+    whole = _weights(tmp_path / "whole" / training.LAST)
+    resumed = _weights(tmp_path / "killed" / training.LAST)
+    assert all(np.array_equal(a, b) for a, b in zip(whole, resumed, strict=True))
+
+
+def test_resume_refuses_other_settings_and_a_corrupt_checkpoint(tmp_path):
+    config = training.SB3Config(**{**TINY, "steps": 64})
+    training.train_sb3(config, tmp_path, progress=False)
+    other = training.SB3Config(**{**TINY, "steps": 64, "lr": 1e-3})
+    with pytest.raises(ValueError, match=r"other settings \(lr\)"):
+        training.train_sb3(other, tmp_path, resume=True, progress=False)
+    (tmp_path / training.SUMMARY).unlink()  # as a run killed before its end
+    (tmp_path / training.CHECKPOINT / "state.pkl").write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match="unreadable.*--force"):
+        training.train_sb3(config, tmp_path, resume=True, progress=False)
+
+
+def test_bad_settings_are_refused_in_one_line(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("lr = nan\n")
+    with pytest.raises(ValueError, match="lr must be a finite number"):
+        training.config_from_file(str(bad))
+    bad.write_text("learning_rate = 1e-4\n")
+    with pytest.raises(ValueError, match=r"unknown config keys \['learning_rate'\]"):
+        training.config_from_file(str(bad))
+    with pytest.raises(ValueError, match="sea state 7"):
+        training.SB3Config(sea_state=7)
+
+
+def test_the_cloned_policy_flies_towards_the_pad(tmp_path):
+    """Cloning from the expert's demonstrations moves the policy's set-points towards the
+    expert's: its mean squared error on fresh demonstrations falls well below the untrained
+    policy's."""
+    config = training.SB3Config(
+        **{**TINY, "demonstrations": 1500, "clone_updates": 300, "clone_batch": 64}
+    )
+    data = training.demonstrations(config, progress=False)
+    held_out = training.demonstrations(training.SB3Config(**{**TINY, "seed": 5}), False)
+    envs = training.LandingVecEnv(2, 0, **config.world())
+    model = training._new_model(config, envs)
+
+    def error() -> float:
+        obs = {k: held_out[k] for k in (training.FRAMES, training.SENSORS)}
+        predicted, _ = model.predict(obs, deterministic=True)
+        return float(np.mean((predicted - held_out["actions"]) ** 2))
+
+    before = error()
+    log = training.ScalarLog(tmp_path)
+    training.clone(model, data, config, log, progress=False)
+    log.close()
+    assert error() < 0.5 * before
+
+
+def test_the_agent_reads_the_sensors_it_was_trained_with(tmp_path):
+    """A train-sb3 model plays through evaluation's sensor view: its observation is the
+    frames and the features of the readings it was handed, never the ground truth."""
+    envs = training.LandingVecEnv(1, 0, **training.SB3Config().world())
+    model = training._new_model(training.SB3Config(**TINY), envs)
+    agent = SB3Agent(model)
+    env = gym.make(CONTINUOUS, **training.SB3Config().world())
+    obs, info = env.reset(seed=3)
+    with pytest.raises(ValueError, match="observe"):
+        agent.act(obs)
+    agent.observe(deckland.envs.base.SensorReadings(info))
+    assert np.array_equal(agent.sensors, readings_features(info))
+    action = agent.act(obs)
+    assert action.shape == (4,) and np.all(np.abs(action) <= 1)
