@@ -210,8 +210,9 @@ def run_bench(
         tasks = agent_tasks(agent)
         for suite in suites:
             for test in available[suite]:
-                if test.task in tasks:
-                    jobs.append((agent, suite, test))
+                flown = test.flown_by(tasks)
+                if flown is not None:
+                    jobs.append((agent, suite, flown))
     if not jobs and not human:
         raise ValueError(
             f"none of the agents {agents} plays a test of the suites {suites}: a detection"

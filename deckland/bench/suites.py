@@ -49,6 +49,14 @@ SEA_WINDS = (0.0, 6.0, 10.0)
 gusts (``deckland.sim.wind``)."""
 
 
+CONTROL_FORMS = {"landing": ("continuous",)}
+"""The other controls a task's tests may be flown with. A landing test is flown with
+Landing-v0's macro-actions, or with LandingContinuous-v0's velocity set-points by an agent
+that plays those: the same starts, frames, sensors, touchdown rule and step limit, as the
+thesis's pilots flew its tests by keypad or by joystick. The cases, and so the protocol's
+hash, are the same for both."""
+
+
 @dataclass(frozen=True)
 class Test:
     """One test of a suite: an env and the arguments that make its cases."""
@@ -62,6 +70,16 @@ class Test:
     @property
     def task(self) -> str:
         return task_of_env(self.env_id).name
+
+    def flown_by(self, tasks: tuple[str, ...]) -> Test | None:
+        """This test as an agent that plays ``tasks`` flies it: on its own env, on the env
+        of another control form of its task (:data:`CONTROL_FORMS`), or None."""
+        if self.task in tasks:
+            return self
+        for form in CONTROL_FORMS.get(self.task, ()):
+            if form in tasks:
+                return replace(self, env_id=TASKS[form].env_id)
+        return None
 
 
 def _floating(env_id: str) -> list[Test]:

@@ -9,6 +9,7 @@ import pytest
 
 from deckland.bench.runner import run_bench
 from deckland.bench.suites import SUITES
+from deckland.envs.tasks import TASKS
 
 from ..helpers import NO_TORCH
 
@@ -56,3 +57,27 @@ def test_random_agent_and_a_bench_run_need_no_torch():
     )
     assert done.returncode == 0, done.stderr[-3000:]
     assert "ran 6 tests" in done.stdout
+
+
+def test_a_continuous_agent_flies_the_landing_tests_with_set_points(tmp_path):
+    """An agent of ``LandingContinuous-v0`` (here an SB3 PPO model) is run on the landing
+    suite's tests, on the continuous env with the tests' own arguments and seeds; a
+    discrete agent beside it flies the same tests on ``Landing-v0``."""
+    sb3 = pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed")
+    import gymnasium as gym
+
+    env = gym.make(TASKS["continuous"].env_id, textures="single")
+    sb3.PPO("CnnPolicy", env, n_steps=16, batch_size=16, seed=0, device="cpu").save(
+        tmp_path / "ppo"
+    )
+    agent = f"sb3:{tmp_path / 'ppo.zip'}"
+    results = run_bench([agent, "random"], ["landing"], episodes=1, workers=1, progress=False)
+    by_agent = {(r["agent"], r["test"]): r for r in results}
+    for test in SUITES["landing"]:
+        flown = by_agent[(agent, test.name)]
+        assert flown["env"] == TASKS["continuous"].env_id
+        assert flown["env_kwargs"] == by_agent[("random", test.name)]["env_kwargs"]
+        assert by_agent[("random", test.name)]["env"] == TASKS["landing"].env_id
+    # It plays no detection or descent test: their actions are not set-points.
+    with pytest.raises(ValueError, match="none of the agents"):
+        run_bench([agent], ["detection", "descent"], episodes=1, workers=1, progress=False)

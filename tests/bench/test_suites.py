@@ -98,3 +98,20 @@ def test_a_validation_run_uses_its_own_seeds_and_says_so(tmp_path):
     assert [r["per_texture"] for r in test] != [r["per_texture"] for r in validation]
     text = write_report(validation, 2, tmp_path).read_text()
     assert f"hash `{protocol_hash('validation')}`" in text and "**validation** split" in text
+
+
+def test_a_landing_test_is_flown_with_either_control_form():
+    """A landing test keeps its cases for an agent of set-points, on the continuous env;
+    a detection test has no other form."""
+    from deckland.envs.tasks import TASKS
+
+    landing = SUITES["sea-landing"][0]
+    assert landing.flown_by(("landing",)) is landing
+    continuous = landing.flown_by(("continuous",))
+    assert continuous.env_id == TASKS["continuous"].env_id
+    assert (continuous.name, continuous.kwargs, continuous.episodes) == (
+        landing.name,
+        landing.kwargs,
+        landing.episodes,
+    )
+    assert SUITES["detection"][0].flown_by(("continuous",)) is None
