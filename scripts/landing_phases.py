@@ -12,7 +12,7 @@ import sys
 
 import gymnasium as gym
 
-from deckland.agents.factory import make_agent
+from deckland.agents.factory import agent_tasks, make_agent
 from deckland.bench.suites import SPLITS, split_suites
 from deckland.evaluation import run_episode
 
@@ -36,12 +36,14 @@ def main(out: str, agents: list[str], episodes: int, winds: list[float]) -> None
     rows = []
     for name in agents:
         for test in tests:
-            agent, env = make_agent(name, test.env_id), gym.make(test.env_id, **test.kwargs)
+            flown = test.flown_by(agent_tasks(name))  # a -continuous agent: set-points
+            agent, env = make_agent(name, flown.env_id), gym.make(flown.env_id, **flown.kwargs)
+            hierarchy = getattr(agent, "hierarchy", agent)
             for k in range(episodes):
                 record = run_episode(agent, env, SPLITS["validation"] + k)
                 rows.append({"agent": name, "test": test.name, "seed": record["seed"],
-                             "ending": ending(record, agent),
-                             "events": [why for _, why in agent.events],
+                             "ending": ending(record, hierarchy),
+                             "events": [why for _, why in hierarchy.events],
                              **{k: record[k] for k in TOUCHDOWN if k in record}})  # fmt: skip
         endings = collections.Counter(r["ending"] for r in rows if r["agent"] == name)
         print(f"{name}, {episodes * len(tests)} episodes:")

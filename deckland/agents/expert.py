@@ -76,12 +76,18 @@ def expert_actions(task: str, offset: np.ndarray, yaw: np.ndarray) -> np.ndarray
     return np.where(inside, final, move).astype(np.int64)
 
 
+def lateral_setpoints(body: np.ndarray) -> np.ndarray:
+    """(k, 2) forward and left set-points in [-1, 1] that cover ``CONTINUOUS_GAIN`` of each
+    body-frame offset (k, 2) in one held set-point."""
+    return np.clip(body * CONTINUOUS_GAIN / (MOVE_SECONDS * SETPOINT_SCALE[:2]), -1.0, 1.0)
+
+
 def expert_setpoints(offset: np.ndarray, yaw: np.ndarray) -> np.ndarray:
     """The continuous expert's set-points (k, 4) in [-1, 1] for ``deckland/LandingContinuous-v0``:
     a velocity towards the pad, and full descent while inside the landing's zone (as the
     discrete landing's expert: 0.08 m per metre of height, 0.5 m below 1.5 m)."""
     body = body_offsets(offset, yaw)
-    lateral = np.clip(body * CONTINUOUS_GAIN / (MOVE_SECONDS * SETPOINT_SCALE[:2]), -1.0, 1.0)
+    lateral = lateral_setpoints(body)
     height = -np.atleast_2d(np.asarray(offset, np.float64))[:, 2]
     zone = np.where(
         height <= LANDING_TOUCHDOWN_HEIGHT,

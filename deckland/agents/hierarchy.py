@@ -60,11 +60,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from deckland.agents.base import HeightEstimate
+from deckland.agents.expert import lateral_setpoints
 from deckland.agents.heave import HeaveTimer
 from deckland.classic.detector import PadRingDetector
+from deckland.envs.continuous import SETPOINT_SCALE
 from deckland.envs.descent import descend_action
+from deckland.envs.detection import MOVE_SECONDS
 from deckland.envs.landing import LandingCore
-from deckland.envs.tasks import DescentAction, DetectionAction
+from deckland.envs.tasks import TASKS, DescentAction, DetectionAction
 from deckland.envs.tasks import LandingAction as Landing
 
 PHASES = ("detection", "descent", "touchdown", "abort")
@@ -351,6 +354,54 @@ def _move_towards(offset) -> int:
     if abs(offset[0]) >= abs(offset[1]):
         return Landing.FORWARD if offset[0] > 0 else Landing.BACKWARD
     return Landing.LEFT if offset[1] > 0 else Landing.RIGHT
+
+
+def _setpoint_of(action: Landing) -> np.ndarray:
+    """The continuous task's set-point that moves the drone as far as the macro-action
+    ``action`` does (the set-point is held ``MOVE_SECONDS``, a descend step twice that)."""
+    macro = _STEPS[action]
+    return (np.array(macro.command) * macro.seconds / MOVE_SECONDS / SETPOINT_SCALE).astype(
+        np.float32
+    )
+
+
+class SetPointHierarchy:
+    """The hierarchy on ``deckland/LandingContinuous-v0``: each of its steps flown as the
+    set-point that goes as far, and its ``land`` replaced by a closed-loop descent.
+
+    ``land`` descends open loop at 0.5 m/s until contact, the 3–5 s in which a gust
+    carries the drone off the pad. Here the drone descends at the same speed one held
+    set-point at a time, and each frame's fix of the pad (the ring detector, at the
+    range finder's height) steers the set-point towards it as the expert's does
+    (``lateral_setpoints``); where the pad overfills the frame, below about 1 m, the last
+    fix is held no longer: it descends straight down."""
+
+    def __init__(self, hierarchy: HierarchicalLandingAgent) -> None:
+        self.hierarchy = hierarchy
+        self.action_space = TASKS["continuous"].action_space()
+        self.setpoints = {a: _setpoint_of(a) for a in _STEPS if _STEPS[a].seconds > 0}
+        self.reset()
+
+    def reset(self) -> None:
+        self.hierarchy.reset()
+        self.final = False
+
+    def observe(self, readings) -> None:
+        self.hierarchy.observe(readings)
+
+    @property
+    def phase(self) -> str:
+        return "final descent" if self.final else self.hierarchy.phase
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        if not self.final:
+            action = Landing(self.hierarchy.act(observation))
+            if action != Landing.LAND:
+                return self.setpoints[action].copy()
+            self.final = True
+        offset = self.hierarchy.touchdown.offset(observation[-1], self.hierarchy.height)
+        lateral = np.zeros(2) if offset is None else lateral_setpoints(offset[None])[0]
+        return np.array([*lateral, -1.0, 0.0], np.float32)
 
 
 @dataclass(frozen=True)

@@ -272,3 +272,48 @@ def test_with_land_on_agreement_it_lands_only_where_the_range_finder_sees_the_de
         assert actions == expected, (agrees, check)
         if expected[-1] == Landing.STOP:
             assert agent.phase == "abort" and agent.events[-1][1] == "range finder off the deck"
+
+
+def test_on_the_continuous_landing_each_step_goes_where_the_macro_action_goes():
+    """``SetPointHierarchy`` flies the moves and the hover as the same set-points that
+    Landing-v0's macro-actions hold, so the drone ends where it would there."""
+    from deckland.agents.hierarchy import _setpoint_of
+
+    discrete = gym.make("deckland/Landing-v0", textures="single", wind=6.0)
+    continuous = gym.make("deckland/LandingContinuous-v0", textures="single", wind=6.0)
+    discrete.reset(seed=4)
+    continuous.reset(seed=4)
+    for action in (Landing.FORWARD, Landing.LEFT, Landing.STOP, Landing.RIGHT):
+        *_, a = discrete.step(int(action))
+        *_, b = continuous.step(_setpoint_of(action))
+        assert np.allclose(a["uav_position"], b["uav_position"])
+    # The descend step goes as far down (1 m), in one held set-point of full descent.
+    assert _setpoint_of(Landing.DESCEND).tolist() == [0.0, 0.0, -1.0, 0.0]
+
+
+def test_the_continuous_hierarchy_lands_by_descending_and_steering_to_the_pad():
+    """Where the hierarchy would ``land``, ``SetPointHierarchy`` descends at full rate one
+    set-point at a time, steering towards the pad the ring detector sees: from 2.4 m and
+    0.3 m behind the pad it touches down near its centre, every set-point a full descent
+    and the first one forward."""
+    from deckland.agents.hierarchy import SetPointHierarchy
+
+    env = gym.make("deckland/LandingContinuous-v0", textures="single")
+    hierarchy = HierarchicalLandingAgent(Scripted([Detection.TRIGGER]), Scripted([Descent.DESCEND]))
+    agent = SetPointHierarchy(hierarchy)
+    obs, info = env.reset(seed=0, options=_above_pad(env, dx=-0.3, height=2.4))
+    agent.reset()
+    agent.observe(agent_view(info, agent))
+    actions = []
+    for _ in range(10):
+        actions.append(agent.act(obs))
+        obs, _, terminated, _, info = env.step(actions[-1])
+        agent.observe(agent_view(info, agent))
+        if terminated:
+            break
+    assert terminated and info["success"]
+    assert agent.phase == "final descent" and "land" in [why for _, why in hierarchy.events]
+    assert all(a[2] == -1.0 for a in actions)
+    # The pad is 0.3 m ahead: forward, about 0.9 of the way in one 2 s set-point at 1 m/s.
+    assert actions[0][0] == pytest.approx(0.9 * 0.3 / 2, abs=0.03)
+    assert abs(info["touchdown_offset"][0]) < 0.15
