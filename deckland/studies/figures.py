@@ -426,6 +426,45 @@ def recipe_seeds(settings: Settings) -> list[Figure]:
     return [("recipe-seeds", command, "\n".join(lines) + "\n")]
 
 
+def sb3_baseline(settings: Settings) -> list[Figure]:
+    """The continuous-control baseline (``deckland train-sb3``, in ``runs/``): its training
+    time and curve, and its sea landings on the validation and test splits."""
+    from deckland.bench.runner import run_bench
+    from deckland.studies.sb3_baseline import (
+        SB3_RECIPE,
+        SB3_RUN,
+        landing_table,
+        plot_curve,
+        run_record,
+    )
+
+    record = run_record(SB3_RUN)
+    plot_curve(record, "docs/sb3-baseline.png")
+    agent = f"sb3:{SB3_RUN / 'model.zip'}"
+    splits = {
+        split: run_bench(
+            [agent], ["sea-landing"], settings.episodes, workers=settings.workers, split=split
+        )
+        for split in ("validation", "test")
+    }
+    summary = record["summary"]
+    cloning = summary["cloning_seconds"] / 60
+    text = [
+        f"Trained {summary['steps']:,} PPO steps in {summary['seconds'] / 60:.1f} min in all"
+        f" ({cloning:.1f} min of them collecting the demonstrations and cloning them); the"
+        f" best evaluation, {summary['best']:.2f}, came at step {summary['best_step']:,}"
+        " (`model.zip`).",
+        "",
+        *landing_table(splits["validation"], splits["test"]),
+    ]
+    episodes = settings.episodes or "the protocol's"
+    command = (
+        f"deckland train-sb3 --config {SB3_RECIPE} --out {SB3_RUN}; deckland bench --agents"
+        f" {agent} --suite sea-landing --split validation|test (episodes: {episodes})"
+    )
+    return [("sb3-baseline", command, "\n".join(text) + "\n")]
+
+
 FIGURES: dict[str, Callable[[Settings], list[Figure]]] = {
     "sea-states": sea_states,
     "speed": speed,
@@ -438,9 +477,10 @@ FIGURES: dict[str, Callable[[Settings], list[Figure]]] = {
     "heave-timing": heave_timing,
     "recipes": recipes,
     "recipe-seeds": recipe_seeds,
+    "sb3-baseline": sb3_baseline,
 }
 """Every measure, by name, and what measures it (one or more files under docs/figures)."""
-NEEDS_RUNS = ("recipes", "recipe-seeds")
+NEEDS_RUNS = ("recipes", "recipe-seeds", "sb3-baseline")
 """Figures of training runs (``scripts/train_models.sh``): measured only when named, since a
 fresh checkout has no runs."""
 

@@ -12,7 +12,6 @@ import csv
 import json
 from pathlib import Path
 
-from deckland import files
 from deckland.bench.model_targets import MODEL_TESTS
 from deckland.training.log import SCALARS
 
@@ -147,25 +146,14 @@ def recipes_markdown(records: list[dict]) -> str:
 
 def plot_curves(records: list[dict], path: str | Path) -> Path:
     """Each recipe's validation success against its minutes, trunk included."""
-    import matplotlib
+    from deckland.viz.plots import pyplot, rate_axes, save
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     figure, axes = plt.subplots(figsize=(7, 4))
     for r in records:
         points = [(r["trunk_s"] + s) / 60 for _, _, s in r["curve"] if s is not None]
         values = [success for _, success, s in r["curve"] if s is not None]
         axes.plot(points, values, marker="o", markersize=3, label=r["model"])
-    axes.set_xlabel("minutes from nothing (trunk pre-training included)")
-    axes.set_ylabel("validation success (64 episodes)")
-    axes.set_ylim(0, 1.02)
-    axes.grid(alpha=0.3)
-    axes.legend(fontsize=8, loc="lower right")
-    figure.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with files.atomic_path(path) as tmp:
-        figure.savefig(tmp, dpi=110, format=path.suffix.lstrip(".") or "png")
-    plt.close(figure)
-    return path
+    xlabel = "minutes from nothing (trunk pre-training included)"
+    rate_axes(axes, xlabel, "validation success (64 episodes)")
+    return save(plt, figure, Path(path))

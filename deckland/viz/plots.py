@@ -32,6 +32,15 @@ def save(plt, fig, path: Path) -> Path:
     return path
 
 
+def rate_axes(axes, xlabel: str, ylabel: str) -> None:
+    """Label ``axes`` of rates in [0, 1] against steps or minutes, with a grid and a legend."""
+    axes.set_xlabel(xlabel)
+    axes.set_ylabel(ylabel)
+    axes.set_ylim(0, 1.02)
+    axes.grid(alpha=0.3)
+    axes.legend(fontsize=8, loc="lower right")
+
+
 def flight_plots(log, out: str | Path, title: str) -> list[Path]:
     """Trajectory (3-D and top view), velocity/yaw profile, commands against offsets."""
     plt = pyplot()

@@ -100,3 +100,25 @@ def test_the_runs_figures_are_measured_only_when_named(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # a checkout with no runs: the figure says how to make them
     with pytest.raises(ValueError, match=r"bash scripts/train_models.sh detection-multi"):
         figures.recipes(Settings())
+
+
+def test_the_ppo_baseline_figure_reads_a_finished_run_and_names_the_command(tmp_path):
+    """Without a finished ``train-sb3`` run the figure says how to make one; with one, it
+    reads the run's summary and its evaluation and training curves, and plots them."""
+    import json
+
+    from deckland.studies.sb3_baseline import SB3_RECIPE, plot_curve, run_record
+
+    with pytest.raises(ValueError, match=f"deckland train-sb3 --config {SB3_RECIPE}"):
+        run_record(tmp_path)
+    config = {"eval_sea_states": [0, 1], "eval_winds": [0.0], "eval_episodes": 6}
+    (tmp_path / "config.json").write_text(json.dumps({**config, "sea_state": 3, "wind": 6.0}))
+    (tmp_path / "summary.json").write_text(json.dumps({"steps": 2048, "best": 0.5}))
+    rows = ["step,name,value", "0,eval/success,0.25", "1024,eval/success,0.5"]
+    rows += [f"{k},train/success,{k % 2}" for k in range(300)]
+    rows.append("5,pretrain/value_loss,0.1")
+    (tmp_path / "scalars.csv").write_text("\n".join(rows) + "\n")
+    record = run_record(tmp_path)
+    assert record["eval"] == [(0, 0.25), (1024, 0.5)] and len(record["train"]) == 300
+    assert record["summary"]["best"] == 0.5
+    assert plot_curve(record, tmp_path / "curve.png").stat().st_size > 0
