@@ -376,8 +376,11 @@ class SetPointHierarchy:
     (``lateral_setpoints``); where the pad overfills the frame, below about 1 m, the last
     fix is held no longer: it descends straight down."""
 
-    def __init__(self, hierarchy: HierarchicalLandingAgent) -> None:
+    def __init__(self, hierarchy: HierarchicalLandingAgent, descent_setpoint: float = 1.0) -> None:
         self.hierarchy = hierarchy
+        self.descent_setpoint = descent_setpoint
+        """The final descent's set-point as a share of full descent (1: 0.5 m/s, as
+        ``land``; 0.5 was tried on validation and is not the default, docs: benchmark)."""
         self.action_space = TASKS["continuous"].action_space()
         self.setpoints = {a: _setpoint_of(a) for a in _STEPS if _STEPS[a].seconds > 0}
         self.reset()
@@ -401,7 +404,7 @@ class SetPointHierarchy:
             self.final = True
         offset = self.hierarchy.touchdown.offset(observation[-1], self.hierarchy.height)
         lateral = np.zeros(2) if offset is None else lateral_setpoints(offset[None])[0]
-        return np.array([*lateral, -1.0, 0.0], np.float32)
+        return np.array([*lateral, -self.descent_setpoint, 0.0], np.float32)
 
 
 @dataclass(frozen=True)

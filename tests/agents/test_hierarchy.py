@@ -317,3 +317,12 @@ def test_the_continuous_hierarchy_lands_by_descending_and_steering_to_the_pad():
     # The pad is 0.3 m ahead: forward, about 0.9 of the way in one 2 s set-point at 1 m/s.
     assert actions[0][0] == pytest.approx(0.9 * 0.3 / 2, abs=0.03)
     assert abs(info["touchdown_offset"][0]) < 0.15
+    # At half rate (an option tried on validation) the same descent holds half the set-point.
+    slower = SetPointHierarchy(
+        HierarchicalLandingAgent(Scripted([Detection.TRIGGER]), Scripted([Descent.DESCEND])),
+        descent_setpoint=0.5,
+    )
+    obs, info = env.reset(seed=0, options=_above_pad(env, dx=-0.3, height=2.4))
+    slower.reset()
+    slower.observe(agent_view(info, slower))
+    assert slower.act(obs)[2] == -0.5
