@@ -122,6 +122,22 @@ def _landing_rows(results: list[dict], suite: str) -> list[str]:
     return lines
 
 
+def _validation_and_test_rows(validation: list[dict], test: list[dict]) -> list[str]:
+    """Each sea landing test: the validation and test landing rates, and the test's
+    touchdowns beside the pad and too hard."""
+    by_test = {r["test"]: r for r in test}
+    lines = [
+        "| test | validation [95 %] | test [95 %] | test: off the pad / too hard or steep |",
+        "|---|---|---|---|",
+    ]
+    for r in validation:
+        t = by_test[r["test"]]
+        lines.append(
+            f"| {r['test']} | {_cell(r)} | {_cell(t)} | {t['off_pad']} / {t['too_hard_or_steep']} |"
+        )
+    return lines
+
+
 def against_thesis(results: list[dict]) -> str:
     """Every test the thesis gives a figure for: ours with its 95 % interval beside it, and
     whether the interval lies above it (ahead), below it (behind) or around it (level)."""
@@ -430,13 +446,7 @@ def sb3_baseline(settings: Settings) -> list[Figure]:
     """The continuous-control baseline (``deckland train-sb3``, in ``runs/``): its training
     time and curve, and its sea landings on the validation and test splits."""
     from deckland.bench.runner import run_bench
-    from deckland.studies.sb3_baseline import (
-        SB3_RECIPE,
-        SB3_RUN,
-        landing_table,
-        plot_curve,
-        run_record,
-    )
+    from deckland.studies.sb3_baseline import SB3_RECIPE, SB3_RUN, plot_curve, run_record
 
     record = run_record(SB3_RUN)
     plot_curve(record, "docs/sb3-baseline.png")
@@ -455,7 +465,7 @@ def sb3_baseline(settings: Settings) -> list[Figure]:
         f" best evaluation, {summary['best']:.2f}, came at step {summary['best_step']:,}"
         " (`model.zip`).",
         "",
-        *landing_table(splits["validation"], splits["test"]),
+        *_validation_and_test_rows(splits["validation"], splits["test"]),
     ]
     episodes = settings.episodes or "the protocol's"
     command = (

@@ -1,5 +1,5 @@
-"""The continuous-control baseline's figures: its run (``deckland train-sb3``), its
-evaluation curve, and its sea landings on the benchmark's validation and test splits."""
+"""The continuous-control baseline's run (``deckland train-sb3``) as its figure reads it:
+the run's summary, and its evaluation and training curves as a plot."""
 
 from __future__ import annotations
 
@@ -64,24 +64,3 @@ def plot_curve(record: dict, path: str | Path, window: int = 200) -> Path:
     xlabel = "PPO steps (after cloning the expert's demonstrations, at step 0)"
     rate_axes(axes, xlabel, "landing rate")
     return save(plt, figure, Path(path))
-
-
-def _cell(result: dict) -> str:
-    low, high = result["success_ci95"]
-    return f"{result['success_rate']:.2f} [{low:.2f}–{high:.2f}]"
-
-
-def landing_table(validation: list[dict], test: list[dict]) -> list[str]:
-    """Each sea landing test: the validation and test landing rates, and the test's
-    touchdowns beside the pad and too hard."""
-    by_test = {r["test"]: r for r in test}
-    lines = [
-        "| test | validation [95 %] | test [95 %] | test: off the pad / too hard or steep |",
-        "|---|---|---|---|",
-    ]
-    for r in validation:
-        t = by_test[r["test"]]
-        lines.append(
-            f"| {r['test']} | {_cell(r)} | {_cell(t)} | {t['off_pad']} / {t['too_hard_or_steep']} |"
-        )
-    return lines

@@ -195,21 +195,22 @@ class _LandingVecEnv:
         rewards, terminated, truncated = self.core.step(self.all, self.actions)
         self.returns += rewards
         done = terminated | truncated
+        obs = self._observation(self.all)
         infos = [{} for _ in self.all]
-        if done.any():
-            last = self._observation(self.all)
-            flags = self.core.infos(self.all)["success"]
-            for i in np.flatnonzero(done):
-                infos[i] = {
-                    "terminal_observation": {key: value[i] for key, value in last.items()},
-                    "TimeLimit.truncated": bool(truncated[i] and not terminated[i]),
-                    "is_success": bool(flags[i]),
-                    "episode": {"r": float(self.returns[i]), "l": int(self.core.steps[i])},
-                }
-            restart = np.flatnonzero(done)
+        restart = np.flatnonzero(done)
+        for i in restart:
+            infos[i] = {
+                "terminal_observation": {key: value[i].copy() for key, value in obs.items()},
+                "TimeLimit.truncated": bool(truncated[i] and not terminated[i]),
+                "is_success": bool(self.core.success[i]),
+                "episode": {"r": float(self.returns[i]), "l": int(self.core.steps[i])},
+            }
+        if len(restart):
             self.core.reset(restart, self.batch.np_random)
             self.returns[restart] = 0.0
-        return self._observation(self.all), rewards.astype(np.float32), done, infos
+            for key, value in self._observation(restart).items():
+                obs[key][restart] = value
+        return obs, rewards.astype(np.float32), done, infos
 
     def close(self) -> None:
         pass
@@ -291,11 +292,7 @@ def clone(model, data: dict[str, np.ndarray], config: SB3Config, log: ScalarLog,
     n = len(data["actions"])
     for update in range(config.clone_updates):
         pick = rng.integers(0, n, config.clone_batch)
-        obs = {
-            FRAMES: torch.as_tensor(data[FRAMES][pick]),
-            SENSORS: torch.as_tensor(data[SENSORS][pick]),
-        }
-        obs = policy.obs_to_tensor({k: v.numpy() for k, v in obs.items()})[0]
+        obs = policy.obs_to_tensor({key: data[key][pick] for key in (FRAMES, SENSORS)})[0]
         actions = torch.as_tensor(data["actions"][pick])
         returns = torch.as_tensor(data["returns"][pick], dtype=torch.float32)
         values, log_prob, _ = policy.evaluate_actions(obs, actions)
