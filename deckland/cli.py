@@ -25,6 +25,7 @@ from pathlib import Path
 
 from deckland import checks, files
 from deckland.envs.tasks import DISCRETE_TASKS, ENV_IDS, TASKS, task_of_env
+from deckland.studies.figures import BENCH_AGENTS
 
 WORLD_OPTIONS = (
     "textures",
@@ -545,7 +546,8 @@ AGENT_KINDS = (
     " them), a model file (runs/NAME/model.safetensors), hierarchy, hierarchy-X over the"
     " shipped detection-X and descent-X (hierarchy-marine), hierarchy-timed (its"
     " touchdown timed to the deck's heave), hierarchy-marine-continuous (on the continuous"
-    " landing, its last descent closed loop), sb3:PATH.zip, module:callable"
+    " landing, its last descent closed loop), sb3:PATH.zip, module:callable; a continuous"
+    " agent with -guarded after it (ppo-marine-guarded) descends low down only over the pad"
 )
 
 
@@ -797,8 +799,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = _command(sub, "bench", "the evaluation protocol: agents x suites -> report")
     p.add_argument(
         "--agents",
-        default="random,ar-tracker,detection-multi,descent-multi,detection-marine,"
-        "descent-marine,hierarchy,hierarchy-marine",
+        default=",".join(BENCH_AGENTS),
         help=f"comma-separated: {AGENT_KINDS}, human",
     )
     p.add_argument(
@@ -853,7 +854,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = _command(sub, "register-model", "ship a training run's model inside the package")
     p.add_argument("name", help="lower-case words joined by '-', e.g. detection-marine")
-    p.add_argument("run", help="the run folder (with its model, summary.json, scalars.csv)")
+    p.add_argument(
+        "run",
+        help="the run folder (with its model, summary.json, scalars.csv); a train-sb3 run's"
+        " model.zip ships as its fp16 policy",
+    )
     p.add_argument("--notes", help="a JSON object of extra facts to record")
     p.set_defaults(func=_cmd_register_model)
 

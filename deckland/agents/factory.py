@@ -8,6 +8,9 @@
   ``hierarchy-marine-timed``): its touchdown timed to the deck's heave (``HeaveTimer``);
   with ``-continuous`` after that (``hierarchy-marine-continuous``): on the continuous
   landing, its last descent closed loop (``SetPointHierarchy``);
+* any agent of the continuous landing with ``-guarded`` after its name
+  (``ppo-marine-guarded``): low down, it descends only while the camera sees the pad
+  beneath it (``PadGuard``);
 * ``sb3:PATH.zip``: a Stable-Baselines3 model; ``module:callable``: a Python factory
   returning an object with ``act(observation)`` (and optionally ``reset()``).
 
@@ -47,6 +50,8 @@ HIERARCHY_TASK = "landing"
 CONTINUOUS_SUFFIX = "-continuous"
 """``hierarchy…-continuous``: the hierarchy on the continuous landing, its steps as
 set-points and its touchdown a closed-loop descent (``SetPointHierarchy``)."""
+GUARD_SUFFIX = "-guarded"
+"""``NAME-guarded``: continuous agent ``NAME`` with the touchdown guard (``PadGuard``)."""
 
 
 def _as_action(action):
@@ -102,6 +107,10 @@ def _is_model_file(name: str) -> bool:
     return name.endswith((".pt", ".safetensors")) or Path(name).is_file()
 
 
+def _is_guarded(name: str) -> bool:
+    return name.endswith(GUARD_SUFFIX) and not Path(name).exists()
+
+
 def _is_callable_name(name: str) -> bool:
     return ":" in name and not name.startswith("sb3:") and not Path(name).exists()
 
@@ -119,6 +128,8 @@ def agent_tasks(name: str) -> tuple[str, ...]:
     from deckland.agents.expert import EXPERT_TASKS
     from deckland.agents.zoo import registry
 
+    if _is_guarded(name):
+        return ("continuous",)
     if name == "random":
         return tuple(TASKS)
     if name == "expert":
@@ -194,6 +205,12 @@ def _build(name: str, task: Task, seed: int):
     from deckland.agents.zoo import model_names
 
     env_id = task.env_id
+    if _is_guarded(name):
+        if task.name != "continuous":
+            raise ValueError(f"{name} plays {TASKS['continuous'].env_id}, not {env_id}")
+        from deckland.agents.guard import PadGuard
+
+        return PadGuard(make_agent(name.removesuffix(GUARD_SUFFIX), env_id, seed))
     if name.startswith("hierarchy"):
         continuous = name.endswith(CONTINUOUS_SUFFIX)
         plays = "continuous" if continuous else HIERARCHY_TASK
@@ -250,5 +267,5 @@ def _build(name: str, task: Task, seed: int):
     raise ValueError(
         f"unknown agent {name!r}; valid agents: {', '.join(BUILT_IN)}, a shipped model"
         f" ({shipped or 'none shipped'}), a model file such as runs/NAME/model.pt,"
-        " sb3:PATH.zip or module:callable"
+        " sb3:PATH.zip or module:callable; a continuous agent also as NAME-guarded"
     )

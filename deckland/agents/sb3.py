@@ -105,11 +105,20 @@ def load_sb3_model(path: str):
 
 
 class SB3Agent:
-    """A Stable-Baselines3 model (a saved zip, or one in memory), played deterministically."""
+    """A Stable-Baselines3 model (a saved zip, or a model or policy in memory), played
+    deterministically. ``task``, when known (a shipped policy's), names what it plays."""
 
-    def __init__(self, model) -> None:
+    def __init__(self, model, task: str | None = None) -> None:
         self.model = load_sb3_model(model) if isinstance(model, str) else model
         self.sensors: np.ndarray | None = None
+        self.task = task
+
+    @property
+    def env_id(self) -> str | None:
+        """The env of its ``task`` (None when the task is not known)."""
+        from deckland.envs.tasks import TASKS
+
+        return None if self.task is None else TASKS[self.task].env_id
 
     @property
     def action_space(self) -> spaces.Space:

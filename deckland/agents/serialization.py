@@ -6,6 +6,10 @@ SHA-256 of the tensors). Reading one parses JSON and raw numbers only, so a craf
 cannot run code. It keeps no training state (see ``deckland.training.checkpoint``); fp16
 halves the shipped files.
 
+A policy file (``deckland-policy-1``) is the same kind of file for a Stable-Baselines3
+actor-critic policy trained by ``deckland train-sb3``: its tensors in fp16 and, in the
+metadata, the algorithm, the frames' shape and the network's widths it is rebuilt from.
+
 Old ``deckland-model-1`` files were pickles (``torch.save``); :func:`convert_legacy_model`
 turns one into the new format once, if its owner says it is trusted.
 """
@@ -31,6 +35,7 @@ from deckland.agents.dqn import QNetwork
 from deckland.files import write_bytes
 
 MODEL_FORMAT = "deckland-model-2"
+POLICY_FORMAT = "deckland-policy-1"
 LEGACY_FORMAT = "deckland-model-1"
 MODEL_SUFFIX = ".safetensors"
 META_KEY = "deckland"
@@ -56,6 +61,41 @@ def export_model(network: QNetwork, task: str, path: str | Path) -> Path:
     return write_bytes(path, _model_bytes(tensors, meta))
 
 
+def policy_bytes(model, task: str) -> bytes:
+    """A ``deckland-policy-1`` file's bytes of a Stable-Baselines3 PPO model that sees
+    :func:`deckland.agents.sb3.sensor_observation_space` and acts in ``task``'s box."""
+    from deckland.agents.sb3 import FRAMES, reads_sensors
+    from deckland.envs.tasks import TASKS
+
+    if type(model).__name__ != "PPO" or not reads_sensors(model.observation_space):
+        raise ValueError(
+            "only PPO models trained by deckland train-sb3 (frames and sensors) are exported"
+        )
+    if model.action_space != TASKS[task].action_space():
+        raise ValueError(f"the model's actions {model.action_space} are not task {task!r}'s")
+    tensors = {
+        k: v.detach().to("cpu", torch.float16).contiguous()
+        for k, v in model.policy.state_dict().items()
+    }
+    meta = {
+        "format": POLICY_FORMAT,
+        "task": task,
+        "algorithm": "PPO",
+        "frames": list(model.observation_space[FRAMES].shape),
+        "net_arch": model.policy.net_arch,
+        "sha256": _digest(tensors),
+    }
+    return save_safetensors(tensors, metadata={META_KEY: json.dumps(meta)})
+
+
+def load_model_file(path: str | Path) -> tuple[dict, object]:
+    """An exported file's metadata and what it holds, every check made: a ``QNetwork``
+    (``deckland-model-2``) or a Stable-Baselines3 policy (``deckland-policy-1``)."""
+    path = Path(path)
+    meta, tensors = _read_model(path)
+    return meta, _rebuilt(meta, tensors, path)
+
+
 def model_task(path: str | Path) -> str:
     """The task (``detection``, ``descent``, ``landing``) an exported model was trained for;
     the file is checked whole (a corrupt one raises ``ValueError``)."""
@@ -66,6 +106,11 @@ def load_network(path: str | Path, n_actions: int | None = None) -> QNetwork:
     """Load an exported model, checking its checksum and (if given) its action count."""
     path = Path(path)
     meta, tensors = _read_model(path)
+    if meta["format"] == POLICY_FORMAT:
+        raise ValueError(
+            f"{str(path)!r} holds a {meta['algorithm']} policy, not a DQN network: play it"
+            " with deckland.load_model"
+        )
     if n_actions is not None and meta["n_actions"] != n_actions:
         raise ValueError(
             f"model {str(path)!r} has {meta['n_actions']} actions but the task has"
@@ -99,7 +144,7 @@ def check_model_bytes(data: bytes, path: str | Path) -> dict:
     if kind != "safetensors":
         raise ValueError(_refusal(path, kind, fmt))
     meta, tensors = _parse_model(data, path)
-    _network(meta, tensors, path)
+    _rebuilt(meta, tensors, path)
     return meta
 
 
@@ -280,27 +325,87 @@ def _parse_model(data: bytes, path: Path) -> tuple[dict, dict[str, torch.Tensor]
             f"model file {where!r} is corrupt: its metadata is not deckland's JSON; restore"
             " or re-export it"
         ) from error
-    if fmt != MODEL_FORMAT:
+    if fmt == POLICY_FORMAT:
+        frames = meta.get("frames")
+        fields_ok = (
+            all(isinstance(meta.get(k), str) for k in ("task", "algorithm", "sha256"))
+            and isinstance(frames, list)
+            and len(frames) == 3
+            and all(isinstance(n, int) and n > 0 for n in frames)
+            and isinstance(meta.get("net_arch"), dict)
+        )
+        if not fields_ok:
+            raise ValueError(
+                f"policy file {where!r} is corrupt: its metadata lacks or mangles task,"
+                " algorithm, frames, net_arch or sha256; restore or re-export it"
+            )
+    elif fmt != MODEL_FORMAT:
         raise ValueError(
             f"model file {where!r} is in format {fmt!r}; this deckland reads {MODEL_FORMAT}"
+            f" and {POLICY_FORMAT}"
         )
-    n = meta.get("n_actions")
-    fields_ok = (
-        all(isinstance(meta.get(k), str) for k in ("task", "layout", "input_norm", "sha256"))
-        and isinstance(n, int)
-        and not isinstance(n, bool)
-        and 1 <= n <= _MAX_ACTIONS
-    )
-    if not fields_ok:
-        raise ValueError(
-            f"model file {where!r} is corrupt: its metadata lacks or mangles task, layout,"
-            " input_norm, n_actions or sha256; restore or re-export it"
+    else:
+        n = meta.get("n_actions")
+        fields_ok = (
+            all(isinstance(meta.get(k), str) for k in ("task", "layout", "input_norm", "sha256"))
+            and isinstance(n, int)
+            and not isinstance(n, bool)
+            and 1 <= n <= _MAX_ACTIONS
         )
+        if not fields_ok:
+            raise ValueError(
+                f"model file {where!r} is corrupt: its metadata lacks or mangles task, layout,"
+                " input_norm, n_actions or sha256; restore or re-export it"
+            )
     if _digest(tensors) != meta["sha256"]:
         raise ValueError(
             f"model file {where!r} fails its checksum: it is corrupt; restore or re-export it"
         )
     return meta, tensors
+
+
+def _rebuilt(meta: dict, tensors: dict[str, torch.Tensor], path: Path):
+    """The network or policy that a file's checked metadata describes, with its weights."""
+    if meta["format"] == POLICY_FORMAT:
+        return _policy(meta, tensors, path)
+    return _network(meta, tensors, path)
+
+
+def _policy(meta: dict, tensors: dict[str, torch.Tensor], path: Path):
+    """The Stable-Baselines3 policy a ``deckland-policy-1`` file describes (in fp32)."""
+    from gymnasium import spaces
+
+    from deckland.agents.sb3 import sensor_observation_space
+    from deckland.envs.tasks import TASKS
+
+    try:
+        from stable_baselines3.common.policies import MultiInputActorCriticPolicy
+    except ImportError as error:
+        raise ValueError(
+            f"{str(path)!r} is a {meta['algorithm']} policy, which needs stable-baselines3:"
+            " pip install 'deckland[sb3]'"
+        ) from error
+    if meta["algorithm"] != "PPO" or meta["task"] not in TASKS:
+        raise ValueError(
+            f"policy file {str(path)!r} holds a {meta['algorithm']} policy for task"
+            f" {meta['task']!r}; this deckland plays PPO policies of its tasks"
+        )
+    frames = spaces.Box(0, 255, tuple(meta["frames"]), np.uint8)
+    try:
+        policy = MultiInputActorCriticPolicy(
+            sensor_observation_space(frames),
+            TASKS[meta["task"]].action_space(),
+            lr_schedule=lambda _: 0.0,
+            net_arch=meta["net_arch"],
+        )
+        policy.load_state_dict({k: v.float() for k, v in tensors.items()})
+    except (ValueError, RuntimeError, TypeError, KeyError) as error:
+        raise ValueError(
+            f"policy file {str(path)!r} does not hold the policy its metadata describes"
+            f" ({_first_line(error)}); restore or re-export it"
+        ) from error
+    policy.set_training_mode(False)
+    return policy
 
 
 def _network(meta: dict, tensors: dict[str, torch.Tensor], path: Path) -> QNetwork:

@@ -1,6 +1,7 @@
 """The trained models shipped inside the package, by name: ``load_model("detection-marine")``.
 
-Each model is an fp16 model file (``deckland.agents.serialization``) in
+Each model is an fp16 model file (``deckland.agents.serialization``: a DQN network, or
+the PPO policy of ``deckland train-sb3``) in
 ``deckland/models/``. ``MODELS.json`` beside them records, per name, the task, the
 SHA-256 of the whole file, the settings it is played with and how it was trained; a file
 that does not match its checksum is refused (the file's own checksum of the weights is
@@ -64,7 +65,8 @@ def load_model(
     the plain greedy net for a model file.
     """
     from deckland.agents.dqn import DQNAgent
-    from deckland.agents.serialization import load_network, model_task
+    from deckland.agents.sb3 import SB3Agent
+    from deckland.agents.serialization import load_model_file
 
     path = Path(name)
     entry = registry().get(name)
@@ -73,11 +75,13 @@ def load_model(
     elif not path.is_file():
         valid = ", ".join(model_names()) or "none shipped"
         raise ValueError(f"{name!r} is neither a shipped model ({valid}) nor a model file")
-    task = model_task(path)
+    meta, network = load_model_file(path)
+    if not hasattr(network, "n_actions"):  # a train-sb3 policy: set-points, played as trained
+        return SB3Agent(network, task=meta["task"])
     entry = entry or {}
     return DQNAgent(
-        load_network(path),
-        task,
+        network,
+        meta["task"],
         seed=seed,
         final_margin=float(
             entry.get("final_margin", 0.0) if final_margin is None else final_margin

@@ -30,6 +30,11 @@ BENCH_AGENTS = (
     "hierarchy-marine",
 )
 """The shipped agents every benchmark table reports."""
+SEA_AGENTS = (*BENCH_AGENTS, "ppo-marine", "ppo-marine-guarded")
+"""The sea tables' agents: with the PPO baseline, trained at sea, which flies the landings,
+and its form with the touchdown guard (chosen on validation, docs: benchmark)."""
+LANDING_COLUMNS = ("hierarchy", "hierarchy-marine", "ppo-marine", "ppo-marine-guarded")
+"""The agents of the README's sea landing table."""
 
 
 @dataclass(frozen=True)
@@ -83,14 +88,18 @@ Figure = tuple[str, str, str]
 """One generated file: its name under docs/figures, the command that measures it, its text."""
 
 
-def _bench(suite: str, settings: Settings) -> tuple[str, list[dict], str]:
+def _bench(
+    suite: str, settings: Settings, agents: tuple[str, ...] = BENCH_AGENTS
+) -> tuple[str, list[dict], str]:
     from deckland.bench.report import markdown
     from deckland.bench.runner import run_bench
 
-    results = run_bench(list(BENCH_AGENTS), [suite], settings.episodes, workers=settings.workers)
-    command = f"deckland bench --suite {suite}" + (
-        "" if settings.episodes is None else f" --episodes {settings.episodes}"
-    )
+    results = run_bench(list(agents), [suite], settings.episodes, workers=settings.workers)
+    command = f"deckland bench --suite {suite}"
+    if agents != BENCH_AGENTS:  # the bench command's default agents are BENCH_AGENTS
+        command += f" --agents {','.join(agents)}"
+    if settings.episodes is not None:
+        command += f" --episodes {settings.episodes}"
     # The report's own title is the page's (the file is included into one), and its bar
     # charts stay with the report folder.
     text = markdown(results, settings.episodes).split("\n", 2)[2]
@@ -106,16 +115,16 @@ def _cell(result: dict | None) -> str:
 
 
 def _landing_rows(results: list[dict], suite: str) -> list[str]:
-    """Each landing test of ``suite``: the hierarchies' success, and why they missed."""
+    """Each landing test of ``suite``: the landing agents' success, and why they missed."""
     cell = {(r["agent"], r["test"]): r for r in results if r["suite"] == suite}
     tests = list(dict.fromkeys(r["test"] for r in results if r["suite"] == suite))
     lines = [
-        "| test | hierarchy | off the pad / too hard | hierarchy-marine | off the pad / too hard |",
-        "|---|---|---|---|---|",
+        "| test | " + " | ".join(f"{a} | off the pad / too hard" for a in LANDING_COLUMNS) + " |",
+        "|---" * (1 + 2 * len(LANDING_COLUMNS)) + "|",
     ]
     for test in tests:
         row = [test]
-        for agent in ("hierarchy", "hierarchy-marine"):
+        for agent in LANDING_COLUMNS:
             r = cell.get((agent, test))
             row += [_cell(r), "–" if r is None else f"{r['off_pad']} / {r['too_hard_or_steep']}"]
         lines.append("| " + " | ".join(row) + " |")
@@ -207,7 +216,7 @@ def bench_thesis(settings: Settings) -> list[Figure]:
 
 def bench_sea(settings: Settings) -> list[Figure]:
     """The sea suites: the full report, and the README's summary (the landings)."""
-    command, results, text = _bench("sea", settings)
+    command, results, text = _bench("sea", settings, SEA_AGENTS)
     summary = "\n".join(_landing_rows(results, "sea-landing")) + "\n"
     return [("bench-sea", command, text), ("readme-sea", command, summary)]
 

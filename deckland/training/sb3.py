@@ -77,6 +77,10 @@ class SB3Config:
     clone_updates: int = 2_000
     clone_batch: int = 128
     clone_lr: float = 3e-4
+    refit_std: bool = False
+    """After cloning, set the policy's standard deviation to its residuals' on the
+    demonstrations (the likelihood's maximum), which the clone's few thousand Adam steps
+    leave far from, since Adam moves the log-deviation by about the learning rate a step."""
     lr: float = 1e-4
     n_steps: int = 128
     """Steps per env in each PPO rollout."""
@@ -306,6 +310,27 @@ def clone(model, data: dict[str, np.ndarray], config: SB3Config, log: ScalarLog,
             log.add("pretrain/value_loss", float(value_loss.detach()), update)
         bar.update(1)
     bar.close()
+    if config.refit_std:
+        fitted = residual_std(policy, data)
+        with torch.no_grad():
+            policy.log_std.copy_(torch.as_tensor(np.log(fitted), dtype=torch.float32))
+        for axis, value in enumerate(fitted):
+            log.add(f"pretrain/fitted_std_{axis}", float(value), config.clone_updates)
+
+
+def residual_std(policy, data: dict[str, np.ndarray], chunk: int = 512) -> np.ndarray:
+    """Per action axis, the root-mean-square difference between the policy's mean
+    set-point and the demonstrations' labels."""
+    import torch
+
+    squared = np.zeros(data["actions"].shape[1])
+    with torch.no_grad():
+        for start in range(0, len(data["actions"]), chunk):
+            window = slice(start, start + chunk)
+            obs = policy.obs_to_tensor({key: data[key][window] for key in (FRAMES, SENSORS)})[0]
+            mean = policy.get_distribution(obs).distribution.mean.numpy()
+            squared += ((mean - data["actions"][window]) ** 2).sum(axis=0)
+    return np.sqrt(squared / len(data["actions"]))
 
 
 def evaluation_tests(config: SB3Config) -> list[tuple[str, dict]]:

@@ -15,10 +15,12 @@ import re
 from pathlib import Path
 
 from deckland.agents import zoo
-from deckland.agents.serialization import MODEL_SUFFIX, check_model_bytes
+from deckland.agents.sb3 import load_sb3_model
+from deckland.agents.serialization import MODEL_SUFFIX, check_model_bytes, policy_bytes
 from deckland.files import write_bytes, write_text
 from deckland.training.log import SCALARS
 from deckland.training.loop import MODEL, SUMMARY
+from deckland.training.sb3 import MODEL as SB3_MODEL
 
 MODEL_NAME = re.compile(r"[a-z0-9]+(-[a-z0-9]+)*")
 """What a shipped model's name may be (it names a file inside the package)."""
@@ -30,7 +32,8 @@ _CURVE = {"charts/episode_reward": "episode_reward", "charts/success_rate": "suc
 def register(name: str, run: str | Path, notes: dict | None = None) -> Path:
     """Ship run folder ``run``'s exported model as ``name``: copy its model file, record its
     checksum, the run's steps and wall-clock time (``summary.json``) and ``notes``, and
-    keep its training curve (``<name>.curve.csv``: step, episode reward, success)."""
+    keep its training curve (``<name>.curve.csv``: step, episode reward, success). A
+    ``train-sb3`` run's ``model.zip`` is shipped as its policy's fp16 file."""
     if not isinstance(name, str) or not MODEL_NAME.fullmatch(name):
         raise ValueError(
             f"model name {name!r} must be lower-case words joined by '-', like detection-multi"
@@ -44,11 +47,16 @@ def register(name: str, run: str | Path, notes: dict | None = None) -> Path:
             f" --out {run})"
         )
     source = run / MODEL
-    if not source.is_file():
+    if source.is_file():
+        data = source.read_bytes()
+    elif (run / SB3_MODEL).is_file():  # a train-sb3 run: its policy in fp16, as a file
+        source = run / SB3_MODEL
+        data = policy_bytes(load_sb3_model(str(source)), "continuous")
+    else:
         raise ValueError(
-            f"{str(source)!r} does not exist: train the run first (deckland train TASK --out {run})"
+            f"{str(source)!r} does not exist: train the run first (deckland train TASK --out"
+            f" {run}, or deckland train-sb3 --out {run})"
         )
-    data = source.read_bytes()
     # The very bytes that are copied are checked: a corrupt file replaces nothing.
     task = check_model_bytes(data, source)["task"]
     summary = _read_json(run / SUMMARY, "the run's summary") if (run / SUMMARY).is_file() else {}
@@ -89,8 +97,9 @@ def _registry() -> dict:
     return _read_json(zoo.REGISTRY, "the model registry")
 
 
-def _curve(scalars: Path) -> str:
-    """The training curve CSV text (step, episode reward, success) of a run's scalars."""
+def _curve(scalars: Path) -> str | None:
+    """The training curve CSV text (step, episode reward, success) of a run's scalars;
+    None when they log neither (a ``train-sb3`` run's curve is its own figure's)."""
     rows: dict[int, dict] = {}
     try:
         with scalars.open(newline="") as f:
@@ -101,6 +110,8 @@ def _curve(scalars: Path) -> str:
         raise ValueError(
             f"the run's scalars {str(scalars)!r} are not readable ({type(error).__name__}: {error})"
         ) from error
+    if not rows:
+        return None
     text = io.StringIO()
     writer = csv.writer(text)
     writer.writerow(["step", "episode_reward", "success_rate"])

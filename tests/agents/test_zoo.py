@@ -69,3 +69,22 @@ def test_the_four_shipped_models_load_play_their_task_and_stay_small():
         agent = deckland.load_model(name)
         assert agent.task == name.split("-")[0]
         assert shipped[name]["steps"] > 0 and shipped[name]["wall_clock_s"] > 0
+
+
+def test_the_shipped_ppo_policy_flies_the_continuous_landing():
+    """ppo-marine, the continuous baseline, ships as an fp16 policy file with its checksum
+    and plays the continuous landing's set-points from the sensors evaluation hands it."""
+    pytest.importorskip("stable_baselines3")
+    import gymnasium as gym
+    import numpy as np
+
+    from deckland.envs.base import agent_view
+
+    agent = deckland.load_model("ppo-marine")
+    assert agent.task == "continuous" and agent.env_id == TASKS["continuous"].env_id
+    env = gym.make(agent.env_id, textures="water-train", platform="usv-sea-state-3")
+    obs, info = env.reset(seed=1)
+    agent.observe(agent_view(info, agent))
+    action = agent.act(obs)
+    assert action.shape == (4,) and np.all(np.abs(action) <= 1)
+    assert zoo.registry()["ppo-marine"]["wall_clock_s"] > 0

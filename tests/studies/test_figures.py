@@ -122,3 +122,43 @@ def test_the_ppo_baseline_figure_reads_a_finished_run_and_names_the_command(tmp_
     assert record["eval"] == [(0, 0.25), (1024, 0.5)] and len(record["train"]) == 300
     assert record["summary"]["best"] == 0.5
     assert plot_curve(record, tmp_path / "curve.png").stat().st_size > 0
+
+
+def test_the_sea_tables_command_repeats_their_run(monkeypatch):
+    """The command above the sea tables, run as it is written, benchmarks the same agents
+    on the same suite; the README's landing table has a column pair per landing agent."""
+    import shlex
+
+    from deckland.bench import report, runner
+    from deckland.cli import build_parser
+    from deckland.studies import figures
+
+    ran = {}
+
+    def fake_bench(agents, suites, episodes, workers=None):
+        ran.update(agents=agents, suites=suites)
+        return [
+            {
+                "agent": a,
+                "suite": "sea-landing",
+                "test": "sea state 0",
+                "success_rate": 0.5,
+                "success_ci95": (0.4, 0.6),
+                "off_pad": 1,
+                "too_hard_or_steep": 2,
+            }
+            for a in agents
+        ]
+
+    monkeypatch.setattr(runner, "run_bench", fake_bench)
+    monkeypatch.setattr(report, "markdown", lambda results, episodes: "# t\n\nbody\n")
+    (full, command, _), (_, _, summary) = figures.bench_sea(Settings())
+    args = build_parser().parse_args(shlex.split(command)[1:])
+    assert args.agents.split(",") == ran["agents"] == list(figures.SEA_AGENTS)
+    assert args.suite == "sea" and ran["suites"] == ["sea"]
+    header, _, row = summary.splitlines()
+    for agent in figures.LANDING_COLUMNS:
+        assert f"| {agent} |" in header
+    assert row.count("0.50 [0.40–0.60]") == len(figures.LANDING_COLUMNS)
+    args = build_parser().parse_args(["bench", "--suite", "sea"])
+    assert args.agents.split(",") == list(figures.BENCH_AGENTS)

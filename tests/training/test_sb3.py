@@ -158,3 +158,74 @@ def test_the_agent_reads_the_sensors_it_was_trained_with(tmp_path):
     assert np.array_equal(agent.sensors, readings_features(info))
     action = agent.act(obs)
     assert action.shape == (4,) and np.all(np.abs(action) <= 1)
+
+
+def test_a_shipped_policy_flies_as_its_run_did(tmp_path, monkeypatch):
+    """register-model ships a train-sb3 run's model.zip as an fp16 policy file with its
+    checksum: it loads by name as an agent of the continuous landing, and its set-points
+    are the zip's to fp16's precision; a damaged file or a policy passed as a DQN network
+    is refused in one line."""
+    from deckland.agents import zoo
+    from deckland.agents.factory import agent_tasks
+    from deckland.agents.serialization import load_network
+    from deckland.training.ship import register
+
+    models = tmp_path / "models"
+    models.mkdir()
+    monkeypatch.setattr(zoo, "MODEL_DIR", models)
+    monkeypatch.setattr(zoo, "REGISTRY", models / "MODELS.json")
+    envs = training.LandingVecEnv(1, 0, **training.SB3Config().world())
+    model = training._new_model(training.SB3Config(**TINY), envs)
+    with torch.no_grad():  # a policy that is not at its initial weights
+        for p in model.policy.parameters():
+            p.add_(0.05 * torch.randn_like(p))
+    run = tmp_path / "run"
+    run.mkdir()
+    model.save(run / training.MODEL)
+    (run / training.SUMMARY).write_text('{"steps": 4096, "seconds": 10.0}')
+    target = register("ppo-test", run, {"recipe": "tiny"})
+    assert zoo.registry()["ppo-test"]["task"] == "continuous"
+    assert agent_tasks("ppo-test") == ("continuous",)
+    agent = zoo.load_model("ppo-test")
+    assert agent.env_id == CONTINUOUS
+    env = gym.make(CONTINUOUS, **training.SB3Config().world())
+    obs, info = env.reset(seed=3)
+    zipped = SB3Agent(str(run / training.MODEL))
+    for player in (agent, zipped):
+        player.observe(deckland.envs.base.SensorReadings(info))
+    np.testing.assert_allclose(agent.act(obs), zipped.act(obs), atol=0.02)
+    with pytest.raises(ValueError, match="PPO policy, not a DQN network"):
+        load_network(target)
+    data = bytearray(target.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    target.write_bytes(bytes(data))
+    with pytest.raises(ValueError, match="fails its checksum") as error:
+        zoo.load_model("ppo-test")
+    assert "\n" not in str(error.value)
+
+
+def test_the_refitted_std_is_the_likelihoods_maximum(tmp_path):
+    """refit_std sets the policy's deviation to its residuals on the demonstrations: the
+    demonstrations' log-likelihood is then higher than at half or twice that deviation."""
+    config = training.SB3Config(**{**TINY, "demonstrations": 200, "refit_std": True})
+    data = training.demonstrations(config, progress=False)
+    envs = training.LandingVecEnv(2, 0, **config.world())
+    model = training._new_model(config, envs)
+    log = training.ScalarLog(tmp_path)
+    training.clone(model, data, config, log, progress=False)
+    log.close()
+    policy = model.policy
+    fitted = policy.log_std.detach().clone()
+    np.testing.assert_allclose(
+        np.exp(fitted.numpy()), training.residual_std(policy, data), rtol=1e-5
+    )
+    obs = policy.obs_to_tensor({k: data[k] for k in (training.FRAMES, training.SENSORS)})[0]
+    actions = torch.as_tensor(data["actions"])
+
+    def likelihood(log_std) -> float:
+        with torch.no_grad():
+            policy.log_std.copy_(log_std)
+            return float(policy.evaluate_actions(obs, actions)[1].mean())
+
+    best = likelihood(fitted)
+    assert best > likelihood(fitted + np.log(2.0)) and best > likelihood(fitted - np.log(2.0))

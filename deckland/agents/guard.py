@@ -1,0 +1,80 @@
+"""A touchdown guard for any agent of the continuous landing: low down, the drone
+descends only while its camera sees the pad beneath it.
+
+A policy that has lost the pad in a gust still commands its descent, and comes down beside
+the deck. Within ``below`` metres of what lies under it (the range finder's height) and
+above ``floor``, the guard lets a descending set-point through only when the ring detector
+of the touchdown (``PadRingDetector``) finds the pad within ``within`` metres of the
+drone's centre; otherwise the set-point's vertical part is held at zero, a hover, and the
+agent's lateral set-points go on steering. Below ``floor`` the pad overfills the frame and
+the detector no longer finds it: a descent goes on there only if the last look above it
+found the pad centred, and otherwise the drone climbs back to look again (a hover does not
+hold its height, and one set-point can carry the drone through the band unseen).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from deckland.agents.base import HeightEstimate
+from deckland.classic.detector import PadRingDetector
+
+DOWN = 2
+"""The continuous landing's vertical set-point (``deckland/LandingContinuous-v0``'s box:
+forward, left, down-negative climb, yaw)."""
+
+
+class PadGuard:
+    """``agent`` (an agent of ``deckland/LandingContinuous-v0``) with the touchdown guard
+    (see the module docstring); ``held`` counts the steps whose descent it stopped."""
+
+    def __init__(
+        self,
+        agent,
+        below: float = 2.0,
+        floor: float = 1.0,
+        within: float = 0.75,
+        detector: PadRingDetector | None = None,
+    ) -> None:
+        if not 0 < floor < below:
+            raise ValueError(f"PadGuard needs 0 < floor < below, not floor={floor}, below={below}")
+        self.agent = agent
+        self.below, self.floor, self.within = below, floor, within
+        self.detector = detector or PadRingDetector()
+        self.height_estimate = HeightEstimate()
+        self.reset()
+
+    @property
+    def action_space(self):
+        return getattr(self.agent, "action_space", None)
+
+    def reset(self) -> None:
+        if hasattr(self.agent, "reset"):
+            self.agent.reset()
+        self.height_estimate.reset()
+        self.height: float | None = None
+        self.held = 0
+        self.cleared = False
+        """Whether the last look in the band found the pad centred beneath the drone."""
+
+    def observe(self, readings) -> None:
+        self.height = self.height_estimate.update(readings)
+        if hasattr(self.agent, "observe"):
+            self.agent.observe(readings)
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        action = np.array(self.agent.act(observation), np.float32)
+        if self.height is None:
+            raise ValueError("the pad guard reads the range finder: call observe(readings) first")
+        if self.height >= self.below:
+            self.cleared = False  # a new descent through the band is looked at afresh
+        elif self.height >= self.floor:
+            offset = self.detector.offset(observation[-1], self.height)
+            self.cleared = offset is not None and float(np.hypot(*offset)) <= self.within
+            if action[DOWN] < 0 and not self.cleared:
+                action[DOWN] = 0.0
+                self.held += 1
+        elif action[DOWN] < 0 and not self.cleared:
+            action[DOWN] = 1.0
+            self.held += 1
+        return action
