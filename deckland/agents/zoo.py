@@ -66,7 +66,7 @@ def load_model(
     """
     from deckland.agents.dqn import DQNAgent
     from deckland.agents.sb3 import SB3Agent
-    from deckland.agents.serialization import load_model_file
+    from deckland.agents.serialization import POLICY_FORMAT, load_model_file
 
     path = Path(name)
     entry = registry().get(name)
@@ -76,7 +76,7 @@ def load_model(
         valid = ", ".join(model_names()) or "none shipped"
         raise ValueError(f"{name!r} is neither a shipped model ({valid}) nor a model file")
     meta, network = load_model_file(path)
-    if not hasattr(network, "n_actions"):  # a train-sb3 policy: set-points, played as trained
+    if meta["format"] == POLICY_FORMAT:  # a train-sb3 policy: set-points, played as trained
         return SB3Agent(network, task=meta["task"])
     entry = entry or {}
     return DQNAgent(
