@@ -33,8 +33,9 @@ BENCH_AGENTS = (
 SEA_AGENTS = (*BENCH_AGENTS, "ppo-marine", "ppo-marine-guarded")
 """The sea tables' agents: with the PPO baseline, trained at sea, which flies the landings,
 and its form with the touchdown guard (chosen on validation, docs: benchmark)."""
-LANDING_COLUMNS = ("hierarchy", "hierarchy-marine", "ppo-marine", "ppo-marine-guarded")
-"""The agents of the README's sea landing table."""
+LANDING_COLUMNS = ("hierarchy", "hierarchy-marine")
+"""The agents of the README's landing tables (the sea's adds the PPO baseline's two forms)."""
+SEA_LANDING_COLUMNS = (*LANDING_COLUMNS, "ppo-marine", "ppo-marine-guarded")
 
 
 @dataclass(frozen=True)
@@ -114,17 +115,19 @@ def _cell(result: dict | None) -> str:
     return f"{result['success_rate']:.2f} [{low:.2f}–{high:.2f}]"
 
 
-def _landing_rows(results: list[dict], suite: str) -> list[str]:
-    """Each landing test of ``suite``: the landing agents' success, and why they missed."""
+def _landing_rows(
+    results: list[dict], suite: str, agents: tuple[str, ...] = LANDING_COLUMNS
+) -> list[str]:
+    """Each landing test of ``suite``: ``agents``' success, and why they missed."""
     cell = {(r["agent"], r["test"]): r for r in results if r["suite"] == suite}
     tests = list(dict.fromkeys(r["test"] for r in results if r["suite"] == suite))
     lines = [
-        "| test | " + " | ".join(f"{a} | off the pad / too hard" for a in LANDING_COLUMNS) + " |",
-        "|---" * (1 + 2 * len(LANDING_COLUMNS)) + "|",
+        "| test | " + " | ".join(f"{a} | off the pad / too hard" for a in agents) + " |",
+        "|---" * (1 + 2 * len(agents)) + "|",
     ]
     for test in tests:
         row = [test]
-        for agent in LANDING_COLUMNS:
+        for agent in agents:
             r = cell.get((agent, test))
             row += [_cell(r), "–" if r is None else f"{r['off_pad']} / {r['too_hard_or_steep']}"]
         lines.append("| " + " | ".join(row) + " |")
@@ -217,7 +220,7 @@ def bench_thesis(settings: Settings) -> list[Figure]:
 def bench_sea(settings: Settings) -> list[Figure]:
     """The sea suites: the full report, and the README's summary (the landings)."""
     command, results, text = _bench("sea", settings, SEA_AGENTS)
-    summary = "\n".join(_landing_rows(results, "sea-landing")) + "\n"
+    summary = "\n".join(_landing_rows(results, "sea-landing", SEA_LANDING_COLUMNS)) + "\n"
     return [("bench-sea", command, text), ("readme-sea", command, summary)]
 
 

@@ -157,8 +157,13 @@ def test_the_sea_tables_command_repeats_their_run(monkeypatch):
     assert args.agents.split(",") == ran["agents"] == list(figures.SEA_AGENTS)
     assert args.suite == "sea" and ran["suites"] == ["sea"]
     header, _, row = summary.splitlines()
-    for agent in figures.LANDING_COLUMNS:
+    for agent in figures.SEA_LANDING_COLUMNS:
         assert f"| {agent} |" in header
-    assert row.count("0.50 [0.40–0.60]") == len(figures.LANDING_COLUMNS)
+    assert row.count("0.50 [0.40–0.60]") == len(figures.SEA_LANDING_COLUMNS)
+    # The thesis's landing table keeps its own agents: the PPO baseline flies at sea only.
+    thesis_header = figures._landing_rows(fake_bench(["hierarchy"], ["sea"], None), "sea-landing")[
+        0
+    ]
+    assert "ppo-marine" not in thesis_header and "| hierarchy-marine |" in thesis_header
     args = build_parser().parse_args(["bench", "--suite", "sea"])
     assert args.agents.split(",") == list(figures.BENCH_AGENTS)
