@@ -547,7 +547,8 @@ AGENT_KINDS = (
     " shipped detection-X and descent-X (hierarchy-marine), hierarchy-timed (its"
     " touchdown timed to the deck's heave), hierarchy-marine-continuous (on the continuous"
     " landing, its last descent closed loop), sb3:PATH.zip, module:callable; a continuous"
-    " agent with -guarded after it (ppo-marine-guarded) descends low down only over the pad"
+    " agent with -guarded after it (ppo-marine-guarded) descends low down only over the pad,"
+    " with -guarded-timed also for a quiet deck"
 )
 
 

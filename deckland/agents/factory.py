@@ -10,7 +10,8 @@
   landing, its last descent closed loop (``SetPointHierarchy``);
 * any agent of the continuous landing with ``-guarded`` after its name
   (``ppo-marine-guarded``): low down, it descends only while the camera sees the pad
-  beneath it (``PadGuard``);
+  beneath it (``PadGuard``); with ``-guarded-timed`` (``ppo-marine-guarded-timed``): the
+  guard also holds that descent for a quiet deck (``PadGuard(heave=HeaveTimer())``);
 * ``sb3:PATH.zip``: a Stable-Baselines3 model; ``module:callable``: a Python factory
   returning an object with ``act(observation)`` (and optionally ``reset()``).
 
@@ -52,6 +53,8 @@ CONTINUOUS_SUFFIX = "-continuous"
 set-points and its touchdown a closed-loop descent (``SetPointHierarchy``)."""
 GUARD_SUFFIX = "-guarded"
 """``NAME-guarded``: continuous agent ``NAME`` with the touchdown guard (``PadGuard``)."""
+TIMED_GUARD_SUFFIX = "-guarded-timed"
+"""``NAME-guarded-timed``: the guard with the heave timer (``PadGuard(heave=...)``)."""
 
 
 def _as_action(action):
@@ -108,7 +111,7 @@ def _is_model_file(name: str) -> bool:
 
 
 def _is_guarded(name: str) -> bool:
-    return name.endswith(GUARD_SUFFIX) and not Path(name).exists()
+    return name.endswith((GUARD_SUFFIX, TIMED_GUARD_SUFFIX)) and not Path(name).exists()
 
 
 def _is_callable_name(name: str) -> bool:
@@ -209,7 +212,11 @@ def _build(name: str, task: Task, seed: int):
         if task.name != "continuous":
             raise ValueError(f"{name} plays {TASKS['continuous'].env_id}, not {env_id}")
         from deckland.agents.guard import PadGuard
+        from deckland.agents.heave import HeaveTimer
 
+        if name.endswith(TIMED_GUARD_SUFFIX):
+            inner = make_agent(name.removesuffix(TIMED_GUARD_SUFFIX), env_id, seed)
+            return PadGuard(inner, heave=HeaveTimer())
         return PadGuard(make_agent(name.removesuffix(GUARD_SUFFIX), env_id, seed))
     if name.startswith("hierarchy"):
         continuous = name.endswith(CONTINUOUS_SUFFIX)
