@@ -74,7 +74,18 @@ class SB3Config:
     demonstration_noise: float = 0.3
     """Standard deviation of the noise added to the expert's flown set-points (its labels
     stay clean), so that the clone also sees how to come back from a drift."""
+    climb_outside: float = 0.0
+    """The expert's labels climb while the pad is farther off than this share of the
+    height (``expert_setpoints``' ``climb_outside``); 0: they never climb."""
+    dagger_rounds: int = 0
+    """Rounds of DAgger (Ross et al. 2011) after the first clone: the clone flies, the
+    expert labels every state it reaches, and the clone trains again on all the labels so
+    far. It learns to recover from its own mistakes as well as from the noise added to
+    the expert's flights."""
+    dagger_steps: int = 10_000
+    """Transitions each DAgger round collects."""
     clone_updates: int = 2_000
+    """Cloning's updates at the start and again after each DAgger round."""
     clone_batch: int = 128
     clone_lr: float = 3e-4
     refit_std: bool = False
@@ -113,11 +124,11 @@ class SB3Config:
             checks.positive_int(name, getattr(self, name))
         for name in ("eval_every", "eval_episodes", "checkpoint_every", "torch_threads"):
             checks.positive_int(name, getattr(self, name))
-        for name in ("demonstrations", "clone_updates"):
+        for name in ("demonstrations", "clone_updates", "dagger_rounds", "dagger_steps"):
             checks.integer(name, getattr(self, name), minimum=0)
         for name in ("lr", "clone_lr", "clip_range", "gamma", "gae_lambda"):
             checks.positive_number(name, getattr(self, name))
-        for name in ("wind", "demonstration_noise", "ent_coef"):
+        for name in ("wind", "demonstration_noise", "ent_coef", "climb_outside"):
             checks.number(name, getattr(self, name), minimum=0.0)
         for state in (self.sea_state, *self.eval_sea_states):
             if state not in SEA_STATES:
@@ -127,6 +138,11 @@ class SB3Config:
             raise ConfigError("eval_winds", "eval_sea_states and eval_winds need an entry each")
         for wind in self.eval_winds:
             checks.number("eval_winds", wind, minimum=0.0)
+
+    @property
+    def pretrain_updates(self) -> int:
+        """Cloning's updates in all: the first clone's and each DAgger round's."""
+        return self.clone_updates * (1 + self.dagger_rounds) if self.demonstrations else 0
 
     def world(self, sea_state: int | None = None, wind: float | None = None) -> dict:
         """The env arguments of the run's world, at its own (or the given) sea state and
@@ -174,8 +190,10 @@ class LandingVecEnv:
 
 
 class _LandingVecEnv:
-    def __init__(self, num_envs: int, seed: int, **world) -> None:
+    def __init__(self, num_envs: int, seed: int, climb_outside: float = 0.0, **world) -> None:
         from deckland.envs.continuous import LandingContinuousVectorEnv
+
+        self.climb_outside = climb_outside
 
         self.batch = LandingContinuousVectorEnv(num_envs, **world)
         self.core = self.batch.core
@@ -240,7 +258,7 @@ class _LandingVecEnv:
     def expert(self) -> np.ndarray:
         """The privileged expert's set-points for every drone (training only)."""
         infos = self.core.infos(self.all)
-        return expert_setpoints(infos["offset"], infos["uav_yaw"])
+        return expert_setpoints(infos["offset"], infos["uav_yaw"], self.climb_outside)
 
     def get_state(self) -> dict:
         return {"batch": self.batch.get_state(), "returns": self.returns.copy()}
@@ -250,22 +268,31 @@ class _LandingVecEnv:
         self.returns[...] = state["returns"]
 
 
-def demonstrations(config: SB3Config, progress: bool) -> dict[str, np.ndarray]:
-    """``config.demonstrations`` expert transitions: observations, the expert's clean
-    set-points, and the discounted return from each (episodes cut off by the end of the
-    collection are dropped, having no return yet)."""
-    envs = LandingVecEnv(config.num_envs, config.seed + 1, **config.world())
-    rng = np.random.default_rng(config.seed + 1)
+def demonstrations(
+    config: SB3Config, progress: bool, policy=None, dagger_round: int = 0
+) -> tuple[dict[str, np.ndarray], float]:
+    """Expert-labelled transitions: observations, the expert's clean set-points, and the
+    discounted return from each (episodes cut off by the end of the collection are
+    dropped, having no return yet); and the share of the flights that landed. Without
+    ``policy``: ``config.demonstrations`` of the expert's own flights; with it (a DAgger
+    round): ``config.dagger_steps`` of the policy's. Either flight adds
+    ``demonstration_noise`` to its set-points."""
+    seed = config.seed + 1 + 1000 * dagger_round
+    envs = LandingVecEnv(config.num_envs, seed, config.climb_outside, **config.world())
+    rng = np.random.default_rng(seed)
     obs = envs.reset()
+    wanted = config.demonstrations if policy is None else config.dagger_steps
     kept: dict[str, list] = {FRAMES: [], SENSORS: [], "actions": [], "returns": []}
     pending = [[] for _ in range(config.num_envs)]
-    bar = progress_bar(config.demonstrations, 0, "demonstrations", "step", progress)
-    collected = 0
-    while collected < config.demonstrations:
+    desc = "demonstrations" if policy is None else f"dagger round {dagger_round}"
+    bar = progress_bar(wanted, 0, desc, "step", progress)
+    collected, landed, episodes = 0, 0, 0
+    while collected < wanted:
         label = envs.expert()
-        flown = np.clip(label + rng.normal(0.0, config.demonstration_noise, label.shape), -1, 1)
+        chosen = label if policy is None else policy.predict(obs, deterministic=True)[0]
+        flown = np.clip(chosen + rng.normal(0.0, config.demonstration_noise, label.shape), -1, 1)
         envs.step_async(flown)
-        next_obs, rewards, done, _ = envs.step_wait()
+        next_obs, rewards, done, infos = envs.step_wait()
         for i in range(config.num_envs):
             pending[i].append((obs[FRAMES][i], obs[SENSORS][i], label[i], float(rewards[i])))
             if done[i]:
@@ -277,21 +304,44 @@ def demonstrations(config: SB3Config, progress: bool) -> dict[str, np.ndarray]:
                     kept["actions"].append(action)
                     kept["returns"].append(value)
                 collected += len(pending[i])
+                landed += infos[i]["is_success"]
+                episodes += 1
                 bar.update(len(pending[i]))
                 pending[i] = []
         obs = next_obs
     bar.close()
-    return {key: np.asarray(value) for key, value in kept.items()}
+    return {key: np.asarray(value) for key, value in kept.items()}, landed / max(episodes, 1)
 
 
-def clone(model, data: dict[str, np.ndarray], config: SB3Config, log: ScalarLog, progress: bool):
+def pretrain(model, config: SB3Config, log: ScalarLog, progress: bool) -> None:
+    """The clone of the expert's demonstrations, then each DAgger round's: the policy
+    flies, the expert's labels of its flights join the data, and the policy clones all of
+    it again. Each round logs how often the noisy flights it collected landed."""
+    data, _ = demonstrations(config, progress)
+    clone(model, data, config, log, progress)
+    for dagger_round in range(1, config.dagger_rounds + 1):
+        flown, landed = demonstrations(config, progress, model, dagger_round)
+        log.add("pretrain/dagger_landed", landed, dagger_round)
+        data = {key: np.concatenate([data[key], flown[key]]) for key in flown}
+        clone(model, data, config, log, progress, first_update=dagger_round * config.clone_updates)
+
+
+def clone(
+    model,
+    data: dict[str, np.ndarray],
+    config: SB3Config,
+    log: ScalarLog,
+    progress: bool,
+    first_update: int = 0,
+):
     """Behaviour cloning of PPO's policy on ``data``: the expert's set-points'
-    log-likelihood, and the value regressed on the returns."""
+    log-likelihood, and the value regressed on the returns (logged from update
+    ``first_update`` on)."""
     import torch
 
     policy = model.policy
     optimizer = torch.optim.Adam(policy.parameters(), lr=config.clone_lr)
-    rng = np.random.default_rng(config.seed + 2)
+    rng = np.random.default_rng(config.seed + 2 + first_update)
     bar = progress_bar(config.clone_updates, 0, "cloning", "update", progress)
     n = len(data["actions"])
     for update in range(config.clone_updates):
@@ -306,16 +356,18 @@ def clone(model, data: dict[str, np.ndarray], config: SB3Config, log: ScalarLog,
         loss.backward()
         optimizer.step()
         if update % 50 == 0 or update == config.clone_updates - 1:
-            log.add("pretrain/log_likelihood", float(log_prob.mean().detach()), update)
-            log.add("pretrain/value_loss", float(value_loss.detach()), update)
+            step = first_update + update
+            log.add("pretrain/log_likelihood", float(log_prob.mean().detach()), step)
+            log.add("pretrain/value_loss", float(value_loss.detach()), step)
         bar.update(1)
     bar.close()
     if config.refit_std:
         fitted = residual_std(policy, data)
         with torch.no_grad():
             policy.log_std.copy_(torch.as_tensor(np.log(fitted), dtype=torch.float32))
+        last = first_update + config.clone_updates
         for axis, value in enumerate(fitted):
-            log.add(f"pretrain/fitted_std_{axis}", float(value), config.clone_updates)
+            log.add(f"pretrain/fitted_std_{axis}", float(value), last)
 
 
 def residual_std(policy, data: dict[str, np.ndarray], chunk: int = 512) -> np.ndarray:
@@ -405,7 +457,9 @@ def _save_checkpoint(model, envs, out: Path, extra: dict) -> None:
 
 def _check_same_settings(out: Path, config: SB3Config) -> None:
     """Refuse to resume a run under settings other than its own."""
-    saved = json.loads((out / CONFIG).read_text())
+    # A setting newer than the run is missing from its file: the run had its default.
+    defaults = json.loads(json.dumps(dataclasses.asdict(SB3Config())))
+    saved = {**defaults, **json.loads((out / CONFIG).read_text())}
     current = json.loads(json.dumps(dataclasses.asdict(config)))  # tuples as JSON lists
     if saved != current:
         changed = sorted(k for k in current if saved.get(k) != current[k])
@@ -463,7 +517,7 @@ def train_sb3(
     envs = LandingVecEnv(config.num_envs, config.seed, **config.world())
     if resume:
         model, state = _load_checkpoint(out, config, envs)
-        log = ScalarLog(out, (model.num_timesteps, config.clone_updates))
+        log = ScalarLog(out, (model.num_timesteps, config.pretrain_updates))
     else:
         for path in existing:
             shutil.rmtree(path) if path.is_dir() else path.unlink()
@@ -473,7 +527,7 @@ def train_sb3(
         started = time.perf_counter()
         model = _new_model(config, envs)
         if config.demonstrations:
-            clone(model, demonstrations(config, progress), config, log, progress)
+            pretrain(model, config, log, progress)
         cloned_seconds = time.perf_counter() - started
         model._last_obs = envs.reset()
         model._last_episode_starts = np.ones(config.num_envs, bool)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import deckland  # noqa: F401  (registers the envs)
-from deckland.agents.expert import expert_actions, expert_actions_from_infos
+from deckland.agents.expert import expert_actions, expert_actions_from_infos, expert_setpoints
 from deckland.envs.tasks import TASKS, DescentAction, DetectionAction, LandingAction
 
 
@@ -33,6 +33,17 @@ def test_expert_moves_along_the_larger_body_offset_and_finishes_inside():
     assert expert_actions("landing", [[0.7, 0.0, -1.2]], [0.0]).tolist() == [LandingAction.FORWARD]
     with pytest.raises(ValueError, match="no expert for task"):
         expert_actions("hover", offset, yaw)
+
+
+def test_the_continuous_expert_descends_centred_hovers_near_and_climbs_when_far():
+    """Over the pad it descends, a little off it hovers while it centres, and with
+    climb_outside, the pad near the camera's edge (beyond that share of the height), it
+    climbs back into view as it moves towards it; without, it hovers there too."""
+    offsets = np.array([[0.1, 0.0, -4.0], [1.0, 0.0, -4.0], [3.0, 0.0, -4.0]])
+    climbing = expert_setpoints(offsets, np.zeros(3), climb_outside=0.6)
+    assert climbing[:, 2].tolist() == [-1.0, 0.0, 1.0]
+    assert climbing[1, 0] > 0 and climbing[2, 0] > 0  # both move towards the pad
+    assert expert_setpoints(offsets, np.zeros(3))[:, 2].tolist() == [-1.0, 0.0, 0.0]
 
 
 @pytest.mark.parametrize("task", ["detection", "descent", "landing"])

@@ -1,5 +1,7 @@
 """``deckland train-sb3``: PPO on the continuous landing, its resume and its agent."""
 
+import json
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -61,8 +63,8 @@ def test_sensor_features_are_finite_and_mark_a_missing_echo():
 
 def test_a_killed_run_resumes_exactly(tmp_path, monkeypatch):
     """A run stopped by a signal after its first checkpoint and resumed ends with the same
-    weights as a run that was never stopped."""
-    config = training.SB3Config(**TINY)
+    weights as a run that was never stopped (its DAgger round included)."""
+    config = training.SB3Config(**{**TINY, "dagger_rounds": 1, "dagger_steps": 40})
     training.train_sb3(config, tmp_path / "whole", progress=False)
 
     real_evaluate = training.evaluate_policy
@@ -108,6 +110,41 @@ def test_resume_refuses_other_settings_and_a_corrupt_checkpoint(tmp_path):
         training.train_sb3(config, tmp_path, resume=True, progress=False)
 
 
+def test_a_run_from_before_a_new_setting_resumes(tmp_path):
+    """A run whose config.json predates a setting ran with that setting's default, so it
+    resumes under the default and is refused under another value."""
+    config = training.SB3Config(**{**TINY, "steps": 64})
+    training.train_sb3(config, tmp_path, progress=False)
+    saved = json.loads((tmp_path / training.CONFIG).read_text())
+    del saved["dagger_rounds"]
+    (tmp_path / training.CONFIG).write_text(json.dumps(saved))
+    assert training.train_sb3(config, tmp_path, resume=True, progress=False)["steps"] == 64
+    other = training.SB3Config(**{**TINY, "steps": 64, "dagger_rounds": 2})
+    with pytest.raises(ValueError, match=r"other settings \(dagger_rounds\)"):
+        training.train_sb3(other, tmp_path, resume=True, progress=False)
+
+
+def test_a_dagger_round_labels_the_policys_own_flights(tmp_path):
+    """A DAgger round flies the policy, not the expert, and labels what it reaches with the
+    expert's set-points: a policy that only flies forward leaves the pad behind, so the
+    labels turn it back and climb, which the expert's own centred flights never ask."""
+
+    class Forward:
+        def predict(self, obs, deterministic=True):
+            actions = np.zeros((len(obs[training.SENSORS]), 4), np.float32)
+            actions[:, 0] = 1.0
+            return actions, None
+
+    settings = {"demonstrations": 160, "dagger_steps": 160, "climb_outside": 0.6}
+    config = training.SB3Config(**{**TINY, **settings, "demonstration_noise": 0.0})
+    expert, expert_landed = training.demonstrations(config, False)
+    flown, flown_landed = training.demonstrations(config, False, Forward(), dagger_round=1)
+    assert len(flown["actions"]) >= 160 and flown_landed == 0.0
+    assert np.mean(flown["actions"][:, 2] == 1.0) > 0.5
+    assert np.mean(expert["actions"][:, 2] == 1.0) < 0.1 and expert_landed > 0.5
+    assert np.mean(flown["actions"][-20:, 0] < 0) > 0.9  # the labels turn it back
+
+
 def test_bad_settings_are_refused_in_one_line(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("lr = nan\n")
@@ -127,8 +164,8 @@ def test_the_cloned_policy_flies_towards_the_pad(tmp_path):
     config = training.SB3Config(
         **{**TINY, "demonstrations": 1500, "clone_updates": 300, "clone_batch": 64}
     )
-    data = training.demonstrations(config, progress=False)
-    held_out = training.demonstrations(training.SB3Config(**{**TINY, "seed": 5}), False)
+    data, _ = training.demonstrations(config, progress=False)
+    held_out, _ = training.demonstrations(training.SB3Config(**{**TINY, "seed": 5}), False)
     envs = training.LandingVecEnv(2, 0, **config.world())
     model = training._new_model(config, envs)
 
@@ -208,7 +245,7 @@ def test_the_refitted_std_is_the_likelihoods_maximum(tmp_path):
     """refit_std sets the policy's deviation to its residuals on the demonstrations: the
     demonstrations' log-likelihood is then higher than at half or twice that deviation."""
     config = training.SB3Config(**{**TINY, "demonstrations": 200, "refit_std": True})
-    data = training.demonstrations(config, progress=False)
+    data, _ = training.demonstrations(config, progress=False)
     envs = training.LandingVecEnv(2, 0, **config.world())
     model = training._new_model(config, envs)
     log = training.ScalarLog(tmp_path)
