@@ -82,16 +82,20 @@ def lateral_setpoints(body: np.ndarray) -> np.ndarray:
     return np.clip(body * CONTINUOUS_GAIN / (MOVE_SECONDS * SETPOINT_SCALE[:2]), -1.0, 1.0)
 
 
-def expert_setpoints(offset: np.ndarray, yaw: np.ndarray, climb_outside: float = 0.0) -> np.ndarray:
+def expert_setpoints(
+    offset: np.ndarray, yaw: np.ndarray, climb_outside: float = 0.0, climb_ceiling: float = 0.0
+) -> np.ndarray:
     """The continuous expert's set-points (k, 4) in [-1, 1] for ``deckland/LandingContinuous-v0``:
     a velocity towards the pad, and full descent while inside the landing's zone (as the
     discrete landing's expert: 0.08 m per metre of height, 0.5 m below 1.5 m).
 
-    With ``climb_outside`` above 0 it also climbs at full rate while the pad is farther off than
-    that share of the height on either body axis (the camera's half-view is 0.85 of it),
-    so that a drone which has drifted low beside the pad, or lost it from view, regains
-    it: a camera-only policy can learn that, the pad being at the frame's edge or
-    beyond."""
+    With ``climb_outside`` above 0 it also climbs at full rate while the pad is farther off
+    than that share of the height on either body axis (the camera's half-view is 0.85 of
+    it), so that a drone which has drifted low beside the pad, or lost it from view,
+    regains it: a camera-only policy can learn that, the pad being at the frame's edge or
+    beyond. With ``climb_ceiling`` above 0 it climbs so only below that height: higher
+    up, the pad of a few pixels gives a camera-only policy no edge to learn from.
+    """
     body = body_offsets(offset, yaw)
     lateral = lateral_setpoints(body)
     height = -np.atleast_2d(np.asarray(offset, np.float64))[:, 2]
@@ -105,6 +109,8 @@ def expert_setpoints(offset: np.ndarray, yaw: np.ndarray, climb_outside: float =
     up = np.where(inside, -1.0, 0.0)
     if climb_outside > 0:
         far = np.any(np.abs(body) > climb_outside * np.maximum(height, 0.0)[:, None], axis=1)
+        if climb_ceiling > 0:
+            far &= height < climb_ceiling
         up = np.where(far & ~inside, 1.0, up)
     return np.column_stack([lateral, up, np.zeros(len(body))]).astype(np.float32)
 

@@ -77,6 +77,8 @@ class SB3Config:
     climb_outside: float = 0.0
     """The expert's labels climb while the pad is farther off than this share of the
     height (``expert_setpoints``' ``climb_outside``); 0: they never climb."""
+    climb_ceiling: float = 0.0
+    """Those climbs only below this height (m); 0: at any height."""
     dagger_rounds: int = 0
     """Rounds of DAgger (Ross et al. 2011) after the first clone: the clone flies, the
     expert labels every state it reaches, and the clone trains again on all the labels so
@@ -128,7 +130,7 @@ class SB3Config:
             checks.integer(name, getattr(self, name), minimum=0)
         for name in ("lr", "clone_lr", "clip_range", "gamma", "gae_lambda"):
             checks.positive_number(name, getattr(self, name))
-        for name in ("wind", "demonstration_noise", "ent_coef", "climb_outside"):
+        for name in ("wind", "demonstration_noise", "ent_coef", "climb_outside", "climb_ceiling"):
             checks.number(name, getattr(self, name), minimum=0.0)
         for state in (self.sea_state, *self.eval_sea_states):
             if state not in SEA_STATES:
@@ -190,10 +192,13 @@ class LandingVecEnv:
 
 
 class _LandingVecEnv:
-    def __init__(self, num_envs: int, seed: int, climb_outside: float = 0.0, **world) -> None:
+    def __init__(
+        self, num_envs: int, seed: int, climb: tuple[float, float] = (0.0, 0.0), **world
+    ) -> None:
         from deckland.envs.continuous import LandingContinuousVectorEnv
 
-        self.climb_outside = climb_outside
+        self.climb = climb
+        """The expert's ``climb_outside`` and ``climb_ceiling``."""
 
         self.batch = LandingContinuousVectorEnv(num_envs, **world)
         self.core = self.batch.core
@@ -258,7 +263,7 @@ class _LandingVecEnv:
     def expert(self) -> np.ndarray:
         """The privileged expert's set-points for every drone (training only)."""
         infos = self.core.infos(self.all)
-        return expert_setpoints(infos["offset"], infos["uav_yaw"], self.climb_outside)
+        return expert_setpoints(infos["offset"], infos["uav_yaw"], *self.climb)
 
     def get_state(self) -> dict:
         return {"batch": self.batch.get_state(), "returns": self.returns.copy()}
@@ -278,7 +283,8 @@ def demonstrations(
     round): ``config.dagger_steps`` of the policy's. Either flight adds
     ``demonstration_noise`` to its set-points."""
     seed = config.seed + 1 + 1000 * dagger_round
-    envs = LandingVecEnv(config.num_envs, seed, config.climb_outside, **config.world())
+    climb = (config.climb_outside, config.climb_ceiling)
+    envs = LandingVecEnv(config.num_envs, seed, climb, **config.world())
     rng = np.random.default_rng(seed)
     obs = envs.reset()
     wanted = config.demonstrations if policy is None else config.dagger_steps

@@ -44,6 +44,10 @@ def test_the_continuous_expert_descends_centred_hovers_near_and_climbs_when_far(
     assert climbing[:, 2].tolist() == [-1.0, 0.0, 1.0]
     assert climbing[1, 0] > 0 and climbing[2, 0] > 0  # both move towards the pad
     assert expert_setpoints(offsets, np.zeros(3))[:, 2].tolist() == [-1.0, 0.0, 0.0]
+    # Below its ceiling it climbs; above it, where the pad is a few pixels, it hovers.
+    high = offsets * 4.0  # 16 m up, the pad as far off for its height
+    assert expert_setpoints(high, np.zeros(3), 0.6, climb_ceiling=12.0)[2, 2] == 0.0
+    assert expert_setpoints(offsets, np.zeros(3), 0.6, climb_ceiling=12.0)[2, 2] == 1.0
 
 
 @pytest.mark.parametrize("task", ["detection", "descent", "landing"])
