@@ -90,11 +90,12 @@ def expert_setpoints(
     discrete landing's expert: 0.08 m per metre of height, 0.5 m below 1.5 m).
 
     With ``climb_outside`` above 0 it also climbs at full rate while the pad is farther off
-    than that share of the height on either body axis (the camera's half-view is 0.85 of
-    it), so that a drone which has drifted low beside the pad, or lost it from view,
-    regains it: a camera-only policy can learn that, the pad being at the frame's edge or
-    beyond. With ``climb_ceiling`` above 0 it climbs so only below that height: higher
-    up, the pad of a few pixels gives a camera-only policy no edge to learn from.
+    than that share of the height on either body axis (the camera's half-view is
+    tan(hfov/2) = 0.85 of it, ``CameraConfig.hfov_deg``), so that a drone which has
+    drifted low beside the pad, or lost it from view, regains it: a camera-only policy
+    can learn that, the pad being at the frame's edge or beyond. With ``climb_ceiling``
+    above 0 it climbs so only below that height: higher up, the pad of a few pixels gives
+    a camera-only policy no edge to learn from.
     """
     body = body_offsets(offset, yaw)
     lateral = lateral_setpoints(body)

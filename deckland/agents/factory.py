@@ -214,10 +214,9 @@ def _build(name: str, task: Task, seed: int):
         from deckland.agents.guard import PadGuard
         from deckland.agents.heave import HeaveTimer
 
-        if name.endswith(TIMED_GUARD_SUFFIX):
-            inner = make_agent(name.removesuffix(TIMED_GUARD_SUFFIX), env_id, seed)
-            return PadGuard(inner, heave=HeaveTimer())
-        return PadGuard(make_agent(name.removesuffix(GUARD_SUFFIX), env_id, seed))
+        timed = name.endswith(TIMED_GUARD_SUFFIX)
+        inner = name.removesuffix(TIMED_GUARD_SUFFIX if timed else GUARD_SUFFIX)
+        return PadGuard(make_agent(inner, env_id, seed), heave=HeaveTimer() if timed else None)
     if name.startswith("hierarchy"):
         continuous = name.endswith(CONTINUOUS_SUFFIX)
         plays = "continuous" if continuous else HIERARCHY_TASK

@@ -15,8 +15,8 @@ With a ``heave`` timer (:class:`~deckland.agents.heave.HeaveTimer`, the hierarch
 guard also times the touchdown: over a deck that it sees heave, a descent in the band over
 the pad it has found is held, at most ``max_waits`` steps, while a touchdown started now is
 predicted harder than one started later. The agent's lateral set-points go on steering
-while it waits, so the drone holds its place over the pad, where the hierarchy's timed
-hover drifts off in wind. It waits only while it is ``crest_clearance`` standard
+while it waits, so the drone holds its place over the pad, which the hierarchy's timed
+hover, a stop, does not. It waits only while it is ``crest_clearance`` standard
 deviations of the deck's heights (at least ``floor``) above the deck's middle height, so
 that no crest meets it.
 """
@@ -113,7 +113,6 @@ class PadGuard:
         heave = self.heave
         if heave is None or not heave.moving or self.waits >= self.max_waits:
             return False
-        over_middle = heave.drone_height - heave.deck_height
-        if over_middle < max(self.floor, self.crest_clearance * heave.spread):
+        if heave.height_over_middle < heave.clearance(self.floor, self.crest_clearance):
             return False
         return not heave.land_now()

@@ -229,6 +229,17 @@ class HeaveTimer:
         return 1.4826 * float(np.median(np.abs(heights - np.median(heights))))
 
     @property
+    def height_over_middle(self) -> float:
+        """The drone's height over the deck's middle height of late (dead-reckoned)."""
+        return self.drone_height - self.deck_height
+
+    def clearance(self, min_height: float, crest_clearance: float) -> float:
+        """How high over the deck's middle height a waiting drone must stay so that no
+        crest meets it: ``crest_clearance`` standard deviations of the deck's heights, and
+        at least ``min_height``."""
+        return max(min_height, crest_clearance * self.spread)
+
+    @property
     def moving(self) -> bool:
         """Whether the deck's heights seen so far spread more than ``calm``."""
         return self.spread > self.calm

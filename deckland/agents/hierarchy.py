@@ -210,13 +210,13 @@ class HierarchicalLandingAgent:
     def _clearance(self) -> float:
         """How high over the deck's middle height the drone must stay while it waits, so that a
         crest does not meet it."""
-        return max(self.min_wait_height, self.crest_clearance * self.heave.spread)
+        return self.heave.clearance(self.min_wait_height, self.crest_clearance)
 
     def _height_over_deck(self) -> float:
         """The drone's height over the deck: over its middle height when a heave timer
         sees it move (a rising deck is no drifting hover), else the range finder's."""
         if self.heave is not None and self.heave.moving:
-            return self.heave.drone_height - self.heave.deck_height
+            return self.heave.height_over_middle
         return self.height
 
     def enter_touchdown(self) -> None:

@@ -91,7 +91,7 @@ class SB3Config:
     clone_batch: int = 128
     clone_lr: float = 3e-4
     refit_std: bool = False
-    """After cloning, set the policy's standard deviation to its residuals' on the
+    """After each cloning, set the policy's standard deviation to its residuals' on the
     demonstrations (the likelihood's maximum), which the clone's few thousand Adam steps
     leave far from, since Adam moves the log-deviation by about the learning rate a step."""
     lr: float = 1e-4
@@ -126,8 +126,13 @@ class SB3Config:
             checks.positive_int(name, getattr(self, name))
         for name in ("eval_every", "eval_episodes", "checkpoint_every", "torch_threads"):
             checks.positive_int(name, getattr(self, name))
-        for name in ("demonstrations", "clone_updates", "dagger_rounds", "dagger_steps"):
+        for name in ("demonstrations", "clone_updates", "dagger_rounds"):
             checks.integer(name, getattr(self, name), minimum=0)
+        checks.positive_int("dagger_steps", self.dagger_steps)
+        if self.dagger_rounds and not self.demonstrations:
+            raise ConfigError(
+                "dagger_rounds", "DAgger's rounds follow the first clone: set demonstrations too"
+            )
         for name in ("lr", "clone_lr", "clip_range", "gamma", "gae_lambda"):
             checks.positive_number(name, getattr(self, name))
         for name in ("wind", "demonstration_noise", "ent_coef", "climb_outside", "climb_ceiling"):
@@ -192,13 +197,8 @@ class LandingVecEnv:
 
 
 class _LandingVecEnv:
-    def __init__(
-        self, num_envs: int, seed: int, climb: tuple[float, float] = (0.0, 0.0), **world
-    ) -> None:
+    def __init__(self, num_envs: int, seed: int, **world) -> None:
         from deckland.envs.continuous import LandingContinuousVectorEnv
-
-        self.climb = climb
-        """The expert's ``climb_outside`` and ``climb_ceiling``."""
 
         self.batch = LandingContinuousVectorEnv(num_envs, **world)
         self.core = self.batch.core
@@ -260,10 +260,10 @@ class _LandingVecEnv:
         features = sensor_features(infos["range"], infos["baro_altitude"], infos["range_history"])
         return {FRAMES: self.core.obs[index].copy(), SENSORS: features}
 
-    def expert(self) -> np.ndarray:
+    def expert(self, climb_outside: float = 0.0, climb_ceiling: float = 0.0) -> np.ndarray:
         """The privileged expert's set-points for every drone (training only)."""
         infos = self.core.infos(self.all)
-        return expert_setpoints(infos["offset"], infos["uav_yaw"], *self.climb)
+        return expert_setpoints(infos["offset"], infos["uav_yaw"], climb_outside, climb_ceiling)
 
     def get_state(self) -> dict:
         return {"batch": self.batch.get_state(), "returns": self.returns.copy()}
@@ -283,8 +283,7 @@ def demonstrations(
     round): ``config.dagger_steps`` of the policy's. Either flight adds
     ``demonstration_noise`` to its set-points."""
     seed = config.seed + 1 + 1000 * dagger_round
-    climb = (config.climb_outside, config.climb_ceiling)
-    envs = LandingVecEnv(config.num_envs, seed, climb, **config.world())
+    envs = LandingVecEnv(config.num_envs, seed, **config.world())
     rng = np.random.default_rng(seed)
     obs = envs.reset()
     wanted = config.demonstrations if policy is None else config.dagger_steps
@@ -294,7 +293,7 @@ def demonstrations(
     bar = progress_bar(wanted, 0, desc, "step", progress)
     collected, landed, episodes = 0, 0, 0
     while collected < wanted:
-        label = envs.expert()
+        label = envs.expert(config.climb_outside, config.climb_ceiling)
         chosen = label if policy is None else policy.predict(obs, deterministic=True)[0]
         flown = np.clip(chosen + rng.normal(0.0, config.demonstration_noise, label.shape), -1, 1)
         envs.step_async(flown)
@@ -321,13 +320,15 @@ def demonstrations(
 
 def pretrain(model, config: SB3Config, log: ScalarLog, progress: bool) -> None:
     """The clone of the expert's demonstrations, then each DAgger round's: the policy
-    flies, the expert's labels of its flights join the data, and the policy clones all of
-    it again. Each round logs how often the noisy flights it collected landed."""
-    data, _ = demonstrations(config, progress)
+        flies, the expert's labels of its flights join the data, and the policy clones all of
+        it again. It logs how often the noisy flights of each collection landed (the
+    expert's at update 0, each round's at the update its cloning starts from)."""
+    data, landed = demonstrations(config, progress)
+    log.add("pretrain/flights_landed", landed, 0)
     clone(model, data, config, log, progress)
     for dagger_round in range(1, config.dagger_rounds + 1):
         flown, landed = demonstrations(config, progress, model, dagger_round)
-        log.add("pretrain/dagger_landed", landed, dagger_round)
+        log.add("pretrain/flights_landed", landed, dagger_round * config.clone_updates)
         data = {key: np.concatenate([data[key], flown[key]]) for key in flown}
         clone(model, data, config, log, progress, first_update=dagger_round * config.clone_updates)
 
@@ -461,14 +462,22 @@ def _save_checkpoint(model, envs, out: Path, extra: dict) -> None:
     files.write_bytes(folder / "state.pkl", pickle.dumps(state))
 
 
+SETTINGS_ADDED = {
+    "dagger_rounds": 0,
+    "dagger_steps": 10_000,
+    "climb_outside": 0.0,
+    "climb_ceiling": 0.0,
+}
+"""Settings added after runs were made, with the value those runs had: a run whose
+``config.json`` lacks one ran with this, whatever the default is now."""
+
+
 def _check_same_settings(out: Path, config: SB3Config) -> None:
     """Refuse to resume a run under settings other than its own."""
-    # A setting newer than the run is missing from its file: the run had its default.
-    defaults = json.loads(json.dumps(dataclasses.asdict(SB3Config())))
-    saved = {**defaults, **json.loads((out / CONFIG).read_text())}
+    saved = {**SETTINGS_ADDED, **json.loads((out / CONFIG).read_text())}
     current = json.loads(json.dumps(dataclasses.asdict(config)))  # tuples as JSON lists
     if saved != current:
-        changed = sorted(k for k in current if saved.get(k) != current[k])
+        changed = sorted(k for k in {*saved, *current} if saved.get(k) != current.get(k))
         raise ValueError(
             f"{out} was trained with other settings ({', '.join(changed)}): resume it with"
             " its own config.json, or start over with --force"

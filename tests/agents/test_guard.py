@@ -77,7 +77,7 @@ def test_the_timed_guard_waits_over_a_heaving_deck_only():
     timed = make_agent("expert-guarded-timed", CONTINUOUS)
     assert isinstance(timed, PadGuard) and timed.heave is not None
     info, terminated = _fly(timed, dx=0.0, **heaving)
-    assert timed.waits > 0 and terminated
+    assert timed.waits > 0 and terminated and info["success"]
     calm = PadGuard(expert, heave=HeaveTimer())
     _fly(calm, dx=0.0, **{**heaving, "platform": "usv-sea-state-0"})
     assert calm.waits == 0

@@ -96,6 +96,9 @@ def test_a_killed_run_resumes_exactly(tmp_path, monkeypatch):
     whole = _weights(tmp_path / "whole" / training.LAST)
     resumed = _weights(tmp_path / "killed" / training.LAST)
     assert all(np.array_equal(a, b) for a, b in zip(whole, resumed, strict=True))
+    # The scalars too: none dropped or written twice across the stop.
+    scalars = [(tmp_path / run / "scalars.csv").read_text() for run in ("whole", "killed")]
+    assert scalars[0] == scalars[1]
 
 
 def test_resume_refuses_other_settings_and_a_corrupt_checkpoint(tmp_path):
@@ -111,13 +114,15 @@ def test_resume_refuses_other_settings_and_a_corrupt_checkpoint(tmp_path):
 
 
 def test_a_run_from_before_a_new_setting_resumes(tmp_path):
-    """A run whose config.json predates a setting ran with that setting's default, so it
-    resumes under the default and is refused under another value."""
+    """A run whose config.json predates a setting ran with the value it had when it was
+    added (SETTINGS_ADDED): it resumes from its checkpoint under that value and is refused
+    under another."""
     config = training.SB3Config(**{**TINY, "steps": 64})
     training.train_sb3(config, tmp_path, progress=False)
     saved = json.loads((tmp_path / training.CONFIG).read_text())
     del saved["dagger_rounds"]
     (tmp_path / training.CONFIG).write_text(json.dumps(saved))
+    (tmp_path / training.SUMMARY).unlink()  # as a run killed before its end
     assert training.train_sb3(config, tmp_path, resume=True, progress=False)["steps"] == 64
     other = training.SB3Config(**{**TINY, "steps": 64, "dagger_rounds": 2})
     with pytest.raises(ValueError, match=r"other settings \(dagger_rounds\)"):
@@ -142,7 +147,7 @@ def test_a_dagger_round_labels_the_policys_own_flights(tmp_path):
     assert len(flown["actions"]) >= 160 and flown_landed == 0.0
     assert np.mean(flown["actions"][:, 2] == 1.0) > 0.5
     assert np.mean(expert["actions"][:, 2] == 1.0) < 0.1 and expert_landed > 0.5
-    assert np.mean(flown["actions"][-20:, 0] < 0) > 0.9  # the labels turn it back
+    assert np.mean(flown["actions"][:, 0] < 0) > 0.5  # most labels turn it back
 
 
 def test_bad_settings_are_refused_in_one_line(tmp_path):
@@ -155,6 +160,10 @@ def test_bad_settings_are_refused_in_one_line(tmp_path):
         training.config_from_file(str(bad))
     with pytest.raises(ValueError, match="sea state 7"):
         training.SB3Config(sea_state=7)
+    with pytest.raises(ValueError, match="set demonstrations too"):
+        training.SB3Config(dagger_rounds=2, demonstrations=0)
+    with pytest.raises(ValueError, match="dagger_steps"):
+        training.SB3Config(dagger_rounds=2, dagger_steps=0)
 
 
 def test_the_cloned_policy_flies_towards_the_pad(tmp_path):
