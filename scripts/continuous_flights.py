@@ -1,0 +1,53 @@
+"""How a continuous-landing agent's flights end, flight by flight, on the validation split:
+for each episode of one sea landing test, how it ended (landed, a touchdown that failed,
+or the time-out), its lowest and last height over the deck, and its last and closest
+distance from the pad. The time-outs' last ten steps show where the drone went.
+
+Usage: python scripts/continuous_flights.py AGENT EPISODES TEST
+  e.g. python scripts/continuous_flights.py ppo-marine 25 0   (TEST: the index of the
+  sea landing test, 0 = sea state 0 in calm air)
+"""
+
+import sys
+
+import gymnasium as gym
+import numpy as np
+
+from deckland.agents.factory import make_agent
+from deckland.bench.suites import SPLITS, split_suites
+from deckland.envs.base import agent_view
+from deckland.envs.tasks import TASKS
+
+
+def main(name: str, episodes: int, test_index: int) -> None:
+    env_id = TASKS["continuous"].env_id
+    test = split_suites("validation")["sea-landing"][test_index]
+    env, agent = gym.make(env_id, **test.kwargs), make_agent(name, env_id)
+    print(f"{name} on {test.name} (validation)")
+    for k in range(episodes):
+        seed = SPLITS["validation"] + k
+        obs, info = env.reset(seed=seed)
+        agent.reset()
+        agent.observe(agent_view(info, agent))
+        heights, distances = [], []
+        while True:
+            obs, _, terminated, truncated, info = env.step(agent.act(obs))
+            agent.observe(agent_view(info, agent))
+            heights.append(info["height_above_deck"])
+            distances.append(float(np.hypot(*info["offset"][:2])))
+            if terminated or truncated:
+                break
+        ending = "landed" if info["success"] else "touchdown" if terminated else "time-out"
+        line = (
+            f"{seed} {ending:9s} steps {len(heights):2d}  height lowest {min(heights):4.1f}"
+            f" last {heights[-1]:4.1f}  distance closest {min(distances):4.1f}"
+            f" last {distances[-1]:4.1f}"
+        )
+        if ending == "time-out":
+            line += f"  last ten heights {np.round(heights[-10:], 1).tolist()}"
+            line += f" distances {np.round(distances[-10:], 1).tolist()}"
+        print(line, flush=True)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1], int(sys.argv[2]), int(sys.argv[3]))
