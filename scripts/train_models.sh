@@ -3,27 +3,47 @@
 #   pre-train the trunk on labelled frames (runs/<model>/trunk.safetensors), then train
 #   (runs/<model>/run), one network at a time on all cores; then report their minutes and
 #   validation curves (deckland recipes).
-# Usage: bash scripts/train_models.sh [MODEL ...]   (default: all six, as listed below)
+#   ppo-marine, named only, is trained by deckland train-sb3 from its recipe
+#   configs/sb3-ppo-sea/recipe.toml into runs/sb3-ppo-sea/run (seed K: runs/sb3-ppo-sea/seedK).
+# Usage: bash scripts/train_models.sh [MODEL ...]   (default: the six DQNs, as listed below)
 #        SEEDS=3 bash scripts/train_models.sh detection-multi   (seeds 1, 2 in runs/<model>/seedK)
 # Each run's seconds go to minutes.txt in its folder. A killed run resumes from its
 # checkpoint: rerun the script. Shipping a run is a separate step (docs: training).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh learn
-d=.venv/bin/deckland
 models=("$@")
+SB3_RECIPE=configs/sb3-ppo-sea/recipe.toml
+extras=learn
+if [[ " ${models[*]} " == *" ppo-marine "* ]]; then extras=learn,sb3; fi
+bash scripts/setup.sh "$extras"
+d=.venv/bin/deckland
 if [ ${#models[@]} -eq 0 ]; then
   models=(detection-multi descent-multi detection-marine descent-marine detection-single descent-single)
 fi
 seeds="${SEEDS:-1}"
 for model in "${models[@]}"; do
-  if [ ! -f "configs/$model/recipe.toml" ]; then
+  if [ "$model" != ppo-marine ] && [ ! -f "configs/$model/recipe.toml" ]; then
     echo "train_models.sh: no recipe configs/$model/recipe.toml; models with one: $(ls configs/*/recipe.toml | cut -d/ -f2 | tr '\n' ' ')" >&2
     exit 2
   fi
 done
 
+dqns=()
 for model in "${models[@]}"; do
+  if [ "$model" = ppo-marine ]; then
+    for ((seed = 0; seed < seeds; seed++)); do
+      out=runs/sb3-ppo-sea/run
+      if [ "$seed" -gt 0 ]; then out="runs/sb3-ppo-sea/seed$seed"; fi
+      if [ ! -f "$out/summary.json" ]; then
+        resume=()
+        if [ -f "$out/config.json" ]; then resume=(--resume); fi
+        $d train-sb3 --config "$SB3_RECIPE" --seed "$seed" --out "$out" "${resume[@]}"
+      fi
+      echo "ppo-marine seed $seed: $out; its validation: $d bench --agents sb3:$out/model.zip --suite sea-landing --split validation"
+    done
+    continue
+  fi
+  dqns+=("$model")
   for ((seed = 0; seed < seeds; seed++)); do
     out="runs/$model"
     if [ "$seed" -gt 0 ]; then out="runs/$model/seed$seed"; fi
@@ -45,4 +65,4 @@ for model in "${models[@]}"; do
       | tee -a "$out/minutes.txt"
   done
 done
-$d recipes "${models[@]}" --seeds "$seeds"
+if [ ${#dqns[@]} -gt 0 ]; then $d recipes "${dqns[@]}" --seeds "$seeds"; fi

@@ -30,12 +30,12 @@ BENCH_AGENTS = (
     "hierarchy-marine",
 )
 """The shipped agents every benchmark table reports."""
-SEA_AGENTS = (*BENCH_AGENTS, "ppo-marine", "ppo-marine-guarded")
-"""The sea tables' agents: with the PPO baseline, trained at sea, which flies the landings,
-and its form with the touchdown guard (chosen on validation, docs: benchmark)."""
+SEA_AGENTS = (*BENCH_AGENTS, "ppo-marine")
+"""The sea tables' agents: with the PPO baseline, trained at sea, which flies the landings
+(its guarded form left the tables on validation, docs: benchmark)."""
 LANDING_COLUMNS = ("hierarchy", "hierarchy-marine")
-"""The agents of the README's landing tables (the sea's adds the PPO baseline's two forms)."""
-SEA_LANDING_COLUMNS = (*LANDING_COLUMNS, "ppo-marine", "ppo-marine-guarded")
+"""The agents of the README's landing tables (the sea's adds the PPO baseline)."""
+SEA_LANDING_COLUMNS = (*LANDING_COLUMNS, "ppo-marine")
 
 
 @dataclass(frozen=True)
@@ -471,11 +471,13 @@ def sb3_baseline(settings: Settings) -> list[Figure]:
     }
     summary = record["summary"]
     cloning = summary["cloning_seconds"] / 60
+    rounds = record["config"].get("dagger_rounds", 0)
+    dagger = f" and {rounds} DAgger rounds" if rounds else ""
     text = [
         f"Trained {summary['steps']:,} PPO steps in {summary['seconds'] / 60:.1f} min in all"
-        f" ({cloning:.1f} min of them collecting the demonstrations and cloning them); the"
-        f" best evaluation, {summary['best']:.2f}, came at step {summary['best_step']:,}"
-        " (`model.zip`).",
+        f" ({cloning:.1f} min of them collecting the demonstrations, cloning them{dagger});"
+        f" the best evaluation, {summary['best']:.2f}, came at step {summary['best_step']:,}"
+        " (`model.zip`; step 0 is the clone).",
         "",
         *_validation_and_test_rows(splits["validation"], splits["test"]),
     ]

@@ -61,6 +61,6 @@ def plot_curve(record: dict, path: str | Path, window: int = 200) -> Path:
             f" {config['wind']:g} m/s; mean of {window})"
         )
         axes.plot(train_steps[window - 1 :], mean, alpha=0.7, label=label)
-    xlabel = "PPO steps (after cloning the expert's demonstrations, at step 0)"
+    xlabel = "PPO steps (step 0: the policy cloned from the expert's labels)"
     rate_axes(axes, xlabel, "landing rate")
     return save(plt, figure, Path(path))
