@@ -83,11 +83,19 @@ def lateral_setpoints(body: np.ndarray) -> np.ndarray:
 
 
 def expert_setpoints(
-    offset: np.ndarray, yaw: np.ndarray, climb_outside: float = 0.0, climb_ceiling: float = 0.0
+    offset: np.ndarray,
+    yaw: np.ndarray,
+    climb_outside: float = 0.0,
+    climb_ceiling: float = 0.0,
+    descent_cone: float = DESCENT_ZONE_PER_METRE,
 ) -> np.ndarray:
     """The continuous expert's set-points (k, 4) in [-1, 1] for ``deckland/LandingContinuous-v0``:
-    a velocity towards the pad, and full descent while inside the landing's zone (as the
-    discrete landing's expert: 0.08 m per metre of height, 0.5 m below 1.5 m).
+    a velocity towards the pad, and full descent while inside the landing's zone (by
+    default as the discrete landing's expert: 0.08 m per metre of height, 0.5 m below
+    1.5 m). ``descent_cone`` widens the zone above 1.5 m to that many metres per metre of
+    height: a camera-only policy cannot centre a pad of a few pixels to the default's metre
+    from 13 m, and its clone then hovers between the labels that hold and those that
+    descend.
 
     With ``climb_outside`` above 0 it also climbs at full rate while the pad is farther off
     than that share of the height on either body axis (the camera's half-view is
@@ -103,7 +111,7 @@ def expert_setpoints(
     zone = np.where(
         height <= LANDING_TOUCHDOWN_HEIGHT,
         LANDING_LAND_WITHIN,
-        np.maximum(INNER_ZONE["landing"], DESCENT_ZONE_PER_METRE * height),
+        np.maximum(INNER_ZONE["landing"], descent_cone * height),
     )
     inside = np.all(np.abs(body) <= zone[:, None], axis=1)
     # -1 is full descent (0.5 m/s): a touchdown at that speed is a gentle one.

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from deckland import checks, files
-from deckland.agents.expert import expert_setpoints
+from deckland.agents.expert import DESCENT_ZONE_PER_METRE, expert_setpoints
 from deckland.agents.sb3 import FRAMES, SENSORS, SB3Agent, sensor_features
 from deckland.agents.sb3 import sensor_observation_space as _sensor_space
 from deckland.sim.waves import SEA_STATES
@@ -79,6 +79,9 @@ class SB3Config:
     height (``expert_setpoints``' ``climb_outside``); 0: they never climb."""
     climb_ceiling: float = 0.0
     """Those climbs only below this height (m); 0: at any height."""
+    descent_cone: float = DESCENT_ZONE_PER_METRE
+    """The expert's labels descend while the pad is within this many metres per metre of
+    height (``expert_setpoints``' ``descent_cone``; the discrete expert's by default)."""
     dagger_rounds: int = 0
     """Rounds of DAgger (Ross et al. 2011) after the first clone: the clone flies, the
     expert labels every state it reaches, and the clone trains again on all the labels so
@@ -137,6 +140,7 @@ class SB3Config:
             checks.positive_number(name, getattr(self, name))
         for name in ("wind", "demonstration_noise", "ent_coef", "climb_outside", "climb_ceiling"):
             checks.number(name, getattr(self, name), minimum=0.0)
+        checks.positive_number("descent_cone", self.descent_cone)
         for state in (self.sea_state, *self.eval_sea_states):
             if state not in SEA_STATES:
                 valid = ", ".join(map(str, SEA_STATES))
@@ -145,6 +149,12 @@ class SB3Config:
             raise ConfigError("eval_winds", "eval_sea_states and eval_winds need an entry each")
         for wind in self.eval_winds:
             checks.number("eval_winds", wind, minimum=0.0)
+
+    @property
+    def expert_settings(self) -> dict:
+        """The settings of the expert's labels (``expert_setpoints``' keywords)."""
+        keys = ("climb_outside", "climb_ceiling", "descent_cone")
+        return {key: getattr(self, key) for key in keys}
 
     @property
     def pretrain_updates(self) -> int:
@@ -260,10 +270,11 @@ class _LandingVecEnv:
         features = sensor_features(infos["range"], infos["baro_altitude"], infos["range_history"])
         return {FRAMES: self.core.obs[index].copy(), SENSORS: features}
 
-    def expert(self, climb_outside: float = 0.0, climb_ceiling: float = 0.0) -> np.ndarray:
-        """The privileged expert's set-points for every drone (training only)."""
+    def expert(self, **settings) -> np.ndarray:
+        """The privileged expert's set-points for every drone (training only), with
+        ``expert_setpoints``' keyword settings."""
         infos = self.core.infos(self.all)
-        return expert_setpoints(infos["offset"], infos["uav_yaw"], climb_outside, climb_ceiling)
+        return expert_setpoints(infos["offset"], infos["uav_yaw"], **settings)
 
     def get_state(self) -> dict:
         return {"batch": self.batch.get_state(), "returns": self.returns.copy()}
@@ -293,7 +304,7 @@ def demonstrations(
     bar = progress_bar(wanted, 0, desc, "step", progress)
     collected, landed, episodes = 0, 0, 0
     while collected < wanted:
-        label = envs.expert(config.climb_outside, config.climb_ceiling)
+        label = envs.expert(**config.expert_settings)
         chosen = label if policy is None else policy.predict(obs, deterministic=True)[0]
         flown = np.clip(chosen + rng.normal(0.0, config.demonstration_noise, label.shape), -1, 1)
         envs.step_async(flown)
@@ -467,6 +478,7 @@ SETTINGS_ADDED = {
     "dagger_steps": 10_000,
     "climb_outside": 0.0,
     "climb_ceiling": 0.0,
+    "descent_cone": DESCENT_ZONE_PER_METRE,
 }
 """Settings added after runs were made, with the value those runs had: a run whose
 ``config.json`` lacks one ran with this, whatever the default is now."""

@@ -148,6 +148,12 @@ def test_a_dagger_round_labels_the_policys_own_flights(tmp_path):
     assert np.mean(flown["actions"][:, 2] == 1.0) > 0.5
     assert np.mean(expert["actions"][:, 2] == 1.0) < 0.1 and expert_landed > 0.5
     assert np.mean(flown["actions"][:, 0] < 0) > 0.5  # most labels turn it back
+    # A wider descent cone reaches the labels: more of the expert's own descend.
+    wide = training.SB3Config(
+        **{**TINY, **settings, "demonstration_noise": 0.0, "descent_cone": 0.3}
+    )
+    descending = np.mean(training.demonstrations(wide, False)[0]["actions"][:, 2] == -1.0)
+    assert descending > np.mean(expert["actions"][:, 2] == -1.0)
 
 
 def test_bad_settings_are_refused_in_one_line(tmp_path):
@@ -164,6 +170,8 @@ def test_bad_settings_are_refused_in_one_line(tmp_path):
         training.SB3Config(dagger_rounds=2, demonstrations=0)
     with pytest.raises(ValueError, match="dagger_steps"):
         training.SB3Config(dagger_rounds=2, dagger_steps=0)
+    with pytest.raises(ValueError, match="descent_cone"):
+        training.SB3Config(descent_cone=0.0)
 
 
 def test_the_cloned_policy_flies_towards_the_pad(tmp_path):
