@@ -7,26 +7,27 @@
 #   configs/sb3-ppo-sea/recipe.toml into runs/sb3-ppo-sea/run (seed K: runs/sb3-ppo-sea/seedK).
 # Usage: bash scripts/train_models.sh [MODEL ...]   (default: the six DQNs, as listed below)
 #        SEEDS=3 bash scripts/train_models.sh detection-multi   (seeds 1, 2 in runs/<model>/seedK)
-# Each run's seconds go to minutes.txt in its folder. A killed run resumes from its
-# checkpoint: rerun the script. Shipping a run is a separate step (docs: training).
+# Each DQN run's seconds go to minutes.txt in its folder (a PPO run's to its summary.json).
+# A killed run resumes from its checkpoint: rerun the script. Shipping a run is a separate
+# step (docs: training).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 models=("$@")
+if [ ${#models[@]} -eq 0 ]; then
+  models=(detection-multi descent-multi detection-marine descent-marine detection-single descent-single)
+fi
 SB3_RECIPE=configs/sb3-ppo-sea/recipe.toml
+for model in "${models[@]}"; do
+  if [ "$model" != ppo-marine ] && { [ "configs/$model/recipe.toml" = "$SB3_RECIPE" ] || [ ! -f "configs/$model/recipe.toml" ]; }; then
+    echo "train_models.sh: $model is not a model with a recipe (configs/MODEL/recipe.toml); models: $(ls configs/*/recipe.toml | grep -v "$SB3_RECIPE" | cut -d/ -f2 | tr '\n' ' ')ppo-marine" >&2
+    exit 2
+  fi
+done
 extras=learn
 if [[ " ${models[*]} " == *" ppo-marine "* ]]; then extras=learn,sb3; fi
 bash scripts/setup.sh "$extras"
 d=.venv/bin/deckland
-if [ ${#models[@]} -eq 0 ]; then
-  models=(detection-multi descent-multi detection-marine descent-marine detection-single descent-single)
-fi
 seeds="${SEEDS:-1}"
-for model in "${models[@]}"; do
-  if [ "$model" != ppo-marine ] && [ ! -f "configs/$model/recipe.toml" ]; then
-    echo "train_models.sh: no recipe configs/$model/recipe.toml; models with one: $(ls configs/*/recipe.toml | cut -d/ -f2 | tr '\n' ' ')" >&2
-    exit 2
-  fi
-done
 
 dqns=()
 for model in "${models[@]}"; do

@@ -92,10 +92,9 @@ def expert_setpoints(
     """The continuous expert's set-points (k, 4) in [-1, 1] for ``deckland/LandingContinuous-v0``:
     a velocity towards the pad, and full descent while inside the landing's zone (by
     default as the discrete landing's expert: 0.08 m per metre of height, 0.5 m below
-    1.5 m). ``descent_cone`` widens the zone above 1.5 m to that many metres per metre of
-    height: a camera-only policy cannot centre a pad of a few pixels to the default's metre
-    from 13 m, and its clone then hovers between the labels that hold and those that
-    descend.
+    1.5 m). ``descent_cone`` sets the zone above 1.5 m to that many metres per metre of
+    height, so that a wider one asks a camera-only policy for less precision high up,
+    where the pad is a few pixels.
 
     With ``climb_outside`` above 0 it also climbs at full rate while the pad is farther off
     than that share of the height on either body axis (the camera's half-view is

@@ -141,6 +141,12 @@ class SB3Config:
         for name in ("wind", "demonstration_noise", "ent_coef", "climb_outside", "climb_ceiling"):
             checks.number(name, getattr(self, name), minimum=0.0)
         checks.positive_number("descent_cone", self.descent_cone)
+        if self.climb_outside and self.descent_cone >= self.climb_outside:
+            raise ConfigError(
+                "descent_cone",
+                f"descent_cone {self.descent_cone:g} must be below climb_outside"
+                f" {self.climb_outside:g}, or the expert never climbs",
+            )
         for state in (self.sea_state, *self.eval_sea_states):
             if state not in SEA_STATES:
                 valid = ", ".join(map(str, SEA_STATES))
@@ -478,7 +484,7 @@ SETTINGS_ADDED = {
     "dagger_steps": 10_000,
     "climb_outside": 0.0,
     "climb_ceiling": 0.0,
-    "descent_cone": DESCENT_ZONE_PER_METRE,
+    "descent_cone": 0.08,
 }
 """Settings added after runs were made, with the value those runs had: a run whose
 ``config.json`` lacks one ran with this, whatever the default is now."""

@@ -46,17 +46,19 @@ def test_the_continuous_expert_descends_centred_hovers_near_and_climbs_when_far(
     assert expert_setpoints(offsets, np.zeros(3))[:, 2].tolist() == [-1.0, 0.0, 0.0]
     # Below its ceiling it climbs; above it, where the pad is a few pixels, it hovers.
     high = offsets * 4.0  # 16 m up, the pad as far off for its height
-    assert expert_setpoints(high, np.zeros(3), 0.6, climb_ceiling=12.0)[2, 2] == 0.0
-    assert expert_setpoints(offsets, np.zeros(3), 0.6, climb_ceiling=12.0)[2, 2] == 1.0
+    assert expert_setpoints(high, np.zeros(3), climb_outside=0.6, climb_ceiling=12.0)[2, 2] == 0.0
+    assert (
+        expert_setpoints(offsets, np.zeros(3), climb_outside=0.6, climb_ceiling=12.0)[2, 2] == 1.0
+    )
 
 
 def test_a_wider_descent_cone_descends_off_centre_high_up_but_not_low_down():
-    """With descent_cone 0.25 the expert descends 2 m off the pad at 13 m, where the
-    default (0.08 m per metre, 1.04 m there) holds its height; below 1.5 m both land only
-    within 0.5 m."""
+    """A wider descent cone descends 2 m off the pad at 13 m, where the default (0.08 m per
+    metre, 1.04 m there) holds its height; below 1.5 m, however wide the cone, it lands
+    only within 0.5 m."""
     offsets = np.array([[2.0, 0.0, -13.0], [0.7, 0.0, -1.2]])
     assert expert_setpoints(offsets, np.zeros(2))[:, 2].tolist() == [0.0, 0.0]
-    assert expert_setpoints(offsets, np.zeros(2), descent_cone=0.25)[:, 2].tolist() == [-1.0, 0.0]
+    assert expert_setpoints(offsets, np.zeros(2), descent_cone=1.0)[:, 2].tolist() == [-1.0, 0.0]
 
 
 @pytest.mark.parametrize("task", ["detection", "descent", "landing"])

@@ -113,19 +113,24 @@ def test_resume_refuses_other_settings_and_a_corrupt_checkpoint(tmp_path):
         training.train_sb3(config, tmp_path, resume=True, progress=False)
 
 
-def test_a_run_from_before_a_new_setting_resumes(tmp_path):
+OTHER_VALUES = {"dagger_rounds": 2, "dagger_steps": 64, "climb_outside": 0.6,
+                "climb_ceiling": 12.0, "descent_cone": 0.2}  # fmt: skip
+
+
+@pytest.mark.parametrize("setting", sorted(training.SETTINGS_ADDED))
+def test_a_run_from_before_a_new_setting_resumes(tmp_path, setting):
     """A run whose config.json predates a setting ran with the value it had when it was
     added (SETTINGS_ADDED): it resumes from its checkpoint under that value and is refused
     under another."""
     config = training.SB3Config(**{**TINY, "steps": 64})
     training.train_sb3(config, tmp_path, progress=False)
     saved = json.loads((tmp_path / training.CONFIG).read_text())
-    del saved["dagger_rounds"]
+    del saved[setting]
     (tmp_path / training.CONFIG).write_text(json.dumps(saved))
     (tmp_path / training.SUMMARY).unlink()  # as a run killed before its end
     assert training.train_sb3(config, tmp_path, resume=True, progress=False)["steps"] == 64
-    other = training.SB3Config(**{**TINY, "steps": 64, "dagger_rounds": 2})
-    with pytest.raises(ValueError, match=r"other settings \(dagger_rounds\)"):
+    other = training.SB3Config(**{**TINY, "steps": 64, setting: OTHER_VALUES[setting]})
+    with pytest.raises(ValueError, match=rf"other settings \({setting}\)"):
         training.train_sb3(other, tmp_path, resume=True, progress=False)
 
 
@@ -172,6 +177,8 @@ def test_bad_settings_are_refused_in_one_line(tmp_path):
         training.SB3Config(dagger_rounds=2, dagger_steps=0)
     with pytest.raises(ValueError, match="descent_cone"):
         training.SB3Config(descent_cone=0.0)
+    with pytest.raises(ValueError, match="below climb_outside"):
+        training.SB3Config(descent_cone=0.6, climb_outside=0.6)
 
 
 def test_the_cloned_policy_flies_towards_the_pad(tmp_path):
