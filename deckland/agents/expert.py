@@ -88,13 +88,15 @@ def expert_setpoints(
     climb_outside: float = 0.0,
     climb_ceiling: float = 0.0,
     descent_cone: float = DESCENT_ZONE_PER_METRE,
+    land_within: float = LANDING_LAND_WITHIN,
 ) -> np.ndarray:
     """The continuous expert's set-points (k, 4) in [-1, 1] for ``deckland/LandingContinuous-v0``:
     a velocity towards the pad, and full descent while inside the landing's zone (by
     default as the discrete landing's expert: 0.08 m per metre of height, 0.5 m below
     1.5 m). ``descent_cone`` sets the zone above 1.5 m to that many metres per metre of
     height, so that a wider one asks a camera-only policy for less precision high up,
-    where the pad is a few pixels.
+    where the pad is a few pixels. ``land_within`` sets the zone below 1.5 m, so that a
+    narrower one leaves more of the pad for a gust to drift the drone over in the last step.
 
     With ``climb_outside`` above 0 it also climbs at full rate while the pad is farther off
     than that share of the height on either body axis (the camera's half-view is
@@ -109,7 +111,7 @@ def expert_setpoints(
     height = -np.atleast_2d(np.asarray(offset, np.float64))[:, 2]
     zone = np.where(
         height <= LANDING_TOUCHDOWN_HEIGHT,
-        LANDING_LAND_WITHIN,
+        land_within,
         np.maximum(INNER_ZONE["landing"], descent_cone * height),
     )
     inside = np.all(np.abs(body) <= zone[:, None], axis=1)

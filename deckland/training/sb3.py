@@ -33,9 +33,10 @@ from pathlib import Path
 import numpy as np
 
 from deckland import checks, files
-from deckland.agents.expert import DESCENT_ZONE_PER_METRE, expert_setpoints
+from deckland.agents.expert import DESCENT_ZONE_PER_METRE, LANDING_LAND_WITHIN, expert_setpoints
 from deckland.agents.sb3 import FRAMES, SENSORS, SB3Agent, sensor_features
 from deckland.agents.sb3 import sensor_observation_space as _sensor_space
+from deckland.sim.markers import PAD_SIZE
 from deckland.sim.waves import SEA_STATES
 from deckland.training.config import VALIDATION_SEED, ConfigError, check_field_types, read_toml
 from deckland.training.log import ScalarLog, progress_bar
@@ -82,6 +83,9 @@ class SB3Config:
     descent_cone: float = DESCENT_ZONE_PER_METRE
     """The expert's labels descend while the pad is within this many metres per metre of
     height (``expert_setpoints``' ``descent_cone``; the discrete expert's by default)."""
+    land_within: float = LANDING_LAND_WITHIN
+    """Below 1.5 m, the labels descend only within this distance (m) of the pad's centre on
+    either body axis (``expert_setpoints``' ``land_within``; below the pad's half-side)."""
     dagger_rounds: int = 0
     """Rounds of DAgger (Ross et al. 2011) after the first clone: the clone flies, the
     expert labels every state it reaches, and the clone trains again on all the labels so
@@ -141,6 +145,13 @@ class SB3Config:
         for name in ("wind", "demonstration_noise", "ent_coef", "climb_outside", "climb_ceiling"):
             checks.number(name, getattr(self, name), minimum=0.0)
         checks.positive_number("descent_cone", self.descent_cone)
+        checks.positive_number("land_within", self.land_within)
+        if self.land_within >= PAD_SIZE / 2:
+            raise ConfigError(
+                "land_within",
+                f"land_within {self.land_within:g} must be below the pad's half-side"
+                f" {PAD_SIZE / 2:.2f} m, or the labels land beside it",
+            )
         if self.climb_outside and self.descent_cone >= self.climb_outside:
             raise ConfigError(
                 "descent_cone",
@@ -159,7 +170,7 @@ class SB3Config:
     @property
     def expert_settings(self) -> dict:
         """The settings of the expert's labels (``expert_setpoints``' keywords)."""
-        keys = ("climb_outside", "climb_ceiling", "descent_cone")
+        keys = ("climb_outside", "climb_ceiling", "descent_cone", "land_within")
         return {key: getattr(self, key) for key in keys}
 
     @property
@@ -485,6 +496,7 @@ SETTINGS_ADDED = {
     "climb_outside": 0.0,
     "climb_ceiling": 0.0,
     "descent_cone": 0.08,
+    "land_within": 0.5,
 }
 """Settings added after runs were made, with the value those runs had: a run whose
 ``config.json`` lacks one ran with this, whatever the default is now."""

@@ -61,6 +61,15 @@ def test_a_wider_descent_cone_descends_off_centre_high_up_but_not_low_down():
     assert expert_setpoints(offsets, np.zeros(2), descent_cone=1.0)[:, 2].tolist() == [-1.0, 0.0]
 
 
+def test_a_narrower_landing_zone_holds_off_centre_near_the_deck_but_not_high_up():
+    """``land_within`` 0.3 holds 0.4 m off the centre at 1.2 m, where the default (0.5 m)
+    descends; above 1.5 m it changes nothing."""
+    offsets = np.array([[0.4, 0.0, -1.2], [0.4, 0.0, -6.0], [0.2, 0.0, -1.2]])
+    assert expert_setpoints(offsets, np.zeros(3))[:, 2].tolist() == [-1.0, -1.0, -1.0]
+    narrow = expert_setpoints(offsets, np.zeros(3), land_within=0.3)
+    assert narrow[:, 2].tolist() == [0.0, -1.0, -1.0]
+
+
 @pytest.mark.parametrize("task", ["detection", "descent", "landing"])
 def test_expert_solves_its_task_from_the_true_offsets(task):
     envs = gym.make_vec(TASKS[task].env_id, num_envs=16, vectorization_mode="vector_entry_point")

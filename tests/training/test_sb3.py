@@ -114,7 +114,7 @@ def test_resume_refuses_other_settings_and_a_corrupt_checkpoint(tmp_path):
 
 
 OTHER_VALUES = {"dagger_rounds": 2, "dagger_steps": 64, "climb_outside": 0.6,
-                "climb_ceiling": 12.0, "descent_cone": 0.2}  # fmt: skip
+                "climb_ceiling": 12.0, "descent_cone": 0.2, "land_within": 0.3}  # fmt: skip
 
 
 @pytest.mark.parametrize("setting", sorted(training.SETTINGS_ADDED))
@@ -153,12 +153,15 @@ def test_a_dagger_round_labels_the_policys_own_flights(tmp_path):
     assert np.mean(flown["actions"][:, 2] == 1.0) > 0.5
     assert np.mean(expert["actions"][:, 2] == 1.0) < 0.1 and expert_landed > 0.5
     assert np.mean(flown["actions"][:, 0] < 0) > 0.5  # most labels turn it back
-    # A wider descent cone reaches the labels: more of the expert's own descend.
-    wide = training.SB3Config(
-        **{**TINY, **settings, "demonstration_noise": 0.0, "descent_cone": 0.3}
-    )
-    descending = np.mean(training.demonstrations(wide, False)[0]["actions"][:, 2] == -1.0)
-    assert descending > np.mean(expert["actions"][:, 2] == -1.0)
+
+    # A wider descent cone and a narrower landing zone reach the labels: more of the
+    # expert's own descend with the one, fewer with the other.
+    def descending(**changed):
+        config = training.SB3Config(**{**TINY, **settings, "demonstration_noise": 0.0, **changed})
+        return np.mean(training.demonstrations(config, False)[0]["actions"][:, 2] == -1.0)
+
+    default = np.mean(expert["actions"][:, 2] == -1.0)
+    assert descending(descent_cone=0.3) > default > descending(land_within=0.1)
 
 
 def test_bad_settings_are_refused_in_one_line(tmp_path):
@@ -179,6 +182,8 @@ def test_bad_settings_are_refused_in_one_line(tmp_path):
         training.SB3Config(descent_cone=0.0)
     with pytest.raises(ValueError, match="below climb_outside"):
         training.SB3Config(descent_cone=0.6, climb_outside=0.6)
+    with pytest.raises(ValueError, match="below the pad's half-side"):
+        training.SB3Config(land_within=0.8)
 
 
 def test_the_cloned_policy_flies_towards_the_pad(tmp_path):
