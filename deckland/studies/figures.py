@@ -108,6 +108,15 @@ def _bench(
     return command, results, text
 
 
+def _protocol_line(results: list[dict]) -> str:
+    """The bench run's protocol above a summary of it, so that a reader can tell whether
+    two tables were measured on the same tests and seeds."""
+    from deckland.bench.suites import PROTOCOL_VERSION
+
+    split = results[0].get("split", "test")
+    return f"Protocol v{PROTOCOL_VERSION}, hash `{results[0]['protocol']}`, {split} split."
+
+
 def _cell(result: dict | None) -> str:
     if result is None:
         return "–"
@@ -208,7 +217,8 @@ def bench_thesis(settings: Settings) -> list[Figure]:
         )
         lines.append("| " + " | ".join(row) + " |")
     summary = "\n".join(
-        [*lines, "", "Full landings (`Landing-v0`):", "", *_landing_rows(results, "landing")]
+        [_protocol_line(results), "", *lines, "", "Full landings (`Landing-v0`):", ""]
+        + _landing_rows(results, "landing")
     )
     return [
         ("bench-thesis", command, text),
@@ -220,7 +230,8 @@ def bench_thesis(settings: Settings) -> list[Figure]:
 def bench_sea(settings: Settings) -> list[Figure]:
     """The sea suites: the full report, and the README's summary (the landings)."""
     command, results, text = _bench("sea", settings, SEA_AGENTS)
-    summary = "\n".join(_landing_rows(results, "sea-landing", SEA_LANDING_COLUMNS)) + "\n"
+    rows = _landing_rows(results, "sea-landing", SEA_LANDING_COLUMNS)
+    summary = "\n".join([_protocol_line(results), "", *rows]) + "\n"
     return [("bench-sea", command, text), ("readme-sea", command, summary)]
 
 

@@ -3,6 +3,7 @@ README's blocks take the new tables while the rest of the README stays as it was
 
 import pytest
 
+from deckland.bench.suites import PROTOCOL_VERSION
 from deckland.studies.figures import Settings, regenerate, update_readme
 
 QUICK = Settings(sea_episodes=1, sea_seconds=4.0)
@@ -146,6 +147,8 @@ def test_the_sea_tables_command_repeats_their_run(monkeypatch):
                 "success_ci95": (0.4, 0.6),
                 "off_pad": 1,
                 "too_hard_or_steep": 2,
+                "split": "test",
+                "protocol": "0123abcd",
             }
             for a in agents
         ]
@@ -156,7 +159,8 @@ def test_the_sea_tables_command_repeats_their_run(monkeypatch):
     args = build_parser().parse_args(shlex.split(command)[1:])
     assert args.agents.split(",") == ran["agents"] == list(figures.SEA_AGENTS)
     assert args.suite == "sea" and ran["suites"] == ["sea"]
-    header, _, row = summary.splitlines()
+    protocol, _, header, _, row = summary.splitlines()
+    assert protocol == f"Protocol v{PROTOCOL_VERSION}, hash `0123abcd`, test split."
     for agent in figures.SEA_LANDING_COLUMNS:
         assert f"| {agent} |" in header
     assert row.count("0.50 [0.40–0.60]") == len(figures.SEA_LANDING_COLUMNS)
@@ -167,3 +171,22 @@ def test_the_sea_tables_command_repeats_their_run(monkeypatch):
     assert "ppo-marine" not in thesis_header and "| hierarchy-marine |" in thesis_header
     args = build_parser().parse_args(["bench", "--suite", "sea"])
     assert args.agents.split(",") == list(figures.BENCH_AGENTS)
+
+
+def test_the_readme_summaries_name_the_bench_runs_protocol(monkeypatch):
+    """The README's results tables come from one bench run each, and say which protocol
+    (its version and hash) and which split it flew."""
+    from deckland.studies import figures
+
+    def result(suite, test):
+        return {"agent": "hierarchy", "suite": suite, "test": test, "success_rate": 1.0,
+                "success_ci95": (0.9, 1.0), "off_pad": 0, "too_hard_or_steep": 0,
+                "per_texture": {}, "split": "test", "protocol": "0123abcd"}  # fmt: skip
+
+    results = [result("sea-landing", "sea state 0"), result("landing", "static pad")]
+    monkeypatch.setattr(figures, "_bench", lambda *args: ("deckland bench", results, "report"))
+    summaries = {name: text for name, _, text in figures.bench_sea(Settings())}
+    summaries |= {name: text for name, _, text in figures.bench_thesis(Settings())}
+    for name in ("readme-sea", "readme-thesis"):
+        expected = f"Protocol v{PROTOCOL_VERSION}, hash `0123abcd`, test split.\n"
+        assert summaries[name].startswith(expected)
