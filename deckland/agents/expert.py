@@ -89,6 +89,7 @@ def expert_setpoints(
     climb_ceiling: float = 0.0,
     descent_cone: float = DESCENT_ZONE_PER_METRE,
     land_within: float = LANDING_LAND_WITHIN,
+    recentre_below: float = 0.0,
 ) -> np.ndarray:
     """The continuous expert's set-points (k, 4) in [-1, 1] for ``deckland/LandingContinuous-v0``:
     a velocity towards the pad, and full descent while inside the landing's zone (by
@@ -97,6 +98,8 @@ def expert_setpoints(
     height, so that a wider one asks a camera-only policy for less precision high up,
     where the pad is a few pixels. ``land_within`` sets the zone below 1.5 m, so that a
     narrower one leaves more of the pad for a gust to drift the drone over in the last step.
+    Below ``recentre_below`` (m) a drone outside the zone climbs rather than hold its
+    height, so that it re-centres above the deck's crests instead of where one meets it.
 
     With ``climb_outside`` above 0 it also climbs at full rate while the pad is farther off
     than that share of the height on either body axis (the camera's half-view is
@@ -122,6 +125,7 @@ def expert_setpoints(
         if climb_ceiling > 0:
             far &= height < climb_ceiling
         up = np.where(far & ~inside, 1.0, up)
+    up = np.where((height < recentre_below) & ~inside, 1.0, up)
     return np.column_stack([lateral, up, np.zeros(len(body))]).astype(np.float32)
 
 

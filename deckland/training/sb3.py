@@ -86,6 +86,9 @@ class SB3Config:
     land_within: float = LANDING_LAND_WITHIN
     """Below 1.5 m, the labels descend only within this distance (m) of the pad's centre on
     either body axis (``expert_setpoints``' ``land_within``; below the pad's half-side)."""
+    recentre_below: float = 0.0
+    """Below this height (m) the labels of a drone outside the landing zone climb rather
+    than hold (``expert_setpoints``' ``recentre_below``); 0: they hold."""
     dagger_rounds: int = 0
     """Rounds of DAgger (Ross et al. 2011) after the first clone: the clone flies, the
     expert labels every state it reaches, and the clone trains again on all the labels so
@@ -144,6 +147,7 @@ class SB3Config:
             checks.positive_number(name, getattr(self, name))
         for name in ("wind", "demonstration_noise", "ent_coef", "climb_outside", "climb_ceiling"):
             checks.number(name, getattr(self, name), minimum=0.0)
+        checks.number("recentre_below", self.recentre_below, minimum=0.0)
         checks.positive_number("descent_cone", self.descent_cone)
         checks.positive_number("land_within", self.land_within)
         if self.land_within >= PAD_SIZE / 2:
@@ -170,7 +174,7 @@ class SB3Config:
     @property
     def expert_settings(self) -> dict:
         """The settings of the expert's labels (``expert_setpoints``' keywords)."""
-        keys = ("climb_outside", "climb_ceiling", "descent_cone", "land_within")
+        keys = ("climb_outside", "climb_ceiling", "descent_cone", "land_within", "recentre_below")
         return {key: getattr(self, key) for key in keys}
 
     @property
@@ -497,6 +501,7 @@ SETTINGS_ADDED = {
     "climb_ceiling": 0.0,
     "descent_cone": 0.08,
     "land_within": 0.5,
+    "recentre_below": 0.0,
 }
 """Settings added after runs were made, with the value those runs had: a run whose
 ``config.json`` lacks one ran with this, whatever the default is now."""

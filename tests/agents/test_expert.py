@@ -68,6 +68,10 @@ def test_a_narrower_landing_zone_holds_off_centre_near_the_deck_but_not_high_up(
     assert expert_setpoints(offsets, np.zeros(3))[:, 2].tolist() == [-1.0, -1.0, -1.0]
     narrow = expert_setpoints(offsets, np.zeros(3), land_within=0.3)
     assert narrow[:, 2].tolist() == [0.0, -1.0, -1.0]
+    # With recentre_below, the drone off the centre near the deck climbs instead of holding
+    # where a crest would meet it; the centred one still lands.
+    recentring = expert_setpoints(offsets, np.zeros(3), land_within=0.3, recentre_below=1.5)
+    assert recentring[:, 2].tolist() == [1.0, -1.0, -1.0]
 
 
 @pytest.mark.parametrize("task", ["detection", "descent", "landing"])

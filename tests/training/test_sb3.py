@@ -114,7 +114,8 @@ def test_resume_refuses_other_settings_and_a_corrupt_checkpoint(tmp_path):
 
 
 OTHER_VALUES = {"dagger_rounds": 2, "dagger_steps": 64, "climb_outside": 0.6,
-                "climb_ceiling": 12.0, "descent_cone": 0.2, "land_within": 0.3}  # fmt: skip
+                "climb_ceiling": 12.0, "descent_cone": 0.2, "land_within": 0.3,
+                "recentre_below": 1.5}  # fmt: skip
 
 
 @pytest.mark.parametrize("setting", sorted(training.SETTINGS_ADDED))
