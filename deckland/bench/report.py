@@ -44,17 +44,25 @@ def overall(results: list[dict], suite: str, tests) -> dict[str, tuple[float, fl
     return table
 
 
+def protocol_line(results: list[dict]) -> str:
+    """The results' protocol version, hash and split, as the report and the README's
+    summaries of it open, so that a reader can tell whether two tables flew the same
+    tests and seeds."""
+    split = results[0].get("split", "test") if results else "test"
+    fingerprint = results[0].get("protocol", "–") if results else "–"
+    return f"Protocol v{PROTOCOL_VERSION}, hash `{fingerprint}`, **{split}** split"
+
+
 def markdown(results: list[dict], episodes: int | None = None) -> str:
     """The report's text: the thesis tables, per-test tables and per-texture tables
     (``episodes``: per test; None: as the results ran them)."""
     agents = list(dict.fromkeys(r["agent"] for r in results))
     suites = [s for s in SUITES if any(r["suite"] == s for r in results)]
     split = results[0].get("split", "test") if results else "test"
-    fingerprint = results[0].get("protocol", "–") if results else "–"
     lines = [
         "# deckland benchmark",
         "",
-        f"Protocol v{PROTOCOL_VERSION}, hash `{fingerprint}`, **{split}** split"
+        protocol_line(results)
         + (
             " (training textures, its own seeds: for choosing, not for reporting)"
             if split == "validation"

@@ -108,15 +108,6 @@ def _bench(
     return command, results, text
 
 
-def _protocol_line(results: list[dict]) -> str:
-    """The bench run's protocol above a summary of it, so that a reader can tell whether
-    two tables were measured on the same tests and seeds."""
-    from deckland.bench.suites import PROTOCOL_VERSION
-
-    split = results[0].get("split", "test")
-    return f"Protocol v{PROTOCOL_VERSION}, hash `{results[0]['protocol']}`, {split} split."
-
-
 def _cell(result: dict | None) -> str:
     if result is None:
         return "–"
@@ -194,7 +185,7 @@ def bench_thesis(settings: Settings) -> list[Figure]:
     """The thesis's suites: the full report, and the README's summary in the form of
     thesis tables 5.2, 5.3, 5.5, 5.6 (each overall figure averages the tests the thesis
     averages) with the full landings."""
-    from deckland.bench.report import overall
+    from deckland.bench.report import overall, protocol_line
     from deckland.bench.thesis import TABLES
 
     command, results, text = _bench("thesis", settings)
@@ -217,7 +208,7 @@ def bench_thesis(settings: Settings) -> list[Figure]:
         )
         lines.append("| " + " | ".join(row) + " |")
     summary = "\n".join(
-        [_protocol_line(results), "", *lines, "", "Full landings (`Landing-v0`):", ""]
+        [protocol_line(results) + ".", "", *lines, "", "Full landings (`Landing-v0`):", ""]
         + _landing_rows(results, "landing")
     )
     return [
@@ -229,9 +220,11 @@ def bench_thesis(settings: Settings) -> list[Figure]:
 
 def bench_sea(settings: Settings) -> list[Figure]:
     """The sea suites: the full report, and the README's summary (the landings)."""
+    from deckland.bench.report import protocol_line
+
     command, results, text = _bench("sea", settings, SEA_AGENTS)
     rows = _landing_rows(results, "sea-landing", SEA_LANDING_COLUMNS)
-    summary = "\n".join([_protocol_line(results), "", *rows]) + "\n"
+    summary = "\n".join([protocol_line(results) + ".", "", *rows]) + "\n"
     return [("bench-sea", command, text), ("readme-sea", command, summary)]
 
 

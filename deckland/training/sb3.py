@@ -33,7 +33,12 @@ from pathlib import Path
 import numpy as np
 
 from deckland import checks, files
-from deckland.agents.expert import DESCENT_ZONE_PER_METRE, LANDING_LAND_WITHIN, expert_setpoints
+from deckland.agents.expert import (
+    DESCENT_ZONE_PER_METRE,
+    LANDING_LAND_WITHIN,
+    LANDING_TOUCHDOWN_HEIGHT,
+    expert_setpoints,
+)
 from deckland.agents.sb3 import FRAMES, SENSORS, SB3Agent, sensor_features
 from deckland.agents.sb3 import sensor_observation_space as _sensor_space
 from deckland.sim.markers import PAD_SIZE
@@ -148,6 +153,13 @@ class SB3Config:
         for name in ("wind", "demonstration_noise", "ent_coef", "climb_outside", "climb_ceiling"):
             checks.number(name, getattr(self, name), minimum=0.0)
         checks.number("recentre_below", self.recentre_below, minimum=0.0)
+        if self.recentre_below > LANDING_TOUCHDOWN_HEIGHT:
+            raise ConfigError(
+                "recentre_below",
+                f"recentre_below {self.recentre_below:g} must be at most"
+                f" {LANDING_TOUCHDOWN_HEIGHT:g} m, where the landing zone starts; higher up"
+                " the descent cone and climb_outside govern",
+            )
         checks.positive_number("descent_cone", self.descent_cone)
         checks.positive_number("land_within", self.land_within)
         if self.land_within >= PAD_SIZE / 2:

@@ -72,6 +72,9 @@ def test_a_narrower_landing_zone_holds_off_centre_near_the_deck_but_not_high_up(
     # where a crest would meet it; the centred one still lands.
     recentring = expert_setpoints(offsets, np.zeros(3), land_within=0.3, recentre_below=1.5)
     assert recentring[:, 2].tolist() == [1.0, -1.0, -1.0]
+    # Above recentre_below it holds off the centre as before.
+    higher = expert_setpoints(np.array([[1.0, 0.0, -3.0]]), np.zeros(1), recentre_below=1.5)
+    assert higher[0, 2] == 0.0
 
 
 @pytest.mark.parametrize("task", ["detection", "descent", "landing"])

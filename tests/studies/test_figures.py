@@ -160,7 +160,7 @@ def test_the_sea_tables_command_repeats_their_run(monkeypatch):
     assert args.agents.split(",") == ran["agents"] == list(figures.SEA_AGENTS)
     assert args.suite == "sea" and ran["suites"] == ["sea"]
     protocol, _, header, _, row = summary.splitlines()
-    assert protocol == f"Protocol v{PROTOCOL_VERSION}, hash `0123abcd`, test split."
+    assert protocol == f"Protocol v{PROTOCOL_VERSION}, hash `0123abcd`, **test** split."
     for agent in figures.SEA_LANDING_COLUMNS:
         assert f"| {agent} |" in header
     assert row.count("0.50 [0.40–0.60]") == len(figures.SEA_LANDING_COLUMNS)
@@ -188,5 +188,5 @@ def test_the_readme_summaries_name_the_bench_runs_protocol(monkeypatch):
     summaries = {name: text for name, _, text in figures.bench_sea(Settings())}
     summaries |= {name: text for name, _, text in figures.bench_thesis(Settings())}
     for name in ("readme-sea", "readme-thesis"):
-        expected = f"Protocol v{PROTOCOL_VERSION}, hash `0123abcd`, test split.\n"
+        expected = f"Protocol v{PROTOCOL_VERSION}, hash `0123abcd`, **test** split.\n"
         assert summaries[name].startswith(expected)

@@ -157,12 +157,14 @@ def test_a_dagger_round_labels_the_policys_own_flights(tmp_path):
 
     # A wider descent cone and a narrower landing zone reach the labels: more of the
     # expert's own descend with the one, fewer with the other.
-    def descending(**changed):
+    def share(label, **changed):
         config = training.SB3Config(**{**TINY, **settings, "demonstration_noise": 0.0, **changed})
-        return np.mean(training.demonstrations(config, False)[0]["actions"][:, 2] == -1.0)
+        return np.mean(training.demonstrations(config, False)[0]["actions"][:, 2] == label)
 
     default = np.mean(expert["actions"][:, 2] == -1.0)
-    assert descending(descent_cone=0.3) > default > descending(land_within=0.1)
+    assert share(-1.0, descent_cone=0.3) > default > share(-1.0, land_within=0.1)
+    # And a climb to re-centre near the deck: more of them climb.
+    assert share(1.0, land_within=0.1, recentre_below=1.5) > share(1.0, land_within=0.1)
 
 
 def test_bad_settings_are_refused_in_one_line(tmp_path):
@@ -185,6 +187,8 @@ def test_bad_settings_are_refused_in_one_line(tmp_path):
         training.SB3Config(descent_cone=0.6, climb_outside=0.6)
     with pytest.raises(ValueError, match="below the pad's half-side"):
         training.SB3Config(land_within=0.8)
+    with pytest.raises(ValueError, match="recentre_below 3 must be at most 1.5"):
+        training.SB3Config(recentre_below=3.0)
 
 
 def test_the_cloned_policy_flies_towards_the_pad(tmp_path):
