@@ -150,9 +150,9 @@ class SB3Config:
             )
         for name in ("lr", "clone_lr", "clip_range", "gamma", "gae_lambda"):
             checks.positive_number(name, getattr(self, name))
-        for name in ("wind", "demonstration_noise", "ent_coef", "climb_outside", "climb_ceiling"):
+        non_negative = ("wind", "demonstration_noise", "ent_coef", "climb_outside")
+        for name in (*non_negative, "climb_ceiling", "recentre_below"):
             checks.number(name, getattr(self, name), minimum=0.0)
-        checks.number("recentre_below", self.recentre_below, minimum=0.0)
         if self.recentre_below > LANDING_TOUCHDOWN_HEIGHT:
             raise ConfigError(
                 "recentre_below",
