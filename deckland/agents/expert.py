@@ -11,12 +11,17 @@ an agent that could fly a real drone.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from deckland.agents.heave import GENTLE_SHARE
 from deckland.envs.continuous import SETPOINT_SCALE
 from deckland.envs.detection import MOVE_SECONDS
+from deckland.envs.landing import MAX_DECK_TILT, MAX_IMPACT_SPEED
 from deckland.envs.tasks import TASKS, LandingAction
 from deckland.envs.tasks import DetectionAction as Move
+from deckland.sim.world import LEG_CLEARANCE
 
 INNER_ZONE = {"detection": 0.9, "descent": 0.35, "landing": 0.35}
 """Half-side (m) inside which the expert finishes. Detection: well inside the 1.5 m zone,
@@ -37,6 +42,8 @@ CONTINUOUS_GAIN = 0.9
 """Share of the sideways offset one continuous step aims to cover: a set-point held for
 2 s moves the drone about twice its speed, and the settle carries it a little further,
 so aiming short keeps it from overshooting."""
+HEAVE_GRID = 0.05
+"""s between the looked-ahead samples: 2.5 cm of a full-rate descent."""
 EXPERT_TASKS = (*INNER_ZONE, "continuous")
 """The tasks the expert plays (the continuous one with :func:`expert_setpoints`)."""
 
@@ -82,6 +89,88 @@ def lateral_setpoints(body: np.ndarray) -> np.ndarray:
     return np.clip(body * CONTINUOUS_GAIN / (MOVE_SECONDS * SETPOINT_SCALE[:2]), -1.0, 1.0)
 
 
+@dataclass(frozen=True)
+class DeckAhead:
+    """The deck under each of k drones over the next two steps (its own and a hover after
+    it, so that a label never leaves the drone where the next crest meets it while it
+    hovers), every ``HEAVE_GRID`` from one grid step after now: the simulator's own
+    future, so for a training expert only."""
+
+    gap: np.ndarray
+    """(k, T) m: the height the drone's body would rest at on the pad, minus its height now."""
+    climb: np.ndarray
+    """(k, T) m/s: the pad's vertical speed."""
+    tilt: np.ndarray
+    """(k, T) degrees: the deck's tilt from level."""
+    drone_climb: np.ndarray
+    """(k,) m/s: the drone's vertical speed now."""
+    drift: np.ndarray
+    """(k,) m/s: the autopilot's drift on the vertical set-point now."""
+    response_rate: float
+    """1/s: how fast the drone's vertical speed follows its set-point. The velocity loop is
+    a PD on the speed, kp (v* - v) - kd a, so it is first order with rate kp / (1 + kd)."""
+
+
+def deck_ahead(world, index: np.ndarray, settle_seconds: float) -> DeckAhead:
+    """What :class:`DeckAhead` holds for the drones ``index`` of a ``deckland.sim.World``
+    whose steps settle for ``settle_seconds`` after each held set-point."""
+    horizon = 2 * (MOVE_SECONDS + settle_seconds)
+    times = np.arange(1, round(horizon / HEAVE_GRID) + 1) * HEAVE_GRID
+    rows = np.repeat(index, len(times))
+    at = world.time[rows] + np.tile(times, len(index))
+    position, rotation = world.platform.deck_matrix(at, rows)
+    shape = (len(index), len(times))
+    tilt = np.degrees(np.arccos(np.clip(rotation[:, 2, 2], -1.0, 1.0)))
+    vehicle = world.vehicles.config
+    return DeckAhead(
+        gap=position[:, 2].reshape(shape) + LEG_CLEARANCE - world.uav_position[index, 2][:, None],
+        climb=world.platform.velocity(at, rows)[:, 2].reshape(shape),
+        tilt=tilt.reshape(shape),
+        drone_climb=world.vehicles.velocity[index, 2].copy(),
+        drift=world.vehicles.drift[index, 2].copy(),
+        response_rate=vehicle.velocity_kp / (1.0 + vehicle.velocity_kd),
+    )
+
+
+def meets_deck(ahead: DeckAhead, up: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Whether each drone, holding the set-point ``up`` (k,) for its step and then hovering,
+    meets the deck within the look-ahead, and whether gently (impact speed and tilt within
+    ``GENTLE_SHARE`` of the landing's limits, a margin for the noise of the flown
+    set-points). The drone's vertical speed follows its set-point, drift included, at the
+    velocity loop's rate. (``deckland.agents.heave`` predicts the same touchdown for a
+    pilot, from a model fitted to its sensors; the expert reads the deck's true future.)"""
+    steps = ahead.gap.shape[1]
+    held = np.arange(1, steps + 1) * HEAVE_GRID <= MOVE_SECONDS
+    command = np.where(held[None], (up * SETPOINT_SCALE[2])[:, None], 0.0)
+    target = command + ahead.drift[:, None]
+    follow = 1.0 - np.exp(-HEAVE_GRID * ahead.response_rate)
+    speed = np.empty_like(target)
+    current = ahead.drone_climb.astype(np.float64)
+    for j in range(steps):
+        current = current + follow * (target[:, j] - current)
+        speed[:, j] = current
+    below = np.cumsum(speed, axis=1) * HEAVE_GRID <= ahead.gap
+    meets = below.any(axis=1)
+    first = np.argmax(below, axis=1)  # the first contact, where there is one
+    rows = np.arange(len(first))
+    impact = ahead.climb[rows, first] - speed[rows, first]
+    gentle = (impact <= GENTLE_SHARE * MAX_IMPACT_SPEED) & (
+        ahead.tilt[rows, first] <= GENTLE_SHARE * MAX_DECK_TILT
+    )
+    return meets, meets & gentle
+
+
+def time_to_heave(up: np.ndarray, inside: np.ndarray, ahead: DeckAhead) -> np.ndarray:
+    """The vertical labels ``up`` (k,) timed to the deck: a descent that the deck would meet
+    hard becomes a hover, and a hover that it would meet (hard, or at all outside the
+    landing zone, where a touchdown may miss the pad) becomes a climb."""
+    meets, gentle = meets_deck(ahead, np.full(len(up), -1.0))
+    up = np.where((up == -1.0) & meets & ~gentle, 0.0, up)
+    meets, gentle = meets_deck(ahead, np.zeros(len(up)))
+    risky = meets & (~gentle | ~inside)
+    return np.where((up == 0.0) & risky, 1.0, up)
+
+
 def expert_setpoints(
     offset: np.ndarray,
     yaw: np.ndarray,
@@ -90,6 +179,7 @@ def expert_setpoints(
     descent_cone: float = DESCENT_ZONE_PER_METRE,
     land_within: float = LANDING_LAND_WITHIN,
     recentre_below: float = 0.0,
+    ahead: DeckAhead | None = None,
 ) -> np.ndarray:
     """The continuous expert's set-points (k, 4) in [-1, 1] for ``deckland/LandingContinuous-v0``:
     a velocity towards the pad, and full descent while inside the landing's zone (by
@@ -100,6 +190,9 @@ def expert_setpoints(
     narrower one leaves more of the pad for a gust to drift the drone over in the last step.
     Below ``recentre_below`` (m) a drone outside the zone climbs rather than hold its
     height, so that it re-centres above the deck's crests instead of where one meets it.
+    With ``ahead`` (the deck's future, :func:`deck_ahead`) the labels are timed to the
+    deck's heave (:func:`time_to_heave`), so that a camera-only policy with the range
+    finder's history can learn to wait for a quiet deck.
 
     With ``climb_outside`` above 0 it also climbs at full rate while the pad is farther off
     than that share of the height on either body axis (the camera's half-view is
@@ -126,6 +219,8 @@ def expert_setpoints(
             far &= height < climb_ceiling
         up = np.where(far & ~inside, 1.0, up)
     up = np.where((height < recentre_below) & ~inside, 1.0, up)
+    if ahead is not None:
+        up = time_to_heave(up, inside, ahead)
     return np.column_stack([lateral, up, np.zeros(len(body))]).astype(np.float32)
 
 

@@ -48,6 +48,11 @@ class HeaveFit:
         return (self.height(t + self.dt / 2) - self.height(t - self.dt / 2)) / self.dt
 
 
+GENTLE_SHARE = 0.8
+"""A touchdown is started only where its predicted impact speed stays within this share of
+the limit: a margin for what the prediction leaves out."""
+
+
 class HeavePredictor:
     """Fits the deck's recent heights and predicts them a few seconds ahead.
 
@@ -127,7 +132,7 @@ def land_now(
     descent_speed: float,
     wait: float,
     max_impact_speed: float,
-    margin: float = 0.8,
+    margin: float = GENTLE_SHARE,
     drone_height: float = 0.0,
 ) -> bool:
     """Whether a hovering drone at ``drone_height`` (in the fit's frame; 0 when the fit is
@@ -163,7 +168,7 @@ class HeaveTimer:
         predictor: HeavePredictor | None = None,
         descent_speed: float = 0.5,
         max_impact_speed: float = 1.0,
-        margin: float = 0.8,
+        margin: float = GENTLE_SHARE,
         max_gap: float = 0.5,
         calm: float = 0.1,
         recent: float = 20.0,

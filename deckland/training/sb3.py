@@ -37,6 +37,7 @@ from deckland.agents.expert import (
     DESCENT_ZONE_PER_METRE,
     LANDING_LAND_WITHIN,
     LANDING_TOUCHDOWN_HEIGHT,
+    deck_ahead,
     expert_setpoints,
 )
 from deckland.agents.sb3 import FRAMES, SENSORS, SB3Agent, sensor_features
@@ -94,6 +95,10 @@ class SB3Config:
     recentre_below: float = 0.0
     """Below this height (m) the labels of a drone outside the landing zone climb rather
     than hold (``expert_setpoints``' ``recentre_below``); 0: they hold."""
+    heave_timed: bool = False
+    """The labels look ahead at the deck's own future (``deck_ahead``) and time their
+    descent to its heave (``time_to_heave``): a descent the deck would meet hard hovers,
+    and a hover it would meet climbs."""
     dagger_rounds: int = 0
     """Rounds of DAgger (Ross et al. 2011) after the first clone: the clone flies, the
     expert labels every state it reaches, and the clone trains again on all the labels so
@@ -185,9 +190,9 @@ class SB3Config:
 
     @property
     def expert_settings(self) -> dict:
-        """The settings of the expert's labels (``expert_setpoints``' keywords)."""
+        """The settings of the expert's labels (the keywords of the env's ``expert``)."""
         keys = ("climb_outside", "climb_ceiling", "descent_cone", "land_within", "recentre_below")
-        return {key: getattr(self, key) for key in keys}
+        return {key: getattr(self, key) for key in (*keys, "heave_timed")}
 
     @property
     def pretrain_updates(self) -> int:
@@ -303,11 +308,14 @@ class _LandingVecEnv:
         features = sensor_features(infos["range"], infos["baro_altitude"], infos["range_history"])
         return {FRAMES: self.core.obs[index].copy(), SENSORS: features}
 
-    def expert(self, **settings) -> np.ndarray:
+    def expert(self, heave_timed: bool = False, **settings) -> np.ndarray:
         """The privileged expert's set-points for every drone (training only), with
-        ``expert_setpoints``' keyword settings."""
+        ``expert_setpoints``' keyword settings; ``heave_timed``: timed to the deck's own
+        future."""
         infos = self.core.infos(self.all)
-        return expert_setpoints(infos["offset"], infos["uav_yaw"], **settings)
+        world, settle = self.core.world, self.core.settle_seconds
+        ahead = deck_ahead(world, self.all, settle) if heave_timed else None
+        return expert_setpoints(infos["offset"], infos["uav_yaw"], ahead=ahead, **settings)
 
     def get_state(self) -> dict:
         return {"batch": self.batch.get_state(), "returns": self.returns.copy()}
@@ -514,6 +522,7 @@ SETTINGS_ADDED = {
     "descent_cone": 0.08,
     "land_within": 0.5,
     "recentre_below": 0.0,
+    "heave_timed": False,
 }
 """Settings added after runs were made, with the value those runs had: a run whose
 ``config.json`` lacks one ran with this, whatever the default is now."""

@@ -5,8 +5,17 @@ import numpy as np
 import pytest
 
 import deckland  # noqa: F401  (registers the envs)
-from deckland.agents.expert import expert_actions, expert_actions_from_infos, expert_setpoints
+from deckland.agents.expert import (
+    HEAVE_GRID,
+    DeckAhead,
+    deck_ahead,
+    expert_actions,
+    expert_actions_from_infos,
+    expert_setpoints,
+    meets_deck,
+)
 from deckland.envs.tasks import TASKS, DescentAction, DetectionAction, LandingAction
+from deckland.sim.world import LEG_CLEARANCE
 
 
 def test_expert_moves_along_the_larger_body_offset_and_finishes_inside():
@@ -75,6 +84,68 @@ def test_a_narrower_landing_zone_holds_off_centre_near_the_deck_but_not_high_up(
     # Above recentre_below it holds off the centre as before.
     higher = expert_setpoints(np.array([[1.0, 0.0, -3.0]]), np.zeros(1), recentre_below=1.5)
     assert higher[0, 2] == 0.0
+
+
+def heaving_deck(height: float, climb: float, k: int = 1) -> DeckAhead:
+    """A deck rising at a steady ``climb`` (m/s) towards a hovering drone ``height`` above
+    it (the legs' clearance counted), over a look-ahead of two steps."""
+    times = np.arange(1, 161) * HEAVE_GRID
+    gap = np.tile(LEG_CLEARANCE - height + climb * times, (k, 1))
+    return DeckAhead(
+        gap, np.full_like(gap, climb), np.zeros_like(gap), np.zeros(k), np.zeros(k), 2.5
+    )
+
+
+def test_the_deck_is_met_gently_or_hard_as_its_heave_and_the_descent_add_up():
+    """A full-rate descent meets a still deck 0.8 m below at about 0.5 m/s, gently; the same
+    deck rising at 0.6 m/s is met at about 1.1 m/s, too hard; a hover 3 m above a still
+    deck never meets it, and neither does a descent from 1.3 m, which stops short."""
+    descend = np.array([-1.0])
+    assert [bool(a[0]) for a in meets_deck(heaving_deck(0.8, 0.0), descend)] == [True, True]
+    assert [bool(a[0]) for a in meets_deck(heaving_deck(0.8, 0.6), descend)] == [True, False]
+    assert not meets_deck(heaving_deck(3.0, 0.0), np.zeros(1))[0][0]
+    assert not meets_deck(heaving_deck(1.3, 0.0), descend)[0][0]
+
+
+def test_heave_timed_labels_hover_for_a_rising_deck_and_climb_from_one_that_meets_a_hover():
+    """Timed to the heave, a centred drone 1.2 m above a deck rising at 0.6 m/s hovers
+    rather than descend onto it too hard (the rising deck meets the hover gently), and one
+    held off the centre climbs, where a touchdown could miss the pad; a deck rising at
+    0.9 m/s would meet even the hover too hard, so both climb. Over a still deck the
+    labels stay as untimed."""
+    offsets = np.array([[0.1, 0.0, -1.2], [0.45, 0.0, -1.2]])
+    untimed = expert_setpoints(offsets, np.zeros(2), land_within=0.3)[:, 2]
+    assert untimed.tolist() == [-1.0, 0.0]
+
+    def timed(climb):
+        ahead = heaving_deck(1.2, climb, 2)
+        return expert_setpoints(offsets, np.zeros(2), land_within=0.3, ahead=ahead)[:, 2].tolist()
+
+    assert timed(0.0) == [-1.0, 0.0]
+    assert timed(0.6) == [0.0, 1.0]
+    assert timed(0.9) == [1.0, 1.0]
+
+
+def test_the_deck_ahead_starts_where_the_deck_is_now():
+    """``deck_ahead`` reads the simulator's own future: its first sample is the pad's height
+    and speed now (within one grid step of its heave), over a deck that heaves and tilts,
+    and the drone's own climb is its state's."""
+    from deckland.envs.continuous import LandingContinuousVectorEnv
+
+    envs = LandingContinuousVectorEnv(2, platform="usv-sea-state-4", textures="water-train")
+    envs.reset(seed=4)
+    envs.core.step(np.arange(2), np.zeros((2, 4), np.float32))
+    world = envs.core.world
+    ahead = deck_ahead(world, np.arange(2), envs.core.settle_seconds)
+    assert ahead.gap.shape == (2, 160)
+    infos = envs.core.infos(np.arange(2))
+    now = -infos["height_above_deck"] + LEG_CLEARANCE
+    np.testing.assert_allclose(ahead.gap[:, 0] - HEAVE_GRID * ahead.climb[:, 0], now, atol=0.01)
+    np.testing.assert_allclose(
+        ahead.climb[:, 0], world.platform.velocity(world.time)[:, 2], atol=0.05
+    )
+    assert np.ptp(ahead.gap, axis=1).min() > 0.1 and ahead.tilt.max() > 0.5
+    np.testing.assert_array_equal(ahead.drone_climb, world.vehicles.velocity[:, 2])
 
 
 @pytest.mark.parametrize("task", ["detection", "descent", "landing"])

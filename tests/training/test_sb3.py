@@ -115,7 +115,7 @@ def test_resume_refuses_other_settings_and_a_corrupt_checkpoint(tmp_path):
 
 OTHER_VALUES = {"dagger_rounds": 2, "dagger_steps": 64, "climb_outside": 0.6,
                 "climb_ceiling": 12.0, "descent_cone": 0.2, "land_within": 0.3,
-                "recentre_below": 1.5}  # fmt: skip
+                "recentre_below": 1.5, "heave_timed": True}  # fmt: skip
 
 
 @pytest.mark.parametrize("setting", sorted(training.SETTINGS_ADDED))
@@ -165,6 +165,10 @@ def test_a_dagger_round_labels_the_policys_own_flights(tmp_path):
     assert share(-1.0, descent_cone=0.3) > default > share(-1.0, land_within=0.1)
     # And a climb to re-centre near the deck: more of them climb.
     assert share(1.0, land_within=0.1, recentre_below=1.5) > share(1.0, land_within=0.1)
+    # And the labels timed to the heave: over a sea-state-5 deck some of the expert's hovers
+    # near it turn to climbs, where the deck would meet them.
+    rough = {"sea_state": 5, "land_within": 0.1}
+    assert share(1.0, heave_timed=True, **rough) > share(1.0, **rough)
 
 
 def test_bad_settings_are_refused_in_one_line(tmp_path):
