@@ -1,0 +1,62 @@
+"""How the continuous expert's noisy flights end, as train-sb3 flies them for its
+demonstrations: the expert's set-points with Gaussian noise, in a run config's world at
+each sea state asked for. A run's clone cannot land more often than the labels it learns
+from, so this measures a setting of the labels before a training run spends half an hour
+on it.
+
+Usage: python scripts/expert_flights.py CONFIG.toml FLIGHTS SEA_STATE [SEA_STATE ...]
+  e.g. python scripts/expert_flights.py configs/sb3-ppo-sea/recipe.toml 48 3 4 5
+Env SEED (default 5) seeds the flights and their noise.
+"""
+
+import os
+import sys
+
+import numpy as np
+
+from deckland.training.sb3 import LandingVecEnv, config_from_file
+
+ENVS = 8
+
+
+def fly(config, sea_state: int, flights: int, seed: int) -> dict[str, int]:
+    """Counts of each ending over ``flights`` noisy expert flights at ``sea_state``."""
+    envs = LandingVecEnv(ENVS, seed, **config.world(sea_state=sea_state))
+    envs.reset()
+    core, world, every = envs.core, envs.core.world, envs.all
+    rng = np.random.default_rng(seed)
+    counts = {"landed": 0, "too hard or steep": 0, "off the pad": 0, "time-out": 0}
+    flown = 0
+    while flown < flights:
+        labels = envs.expert(**config.expert_settings)
+        noise = rng.normal(0.0, config.demonstration_noise, labels.shape)
+        _, terminated, truncated = core.step(every, np.clip(labels + noise, -1.0, 1.0))
+        ended = np.flatnonzero(terminated | truncated)
+        for i in ended[: flights - flown]:
+            if not terminated[i]:
+                counts["time-out"] += 1
+            elif core.success[i]:
+                counts["landed"] += 1
+            elif world.touchdown_on_pad[i]:
+                counts["too hard or steep"] += 1
+            else:
+                counts["off the pad"] += 1
+        flown += len(ended)
+        if len(ended):
+            core.reset(ended, envs.batch.np_random)
+    return counts
+
+
+def main(path: str, flights: int, sea_states: list[int]) -> None:
+    config = config_from_file(path)
+    seed = int(os.environ.get("SEED", "5"))
+    print(f"{path}: {flights} noisy expert flights a sea state, wind {config.wind:g} m/s")
+    for state in sea_states:
+        counts = fly(config, state, flights, seed)
+        print(f"sea state {state}: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
+
+
+if __name__ == "__main__":
+    if len(sys.argv) < 4:
+        sys.exit(__doc__)
+    main(sys.argv[1], int(sys.argv[2]), [int(s) for s in sys.argv[3:]])
