@@ -1,9 +1,12 @@
 """How a continuous-landing agent's flights end, flight by flight, on the validation split:
 for each episode of one sea landing test, how it ended (landed, a touchdown that failed,
 or the time-out), its lowest and last height over the deck, and its last and closest
-distance from the pad. The time-outs' last ten steps show where the drone went.
+distance from the pad. The time-outs' last ten steps show where the drone went. With a
+train-sb3 CONFIG, each failed touchdown's last three steps show, beside the agent's
+vertical set-point, the label that CONFIG's expert (timed to the heave if it says so)
+would have given there: whether a policy failed its labels or the labels failed it.
 
-Usage: python scripts/continuous_flights.py AGENT EPISODES TEST
+Usage: python scripts/continuous_flights.py AGENT EPISODES TEST [CONFIG]
   e.g. python scripts/continuous_flights.py ppo-marine 25 0   (TEST: the index of the
   sea landing test, 0 = sea state 0 in calm air)
 """
@@ -13,13 +16,26 @@ import sys
 import gymnasium as gym
 import numpy as np
 
+from deckland.agents.expert import deck_ahead, expert_setpoints
 from deckland.agents.factory import make_agent
 from deckland.bench.suites import SPLITS, split_suites
 from deckland.envs.base import agent_view
 from deckland.envs.tasks import TASKS
+from deckland.training.sb3 import config_from_file
 
 
-def main(name: str, episodes: int, test_index: int) -> None:
+def expert_up(env, info, config) -> float:
+    """The vertical label ``config``'s expert gives the drone of ``env`` now."""
+    core = env.unwrapped.core
+    settings = dict(config.expert_settings)
+    timed = settings.pop("heave_timed")
+    ahead = deck_ahead(core.world, np.array([0]), core.settle_seconds) if timed else None
+    offset, yaw = info["offset"][None], [info["uav_yaw"]]
+    return float(expert_setpoints(offset, yaw, ahead=ahead, **settings)[0, 2])
+
+
+def main(name: str, episodes: int, test_index: int, config_path: str | None = None) -> None:
+    config = config_from_file(config_path) if config_path else None
     env_id = TASKS["continuous"].env_id
     test = split_suites("validation")["sea-landing"][test_index]
     env, agent = gym.make(env_id, **test.kwargs), make_agent(name, env_id)
@@ -29,9 +45,13 @@ def main(name: str, episodes: int, test_index: int) -> None:
         obs, info = env.reset(seed=seed)
         agent.reset()
         agent.observe(agent_view(info, agent))
-        heights, distances = [], []
+        heights, distances, steps = [], [], []
         while True:
-            obs, _, terminated, truncated, info = env.step(agent.act(obs))
+            action = agent.act(obs)
+            if config is not None:
+                up = expert_up(env, info, config)
+                steps.append((round(info["height_above_deck"], 1), round(float(action[2]), 2), up))
+            obs, _, terminated, truncated, info = env.step(action)
             agent.observe(agent_view(info, agent))
             heights.append(info["height_above_deck"])
             distances.append(float(np.hypot(*info["offset"][:2])))
@@ -43,6 +63,9 @@ def main(name: str, episodes: int, test_index: int) -> None:
             f" last {heights[-1]:4.1f}  distance closest {min(distances):4.1f}"
             f" last {distances[-1]:4.1f}"
         )
+        if ending == "touchdown" and config is not None:
+            line += f"  impact {info['impact_speed']:.2f} m/s"
+            line += f"  last three (height, agent's up, expert's up) {steps[-3:]}"
         if ending == "time-out":
             line += f"  last ten heights {np.round(heights[-10:], 1).tolist()}"
             line += f" distances {np.round(distances[-10:], 1).tolist()}"
@@ -50,4 +73,4 @@ def main(name: str, episodes: int, test_index: int) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], int(sys.argv[2]), int(sys.argv[3]))
+    main(sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), *sys.argv[4:5])
