@@ -55,6 +55,8 @@ LAST = "last.zip"
 CHECKPOINT = "checkpoint"
 SUMMARY = "summary.json"
 """Written when the run ends: its steps, seconds and best evaluation."""
+RETIMED = "retimed"
+"""The demonstrations' key of whether the heave timing changed a transition's label."""
 RUN_FILES = (CONFIG, MODEL, LAST, CHECKPOINT, SUMMARY, "scalars.csv", "tensorboard")
 
 
@@ -99,6 +101,9 @@ class SB3Config:
     """The labels look ahead at the deck's own future (``deck_ahead``) and time their
     descent to its heave (``time_to_heave``): a descent the deck would meet hard hovers,
     and a hover it would meet climbs."""
+    retimed_weight: float = 1.0
+    """Cloning draws the transitions whose label the timing changed this many times as
+    often as the others, so that the few waits near the deck are not averaged away."""
     dagger_rounds: int = 0
     """Rounds of DAgger (Ross et al. 2011) after the first clone: the clone flies, the
     expert labels every state it reaches, and the clone trains again on all the labels so
@@ -149,6 +154,12 @@ class SB3Config:
         for name in ("demonstrations", "clone_updates", "dagger_rounds"):
             checks.integer(name, getattr(self, name), minimum=0)
         checks.positive_int("dagger_steps", self.dagger_steps)
+        checks.positive_number("retimed_weight", self.retimed_weight)
+        if self.retimed_weight != 1.0 and not self.heave_timed:
+            raise ConfigError(
+                "retimed_weight",
+                "retimed_weight weights the heave timing's labels: set heave_timed too",
+            )
         if self.dagger_rounds and not self.demonstrations:
             raise ConfigError(
                 "dagger_rounds", "DAgger's rounds follow the first clone: set demonstrations too"
@@ -339,27 +350,34 @@ def demonstrations(
     rng = np.random.default_rng(seed)
     obs = envs.reset()
     wanted = config.demonstrations if policy is None else config.dagger_steps
-    kept: dict[str, list] = {FRAMES: [], SENSORS: [], "actions": [], "returns": []}
+    kept: dict[str, list] = {FRAMES: [], SENSORS: [], "actions": [], "returns": [], RETIMED: []}
     pending = [[] for _ in range(config.num_envs)]
     desc = "demonstrations" if policy is None else f"dagger round {dagger_round}"
     bar = progress_bar(wanted, 0, desc, "step", progress)
     collected, landed, episodes = 0, 0, 0
     while collected < wanted:
         label = envs.expert(**config.expert_settings)
+        retimed = np.zeros(config.num_envs, bool)
+        if config.heave_timed:
+            untimed = envs.expert(**{**config.expert_settings, "heave_timed": False})
+            retimed = label[:, 2] != untimed[:, 2]
         chosen = label if policy is None else policy.predict(obs, deterministic=True)[0]
         flown = np.clip(chosen + rng.normal(0.0, config.demonstration_noise, label.shape), -1, 1)
         envs.step_async(flown)
         next_obs, rewards, done, infos = envs.step_wait()
         for i in range(config.num_envs):
-            pending[i].append((obs[FRAMES][i], obs[SENSORS][i], label[i], float(rewards[i])))
+            pending[i].append(
+                (obs[FRAMES][i], obs[SENSORS][i], label[i], float(rewards[i]), retimed[i])
+            )
             if done[i]:
                 value = 0.0
-                for frames, sensors, action, reward in reversed(pending[i]):
+                for frames, sensors, action, reward, changed in reversed(pending[i]):
                     value = reward + config.gamma * value
                     kept[FRAMES].append(frames)
                     kept[SENSORS].append(sensors)
                     kept["actions"].append(action)
                     kept["returns"].append(value)
+                    kept[RETIMED].append(changed)
                 collected += len(pending[i])
                 landed += infos[i]["is_success"]
                 episodes += 1
@@ -403,8 +421,15 @@ def clone(
     rng = np.random.default_rng(config.seed + 2 + first_update)
     bar = progress_bar(config.clone_updates, 0, "cloning", "update", progress)
     n = len(data["actions"])
+    odds = None
+    if config.retimed_weight != 1.0:
+        weights = np.where(data[RETIMED], config.retimed_weight, 1.0)
+        odds = weights / weights.sum()
     for update in range(config.clone_updates):
-        pick = rng.integers(0, n, config.clone_batch)
+        if odds is None:
+            pick = rng.integers(0, n, config.clone_batch)
+        else:
+            pick = rng.choice(n, config.clone_batch, p=odds)
         obs = policy.obs_to_tensor({key: data[key][pick] for key in (FRAMES, SENSORS)})[0]
         actions = torch.as_tensor(data["actions"][pick])
         returns = torch.as_tensor(data["returns"][pick], dtype=torch.float32)
@@ -523,6 +548,7 @@ SETTINGS_ADDED = {
     "land_within": 0.5,
     "recentre_below": 0.0,
     "heave_timed": False,
+    "retimed_weight": 1.0,
 }
 """Settings added after runs were made, with the value those runs had: a run whose
 ``config.json`` lacks one ran with this, whatever the default is now."""

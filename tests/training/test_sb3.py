@@ -115,7 +115,7 @@ def test_resume_refuses_other_settings_and_a_corrupt_checkpoint(tmp_path):
 
 OTHER_VALUES = {"dagger_rounds": 2, "dagger_steps": 64, "climb_outside": 0.6,
                 "climb_ceiling": 12.0, "descent_cone": 0.2, "land_within": 0.3,
-                "recentre_below": 1.5, "heave_timed": True}  # fmt: skip
+                "recentre_below": 1.5, "heave_timed": True, "retimed_weight": 4.0}  # fmt: skip
 
 
 @pytest.mark.parametrize("setting", sorted(training.SETTINGS_ADDED))
@@ -130,8 +130,9 @@ def test_a_run_from_before_a_new_setting_resumes(tmp_path, setting):
     (tmp_path / training.CONFIG).write_text(json.dumps(saved))
     (tmp_path / training.SUMMARY).unlink()  # as a run killed before its end
     assert training.train_sb3(config, tmp_path, resume=True, progress=False)["steps"] == 64
-    other = training.SB3Config(**{**TINY, "steps": 64, setting: OTHER_VALUES[setting]})
-    with pytest.raises(ValueError, match=rf"other settings \({setting}\)"):
+    needs = {"heave_timed": True} if setting == "retimed_weight" else {}
+    other = training.SB3Config(**{**TINY, "steps": 64, **needs, setting: OTHER_VALUES[setting]})
+    with pytest.raises(ValueError, match=rf"other settings \([^)]*\b{setting}\b"):
         training.train_sb3(other, tmp_path, resume=True, progress=False)
 
 
@@ -169,6 +170,12 @@ def test_a_dagger_round_labels_the_policys_own_flights(tmp_path):
     # near it turn to climbs, where the deck would meet them.
     rough = {"sea_state": 5, "land_within": 0.1}
     assert share(1.0, heave_timed=True, **rough) > share(1.0, **rough)
+    # The demonstrations mark the labels that the timing changed, and only those.
+    timed = training.SB3Config(**{**TINY, **settings, **rough, "heave_timed": True})
+    data = training.demonstrations(timed, False)[0]
+    assert 0 < data[training.RETIMED].sum() < len(data[training.RETIMED])
+    untimed = training.SB3Config(**{**TINY, **settings, **rough})
+    assert not training.demonstrations(untimed, False)[0][training.RETIMED].any()
 
 
 def test_bad_settings_are_refused_in_one_line(tmp_path):
@@ -193,6 +200,8 @@ def test_bad_settings_are_refused_in_one_line(tmp_path):
         training.SB3Config(land_within=0.8)
     with pytest.raises(ValueError, match="recentre_below 3 must be at most 1.5"):
         training.SB3Config(recentre_below=3.0)
+    with pytest.raises(ValueError, match="set heave_timed too"):
+        training.SB3Config(retimed_weight=4.0)
 
 
 def test_the_cloned_policy_flies_towards_the_pad(tmp_path):
