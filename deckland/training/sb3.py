@@ -202,8 +202,11 @@ class SB3Config:
     @property
     def expert_settings(self) -> dict:
         """The settings of the expert's labels (the keywords of the env's ``expert``)."""
-        keys = ("climb_outside", "climb_ceiling", "descent_cone", "land_within", "recentre_below")
-        return {key: getattr(self, key) for key in (*keys, "heave_timed")}
+        keys = (
+            "climb_outside", "climb_ceiling", "descent_cone", "land_within", "recentre_below",
+            "heave_timed",
+        )  # fmt: skip
+        return {key: getattr(self, key) for key in keys}
 
     @property
     def pretrain_updates(self) -> int:
