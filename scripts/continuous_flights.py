@@ -16,22 +16,11 @@ import sys
 import gymnasium as gym
 import numpy as np
 
-from deckland.agents.expert import deck_ahead, expert_setpoints
 from deckland.agents.factory import make_agent
 from deckland.bench.suites import SPLITS, split_suites
 from deckland.envs.base import agent_view
 from deckland.envs.tasks import TASKS
-from deckland.training.sb3 import config_from_file
-
-
-def expert_up(env, info, config) -> float:
-    """The vertical label ``config``'s expert gives the drone of ``env`` now."""
-    core = env.unwrapped.core
-    settings = dict(config.expert_settings)
-    timed = settings.pop("heave_timed")
-    ahead = deck_ahead(core.world, np.array([0]), core.settle_seconds) if timed else None
-    offset, yaw = info["offset"][None], [info["uav_yaw"]]
-    return float(expert_setpoints(offset, yaw, ahead=ahead, **settings)[0, 2])
+from deckland.training.sb3 import config_from_file, expert_labels
 
 
 def main(name: str, episodes: int, test_index: int, config_path: str | None = None) -> None:
@@ -49,7 +38,8 @@ def main(name: str, episodes: int, test_index: int, config_path: str | None = No
         while True:
             action = agent.act(obs)
             if config is not None:
-                up = expert_up(env, info, config)
+                labels = expert_labels(env.unwrapped.core, np.array([0]), **config.expert_settings)
+                up = float(labels[0, 2])
                 steps.append((round(info["height_above_deck"], 1), round(float(action[2]), 2), up))
             obs, _, terminated, truncated, info = env.step(action)
             agent.observe(agent_view(info, agent))

@@ -243,6 +243,15 @@ def config_from_file(path: str | None, **overrides) -> SB3Config:
         raise ValueError(f"{path}: {error}" if path else str(error)) from None
 
 
+def expert_labels(core, index: np.ndarray, heave_timed: bool = False, **settings) -> np.ndarray:
+    """The privileged expert's set-points for the drones ``index`` of a continuous landing's
+    ``core`` (training and diagnosis only), with ``expert_setpoints``' keyword settings;
+    ``heave_timed``: timed to the deck's own future."""
+    infos = core.infos(index)
+    ahead = deck_ahead(core.world, index, core.settle_seconds) if heave_timed else None
+    return expert_setpoints(infos["offset"], infos["uav_yaw"], ahead=ahead, **settings)
+
+
 class LandingVecEnv:
     """``deckland/LandingContinuous-v0`` batched, as Stable-Baselines3's ``VecEnv``: the
     observation a ``Dict`` of frames and sensor features, each finished episode reset in
@@ -322,14 +331,9 @@ class _LandingVecEnv:
         features = sensor_features(infos["range"], infos["baro_altitude"], infos["range_history"])
         return {FRAMES: self.core.obs[index].copy(), SENSORS: features}
 
-    def expert(self, heave_timed: bool = False, **settings) -> np.ndarray:
-        """The privileged expert's set-points for every drone (training only), with
-        ``expert_setpoints``' keyword settings; ``heave_timed``: timed to the deck's own
-        future."""
-        infos = self.core.infos(self.all)
-        world, settle = self.core.world, self.core.settle_seconds
-        ahead = deck_ahead(world, self.all, settle) if heave_timed else None
-        return expert_setpoints(infos["offset"], infos["uav_yaw"], ahead=ahead, **settings)
+    def expert(self, **settings) -> np.ndarray:
+        """The privileged expert's set-points for every drone (training only)."""
+        return expert_labels(self.core, self.all, **settings)
 
     def get_state(self) -> dict:
         return {"batch": self.batch.get_state(), "returns": self.returns.copy()}
