@@ -30,6 +30,17 @@ ALTITUDE_SCALE = 20.0
 """m: the landing's start height; the barometer enters divided by it."""
 CLIMB_SCALE = 0.5
 """m/s: the set-points' vertical limit; the climb rates enter divided by it."""
+PROFILE_BINS = 16
+PROFILE_BIN_SECONDS = 0.5
+"""The deck profile's bins: the history's last 8 s, about one heave period at sea states
+4 and 5, so that a network can see the deck's phase as well as its speed."""
+PROFILE_FEATURES = 2 * PROFILE_BINS
+"""The deck profile adds, per bin, whether it holds an echo and the deck's mean height."""
+HEAVE_SCALE = 2.0
+"""m: deck heights enter divided by this, about the heave's span at sea state 5."""
+MAX_GAP = 0.5
+"""s: readings further apart than this (one per macro-step, above the range finder's
+reach) end the dead reckoning, whose trapezoid would not follow the drone across them."""
 _RANGE = HISTORY_COLUMNS.index("range")
 _CLIMB = HISTORY_COLUMNS.index("climb_rate")
 
@@ -64,22 +75,60 @@ def sensor_features(ranges, baro_altitudes, histories) -> np.ndarray:
     return np.concatenate([now, past], axis=1).astype(np.float32)
 
 
-def readings_features(readings) -> np.ndarray:
-    """:func:`sensor_features` of one drone's readings (an ``info`` or its sensor view)."""
-    return sensor_features(
-        [readings["range"]], [readings["baro_altitude"]], [readings["range_history"]]
-    )[0]
+def deck_profile(histories) -> np.ndarray:
+    """(k, PROFILE_FEATURES) float32: the deck under k drones over their histories' last
+    8 s, newest bin first. Per bin: whether it holds an echo, and the deck's mean height
+    in it relative to the drone's height now (its own height dead-reckoned from the
+    autopilot's vertical speed, minus the range), divided by ``HEAVE_SCALE``. The deck's
+    height over one heave period shows its phase, which its speed over 0.8 s does not."""
+    history = np.asarray(histories, np.float64)
+    times, ranges, climbs = history[..., 0], history[..., 1], history[..., 2]
+    known = np.isfinite(times)
+    seconds = np.diff(np.where(known, times, 0.0), axis=1)
+    seconds[~(known[:, 1:] & known[:, :-1])] = np.inf
+    # The drone's height at each row relative to the last row, by the trapezoid rule.
+    rise = 0.5 * (climbs[:, 1:] + climbs[:, :-1]) * np.where(np.isfinite(seconds), seconds, 0.0)
+    since = np.cumsum(rise[:, ::-1], axis=1)[:, ::-1]
+    drone = -np.concatenate([since, np.zeros((len(history), 1))], axis=1)
+    # A row is reckoned only if no gap lies between it and the last row.
+    gap = np.maximum.accumulate((seconds > MAX_GAP)[:, ::-1], axis=1)[:, ::-1]
+    reckoned = np.concatenate([~gap, np.ones((len(history), 1), bool)], axis=1)
+    age = times[:, -1:] - times
+    bins = np.floor(np.where(known, age, np.inf) / PROFILE_BIN_SECONDS)
+    use = known & reckoned & np.isfinite(ranges) & (bins < PROFILE_BINS)
+    member = use[..., None] & (bins[..., None] == np.arange(PROFILE_BINS))
+    deck = np.where(use, drone - ranges, 0.0)
+    counts = member.sum(axis=1)
+    heights = np.einsum("krb,kr->kb", member, deck) / np.maximum(counts, 1)
+    return np.concatenate([counts > 0, heights / HEAVE_SCALE], axis=1).astype(np.float32)
 
 
-def sensor_observation_space(frames: spaces.Box) -> spaces.Dict:
-    """What a ``train-sb3`` model sees: the env's ``frames`` and the sensor features."""
-    features = spaces.Box(-np.inf, np.inf, (SENSOR_FEATURES,), np.float32)
+def readings_features(readings, profile: bool = False) -> np.ndarray:
+    """:func:`sensor_features` of one drone's readings (an ``info`` or its sensor view),
+    and its :func:`deck_profile` after them when ``profile``."""
+    history = [readings["range_history"]]
+    features = sensor_features([readings["range"]], [readings["baro_altitude"]], history)
+    if profile:
+        features = np.concatenate([features, deck_profile(history)], axis=1)
+    return features[0]
+
+
+def sensor_observation_space(frames: spaces.Box, profile: bool = False) -> spaces.Dict:
+    """What a ``train-sb3`` model sees: the env's ``frames`` and the sensor features
+    (followed by the deck profile when ``profile``)."""
+    size = SENSOR_FEATURES + (PROFILE_FEATURES if profile else 0)
+    features = spaces.Box(-np.inf, np.inf, (size,), np.float32)
     return spaces.Dict({FRAMES: frames, SENSORS: features})
 
 
 def reads_sensors(space: spaces.Space) -> bool:
     """Whether a model's observation space is :func:`sensor_observation_space`'s."""
     return isinstance(space, spaces.Dict) and set(space.spaces) == {FRAMES, SENSORS}
+
+
+def reads_profile(space: spaces.Space) -> bool:
+    """Whether a model that reads the sensors reads the deck profile after them."""
+    return space[SENSORS].shape == (SENSOR_FEATURES + PROFILE_FEATURES,)
 
 
 def load_sb3_model(path: str):
@@ -130,8 +179,9 @@ class SB3Agent:
 
     def observe(self, readings) -> None:
         """The drone's sensors after each reset and step, for a model that reads them."""
-        if reads_sensors(self.model.observation_space):
-            self.sensors = readings_features(readings)
+        space = self.model.observation_space
+        if reads_sensors(space):
+            self.sensors = readings_features(readings, reads_profile(space))
 
     def act(self, observation):
         if reads_sensors(self.model.observation_space):

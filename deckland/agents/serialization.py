@@ -64,7 +64,7 @@ def export_model(network: QNetwork, task: str, path: str | Path) -> Path:
 def policy_bytes(model, task: str) -> bytes:
     """A ``deckland-policy-1`` file's bytes of a Stable-Baselines3 PPO model that sees
     :func:`deckland.agents.sb3.sensor_observation_space` and acts in ``task``'s box."""
-    from deckland.agents.sb3 import FRAMES, reads_sensors
+    from deckland.agents.sb3 import FRAMES, SENSORS, reads_sensors
     from deckland.envs.tasks import TASKS
 
     if type(model).__name__ != "PPO" or not reads_sensors(model.observation_space):
@@ -82,6 +82,7 @@ def policy_bytes(model, task: str) -> bytes:
         "task": task,
         "algorithm": "PPO",
         "frames": list(model.observation_space[FRAMES].shape),
+        "sensors": int(model.observation_space[SENSORS].shape[0]),
         "net_arch": model.policy.net_arch,
         "sha256": _digest(tensors),
     }
@@ -333,11 +334,12 @@ def _parse_model(data: bytes, path: Path) -> tuple[dict, dict[str, torch.Tensor]
             and len(frames) == 3
             and all(isinstance(n, int) and n > 0 for n in frames)
             and isinstance(meta.get("net_arch"), dict)
+            and isinstance(meta.get("sensors", 1), int)
         )
         if not fields_ok:
             raise ValueError(
                 f"policy file {where!r} is corrupt: its metadata lacks or mangles task,"
-                " algorithm, frames, net_arch or sha256; restore or re-export it"
+                " algorithm, frames, sensors, net_arch or sha256; restore or re-export it"
             )
     elif fmt != MODEL_FORMAT:
         raise ValueError(
@@ -375,7 +377,7 @@ def _policy(meta: dict, tensors: dict[str, torch.Tensor], path: Path):
     """The Stable-Baselines3 policy a ``deckland-policy-1`` file describes (in fp32)."""
     from gymnasium import spaces
 
-    from deckland.agents.sb3 import sensor_observation_space
+    from deckland.agents.sb3 import PROFILE_FEATURES, SENSOR_FEATURES, sensor_observation_space
     from deckland.envs.tasks import TASKS
 
     try:
@@ -391,9 +393,11 @@ def _policy(meta: dict, tensors: dict[str, torch.Tensor], path: Path):
             f" {meta['task']!r}; this deckland plays PPO policies of its tasks"
         )
     frames = spaces.Box(0, 255, tuple(meta["frames"]), np.uint8)
+    # Files exported before the deck profile existed do not say how many sensor features.
+    profile = meta.get("sensors", SENSOR_FEATURES) == SENSOR_FEATURES + PROFILE_FEATURES
     try:
         policy = MultiInputActorCriticPolicy(
-            sensor_observation_space(frames),
+            sensor_observation_space(frames, profile),
             TASKS[meta["task"]].action_space(),
             lr_schedule=lambda _: 0.0,
             net_arch=meta["net_arch"],

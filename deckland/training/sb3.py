@@ -40,7 +40,7 @@ from deckland.agents.expert import (
     deck_ahead,
     expert_setpoints,
 )
-from deckland.agents.sb3 import FRAMES, SENSORS, SB3Agent, sensor_features
+from deckland.agents.sb3 import FRAMES, SENSORS, SB3Agent, deck_profile, sensor_features
 from deckland.agents.sb3 import sensor_observation_space as _sensor_space
 from deckland.sim.markers import PAD_SIZE
 from deckland.sim.waves import SEA_STATES
@@ -101,6 +101,9 @@ class SB3Config:
     """The labels look ahead at the deck's own future (``deck_ahead``) and time their
     descent to its heave (``time_to_heave``): a descent the deck would meet hard hovers,
     and a hover it would meet climbs."""
+    deck_profile: bool = False
+    """The policy also sees the deck's height over the last 8 s (``deck_profile``), so
+    that it can tell the heave's phase and learn the timed labels' waits."""
     retimed_weight: float = 1.0
     """Cloning draws the transitions whose label the timing changed this many times as
     often as the others, so that the few waits near the deck are not averaged away."""
@@ -268,7 +271,7 @@ class LandingVecEnv:
 
 
 class _LandingVecEnv:
-    def __init__(self, num_envs: int, seed: int, **world) -> None:
+    def __init__(self, num_envs: int, seed: int, profile: bool = False, **world) -> None:
         from deckland.envs.continuous import LandingContinuousVectorEnv
 
         self.batch = LandingContinuousVectorEnv(num_envs, **world)
@@ -276,7 +279,9 @@ class _LandingVecEnv:
         self.all = np.arange(num_envs)
         self.seed_value = seed
         frames = self.batch.single_observation_space
-        super().__init__(num_envs, _sensor_space(frames), self.batch.single_action_space)
+        self.profile = profile
+        space = _sensor_space(frames, profile)
+        super().__init__(num_envs, space, self.batch.single_action_space)
         self.actions = None
         self.returns = np.zeros(num_envs)
 
@@ -328,7 +333,10 @@ class _LandingVecEnv:
     # --- deckland's own
     def _observation(self, index: np.ndarray) -> dict:
         infos = self.core.infos(index)
-        features = sensor_features(infos["range"], infos["baro_altitude"], infos["range_history"])
+        history = infos["range_history"]
+        features = sensor_features(infos["range"], infos["baro_altitude"], history)
+        if self.profile:
+            features = np.concatenate([features, deck_profile(history)], axis=1)
         return {FRAMES: self.core.obs[index].copy(), SENSORS: features}
 
     def expert(self, **settings) -> np.ndarray:
@@ -353,7 +361,7 @@ def demonstrations(
     round): ``config.dagger_steps`` of the policy's. Either flight adds
     ``demonstration_noise`` to its set-points."""
     seed = config.seed + 1 + 1000 * dagger_round
-    envs = LandingVecEnv(config.num_envs, seed, **config.world())
+    envs = LandingVecEnv(config.num_envs, seed, config.deck_profile, **config.world())
     rng = np.random.default_rng(seed)
     obs = envs.reset()
     wanted = config.demonstrations if policy is None else config.dagger_steps
@@ -556,6 +564,7 @@ SETTINGS_ADDED = {
     "recentre_below": 0.0,
     "heave_timed": False,
     "retimed_weight": 1.0,
+    "deck_profile": False,
 }
 """Settings added after runs were made, with the value those runs had: a run whose
 ``config.json`` lacks one ran with this, whatever the default is now."""
@@ -618,7 +627,7 @@ def train_sb3(
             f"{out} holds a run; use --resume to continue it, or --force to start over"
         )
     torch.set_num_threads(config.torch_threads)
-    envs = LandingVecEnv(config.num_envs, config.seed, **config.world())
+    envs = LandingVecEnv(config.num_envs, config.seed, config.deck_profile, **config.world())
     if resume:
         model, state = _load_checkpoint(out, config, envs)
         log = ScalarLog(out, (model.num_timesteps, config.pretrain_updates))

@@ -7,7 +7,16 @@ import numpy as np
 import pytest
 
 import deckland  # noqa: F401  (registers the envs)
-from deckland.agents.sb3 import SENSOR_FEATURES, SB3Agent, readings_features, sensor_features
+from deckland.agents.sb3 import (
+    HEAVE_SCALE,
+    PROFILE_BINS,
+    PROFILE_FEATURES,
+    SENSOR_FEATURES,
+    SB3Agent,
+    deck_profile,
+    readings_features,
+    sensor_features,
+)
 from deckland.envs.tasks import TASKS
 
 sb3 = pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed")
@@ -59,6 +68,44 @@ def test_sensor_features_are_finite_and_mark_a_missing_echo():
     assert features[0, 2] == pytest.approx(7.0 / 20.0)
     # The history's last two rows come last: an echo at 2 m, then none.
     assert features[0, -6:].tolist() == pytest.approx([1.0, 2.0 / 6.0, 0.2, 0.0, 0.0, -0.4])
+
+
+def _descent_over_heaving_deck(rows=80):
+    """A history at 10 Hz of a drone descending at 0.5 m/s from 10 m over a deck heaving
+    0.6 m with an 8-s period; and the deck's height relative to the drone's last one."""
+    times = np.arange(rows) * 0.1
+    drone = 10.0 - 0.5 * times
+    deck = 0.6 * np.sin(2 * np.pi * times / 8.0)
+    history = np.column_stack([times, drone - deck, np.full(rows, -0.5)])
+    return history, deck - drone[-1]
+
+
+def test_the_deck_profile_follows_the_deck_while_the_drone_descends():
+    """The profile's bins hold the deck's mean height over each half second, newest first,
+    relative to the drone's height now: the drone's own descent is reckoned out."""
+    history, deck = _descent_over_heaving_deck()
+    profile = deck_profile(history[None])[0]
+    assert profile.shape == (PROFILE_FEATURES,)
+    assert np.all(profile[:PROFILE_BINS] == 1.0)
+    expected = [deck[::-1][5 * b : 5 * b + 5].mean() / HEAVE_SCALE for b in range(PROFILE_BINS)]
+    np.testing.assert_allclose(profile[PROFILE_BINS:], expected, atol=1e-5)
+
+
+def test_the_deck_profile_leaves_out_missing_echoes_and_readings_before_a_gap():
+    """A bin without an echo is flagged empty (height 0); readings before a gap of more
+    than half a second, which dead reckoning cannot cross, are left out; so is the whole
+    history before the first reading."""
+    history, deck = _descent_over_heaving_deck()
+    history[-10:-5, 1] = np.inf  # the second-newest bin: no echo
+    profile = deck_profile(history[None])[0]
+    assert profile[1] == 0.0 and profile[PROFILE_BINS + 1] == 0.0
+    assert profile[PROFILE_BINS] == pytest.approx(deck[-5:].mean() / HEAVE_SCALE, abs=1e-5)
+    gapped, _ = _descent_over_heaving_deck()
+    gapped[:40, 0] -= 2.0  # two seconds between the 40th and 41st readings
+    flags = deck_profile(gapped[None])[0][:PROFILE_BINS]
+    assert flags[:8].tolist() == [1.0] * 8 and flags[8:].tolist() == [0.0] * 8
+    short = np.concatenate([np.broadcast_to((-np.inf, np.inf, 0.0), (70, 3)), history[-10:]])
+    assert deck_profile(short[None])[0][:PROFILE_BINS].tolist() == [1.0, 0.0] + [0.0] * 14
 
 
 def test_a_killed_run_resumes_exactly(tmp_path, monkeypatch):
@@ -115,7 +162,8 @@ def test_resume_refuses_other_settings_and_a_corrupt_checkpoint(tmp_path):
 
 OTHER_VALUES = {"dagger_rounds": 2, "dagger_steps": 64, "climb_outside": 0.6,
                 "climb_ceiling": 12.0, "descent_cone": 0.2, "land_within": 0.3,
-                "recentre_below": 1.5, "heave_timed": True, "retimed_weight": 4.0}  # fmt: skip
+                "recentre_below": 1.5, "heave_timed": True, "retimed_weight": 4.0,
+                "deck_profile": True}  # fmt: skip
 
 
 @pytest.mark.parametrize("setting", sorted(training.SETTINGS_ADDED))
@@ -228,10 +276,12 @@ def test_the_cloned_policy_flies_towards_the_pad(tmp_path):
     assert error() < 0.5 * before
 
 
-def test_the_agent_reads_the_sensors_it_was_trained_with(tmp_path):
+@pytest.mark.parametrize("profile", [False, True])
+def test_the_agent_reads_the_sensors_it_was_trained_with(tmp_path, profile):
     """A train-sb3 model plays through evaluation's sensor view: its observation is the
-    frames and the features of the readings it was handed, never the ground truth."""
-    envs = training.LandingVecEnv(1, 0, **training.SB3Config().world())
+    frames and the features of the readings it was handed, never the ground truth, the
+    deck profile among them when it was trained with it."""
+    envs = training.LandingVecEnv(1, 0, profile, **training.SB3Config().world())
     model = training._new_model(training.SB3Config(**TINY), envs)
     agent = SB3Agent(model)
     env = gym.make(CONTINUOUS, **training.SB3Config().world())
@@ -239,12 +289,14 @@ def test_the_agent_reads_the_sensors_it_was_trained_with(tmp_path):
     with pytest.raises(ValueError, match="observe"):
         agent.act(obs)
     agent.observe(deckland.envs.base.SensorReadings(info))
-    assert np.array_equal(agent.sensors, readings_features(info))
+    assert np.array_equal(agent.sensors, readings_features(info, profile))
+    assert agent.sensors.shape == (SENSOR_FEATURES + profile * PROFILE_FEATURES,)
     action = agent.act(obs)
     assert action.shape == (4,) and np.all(np.abs(action) <= 1)
 
 
-def test_a_shipped_policy_flies_as_its_run_did(tmp_path, monkeypatch):
+@pytest.mark.parametrize("profile", [False, True])
+def test_a_shipped_policy_flies_as_its_run_did(tmp_path, monkeypatch, profile):
     """register-model ships a train-sb3 run's model.zip as an fp16 policy file with its
     checksum: it loads by name as an agent of the continuous landing, and its set-points
     are the zip's to fp16's precision; a damaged file or a policy passed as a DQN network
@@ -258,7 +310,7 @@ def test_a_shipped_policy_flies_as_its_run_did(tmp_path, monkeypatch):
     models.mkdir()
     monkeypatch.setattr(zoo, "MODEL_DIR", models)
     monkeypatch.setattr(zoo, "REGISTRY", models / "MODELS.json")
-    envs = training.LandingVecEnv(1, 0, **training.SB3Config().world())
+    envs = training.LandingVecEnv(1, 0, profile, **training.SB3Config().world())
     model = training._new_model(training.SB3Config(**TINY), envs)
     with torch.no_grad():  # a policy that is not at its initial weights
         for p in model.policy.parameters():
