@@ -36,11 +36,17 @@ PROFILE_BIN_SECONDS = 0.5
 4 and 5, so that a network can see the deck's phase as well as its speed."""
 PROFILE_FEATURES = 2 * PROFILE_BINS
 """The deck profile adds, per bin, whether it holds an echo and the deck's mean height."""
+SENSOR_COUNTS = (SENSOR_FEATURES, SENSOR_FEATURES + PROFILE_FEATURES)
+"""The sensor features a policy may read: without the deck profile, and with it."""
 HEAVE_SCALE = 2.0
 """m: deck heights enter divided by this, about the heave's span at sea state 5."""
 MAX_GAP = 0.5
 """s: readings further apart than this (one per macro-step, above the range finder's
 reach) end the dead reckoning, whose trapezoid would not follow the drone across them."""
+TIME_TOLERANCE = 1e-6
+"""The slack of a clock summed from physics steps, in seconds at gaps and in bins at a
+bin's edge."""
+_TIME = HISTORY_COLUMNS.index("time")
 _RANGE = HISTORY_COLUMNS.index("range")
 _CLIMB = HISTORY_COLUMNS.index("climb_rate")
 
@@ -82,20 +88,25 @@ def deck_profile(histories) -> np.ndarray:
     autopilot's vertical speed, minus the range), divided by ``HEAVE_SCALE``. The deck's
     height over one heave period shows its phase, which its speed over 0.8 s does not."""
     history = np.asarray(histories, np.float64)
-    times, ranges, climbs = history[..., 0], history[..., 1], history[..., 2]
+    times, ranges, climbs = history[..., _TIME], history[..., _RANGE], history[..., _CLIMB]
     known = np.isfinite(times)
-    seconds = np.diff(np.where(known, times, 0.0), axis=1)
-    seconds[~(known[:, 1:] & known[:, :-1])] = np.inf
+    clock = np.where(known, times, 0.0)
+    seconds = np.diff(clock, axis=1)
+    # A step that the trapezoid cannot cross: a gap, an empty row, or a vertical speed
+    # that is not a number.
+    broken = (seconds > MAX_GAP + TIME_TOLERANCE) | ~(known[:, 1:] & known[:, :-1])
+    broken |= ~(np.isfinite(climbs[:, 1:]) & np.isfinite(climbs[:, :-1]))
+    rise = np.where(broken, 0.0, 0.5 * (climbs[:, 1:] + climbs[:, :-1]) * seconds)
     # The drone's height at each row relative to the last row, by the trapezoid rule.
-    rise = 0.5 * (climbs[:, 1:] + climbs[:, :-1]) * np.where(np.isfinite(seconds), seconds, 0.0)
     since = np.cumsum(rise[:, ::-1], axis=1)[:, ::-1]
     drone = -np.concatenate([since, np.zeros((len(history), 1))], axis=1)
-    # A row is reckoned only if no gap lies between it and the last row.
-    gap = np.maximum.accumulate((seconds > MAX_GAP)[:, ::-1], axis=1)[:, ::-1]
-    reckoned = np.concatenate([~gap, np.ones((len(history), 1), bool)], axis=1)
-    age = times[:, -1:] - times
-    bins = np.floor(np.where(known, age, np.inf) / PROFILE_BIN_SECONDS)
-    use = known & reckoned & np.isfinite(ranges) & (bins < PROFILE_BINS)
+    # A row is reckoned only if no broken step lies between it and the last row.
+    cut = np.maximum.accumulate(broken[:, ::-1], axis=1)[:, ::-1]
+    reckoned = np.concatenate([~cut, known[:, -1:]], axis=1)
+    age = np.where(reckoned, clock[:, -1:] - clock, np.inf)
+    # The clock is a sum of physics steps: a reading on a bin's edge goes to the older bin.
+    bins = np.floor(age / PROFILE_BIN_SECONDS + TIME_TOLERANCE)
+    use = reckoned & np.isfinite(ranges) & (bins < PROFILE_BINS)
     member = use[..., None] & (bins[..., None] == np.arange(PROFILE_BINS))
     deck = np.where(use, drone - ranges, 0.0)
     counts = member.sum(axis=1)
@@ -128,7 +139,7 @@ def reads_sensors(space: spaces.Space) -> bool:
 
 def reads_profile(space: spaces.Space) -> bool:
     """Whether a model that reads the sensors reads the deck profile after them."""
-    return space[SENSORS].shape == (SENSOR_FEATURES + PROFILE_FEATURES,)
+    return space[SENSORS].shape == (SENSOR_COUNTS[1],)
 
 
 def load_sb3_model(path: str):

@@ -32,6 +32,7 @@ from safetensors.torch import load as load_safetensors
 from safetensors.torch import save as save_safetensors
 
 from deckland.agents.dqn import QNetwork
+from deckland.agents.sb3 import SENSOR_COUNTS, SENSOR_FEATURES
 from deckland.files import write_bytes
 
 MODEL_FORMAT = "deckland-model-2"
@@ -334,7 +335,7 @@ def _parse_model(data: bytes, path: Path) -> tuple[dict, dict[str, torch.Tensor]
             and len(frames) == 3
             and all(isinstance(n, int) and n > 0 for n in frames)
             and isinstance(meta.get("net_arch"), dict)
-            and isinstance(meta.get("sensors", 1), int)
+            and meta.get("sensors", SENSOR_FEATURES) in SENSOR_COUNTS
         )
         if not fields_ok:
             raise ValueError(
@@ -377,7 +378,7 @@ def _policy(meta: dict, tensors: dict[str, torch.Tensor], path: Path):
     """The Stable-Baselines3 policy a ``deckland-policy-1`` file describes (in fp32)."""
     from gymnasium import spaces
 
-    from deckland.agents.sb3 import PROFILE_FEATURES, SENSOR_FEATURES, sensor_observation_space
+    from deckland.agents.sb3 import sensor_observation_space
     from deckland.envs.tasks import TASKS
 
     try:
@@ -394,7 +395,7 @@ def _policy(meta: dict, tensors: dict[str, torch.Tensor], path: Path):
         )
     frames = spaces.Box(0, 255, tuple(meta["frames"]), np.uint8)
     # Files exported before the deck profile existed do not say how many sensor features.
-    profile = meta.get("sensors", SENSOR_FEATURES) == SENSOR_FEATURES + PROFILE_FEATURES
+    profile = meta.get("sensors", SENSOR_FEATURES) == SENSOR_COUNTS[1]
     try:
         policy = MultiInputActorCriticPolicy(
             sensor_observation_space(frames, profile),

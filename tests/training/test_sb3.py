@@ -71,41 +71,59 @@ def test_sensor_features_are_finite_and_mark_a_missing_echo():
 
 
 def _descent_over_heaving_deck(rows=80):
-    """A history at 10 Hz of a drone descending at 0.5 m/s from 10 m over a deck heaving
-    0.6 m with an 8-s period; and the deck's height relative to the drone's last one."""
-    times = np.arange(rows) * 0.1
-    drone = 10.0 - 0.5 * times
+    """A history at 10 Hz, its clock summed from 0.01-s physics steps, of a drone
+    descending at about 0.5 m/s from 10 m over a deck heaving 0.6 m with an 8-s period;
+    and the deck's height relative to the drone's last one at each reading."""
+    times = np.cumsum(np.full(10 * rows, 0.01))[9::10]
+    drone = 10.0 - 0.5 * times + 0.2 * np.sin(times)
+    climb = -0.5 + 0.2 * np.cos(times)
     deck = 0.6 * np.sin(2 * np.pi * times / 8.0)
-    history = np.column_stack([times, drone - deck, np.full(rows, -0.5)])
+    history = np.column_stack([times, drone - deck, climb])
     return history, deck - drone[-1]
 
 
+def _bin_means(deck_heights, bins=PROFILE_BINS):
+    """Means of five readings at a time, the newest first, scaled as the profile is."""
+    newest_first = deck_heights[::-1]
+    return [newest_first[5 * b : 5 * b + 5].mean() / HEAVE_SCALE for b in range(bins)]
+
+
 def test_the_deck_profile_follows_the_deck_while_the_drone_descends():
-    """The profile's bins hold the deck's mean height over each half second, newest first,
-    relative to the drone's height now: the drone's own descent is reckoned out."""
+    """The profile's bins hold the deck's mean height over each half second, five readings
+    each, newest first, relative to the drone's height now: the drone's own changing
+    descent is reckoned out (the trapezoid rule, to a few millimetres over 8 s)."""
     history, deck = _descent_over_heaving_deck()
-    profile = deck_profile(history[None])[0]
-    assert profile.shape == (PROFILE_FEATURES,)
-    assert np.all(profile[:PROFILE_BINS] == 1.0)
-    expected = [deck[::-1][5 * b : 5 * b + 5].mean() / HEAVE_SCALE for b in range(PROFILE_BINS)]
-    np.testing.assert_allclose(profile[PROFILE_BINS:], expected, atol=1e-5)
+    short, short_deck = _descent_over_heaving_deck(rows=12)
+    empty = np.broadcast_to((-np.inf, np.inf, 0.0), (68, 3))
+    profiles = deck_profile(np.stack([history, np.concatenate([empty, short])]))
+    assert profiles.shape == (2, PROFILE_FEATURES) and profiles.dtype == np.float32
+    assert np.all(profiles[0, :PROFILE_BINS] == 1.0)
+    np.testing.assert_allclose(profiles[0, PROFILE_BINS:], _bin_means(deck), atol=2e-3)
+    # A drone with 1.2 s of readings: two full bins, a third of two readings, none after.
+    assert profiles[1, :PROFILE_BINS].tolist() == [1.0] * 3 + [0.0] * 13
+    expected = [*_bin_means(short_deck, 2), short_deck[:2].mean() / HEAVE_SCALE] + [0.0] * 13
+    np.testing.assert_allclose(profiles[1, PROFILE_BINS:], expected, atol=2e-3)
 
 
-def test_the_deck_profile_leaves_out_missing_echoes_and_readings_before_a_gap():
+def test_the_deck_profile_leaves_out_missing_echoes_and_what_it_cannot_reckon():
     """A bin without an echo is flagged empty (height 0); readings before a gap of more
-    than half a second, which dead reckoning cannot cross, are left out; so is the whole
-    history before the first reading."""
+    than half a second, or before a vertical speed that is not a number, which dead
+    reckoning cannot cross, are left out, and every entry stays finite."""
     history, deck = _descent_over_heaving_deck()
     history[-10:-5, 1] = np.inf  # the second-newest bin: no echo
     profile = deck_profile(history[None])[0]
     assert profile[1] == 0.0 and profile[PROFILE_BINS + 1] == 0.0
-    assert profile[PROFILE_BINS] == pytest.approx(deck[-5:].mean() / HEAVE_SCALE, abs=1e-5)
+    assert profile[PROFILE_BINS] == pytest.approx(_bin_means(deck)[0], abs=2e-3)
     gapped, _ = _descent_over_heaving_deck()
     gapped[:40, 0] -= 2.0  # two seconds between the 40th and 41st readings
-    flags = deck_profile(gapped[None])[0][:PROFILE_BINS]
-    assert flags[:8].tolist() == [1.0] * 8 and flags[8:].tolist() == [0.0] * 8
-    short = np.concatenate([np.broadcast_to((-np.inf, np.inf, 0.0), (70, 3)), history[-10:]])
-    assert deck_profile(short[None])[0][:PROFILE_BINS].tolist() == [1.0, 0.0] + [0.0] * 14
+    unknown, _ = _descent_over_heaving_deck()
+    unknown[39, 2] = np.nan
+    for broken in (gapped, unknown):
+        profile = deck_profile(broken[None])[0]
+        assert profile[:PROFILE_BINS].tolist() == [1.0] * 8 + [0.0] * 8
+        assert np.all(np.isfinite(profile))
+    empty = np.broadcast_to((-np.inf, np.inf, 0.0), (80, 3))
+    assert not np.any(deck_profile(empty[None]))
 
 
 def test_a_killed_run_resumes_exactly(tmp_path, monkeypatch):
@@ -301,9 +319,12 @@ def test_a_shipped_policy_flies_as_its_run_did(tmp_path, monkeypatch, profile):
     checksum: it loads by name as an agent of the continuous landing, and its set-points
     are the zip's to fp16's precision; a damaged file or a policy passed as a DQN network
     is refused in one line."""
+    from safetensors import safe_open
+    from safetensors.torch import load_file, save_file
+
     from deckland.agents import zoo
     from deckland.agents.factory import agent_tasks
-    from deckland.agents.serialization import load_network
+    from deckland.agents.serialization import META_KEY, load_model_file, load_network
     from deckland.training.ship import register
 
     models = tmp_path / "models"
@@ -332,6 +353,14 @@ def test_a_shipped_policy_flies_as_its_run_did(tmp_path, monkeypatch, profile):
     np.testing.assert_allclose(agent.act(obs), zipped.act(obs), atol=0.02)
     with pytest.raises(ValueError, match="PPO policy, not a DQN network"):
         load_network(target)
+    # A sensor count that is neither layout's is refused, not played on the wrong features.
+    with safe_open(target, "pt") as opened:
+        meta = json.loads(opened.metadata()[META_KEY])
+    assert meta["sensors"] == SENSOR_FEATURES + profile * PROFILE_FEATURES
+    odd = tmp_path / "odd.safetensors"
+    save_file(load_file(target), odd, metadata={META_KEY: json.dumps({**meta, "sensors": 40})})
+    with pytest.raises(ValueError, match="mangles.*sensors"):
+        load_model_file(odd)
     data = bytearray(target.read_bytes())
     data[len(data) // 2] ^= 0xFF
     target.write_bytes(bytes(data))
