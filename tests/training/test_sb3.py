@@ -309,6 +309,10 @@ def test_the_agent_reads_the_sensors_it_was_trained_with(tmp_path, profile):
     agent.observe(deckland.envs.base.SensorReadings(info))
     assert np.array_equal(agent.sensors, readings_features(info, profile))
     assert agent.sensors.shape == (SENSOR_FEATURES + profile * PROFILE_FEATURES,)
+    # Training sees what the agent builds from the same drone's readings.
+    trained_on = envs.reset()[training.SENSORS][0]
+    readings = {key: value[0] for key, value in envs.core.infos(envs.all).items()}
+    assert np.array_equal(trained_on, readings_features(readings, profile))
     action = agent.act(obs)
     assert action.shape == (4,) and np.all(np.abs(action) <= 1)
 
