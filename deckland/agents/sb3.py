@@ -51,11 +51,15 @@ _RANGE = HISTORY_COLUMNS.index("range")
 _CLIMB = HISTORY_COLUMNS.index("climb_rate")
 
 
-def sensor_features(ranges, baro_altitudes, histories) -> np.ndarray:
-    """(k, SENSOR_FEATURES) float32 features of k drones' readings: ``ranges`` (k,) in m
-    (infinite without an echo), ``baro_altitudes`` (k,) in m and ``histories`` (k, rows,
-    3), the ``range_history`` of their infos. Every entry is finite: a missing echo is a
-    0 flag and a 0 range, not an infinity a network cannot take."""
+def sensor_features(ranges, baro_altitudes, histories, profile: bool = False) -> np.ndarray:
+    """(k, SENSOR_COUNTS[profile]) float32 features of k drones' readings: ``ranges`` (k,)
+    in m (infinite without an echo), ``baro_altitudes`` (k,) in m and ``histories`` (k,
+    rows, 3), the ``range_history`` of their infos; then their :func:`deck_profile` when
+    ``profile``. Every entry is finite: a missing echo is a 0 flag and a 0 range, not an
+    infinity a network cannot take."""
+    if profile:
+        features = sensor_features(ranges, baro_altitudes, histories)
+        return np.concatenate([features, deck_profile(histories)], axis=1)
     ranges = np.asarray(ranges, np.float64).reshape(-1)
     history = np.asarray(histories, np.float64)[:, -SENSOR_HISTORY:]
     if history.shape[1] < SENSOR_HISTORY:  # a shorter history: the rows before it are empty
@@ -115,20 +119,15 @@ def deck_profile(histories) -> np.ndarray:
 
 
 def readings_features(readings, profile: bool = False) -> np.ndarray:
-    """:func:`sensor_features` of one drone's readings (an ``info`` or its sensor view),
-    and its :func:`deck_profile` after them when ``profile``."""
+    """:func:`sensor_features` of one drone's readings (an ``info`` or its sensor view)."""
     history = [readings["range_history"]]
-    features = sensor_features([readings["range"]], [readings["baro_altitude"]], history)
-    if profile:
-        features = np.concatenate([features, deck_profile(history)], axis=1)
-    return features[0]
+    return sensor_features([readings["range"]], [readings["baro_altitude"]], history, profile)[0]
 
 
 def sensor_observation_space(frames: spaces.Box, profile: bool = False) -> spaces.Dict:
     """What a ``train-sb3`` model sees: the env's ``frames`` and the sensor features
     (followed by the deck profile when ``profile``)."""
-    size = SENSOR_FEATURES + (PROFILE_FEATURES if profile else 0)
-    features = spaces.Box(-np.inf, np.inf, (size,), np.float32)
+    features = spaces.Box(-np.inf, np.inf, (SENSOR_COUNTS[profile],), np.float32)
     return spaces.Dict({FRAMES: frames, SENSORS: features})
 
 

@@ -40,7 +40,7 @@ from deckland.agents.expert import (
     deck_ahead,
     expert_setpoints,
 )
-from deckland.agents.sb3 import FRAMES, SENSORS, SB3Agent, deck_profile, sensor_features
+from deckland.agents.sb3 import FRAMES, SENSORS, SB3Agent, sensor_features
 from deckland.agents.sb3 import sensor_observation_space as _sensor_space
 from deckland.sim.markers import PAD_SIZE
 from deckland.sim.waves import SEA_STATES
@@ -333,10 +333,9 @@ class _LandingVecEnv:
     # --- deckland's own
     def _observation(self, index: np.ndarray) -> dict:
         infos = self.core.infos(index)
-        history = infos["range_history"]
-        features = sensor_features(infos["range"], infos["baro_altitude"], history)
-        if self.profile:
-            features = np.concatenate([features, deck_profile(history)], axis=1)
+        features = sensor_features(
+            infos["range"], infos["baro_altitude"], infos["range_history"], self.profile
+        )
         return {FRAMES: self.core.obs[index].copy(), SENSORS: features}
 
     def expert(self, **settings) -> np.ndarray:
