@@ -140,15 +140,18 @@ def meets_deck(ahead: DeckAhead, up: np.ndarray) -> tuple[np.ndarray, np.ndarray
     velocity loop's rate. (``deckland.agents.heave`` predicts the same touchdown for a
     pilot, from a model fitted to its sensors; the expert reads the deck's true future.)"""
     steps = ahead.gap.shape[1]
-    held = np.arange(1, steps + 1) * HEAVE_GRID <= MOVE_SECONDS
-    command = np.where(held[None], (up * SETPOINT_SCALE[2])[:, None], 0.0)
-    target = command + ahead.drift[:, None]
-    follow = 1.0 - np.exp(-HEAVE_GRID * ahead.response_rate)
-    speed = np.empty_like(target)
-    current = ahead.drone_climb.astype(np.float64)
-    for j in range(steps):
-        current = current + follow * (target[:, j] - current)
-        speed[:, j] = current
+    held = int(np.sum(np.arange(1, steps + 1) * HEAVE_GRID <= MOVE_SECONDS))
+    # Each grid step closes the same share of the gap to a target that is constant while
+    # the step is held and while it hovers after, so the lag's speeds are geometric.
+    keep = np.exp(-HEAVE_GRID * ahead.response_rate)
+    holding = (up * SETPOINT_SCALE[2] + ahead.drift)[:, None]
+    start = ahead.drone_climb.astype(np.float64)[:, None]
+    decay = keep ** np.arange(1, held + 1)
+    during = holding + (start - holding) * decay
+    end = during[:, -1:] if held else start
+    hover = ahead.drift[:, None]
+    after = hover + (end - hover) * keep ** np.arange(1, steps - held + 1)
+    speed = np.concatenate([during, after], axis=1)
     below = np.cumsum(speed, axis=1) * HEAVE_GRID <= ahead.gap
     meets = below.any(axis=1)
     first = np.argmax(below, axis=1)  # the first contact, where there is one
