@@ -78,7 +78,8 @@ class LandingContinuousEnv(TaskEnv):
     As `LandingEnv` (`deckland/Landing-v0`).
 
     ## Version history
-    v0: first version.
+    v0: first version; 2026-12-21: a touchdown is judged on the marker where it came down,
+    not where the drone rests when its step ends (a moving deck carried landings off it).
     """
 
     core_class = ContinuousLandingCore

@@ -75,7 +75,9 @@ class LandingCore(TaskCore):
 
     def outcome(self, index, actions, contact):
         world = self.world
-        on_pad = world.on_pad(world.uav_position)[index]
+        # Where it touched down, not where it is when the step ends: the deck heaves, rolls
+        # and drifts under a drone resting on it for the rest of its step.
+        on_pad = world.touchdown_on_pad[index]
         # A landing holds only if it is gentle enough for the gear and the deck level enough.
         gentle = world.impact_speed[index] <= self.max_impact_speed
         level = world.touchdown_tilt[index] <= self.max_deck_tilt
@@ -119,7 +121,8 @@ class LandingEnv(TaskEnv):
 
     ## Version history
     v0: first version; 2026-12-15: a touchdown is a landing only within the impact-speed
-    and deck-tilt limits.
+    and deck-tilt limits; 2026-12-21: it is judged on the marker where it came down, not
+    where the drone rests when its step ends (a moving deck carried landings off it).
     """
 
     core_class = LandingCore
