@@ -1,7 +1,7 @@
 """How a continuous-landing agent's flights end, flight by flight, on the validation split:
 for each episode of one sea landing test, how it ended (landed, a touchdown that failed,
-or the time-out), its lowest and last height over the deck, and its last and closest
-distance from the pad. The time-outs' last ten steps show where the drone went. With a
+or the time-out), its lowest and last height over the deck, its last and closest
+distance from the pad, and where on the deck it came down. The time-outs' last ten steps show where the drone went. With a
 train-sb3 CONFIG, each failed touchdown's last three steps show, beside the agent's
 vertical set-point, the label that CONFIG's expert (timed to the heave if it says so)
 would have given there: whether a policy failed its labels or the labels failed it.
@@ -53,6 +53,10 @@ def main(name: str, episodes: int, test_index: int, config_path: str | None = No
             f" last {heights[-1]:4.1f}  distance closest {min(distances):4.1f}"
             f" last {distances[-1]:4.1f}"
         )
+        if ending != "time-out":
+            # The deck moves under a drone at rest on it: where it came down is what counts.
+            x, y = info["touchdown_offset"]
+            line += f"  came down at ({x:+.2f}, {y:+.2f}) m on the deck"
         if ending == "touchdown" and config is not None:
             line += f"  impact {info['impact_speed']:.2f} m/s"
             line += f"  last three (height, agent's up, expert's up) {steps[-3:]}"

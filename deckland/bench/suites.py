@@ -29,12 +29,14 @@ VALIDATION_SEED = 50_000
 """Base seed of the validation split: apart from the test split's and from the seeds of
 training's own periodic evaluation."""
 SPLITS = {"test": SEED, "validation": VALIDATION_SEED}
-PROTOCOL_VERSION = 6
+PROTOCOL_VERSION = 7
 """1: the thesis's suites; 2: with the sea suites, the splits and the hash; 3: the sea
 suites in wind, with drag and ground effect in every sea test; 4: the camera tier in every
 sea test, the velocity loop's integral term that comes with the aerodynamic model, and
 each test's episode count (50 per sea test); 5: the range finder's readings at 10 Hz in the
-sensor history of every sea test; 6: the bottom camera on a gimbal in every sea test."""
+sensor history of every sea test; 6: the bottom camera on a gimbal in every sea test; 7: a
+landing test's touchdown is judged on the pad where it came down, not where the drone
+rests when its step ends."""
 SEA_STATES = tuple(range(6))
 """The sea suites' sea states (``usv-sea-state-N``, calm to rough)."""
 EPISODES = 100
