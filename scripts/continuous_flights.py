@@ -1,10 +1,11 @@
 """How a continuous-landing agent's flights end, flight by flight, on the validation split:
 for each episode of one sea landing test, how it ended (landed, a touchdown that failed,
 or the time-out), its lowest and last height over the deck, its last and closest
-distance from the pad, and where on the deck it came down. The time-outs' last ten steps show where the drone went. With a
-train-sb3 CONFIG, each failed touchdown's last three steps show, beside the agent's
-vertical set-point, the label that CONFIG's expert (timed to the heave if it says so)
-would have given there: whether a policy failed its labels or the labels failed it.
+distance from the pad, and where on the deck it came down. The time-outs' last ten steps
+show where the drone went. With a train-sb3 CONFIG, each failed touchdown's last three
+steps show, beside the agent's vertical set-point, the label that CONFIG's expert (timed
+to the heave if it says so) would have given there: whether a policy failed its labels
+or the labels failed it.
 
 Usage: python scripts/continuous_flights.py AGENT EPISODES TEST [CONFIG]
   e.g. python scripts/continuous_flights.py ppo-marine 25 0   (TEST: the index of the

@@ -199,18 +199,24 @@ def test_continuous_landing_descends_onto_the_pad():
         env.unwrapped.step(np.array([0.0, 3.0], np.float32))
 
 
-def test_a_touchdown_is_judged_where_it_came_down_not_where_the_deck_has_moved_by_the_end():
-    """A drone that touches down on the pad's trailing edge of a driving robot lands, though
-    the rest of its 4 s step leaves it (resting, the robot driving on) beside the pad."""
+@pytest.mark.parametrize("along, landed", [(-0.65, True), (1.0, False)])
+def test_a_touchdown_is_judged_where_it_came_down_not_where_the_deck_has_moved_by_the_end(
+    along, landed
+):
+    """A drone that touches down on the trailing edge of a driving robot's pad lands,
+    though the rest of its 4 s step leaves it (resting, the robot driving on) beside the
+    pad; one that touches down just ahead of the pad fails, though the pad then drives
+    under it."""
     env = _env("deckland/LandingContinuous-v0", platform="ugv-straight")
     _, info = env.reset(seed=2)
     world = env.unwrapped.core.world
     heading = world.platform.heading[0]
-    behind = info["pad_position"][:2] - 0.65 * np.array([np.cos(heading), np.sin(heading)])
-    env.reset(seed=2, options={"uav_position": [*behind, info["pad_position"][2] + 0.3]})
+    start = info["pad_position"][:2] + along * np.array([np.cos(heading), np.sin(heading)])
+    env.reset(seed=2, options={"uav_position": [*start, info["pad_position"][2] + 0.3]})
     _, reward, terminated, _, info = env.step(np.array([0.0, 0.0, -1.0, 0.0], np.float32))
-    assert info["touchdown_on_pad"] and not world.on_pad(world.uav_position)[0]
-    assert (reward, terminated, info["success"]) == (1.0, True, True)
+    assert info["touchdown_on_pad"] == landed
+    assert world.on_pad(world.uav_position)[0] != landed  # where the old rule judged it
+    assert (reward, terminated, info["success"]) == ((1.0 if landed else -1.0), True, landed)
 
 
 def test_continuous_full_descent_is_a_held_set_point_not_the_land_action():
