@@ -64,8 +64,9 @@ def commit() -> str:
             ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True
         ).stdout.strip()
         dirty = subprocess.run(
-            # The files this command writes itself do not make the measured code differ.
-            ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":!docs/figures"]
+            # The docs (where this command writes its tables and plots) and the README are
+            # not the measured code.
+            ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":!docs"]
             + [":!README.md"],
             capture_output=True,
             text=True,

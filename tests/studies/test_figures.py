@@ -190,3 +190,27 @@ def test_the_readme_summaries_name_the_bench_runs_protocol(monkeypatch):
     for name in ("readme-sea", "readme-thesis"):
         expected = f"Protocol v{PROTOCOL_VERSION}, hash `0123abcd`, **test** split.\n"
         assert summaries[name].startswith(expected)
+
+
+def test_the_commit_stamp_marks_changed_code_but_not_the_docs_a_measure_writes(
+    tmp_path, monkeypatch
+):
+    """A plot or table this command writes into docs/ (or the README) leaves the stamp
+    clean; a change to the measured code marks it ``+changes``."""
+    import subprocess
+
+    from deckland.studies.figures import commit
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "docs").mkdir()
+    for name in ("code.py", "README.md", "docs/plot.png"):
+        (tmp_path / name).write_text("first\n")
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
+    subprocess.run(["git", "init", "-q"], check=True)
+    subprocess.run(["git", "add", "."], check=True)
+    subprocess.run([*git, "commit", "-q", "-m", "first"], check=True)
+    (tmp_path / "docs/plot.png").write_text("measured again\n")
+    (tmp_path / "README.md").write_text("measured again\n")
+    assert not commit().endswith("+changes")
+    (tmp_path / "code.py").write_text("changed\n")
+    assert commit().endswith("+changes")
