@@ -60,6 +60,9 @@ def register(name: str, run: str | Path, notes: dict | None = None) -> Path:
     # The very bytes that are copied are checked: a corrupt file replaces nothing.
     task = check_model_bytes(data, source)["task"]
     summary = _read_json(run / SUMMARY, "the run's summary") if (run / SUMMARY).is_file() else {}
+    if "seconds" in summary and "wall_clock_s" not in summary:
+        # A train-sb3 summary counts "seconds"; the registry keeps every model's as one key.
+        summary["wall_clock_s"] = round(float(summary.pop("seconds")), 1)
     curve = _curve(run / SCALARS) if (run / SCALARS).is_file() else None
     models = _registry()
     target = zoo.MODEL_DIR / f"{name}{MODEL_SUFFIX}"

@@ -345,7 +345,9 @@ def test_a_shipped_policy_flies_as_its_run_did(tmp_path, monkeypatch, profile):
     model.save(run / training.MODEL)
     (run / training.SUMMARY).write_text('{"steps": 4096, "seconds": 10.0}')
     target = register("ppo-test", run, {"recipe": "tiny"})
-    assert zoo.registry()["ppo-test"]["task"] == "continuous"
+    shipped = zoo.registry()["ppo-test"]
+    assert shipped["task"] == "continuous"
+    assert shipped["wall_clock_s"] == 10.0 and "seconds" not in shipped
     assert agent_tasks("ppo-test") == ("continuous",)
     agent = zoo.load_model("ppo-test")
     assert agent.env_id == CONTINUOUS
