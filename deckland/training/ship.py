@@ -61,8 +61,15 @@ def register(name: str, run: str | Path, notes: dict | None = None) -> Path:
     task = check_model_bytes(data, source)["task"]
     summary = _read_json(run / SUMMARY, "the run's summary") if (run / SUMMARY).is_file() else {}
     if "seconds" in summary and "wall_clock_s" not in summary:
-        # A train-sb3 summary counts "seconds"; the registry keeps every model's as one key.
-        summary["wall_clock_s"] = round(float(summary.pop("seconds")), 1)
+        # The DQN loop writes "wall_clock_s" and train-sb3 "seconds"; the registry keeps a
+        # model's training time under one key, whichever trained it.
+        seconds = summary.pop("seconds")
+        if isinstance(seconds, bool) or not isinstance(seconds, int | float):
+            raise ValueError(
+                f"the run's summary {str(run / SUMMARY)!r} gives seconds {seconds!r}, not a"
+                " number: train the run again or fix its summary.json"
+            )
+        summary["wall_clock_s"] = round(float(seconds), 1)
     curve = _curve(run / SCALARS) if (run / SCALARS).is_file() else None
     models = _registry()
     target = zoo.MODEL_DIR / f"{name}{MODEL_SUFFIX}"

@@ -57,6 +57,29 @@ def test_a_model_is_shipped_with_its_own_facts_whatever_the_notes_say(model_dir,
     assert curve == ["step,episode_reward,success_rate", "1000,0.5,0.25"]
 
 
+def test_a_train_sb3_runs_seconds_are_shipped_as_the_registrys_one_training_time(model_dir, run):
+    """train-sb3 writes "seconds" where the DQN loop writes "wall_clock_s": the registry
+    keeps one key, rounded, and a summary with both keeps its own wall_clock_s."""
+    (run / "summary.json").write_text(json.dumps({"steps": 1000, "seconds": 10.04}))
+    register("descent-test", run)
+    entry = zoo.registry()["descent-test"]
+    assert entry["wall_clock_s"] == 10.0 and "seconds" not in entry
+    (run / "summary.json").write_text(json.dumps({"wall_clock_s": 5.0, "seconds": 7.0}))
+    register("descent-test", run)
+    assert zoo.registry()["descent-test"]["wall_clock_s"] == 5.0
+
+
+@pytest.mark.parametrize("seconds", [None, "ten", True])
+def test_a_summary_whose_seconds_are_not_a_number_is_one_line_and_writes_nothing(
+    model_dir, run, seconds
+):
+    (run / "summary.json").write_text(json.dumps({"steps": 1000, "seconds": seconds}))
+    before = _contents(model_dir)
+    with pytest.raises(ValueError, match="not a number: train the run again"):
+        register("descent-test", run)
+    assert _contents(model_dir) == before
+
+
 @pytest.mark.parametrize("name", ["../escape", "../../x", "Detection", "a b", "", "x/y", "a."])
 def test_a_bad_name_is_refused(model_dir, run, name):
     with pytest.raises(ValueError, match="model name"):
