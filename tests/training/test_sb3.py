@@ -1,6 +1,7 @@
 """``deckland train-sb3``: PPO on the continuous landing, its resume and its agent."""
 
 import json
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -400,3 +401,13 @@ def test_the_refitted_std_is_the_likelihoods_maximum(tmp_path):
 
     best = likelihood(fitted)
     assert best > likelihood(fitted + np.log(2.0)) and best > likelihood(fitted - np.log(2.0))
+
+
+@pytest.mark.parametrize("recipe", ["recipe", "dagger", "first"])
+def test_each_ppo_recipe_is_a_valid_config_that_trains_on_the_training_waters(recipe):
+    """The shipped recipe and the two it replaced stay loadable (their figures in the docs
+    are measured again from them), and none trains on a validation or test texture."""
+    path = Path(__file__).resolve().parents[2] / "configs" / "sb3-ppo-sea" / f"{recipe}.toml"
+    config = training.config_from_file(str(path))
+    assert config.textures == "water-train"
+    assert config.steps > 0 and config.demonstrations > 0
