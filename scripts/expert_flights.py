@@ -6,9 +6,15 @@ on it.
 
 Usage: python scripts/expert_flights.py CONFIG.toml FLIGHTS SEA_STATE [SEA_STATE ...]
   e.g. python scripts/expert_flights.py configs/sb3-ppo-sea/recipe.toml 48 3 4 5
-Env SEED (default 5) seeds the flights and their noise.
+Env SEED (default 5) seeds the flights and their noise. Env NOISE sets the set-point
+noise in place of the config's (0: the expert's own flights). Env LOOK_AHEAD (s) cuts the
+future that CONFIG's heave-timed labels see (0: no timing): how far ahead a pilot would
+have to predict the deck to time its touchdowns as the expert does, e.g.
+  for a in 0 1 2 4 8; do NOISE=0 LOOK_AHEAD=$a python scripts/expert_flights.py \
+    configs/sb3-ppo-sea/recipe.toml 48 4 5; done
 """
 
+import dataclasses
 import os
 import sys
 
@@ -19,8 +25,11 @@ from deckland.training.sb3 import LandingVecEnv, config_from_file
 ENVS = 8
 
 
-def fly(config, sea_state: int, flights: int, seed: int) -> dict[str, int]:
-    """Counts of each ending over ``flights`` noisy expert flights at ``sea_state``."""
+def fly(
+    config, sea_state: int, flights: int, seed: int, look_ahead: float | None = None
+) -> dict[str, int]:
+    """Counts of each ending over ``flights`` noisy expert flights at ``sea_state``, the
+    timed labels seeing ``look_ahead`` seconds ahead (None: the two steps)."""
     envs = LandingVecEnv(ENVS, seed, **config.world(sea_state=sea_state))
     envs.reset()
     core, world, every = envs.core, envs.core.world, envs.all
@@ -28,7 +37,7 @@ def fly(config, sea_state: int, flights: int, seed: int) -> dict[str, int]:
     counts = {"landed": 0, "too hard or steep": 0, "off the pad": 0, "time-out": 0}
     flown = 0
     while flown < flights:
-        labels = envs.expert(**config.expert_settings)
+        labels = envs.expert(**config.expert_settings, look_ahead=look_ahead)
         noise = rng.normal(0.0, config.demonstration_noise, labels.shape)
         _, terminated, truncated = core.step(every, np.clip(labels + noise, -1.0, 1.0))
         ended = np.flatnonzero(terminated | truncated)
@@ -49,10 +58,23 @@ def fly(config, sea_state: int, flights: int, seed: int) -> dict[str, int]:
 
 def main(path: str, flights: int, sea_states: list[int]) -> None:
     config = config_from_file(path)
+    if "NOISE" in os.environ:
+        config = dataclasses.replace(config, demonstration_noise=float(os.environ["NOISE"]))
+    look_ahead = None
+    if "LOOK_AHEAD" in os.environ:
+        look_ahead = float(os.environ["LOOK_AHEAD"]) or None
+        if look_ahead is None:
+            config = dataclasses.replace(config, heave_timed=False)
+        elif not config.heave_timed:
+            sys.exit(f"LOOK_AHEAD cuts the timed labels' future: {path} has no heave_timed")
     seed = int(os.environ.get("SEED", "5"))
-    print(f"{path}: {flights} noisy expert flights a sea state, wind {config.wind:g} m/s")
+    timing = "untimed" if not config.heave_timed else f"look-ahead {look_ahead or 'two steps'}"
+    print(
+        f"{path}: {flights} expert flights a sea state, noise {config.demonstration_noise:g},"
+        f" {timing}, wind {config.wind:g} m/s"
+    )
     for state in sea_states:
-        counts = fly(config, state, flights, seed)
+        counts = fly(config, state, flights, seed, look_ahead)
         print(f"sea state {state}: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
 
 

@@ -111,10 +111,21 @@ class DeckAhead:
     a PD on the speed, kp (v* - v) - kd a, so it is first order with rate kp / (1 + kd)."""
 
 
-def deck_ahead(world, index: np.ndarray, settle_seconds: float) -> DeckAhead:
+def deck_ahead(
+    world, index: np.ndarray, settle_seconds: float, look_ahead: float | None = None
+) -> DeckAhead:
     """What :class:`DeckAhead` holds for the drones ``index`` of a ``deckland.sim.World``
-    whose steps settle for ``settle_seconds`` after each held set-point."""
+    whose steps settle for ``settle_seconds`` after each held set-point. ``look_ahead``
+    (s) cuts the future shorter than the two steps: a contact later than that is not
+    foreseen, as by a pilot who can predict the deck only so far ahead."""
     horizon = 2 * (MOVE_SECONDS + settle_seconds)
+    if look_ahead is not None:
+        if not HEAVE_GRID <= look_ahead <= horizon:
+            raise ValueError(
+                f"look_ahead={look_ahead!r} must be between {HEAVE_GRID:g} s and the two"
+                f" steps' {horizon:g} s"
+            )
+        horizon = look_ahead
     times = np.arange(1, round(horizon / HEAVE_GRID) + 1) * HEAVE_GRID
     rows = np.repeat(index, len(times))
     at = world.time[rows] + np.tile(times, len(index))

@@ -246,12 +246,17 @@ def config_from_file(path: str | None, **overrides) -> SB3Config:
         raise ValueError(f"{path}: {error}" if path else str(error)) from None
 
 
-def expert_labels(core, index: np.ndarray, heave_timed: bool = False, **settings) -> np.ndarray:
+def expert_labels(
+    core, index: np.ndarray, heave_timed: bool = False, look_ahead: float | None = None, **settings
+) -> np.ndarray:
     """The privileged expert's set-points for the drones ``index`` of a continuous landing's
     ``core`` (training and diagnosis only), with ``expert_setpoints``' keyword settings;
-    ``heave_timed``: timed to the deck's own future."""
+    ``heave_timed``: timed to the deck's own future (``look_ahead`` seconds of it, by
+    default the two steps')."""
     infos = core.infos(index)
-    ahead = deck_ahead(core.world, index, core.settle_seconds) if heave_timed else None
+    ahead = None
+    if heave_timed:
+        ahead = deck_ahead(core.world, index, core.settle_seconds, look_ahead)
     return expert_setpoints(infos["offset"], infos["uav_yaw"], ahead=ahead, **settings)
 
 

@@ -163,3 +163,46 @@ def test_expert_solves_its_task_from_the_true_offsets(task):
             break
     # Landing starts up to 15 m off: some runs use up the 80 steps before touching down.
     assert ended.all() and success.mean() >= (0.8 if task == "landing" else 0.9)
+
+
+def test_a_shorter_look_ahead_sees_the_same_future_and_no_further():
+    """``deck_ahead(..., look_ahead=2)`` is the first 2 s of the two steps' future, so that
+    the timed labels can be limited to what a pilot could predict; a look-ahead outside
+    one grid step to the two steps is refused."""
+    from deckland.envs.continuous import LandingContinuousVectorEnv
+
+    envs = LandingContinuousVectorEnv(2, platform="usv-sea-state-4", textures="water-train")
+    envs.reset(seed=4)
+    world, settle = envs.core.world, envs.core.settle_seconds
+    full = deck_ahead(world, np.arange(2), settle)
+    short = deck_ahead(world, np.arange(2), settle, look_ahead=2.0)
+    assert short.gap.shape == (2, round(2.0 / HEAVE_GRID))
+    for name in ("gap", "climb", "tilt"):
+        np.testing.assert_array_equal(getattr(short, name), getattr(full, name)[:, :40])
+    for wrong in (0.0, 9.0):
+        with pytest.raises(ValueError, match="look_ahead"):
+            deck_ahead(world, np.arange(2), settle, look_ahead=wrong)
+
+
+def test_the_timed_labels_foresee_only_their_look_ahead():
+    """Over a sea-state-5 deck the labels timed with the whole two steps' future hover or
+    climb where a 0.5 s look-ahead, which foresees fewer contacts, still descends: the
+    look-ahead reaches the labels."""
+    from deckland.envs.continuous import LandingContinuousVectorEnv
+    from deckland.training.sb3 import expert_labels
+
+    envs = LandingContinuousVectorEnv(
+        16, platform="usv-sea-state-5", textures="water-train", altitude=4.0
+    )
+    envs.reset(seed=3)
+    core, every = envs.core, np.arange(16)
+    fewer = more = 0
+    for _ in range(12):
+        full = expert_labels(core, every, heave_timed=True)
+        short = expert_labels(core, every, heave_timed=True, look_ahead=0.5)
+        more += int(np.sum(full[:, 2] > short[:, 2]))
+        fewer += int(np.sum(full[:, 2] < short[:, 2]))
+        _, terminated, truncated = core.step(every, full)
+        if np.any(terminated | truncated):
+            core.reset(np.flatnonzero(terminated | truncated), envs.np_random)
+    assert more > 0 and more > fewer
