@@ -15,6 +15,7 @@ have to predict the deck to time its touchdowns as the expert does, e.g.
 """
 
 import dataclasses
+import math
 import os
 import sys
 
@@ -56,25 +57,44 @@ def fly(
     return counts
 
 
+def number_from_env(name: str, low: float) -> float:
+    """The number in environment variable ``name``, or a one-line exit that says why not."""
+    text = os.environ[name]
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= low):
+        sys.exit(f"{name}={text!r} must be a number of at least {low:g}")
+    return value
+
+
 def main(path: str, flights: int, sea_states: list[int]) -> None:
     config = config_from_file(path)
     if "NOISE" in os.environ:
-        config = dataclasses.replace(config, demonstration_noise=float(os.environ["NOISE"]))
+        noise = number_from_env("NOISE", 0.0)
+        config = dataclasses.replace(config, demonstration_noise=noise)
     look_ahead = None
     if "LOOK_AHEAD" in os.environ:
-        look_ahead = float(os.environ["LOOK_AHEAD"]) or None
-        if look_ahead is None:
-            config = dataclasses.replace(config, heave_timed=False)
+        look_ahead = number_from_env("LOOK_AHEAD", 0.0)
+        if not look_ahead:
+            config = dataclasses.replace(config, heave_timed=False, retimed_weight=1.0)
+            look_ahead = None
         elif not config.heave_timed:
             sys.exit(f"LOOK_AHEAD cuts the timed labels' future: {path} has no heave_timed")
     seed = int(os.environ.get("SEED", "5"))
-    timing = "untimed" if not config.heave_timed else f"look-ahead {look_ahead or 'two steps'}"
+    timing = "untimed"
+    if config.heave_timed:
+        timing = f"look-ahead {f'{look_ahead:g} s' if look_ahead else 'the two steps'}"
     print(
         f"{path}: {flights} expert flights a sea state, noise {config.demonstration_noise:g},"
         f" {timing}, wind {config.wind:g} m/s"
     )
     for state in sea_states:
-        counts = fly(config, state, flights, seed, look_ahead)
+        try:
+            counts = fly(config, state, flights, seed, look_ahead)
+        except ValueError as error:
+            sys.exit(f"LOOK_AHEAD: {error}")  # deck_ahead's range, in one line
         print(f"sea state {state}: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
 
 

@@ -93,8 +93,9 @@ def lateral_setpoints(body: np.ndarray) -> np.ndarray:
 class DeckAhead:
     """The deck under each of k drones over the next two steps (its own and a hover after
     it, so that a label never leaves the drone where the next crest meets it while it
-    hovers), every ``HEAVE_GRID`` from one grid step after now: the simulator's own
-    future, so for a training expert only."""
+    hovers), or over :func:`deck_ahead`'s shorter ``look_ahead``, every ``HEAVE_GRID``
+    from one grid step after now: the simulator's own future, so for a training expert
+    only."""
 
     gap: np.ndarray
     """(k, T) m: the height the drone's body would rest at on the pad, minus its height now."""
@@ -116,8 +117,9 @@ def deck_ahead(
 ) -> DeckAhead:
     """What :class:`DeckAhead` holds for the drones ``index`` of a ``deckland.sim.World``
     whose steps settle for ``settle_seconds`` after each held set-point. ``look_ahead``
-    (s) cuts the future shorter than the two steps: a contact later than that is not
-    foreseen, as by a pilot who can predict the deck only so far ahead."""
+    (s, to the nearest grid step) cuts the future shorter than the two steps: a contact
+    later than that is not foreseen, as by a pilot who can predict the deck only so far
+    ahead."""
     horizon = 2 * (MOVE_SECONDS + settle_seconds)
     if look_ahead is not None:
         if not HEAVE_GRID <= look_ahead <= horizon:

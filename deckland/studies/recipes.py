@@ -110,7 +110,8 @@ def recipe_record(model: str, runs: str | Path = "runs", seed: int = 0) -> dict:
     }
 
 
-def _figure(value, digits: int = 2) -> str:
+def figure_text(value, digits: int = 2) -> str:
+    """A figure for a table, or a dash where there is none."""
     return "—" if value is None else f"{value:.{digits}f}"
 
 
@@ -125,18 +126,20 @@ def recipes_markdown(records: list[dict]) -> str:
     for r in records:
         minutes = f"{r['trunk_s'] / 60:.1f} + {r['train_s'] / 60:.1f}"
         validation = (
-            f"{_figure(r['best'])} ({r['best_step']:,}) / {_figure(r['last'])}"
-            f" / {_figure(r['last_third_mean'])}"
+            f"{figure_text(r['best'])} ({r['best_step']:,}) / {figure_text(r['last'])}"
+            f" / {figure_text(r['last_third_mean'])}"
         )
         to_target = "—"
         if r["target"] is not None:
-            to_target = _figure(r["minutes_to_target"], 1) if r["reached_target"] else "not reached"
+            to_target = (
+                figure_text(r["minutes_to_target"], 1) if r["reached_target"] else "not reached"
+            )
             if r["reached_target"] and r["minutes_to_target"] is None:
                 to_target = "reached, clock not logged"
         lines.append(
             f"| {r['model']} | {r['layout']} | {r['steps']:,} | {r['updates']:,} | {minutes}"
             f" | {r['steps_per_run_second']:.0f} | {r['updates_per_run_second']:.2f} | {validation}"
-            f" | {_figure(r['target'])} | {to_target} |"
+            f" | {figure_text(r['target'])} | {to_target} |"
         )
     total = sum(r["trunk_s"] + r["train_s"] for r in records) / 60
     lines.append("")

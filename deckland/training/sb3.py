@@ -253,6 +253,8 @@ def expert_labels(
     ``core`` (training and diagnosis only), with ``expert_setpoints``' keyword settings;
     ``heave_timed``: timed to the deck's own future (``look_ahead`` seconds of it, by
     default the two steps')."""
+    if look_ahead is not None and not heave_timed:
+        raise ValueError("look_ahead limits the heave timing's future: set heave_timed too")
     infos = core.infos(index)
     ahead = None
     if heave_timed:

@@ -176,9 +176,12 @@ def test_a_shorter_look_ahead_sees_the_same_future_and_no_further():
     world, settle = envs.core.world, envs.core.settle_seconds
     full = deck_ahead(world, np.arange(2), settle)
     short = deck_ahead(world, np.arange(2), settle, look_ahead=2.0)
-    assert short.gap.shape == (2, round(2.0 / HEAVE_GRID))
+    samples = round(2.0 / HEAVE_GRID)
+    assert short.gap.shape == (2, samples)
     for name in ("gap", "climb", "tilt"):
-        np.testing.assert_array_equal(getattr(short, name), getattr(full, name)[:, :40])
+        np.testing.assert_allclose(
+            getattr(short, name), getattr(full, name)[:, :samples], atol=1e-9
+        )
     for wrong in (0.0, 9.0):
         with pytest.raises(ValueError, match="look_ahead"):
             deck_ahead(world, np.arange(2), settle, look_ahead=wrong)
@@ -186,8 +189,9 @@ def test_a_shorter_look_ahead_sees_the_same_future_and_no_further():
 
 def test_the_timed_labels_foresee_only_their_look_ahead():
     """Over a sea-state-5 deck the labels timed with the whole two steps' future hover or
-    climb where a 0.5 s look-ahead, which foresees fewer contacts, still descends: the
-    look-ahead reaches the labels."""
+    climb where a 0.5 s look-ahead, which foresees fewer contacts, still descends, and
+    never the other way round (a contact the short one foresees, the long one does too):
+    the look-ahead reaches the labels. Without the timing a look-ahead is refused."""
     from deckland.envs.continuous import LandingContinuousVectorEnv
     from deckland.training.sb3 import expert_labels
 
@@ -205,4 +209,6 @@ def test_the_timed_labels_foresee_only_their_look_ahead():
         _, terminated, truncated = core.step(every, full)
         if np.any(terminated | truncated):
             core.reset(np.flatnonzero(terminated | truncated), envs.np_random)
-    assert more > 0 and more > fewer
+    assert more > 0 and fewer == 0
+    with pytest.raises(ValueError, match="set heave_timed too"):
+        expert_labels(core, every, look_ahead=2.0)
