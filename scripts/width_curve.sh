@@ -32,3 +32,5 @@ for w in "${widths[@]}"; do
     fi
   done
 done
+# The table and the plots of every width on disk.
+"${PYTHON:-.venv/bin/python}" scripts/width_curve_report.py
