@@ -4,14 +4,16 @@ episodes read a lost marker. Used to choose HIERARCHY_SETTINGS["marine"].
 
 Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES
   VARIANTS: comma-separated, each "base" or "+"-joined settings among desc=<set>
-  (the descent net's set), sym=<symmetry>, above=<m>, lost=<moves>, floor=<m> (the
-  last step down's floor before the touchdown), timed=1 (the heave-timed touchdown),
-  waits=<steps> (its longest wait for a quiet deck), steady=<m/s> (the last step down only
-  when the camera saw the drone drift no faster), ring=<ratio> (the touchdown's ring
-  detector also searches pads up to that many times the size the altimeter gives),
-  agree=1 (land only when the pad's size agrees with the altimeter), det=<model> (the
-  detection net: a shipped name or a model file) and detsym=<symmetry> (its averaging;
-  default: a shipped model's own, none for a file); e.g.
+  (the descent net: a shipped set's name, or a .safetensors file), sym=<symmetry>, above=<m>,
+  lost=<moves>, floor=<m> (the last step down's floor before the touchdown), timed=1
+  (the heave-timed touchdown), waits=<steps> (its longest wait for a quiet deck),
+  steady=<m/s> (the last step down only when the camera saw the drone drift no faster),
+  ring=<ratio> (the touchdown's ring detector also searches pads up to that many times
+  the size the altimeter gives), agree=1 (land only when the pad's size agrees with the
+  altimeter), det=<model> (the detection net: a shipped name or a model file),
+  detsym=<symmetry> (its averaging; default: a shipped model's own, none for a file) and
+  detmargin=<q> (its trigger only when it beats every move by that much in Q, which above
+  12 m also holds back "descend"; default: a shipped model's own, 0 for a file); e.g.
   python scripts/hierarchy_variants.py out.json 20 base,sym=rotations+above=12+lost=14 1,3,5
 STATES: comma-separated sea states; WINDS (optional, default 0,6): the winds in m/s.
 """
@@ -35,7 +37,8 @@ def variant(spec: str) -> HierarchicalLandingAgent:
     default = HierarchySettings()
     chosen = {"desc": "marine", "sym": default.descent_symmetry, "above": None, "lost": "6",
               "floor": None, "timed": "0", "waits": "5", "steady": None,
-              "ring": None, "agree": "0", "det": "detection-marine", "detsym": None}  # fmt: skip
+              "ring": None, "agree": "0", "det": "detection-marine", "detsym": None,
+              "detmargin": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -47,9 +50,13 @@ def variant(spec: str) -> HierarchicalLandingAgent:
     if chosen["ring"] is not None:
         steps = math.floor(math.log(float(chosen["ring"])) / math.log(1.12) + 1e-9)
         scales = (0.88, 1.0, *(1.12**k for k in range(1, steps + 1)))
+    descent = chosen["desc"]
+    margin = None if chosen["detmargin"] is None else float(chosen["detmargin"])
+    if not descent.endswith(".safetensors"):
+        descent = f"descent-{descent}"
     return HierarchicalLandingAgent(
-        load_model(chosen["det"], symmetry=chosen["detsym"]),
-        load_model(f"descent-{chosen['desc']}", symmetry=chosen["sym"]),
+        load_model(chosen["det"], symmetry=chosen["detsym"], final_margin=margin),
+        load_model(descent, symmetry=chosen["sym"]),
         detection_centres_above=None if chosen["above"] is None else float(chosen["above"]),
         lost_after=int(chosen["lost"]),
         last_step_floor=None if chosen["floor"] is None else float(chosen["floor"]),
@@ -71,13 +78,14 @@ def main(out: str, episodes: int, variants: list[str], states: list[int], winds)
     for spec in variants:
         agent, start = variant(spec), time.time()
         landed = lost = off_pad = too_hard = 0
-        per_test = {}
+        per_test, each = {}, []
         for test in tests:
             env = gym.make(test.env_id, **test.kwargs)
             per_test[test.name] = 0
             for k in range(episodes):
                 record = run_episode(agent, env, SPLITS["validation"] + k)
                 landed += record["success"]
+                each.append(int(record["success"]))  # test and seed order: paired comparisons
                 per_test[test.name] += record["success"]
                 lost += any(why == "marker lost" for _, why in agent.events)
                 if "impact_speed" in record:
@@ -86,7 +94,7 @@ def main(out: str, episodes: int, variants: list[str], states: list[int], winds)
         n = episodes * len(tests)
         results[spec] = {"landed": landed / n, "lost_marker": lost / n, "episodes": n,
                          "off_pad": off_pad, "too_hard": too_hard,
-                         "landed_per_test": per_test}  # fmt: skip
+                         "landed_per_test": per_test, "landed_each": each}  # fmt: skip
         print(f"{spec}: landed {landed}/{n} = {landed / n:.3f}, a lost marker in {lost},"
               f" off the pad {off_pad}, too hard {too_hard} ({time.time() - start:.0f} s)",
               flush=True)  # fmt: skip

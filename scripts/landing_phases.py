@@ -4,6 +4,7 @@ found it in and the abort's reason), over the sea landing tests of the chosen wi
 
 Usage: python scripts/landing_phases.py OUT.json AGENTS EPISODES WINDS
   e.g. python scripts/landing_phases.py out.json hierarchy-marine,hierarchy 20 0,6
+  (``expert``, the privileged teacher, gives the same endings without phases)
 """
 
 import collections
@@ -27,6 +28,8 @@ def ending(record: dict, agent) -> str:
         if not record["touchdown_on_pad"]:
             return "touchdown off the pad"
         return "touchdown too hard" if record["impact_speed"] > 1.0 else "touchdown too steep"
+    if not hasattr(agent, "phase"):  # the expert has no phases to blame a time-out on
+        return "time-out"
     aborts = [why for _, why in agent.events if why.startswith(ABORTS)]
     return f"time-out in {agent.phase}" + (f" ({aborts[-1]})" if aborts else "")
 
@@ -43,13 +46,15 @@ def main(out: str, agents: list[str], episodes: int, winds: list[float]) -> None
                 record = run_episode(agent, env, SPLITS["validation"] + k)
                 rows.append({"agent": name, "test": test.name, "seed": record["seed"],
                              "ending": ending(record, hierarchy),
-                             "events": [why for _, why in hierarchy.events],
+                             "events": [why for _, why in getattr(hierarchy, "events", [])],
                              **{k: record[k] for k in TOUCHDOWN if k in record}})  # fmt: skip
         endings = collections.Counter(r["ending"] for r in rows if r["agent"] == name)
         print(f"{name}, {episodes * len(tests)} episodes:")
         for why, count in endings.most_common():
             print(f"  {count:4d}  {why}")
         ours = [r for r in rows if r["agent"] == name]
+        if not hasattr(hierarchy, "events"):  # only a hierarchy can lose a marker
+            continue
         relost = sum("no trigger" in r["ending"] and "marker lost" in r["events"] for r in ours)
         lost = sum("marker lost" in r["events"] for r in ours)
         print(f"  a lost marker in {lost}; no trigger after one in {relost}", flush=True)

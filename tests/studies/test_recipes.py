@@ -28,6 +28,22 @@ def test_each_recipe_is_a_valid_config_from_its_own_trunk(model):
     assert config.task == model.split("-")[0]
 
 
+EXPERIMENTS = sorted((ROOT / "configs" / "experiments").glob("*.toml"))
+
+
+def test_the_experiments_folder_is_found():
+    assert len(EXPERIMENTS) >= 5  # else the test below would check nothing
+
+
+@pytest.mark.parametrize("path", EXPERIMENTS, ids=lambda p: p.stem)
+def test_each_experiment_is_a_valid_config_on_a_trunk_of_its_task(path):
+    # A typo in an experiment should fail here, not an hour into a session's pipeline.
+    config = config_from("cpu", str(path))
+    trunk = config.init_trunk_from
+    assert trunk is not None and trunk.startswith("runs/") and trunk.endswith(".safetensors")
+    assert config.task in trunk  # a trunk pre-trained on the frames of its own task
+
+
 def test_the_script_trains_the_recipes_in_the_reports_order():
     script = (ROOT / "scripts" / "train_models.sh").read_text()
     listed = re.search(r"models=\(([a-z -]+)\)", script)[1].split()
