@@ -21,7 +21,7 @@ import numpy as np
 from deckland.agents.expert import body_offsets, expert_actions
 from deckland.agents.factory import make_agent
 from deckland.agents.hierarchy import HierarchicalLandingAgent
-from deckland.bench.suites import SPLITS, split_suites
+from deckland.bench.suites import SPLITS, sea_landing_tests
 from deckland.envs.base import agent_view
 from deckland.envs.detection import DETECTION_ZONE
 from deckland.envs.tasks import LandingAction
@@ -84,11 +84,7 @@ def report(episodes: list[dict]) -> None:
 
 
 def main(out: str, name: str, episodes: int, states: list[int], winds: list[float]) -> None:
-    tests = [
-        t
-        for t in split_suites("validation")["sea-landing"]
-        if t.kwargs["wind"] in winds and int(t.kwargs["platform"].rsplit("-", 1)[1]) in states
-    ]
+    tests = sea_landing_tests("validation", states, winds)
     flown = []
     for test in tests:
         agent, env = make_agent(name, test.env_id), gym.make(test.env_id, **test.kwargs)

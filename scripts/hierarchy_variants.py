@@ -28,7 +28,7 @@ import gymnasium as gym
 from deckland.agents.heave import HeaveTimer
 from deckland.agents.hierarchy import HierarchicalLandingAgent, HierarchySettings
 from deckland.agents.zoo import load_model
-from deckland.bench.suites import SPLITS, split_suites
+from deckland.bench.suites import SPLITS, sea_landing_tests
 from deckland.classic.detector import PadRingDetector
 from deckland.evaluation import run_episode
 
@@ -69,11 +69,7 @@ def variant(spec: str) -> HierarchicalLandingAgent:
 
 
 def main(out: str, episodes: int, variants: list[str], states: list[int], winds) -> None:
-    tests = [
-        t
-        for t in split_suites("validation")["sea-landing"]
-        if t.kwargs["wind"] in winds and int(t.kwargs["platform"].rsplit("-", 1)[1]) in states
-    ]
+    tests = sea_landing_tests("validation", states, winds)
     results = {}
     for spec in variants:
         agent, start = variant(spec), time.time()

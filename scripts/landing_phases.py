@@ -14,7 +14,7 @@ import sys
 import gymnasium as gym
 
 from deckland.agents.factory import agent_tasks, make_agent
-from deckland.bench.suites import SPLITS, split_suites
+from deckland.bench.suites import SPLITS, sea_landing_tests
 from deckland.evaluation import run_episode
 
 ABORTS = ("time out", "marker", "not centred", "too low")
@@ -35,7 +35,7 @@ def ending(record: dict, agent) -> str:
 
 
 def main(out: str, agents: list[str], episodes: int, winds: list[float]) -> None:
-    tests = [t for t in split_suites("validation")["sea-landing"] if t.kwargs["wind"] in winds]
+    tests = sea_landing_tests("validation", winds=winds)
     rows = []
     for name in agents:
         for test in tests:

@@ -174,6 +174,17 @@ def split_suites(split: str = "test") -> dict[str, list[Test]]:
     return suites
 
 
+def sea_landing_tests(split: str = "test", states=None, winds=None) -> list[Test]:
+    """The sea landing tests of ``split`` at the chosen sea states and winds (m/s; None:
+    all), in the suite's order."""
+    return [
+        t
+        for t in split_suites(split)["sea-landing"]
+        if (winds is None or t.kwargs["wind"] in winds)
+        and (states is None or int(t.kwargs["platform"].rsplit("-", 1)[1]) in states)
+    ]
+
+
 def protocol(split: str = "test") -> dict:
     """The frozen protocol of ``split``: its version, base seed, and every test's env,
     arguments and the texture names they resolve to, as plain data. The simulator's and

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from deckland.bench.suites import SEA_RANGE_HZ, SPLITS, split_suites
+from deckland.bench.suites import SEA_RANGE_HZ, SPLITS, sea_landing_tests
 
 VARIANTS = ("at once", "heave-timed")
 STATES = (2, 3, 4, 5)
@@ -128,9 +128,7 @@ def touchdown_markdown(rows: list[dict]) -> str:
 
 
 def _calm_landing_tests(split: str, states) -> list:
-    tests = split_suites(split)["sea-landing"]
-    chosen = [t for t in tests if t.kwargs["wind"] == 0.0]
-    return [t for t in chosen if int(t.kwargs["platform"].rsplit("-", 1)[1]) in states]
+    return sea_landing_tests(split, states, winds=(0.0,))
 
 
 def heave_timing(

@@ -14,6 +14,7 @@ from deckland.bench.suites import (
     VALIDATION_SEED,
     protocol_hash,
     resolve_suites,
+    sea_landing_tests,
     split_suites,
 )
 from deckland.bench.suites import Test as BenchTest
@@ -115,3 +116,10 @@ def test_a_landing_test_is_flown_with_either_control_form():
         landing.episodes,
     )
     assert SUITES["detection"][0].flown_by(("continuous",)) is None
+
+
+def test_the_sea_landing_tests_are_chosen_by_sea_state_and_wind():
+    chosen = sea_landing_tests("validation", states=(1, 3), winds=(6.0,))
+    assert [t.name for t in chosen] == ["sea state 1, wind 6 m/s", "sea state 3, wind 6 m/s"]
+    assert all(t.kwargs["textures"] == "water-validation" for t in chosen)
+    assert len(sea_landing_tests()) == len(SUITES["sea-landing"])
