@@ -1,4 +1,5 @@
-"""Evaluation of an agent on a task: one ``evaluate``, one ``summarise``, the Wilson interval.
+"""Evaluation of an agent on a task: one ``evaluate``, one ``summarise``, the Wilson interval
+and the paired difference's interval.
 
 Every figure deckland reports (training's periodic evaluation, the benchmark, the demo,
 human sessions) goes through :func:`summarise`, so they all mean the same thing.
@@ -30,6 +31,25 @@ def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float
     centre = (p + z * z / (2 * trials)) / scale
     half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / scale
     return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def paired_difference_interval(
+    before: list[int], after: list[int], z: float = 1.96
+) -> tuple[float, float, float]:
+    """Mean difference in success (after − before) over the same episodes, and its 95 %
+    interval (normal approximation of the paired differences).
+
+    Pairing takes out the cases both agents land or both miss, so a change of a few
+    landings in hundreds is told apart from the spread of the cases themselves.
+    """
+    if len(before) != len(after) or len(before) < 2:
+        raise ValueError(
+            f"need the same episodes, at least two, for both; got {len(before)} and {len(after)}"
+        )
+    differences = np.asarray(after, float) - np.asarray(before, float)
+    mean = float(differences.mean())
+    half = z * float(differences.std(ddof=1)) / math.sqrt(len(differences))
+    return mean, mean - half, mean + half
 
 
 def summarise(episodes: list[dict], env_id: str, env_kwargs: dict | None = None) -> dict:

@@ -16,6 +16,8 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES
   12 m also holds back "descend"; default: a shipped model's own, 0 for a file); e.g.
   python scripts/hierarchy_variants.py out.json 20 base,sym=rotations+above=12+lost=14 1,3,5
 STATES: comma-separated sea states; WINDS (optional, default 0,6): the winds in m/s.
+Each variant after the first is compared with the first on the same episodes (the paired
+difference in landings and its 95 % interval).
 """
 
 import json
@@ -30,7 +32,7 @@ from deckland.agents.hierarchy import HierarchicalLandingAgent, HierarchySetting
 from deckland.agents.zoo import load_model
 from deckland.bench.suites import SPLITS, sea_landing_tests
 from deckland.classic.detector import PadRingDetector
-from deckland.evaluation import run_episode
+from deckland.evaluation import paired_difference_interval, run_episode
 
 
 def variant(spec: str) -> HierarchicalLandingAgent:
@@ -94,6 +96,13 @@ def main(out: str, episodes: int, variants: list[str], states: list[int], winds)
         print(f"{spec}: landed {landed}/{n} = {landed / n:.3f}, a lost marker in {lost},"
               f" off the pad {off_pad}, too hard {too_hard} ({time.time() - start:.0f} s)",
               flush=True)  # fmt: skip
+    first, *others = variants
+    for spec in others:
+        mean, low, high = paired_difference_interval(
+            results[first]["landed_each"], results[spec]["landed_each"]
+        )
+        print(f"{spec} against {first}: {mean:+.3f} landings per episode,"
+              f" 95 % interval [{low:+.3f}, {high:+.3f}] (paired)")  # fmt: skip
     with open(out, "w") as file:
         json.dump(results, file, indent=1)
 

@@ -1,12 +1,17 @@
-"""Evaluation: the Wilson interval by hand, summarise's figures, evaluate's same cases for
-every agent."""
+"""Evaluation: the Wilson and paired-difference intervals by hand, summarise's figures,
+evaluate's same cases for every agent."""
 
 import pytest
 
 import deckland  # noqa: F401  (registers the envs)
 from deckland.agents.base import RandomAgent
 from deckland.envs.tasks import TASKS
-from deckland.evaluation import evaluate, summarise, wilson_interval
+from deckland.evaluation import (
+    evaluate,
+    paired_difference_interval,
+    summarise,
+    wilson_interval,
+)
 
 
 def test_wilson_interval_matches_hand_computed_values():
@@ -17,6 +22,17 @@ def test_wilson_interval_matches_hand_computed_values():
     assert 0.0 < wilson_interval(10, 10)[0] < 1.0  # never empty at the edges
     with pytest.raises(ValueError, match="successes <= trials"):
         wilson_interval(5, 4)
+
+
+def test_paired_difference_interval_matches_hand_computed_values():
+    # Differences 0, 1, 0, 1: mean 0.5, sample sd sqrt(1/3), half-width 1.96 sqrt(1/3) / 2.
+    mean, low, high = paired_difference_interval([1, 0, 1, 0], [1, 1, 1, 1])
+    assert mean == 0.5 and low == pytest.approx(-0.0658, abs=5e-4)
+    assert high == pytest.approx(1.0658, abs=5e-4)
+    # The same landings in both: no difference, and no doubt about it.
+    assert paired_difference_interval([1, 0, 1], [1, 0, 1]) == (0.0, 0.0, 0.0)
+    with pytest.raises(ValueError, match="same episodes"):
+        paired_difference_interval([1, 0], [1])
 
 
 def test_summarise_by_hand_and_evaluate_repeats_its_cases():
