@@ -11,9 +11,11 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES
   ring=<ratio> (the touchdown's ring detector also searches pads up to that many times
   the size the altimeter gives), agree=1 (land only when the pad's size agrees with the
   altimeter), det=<model> (the detection net: a shipped name or a model file),
-  detsym=<symmetry> (its averaging; default: a shipped model's own, none for a file) and
+  detsym=<symmetry> (its averaging; default: a shipped model's own, none for a file),
   detmargin=<q> (its trigger only when it beats every move by that much in Q, which above
-  12 m also holds back "descend"; default: a shipped model's own, 0 for a file); e.g.
+  12 m also holds back "descend"; default: a shipped model's own, 0 for a file) and
+  looks=<k> (the detection's trigger taken only when it triggers again after k hovering
+  steps in a row); e.g.
   python scripts/hierarchy_variants.py out.json 20 base,sym=rotations+above=12+lost=14 1,3,5
 STATES: comma-separated sea states; WINDS (optional, default 0,6): the winds in m/s.
 Each variant after the first is compared with the first on the same episodes (the paired
@@ -40,7 +42,7 @@ def variant(spec: str) -> HierarchicalLandingAgent:
     chosen = {"desc": "marine", "sym": default.descent_symmetry, "above": None, "lost": "6",
               "floor": None, "timed": "0", "waits": "5", "steady": None,
               "ring": None, "agree": "0", "det": "detection-marine", "detsym": None,
-              "detmargin": None}  # fmt: skip
+              "detmargin": None, "looks": "0"}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -67,6 +69,7 @@ def variant(spec: str) -> HierarchicalLandingAgent:
         steady_drift=None if chosen["steady"] is None else float(chosen["steady"]),
         touchdown=PadRingDetector(scales=scales),
         land_on_agreement=chosen["agree"] == "1",
+        trigger_looks=int(chosen["looks"]),
     )
 
 

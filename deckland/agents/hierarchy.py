@@ -28,7 +28,9 @@ lower than that; ``steady_drift``, that step (and the heave timer's waits) only 
 camera's last two fixes of the pad show the drone drifting no faster (m/s) than that;
 ``land_on_agreement``, land only when the ring detector's pad has the size the range
 finder's height gives (a larger pad means the tilted beam reads the water past the deck),
-with a ring detector that searches larger sizes (``PadRingDetector(scales=...)``).
+with a ring detector that searches larger sizes (``PadRingDetector(scales=...)``);
+``trigger_looks``, the detection net's trigger taken only when it triggers again after
+that many hovering steps in a row, each with a new frame.
 
 Failure paths, never an exception, and none of them lands off the pad:
 
@@ -108,6 +110,7 @@ class HierarchicalLandingAgent:
         last_step_floor: float | None = None,
         steady_drift: float | None = None,
         land_on_agreement: bool = False,
+        trigger_looks: int = 0,
     ) -> None:
         self.detection = detection
         self.descent = descent
@@ -129,6 +132,7 @@ class HierarchicalLandingAgent:
         self.last_step_floor = last_step_floor
         self.steady_drift = steady_drift
         self.land_on_agreement = land_on_agreement
+        self.trigger_looks = trigger_looks
         self.reset()
 
     def reset(self) -> None:
@@ -137,6 +141,7 @@ class HierarchicalLandingAgent:
         self.steps = 0
         self.phase_steps = 0
         self.unseen = 0
+        self.looks = 0
         self.reacquisitions = 0
         self.corrections = 0
         self.unconfirmed = 0
@@ -230,6 +235,7 @@ class HierarchicalLandingAgent:
         self.phase_steps = 0
         if phase == "detection":
             self.detection.reset()
+            self.looks = 0
         elif phase == "descent":
             self.descent.reset()
             self.unseen = 0
@@ -276,7 +282,13 @@ class HierarchicalLandingAgent:
                 if self.phase_steps > self.max_detection_steps:
                     self._enter("abort", "time out: no trigger")
                     return Landing.STOP
+                self.looks = 0
                 return action
+            if self.looks < self.trigger_looks:
+                # Hover and look again: a glint or a wave's crest that looked like the pad
+                # in one frame rarely does in the next.
+                self.looks += 1
+                return Landing.STOP
             self._enter("descent", "trigger")
             self.confirmed, self.unconfirmed = False, 0
         if self.phase == "descent":

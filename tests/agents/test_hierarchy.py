@@ -63,6 +63,26 @@ def test_trigger_starts_the_descent_and_2_5_m_starts_the_touchdown():
     assert trace[-1][1] == Landing.LAND and terminated  # landing ends the episode: touchdown
 
 
+def test_trigger_looks_hover_and_take_only_a_trigger_repeated_that_many_times():
+    env = gym.make("deckland/Landing-v0", textures="single")
+    detection = [Detection.TRIGGER, Detection.LEFT, *[Detection.TRIGGER] * 3]
+    agent = HierarchicalLandingAgent(
+        Scripted(detection), Scripted([Descent.DESCEND]), trigger_looks=2
+    )
+    trace, _, _ = _run(agent, env, _above_pad(env), max_steps=5)
+    # A trigger hovers to look again; the move between resets the count; the third
+    # trigger in a row (two looks) starts the descent, and its step already descends.
+    assert [action for _, action, _ in trace] == [
+        Landing.STOP,
+        Landing.LEFT,
+        Landing.STOP,
+        Landing.STOP,
+        Landing.DESCEND,
+    ]
+    assert [phase for phase, _, _ in trace][-1] == "descent"
+    assert agent.events[0] == (5, "trigger")
+
+
 def test_lost_marker_goes_back_to_detection_then_aborts_without_landing():
     env = gym.make("deckland/Landing-v0", textures="single")
     # A descent network that searches (only lateral moves) has lost the pad.
