@@ -36,11 +36,12 @@ def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float
 def paired_difference_interval(
     before: list[int], after: list[int], z: float = 1.96
 ) -> tuple[float, float, float]:
-    """Mean difference in success (after − before) over the same episodes, and its 95 %
-    interval (normal approximation of the paired differences).
+    """Mean difference in success (after − before) over the same episodes, and its
+    interval (95 % for z = 1.96; the normal approximation of the paired differences).
 
-    Pairing takes out the cases both agents land or both miss, so a change of a few
-    landings in hundreds is told apart from the spread of the cases themselves.
+    Only the episodes where the two differ add to the spread, so the interval is narrower
+    than one for two independent rates. It needs more than a few such episodes: with none,
+    or all of one sign, its width is zero.
     """
     if len(before) != len(after) or len(before) < 2:
         raise ValueError(

@@ -14,18 +14,20 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES
   detsym=<symmetry> (its averaging; default: a shipped model's own, none for a file),
   detmargin=<q> (its trigger only when it beats every move by that much in Q, which above
   12 m also holds back "descend"; default: a shipped model's own, 0 for a file) and
-  looks=<k> (the detection's trigger taken only when it triggers again after k hovering
-  steps in a row); e.g.
+  looks=<k> (the detection's trigger taken only after k + 1 triggers in a row, hovering
+  between them); e.g.
   python scripts/hierarchy_variants.py out.json 20 base,sym=rotations+above=12+lost=14 1,3,5
 STATES: comma-separated sea states; WINDS (optional, default 0,6): the winds in m/s.
-Each variant after the first is compared with the first on the same episodes (the paired
-difference in landings and its 95 % interval).
+Each variant's misses are counted by how they ended, and each variant after the first is
+compared with the first on the same episodes (the paired difference in landings and its
+95 % interval).
 """
 
 import json
 import math
 import sys
 import time
+from collections import Counter
 
 import gymnasium as gym
 
@@ -73,13 +75,25 @@ def variant(spec: str) -> HierarchicalLandingAgent:
     )
 
 
+def miss(agent: HierarchicalLandingAgent, record: dict) -> str:
+    """How a landing that failed ended: its touchdown's fault, the hierarchy's reason to
+    abort, or the phase it was in when the episode's steps ran out."""
+    if "impact_speed" in record:
+        if not record["touchdown_on_pad"]:
+            return "touchdown off the pad"
+        return "touchdown too hard" if record["impact_speed"] > 1.0 else "touchdown too steep"
+    if agent.phase == "abort":
+        return f"abort: {agent.events[-1][1]}"
+    return f"time out in the {agent.phase}"
+
+
 def main(out: str, episodes: int, variants: list[str], states: list[int], winds) -> None:
     tests = sea_landing_tests("validation", states, winds)
     results = {}
     for spec in variants:
         agent, start = variant(spec), time.time()
         landed = lost = off_pad = too_hard = 0
-        per_test, each = {}, []
+        per_test, each, misses = {}, [], Counter()
         for test in tests:
             env = gym.make(test.env_id, **test.kwargs)
             per_test[test.name] = 0
@@ -92,22 +106,26 @@ def main(out: str, episodes: int, variants: list[str], states: list[int], winds)
                 if "impact_speed" in record:
                     off_pad += not record["touchdown_on_pad"]
                     too_hard += record["impact_speed"] > 1.0
+                if not record["success"]:
+                    misses[miss(agent, record)] += 1
         n = episodes * len(tests)
         results[spec] = {"landed": landed / n, "lost_marker": lost / n, "episodes": n,
                          "off_pad": off_pad, "too_hard": too_hard,
-                         "landed_per_test": per_test, "landed_each": each}  # fmt: skip
+                         "landed_per_test": per_test, "landed_each": each,
+                         "misses": dict(misses.most_common())}  # fmt: skip
         print(f"{spec}: landed {landed}/{n} = {landed / n:.3f}, a lost marker in {lost},"
               f" off the pad {off_pad}, too hard {too_hard} ({time.time() - start:.0f} s)",
               flush=True)  # fmt: skip
+        print("  misses:", ", ".join(f"{why} {k}" for why, k in misses.most_common()) or "none")
+    with open(out, "w") as file:
+        json.dump(results, file, indent=1)
     first, *others = variants
-    for spec in others:
+    for spec in others if len(tests) * episodes > 1 else ():
         mean, low, high = paired_difference_interval(
             results[first]["landed_each"], results[spec]["landed_each"]
         )
         print(f"{spec} against {first}: {mean:+.3f} landings per episode,"
               f" 95 % interval [{low:+.3f}, {high:+.3f}] (paired)")  # fmt: skip
-    with open(out, "w") as file:
-        json.dump(results, file, indent=1)
 
 
 if __name__ == "__main__":

@@ -29,10 +29,12 @@ def test_paired_difference_interval_matches_hand_computed_values():
     mean, low, high = paired_difference_interval([1, 0, 1, 0], [1, 1, 1, 1])
     assert mean == 0.5 and low == pytest.approx(-0.0658, abs=5e-4)
     assert high == pytest.approx(1.0658, abs=5e-4)
-    # The same landings in both: no difference, and no doubt about it.
+    # The known limit: with no episode where the two differ the width is zero.
     assert paired_difference_interval([1, 0, 1], [1, 0, 1]) == (0.0, 0.0, 0.0)
     with pytest.raises(ValueError, match="same episodes"):
         paired_difference_interval([1, 0], [1])
+    with pytest.raises(ValueError, match="at least two"):
+        paired_difference_interval([1], [0])
 
 
 def test_summarise_by_hand_and_evaluate_repeats_its_cases():

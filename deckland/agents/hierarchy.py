@@ -29,8 +29,9 @@ camera's last two fixes of the pad show the drone drifting no faster (m/s) than 
 ``land_on_agreement``, land only when the ring detector's pad has the size the range
 finder's height gives (a larger pad means the tilted beam reads the water past the deck),
 with a ring detector that searches larger sizes (``PadRingDetector(scales=...)``);
-``trigger_looks``, the detection net's trigger taken only when it triggers again after
-that many hovering steps in a row, each with a new frame.
+``trigger_looks`` k, the detection net's trigger taken only after k + 1 triggers in a
+row, the drone hovering after each but the last (a move starts the count over; the
+hovers count against ``max_detection_steps``).
 
 Failure paths, never an exception, and none of them lands off the pad:
 
@@ -285,8 +286,8 @@ class HierarchicalLandingAgent:
                 self.looks = 0
                 return action
             if self.looks < self.trigger_looks:
-                # Hover and look again: a glint or a wave's crest that looked like the pad
-                # in one frame rarely does in the next.
+                # Hover and ask again, so that a trigger made on one frame alone never
+                # starts the descent.
                 self.looks += 1
                 return Landing.STOP
             self._enter("descent", "trigger")

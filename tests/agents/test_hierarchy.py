@@ -83,6 +83,19 @@ def test_trigger_looks_hover_and_take_only_a_trigger_repeated_that_many_times():
     assert agent.events[0] == (5, "trigger")
 
 
+def test_trigger_looks_start_over_after_a_lost_marker_and_in_a_new_episode():
+    env = gym.make("deckland/Landing-v0", textures="single")
+    searching = Scripted([Descent.FORWARD, Descent.BACKWARD] * 40)
+    agent = HierarchicalLandingAgent(Scripted([Detection.TRIGGER]), searching, trigger_looks=1)
+    options = _above_pad(env, dx=14.0, height=12.0)
+    _run(agent, env, options, max_steps=12)
+    events = [(step, why) for step, why in agent.events if why in ("trigger", "marker lost")]
+    (first, _), (lost, _), (again, _) = events[:3]
+    assert first == 2 and again == lost + 2  # back in detection, the trigger looks once more
+    trace, _, _ = _run(agent, env, options, max_steps=1)
+    assert trace[0][1] == Landing.STOP  # a new episode looks again too
+
+
 def test_lost_marker_goes_back_to_detection_then_aborts_without_landing():
     env = gym.make("deckland/Landing-v0", textures="single")
     # A descent network that searches (only lateral moves) has lost the pad.
