@@ -32,7 +32,7 @@ from collections import Counter
 import gymnasium as gym
 
 from deckland.agents.heave import HeaveTimer
-from deckland.agents.hierarchy import HierarchicalLandingAgent, HierarchySettings
+from deckland.agents.hierarchy import HierarchicalLandingAgent, HierarchySettings, landing_ending
 from deckland.agents.zoo import load_model
 from deckland.bench.suites import SPLITS, sea_landing_tests
 from deckland.classic.detector import PadRingDetector
@@ -75,18 +75,6 @@ def variant(spec: str) -> HierarchicalLandingAgent:
     )
 
 
-def miss(agent: HierarchicalLandingAgent, record: dict) -> str:
-    """How a landing that failed ended: its touchdown's fault, the hierarchy's reason to
-    abort, or the phase it was in when the episode's steps ran out."""
-    if "impact_speed" in record:
-        if not record["touchdown_on_pad"]:
-            return "touchdown off the pad"
-        return "touchdown too hard" if record["impact_speed"] > 1.0 else "touchdown too steep"
-    if agent.phase == "abort":
-        return f"abort: {agent.events[-1][1]}"
-    return f"time out in the {agent.phase}"
-
-
 def main(out: str, episodes: int, variants: list[str], states: list[int], winds) -> None:
     tests = sea_landing_tests("validation", states, winds)
     results = {}
@@ -107,7 +95,7 @@ def main(out: str, episodes: int, variants: list[str], states: list[int], winds)
                     off_pad += not record["touchdown_on_pad"]
                     too_hard += record["impact_speed"] > 1.0
                 if not record["success"]:
-                    misses[miss(agent, record)] += 1
+                    misses[landing_ending(record, agent)] += 1
         n = episodes * len(tests)
         results[spec] = {"landed": landed / n, "lost_marker": lost / n, "episodes": n,
                          "off_pad": off_pad, "too_hard": too_hard,

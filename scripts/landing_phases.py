@@ -14,24 +14,11 @@ import sys
 import gymnasium as gym
 
 from deckland.agents.factory import agent_tasks, make_agent
+from deckland.agents.hierarchy import landing_ending
 from deckland.bench.suites import SPLITS, sea_landing_tests
 from deckland.evaluation import run_episode
 
-ABORTS = ("time out", "marker", "not centred", "too low")
 TOUCHDOWN = ("impact_speed", "touchdown_tilt", "touchdown_error", "steps")
-
-
-def ending(record: dict, agent) -> str:
-    if record["success"]:
-        return "landed"
-    if "impact_speed" in record:
-        if not record["touchdown_on_pad"]:
-            return "touchdown off the pad"
-        return "touchdown too hard" if record["impact_speed"] > 1.0 else "touchdown too steep"
-    if not hasattr(agent, "phase"):  # the expert has no phases to blame a time-out on
-        return "time-out"
-    aborts = [why for _, why in agent.events if why.startswith(ABORTS)]
-    return f"time-out in {agent.phase}" + (f" ({aborts[-1]})" if aborts else "")
 
 
 def main(out: str, agents: list[str], episodes: int, winds: list[float]) -> None:
@@ -45,7 +32,7 @@ def main(out: str, agents: list[str], episodes: int, winds: list[float]) -> None
             for k in range(episodes):
                 record = run_episode(agent, env, SPLITS["validation"] + k)
                 rows.append({"agent": name, "test": test.name, "seed": record["seed"],
-                             "ending": ending(record, hierarchy),
+                             "ending": landing_ending(record, hierarchy),
                              "events": [why for _, why in getattr(hierarchy, "events", [])],
                              **{k: record[k] for k in TOUCHDOWN if k in record}})  # fmt: skip
         endings = collections.Counter(r["ending"] for r in rows if r["agent"] == name)

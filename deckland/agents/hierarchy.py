@@ -362,6 +362,27 @@ class HierarchicalLandingAgent:
         return Landing.STOP  # abort: hover until the episode times out
 
 
+ABORT_REASONS = ("time out", "marker", "not centred", "too low", "range finder")
+"""How the events that abort or lose the marker begin (``events`` also holds the others)."""
+
+
+def landing_ending(record: dict, agent) -> str:
+    """How a landing episode ended, for diagnoses: ``landed``, how its touchdown failed, or
+    the phase the time-out found the hierarchy ``agent`` in, with its last event that
+    aborted or lost the marker (an agent without phases, the expert: ``time-out``).
+    ``record``: ``run_episode``'s."""
+    if record["success"]:
+        return "landed"
+    if "impact_speed" in record:
+        if not record["touchdown_on_pad"]:
+            return "touchdown off the pad"
+        return "touchdown too hard" if record["impact_speed"] > 1.0 else "touchdown too steep"
+    if not hasattr(agent, "phase"):
+        return "time-out"
+    aborts = [why for _, why in agent.events if why.startswith(ABORT_REASONS)]
+    return f"time-out in {agent.phase}" + (f" ({aborts[-1]})" if aborts else "")
+
+
 def _move_towards(offset) -> int:
     """The ~1 m move along the larger of the pad's offsets (forward, left positive)."""
     if abs(offset[0]) >= abs(offset[1]):

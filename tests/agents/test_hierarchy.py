@@ -96,6 +96,28 @@ def test_trigger_looks_start_over_after_a_lost_marker_and_in_a_new_episode():
     assert trace[0][1] == Landing.STOP  # a new episode looks again too
 
 
+def test_landing_ending_names_the_touchdown_fault_or_the_phase_and_abort_reason():
+    from types import SimpleNamespace
+
+    from deckland.agents.hierarchy import landing_ending
+
+    hierarchy = SimpleNamespace(phase="abort", events=[(3, "trigger"), (9, "marker lost")])
+    hierarchy.events.append((20, "marker not confirmed in the descent"))
+    touchdown = {"success": False, "touchdown_on_pad": True, "impact_speed": 1.3}
+    assert landing_ending({"success": True}, hierarchy) == "landed"
+    assert landing_ending(touchdown, hierarchy) == "touchdown too hard"
+    assert landing_ending({**touchdown, "impact_speed": 0.4}, hierarchy) == "touchdown too steep"
+    assert landing_ending({**touchdown, "touchdown_on_pad": False}, hierarchy) == (
+        "touchdown off the pad"
+    )
+    assert landing_ending({"success": False}, hierarchy) == (
+        "time-out in abort (marker not confirmed in the descent)"
+    )
+    searching = SimpleNamespace(phase="detection", events=[(3, "trigger")])
+    assert landing_ending({"success": False}, searching) == "time-out in detection"
+    assert landing_ending({"success": False}, object()) == "time-out"  # the expert: no phases
+
+
 def test_lost_marker_goes_back_to_detection_then_aborts_without_landing():
     env = gym.make("deckland/Landing-v0", textures="single")
     # A descent network that searches (only lateral moves) has lost the pad.
