@@ -15,7 +15,13 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES
   detmargin=<q> (its trigger only when it beats every move by that much in Q, which above
   12 m also holds back "descend"; default: a shipped model's own, 0 for a file) and
   looks=<k> (the detection's trigger taken only after k + 1 triggers in a row, hovering
-  between them); e.g.
+  between them), oracle=<descent|detection|both|trigger|centring> (for a diagnosis only:
+  that network replaced by the privileged expert, which reads the true pad offset; trigger
+  and centring: the detection net's two parts alone, its detection phase, and its
+  centring of the descent above the height of above=) and
+  form=<land|setpoints|ppo> (land: Landing-v0's own; setpoints: on the continuous landing,
+  its last descent closed loop, as hierarchy-marine-continuous; ppo: on the continuous
+  landing, its last descent handed to the shipped ppo-marine); e.g.
   python scripts/hierarchy_variants.py out.json 20 base,sym=rotations+above=12+lost=14 1,3,5
 STATES: comma-separated sea states; WINDS (optional, default 0,6): the winds in m/s.
 Each variant's misses are counted by how they ended, and each variant after the first is
@@ -30,21 +36,96 @@ import time
 from collections import Counter
 
 import gymnasium as gym
+import numpy as np
 
+from deckland.agents.expert import expert_actions
+from deckland.agents.factory import make_agent
 from deckland.agents.heave import HeaveTimer
-from deckland.agents.hierarchy import HierarchicalLandingAgent, HierarchySettings, landing_ending
+from deckland.agents.hierarchy import (
+    HierarchicalLandingAgent,
+    HierarchySettings,
+    SetPointHierarchy,
+    landing_ending,
+)
 from deckland.agents.zoo import load_model
 from deckland.bench.suites import SPLITS, sea_landing_tests
 from deckland.classic.detector import PadRingDetector
+from deckland.envs.base import SensorReadings
+from deckland.envs.tasks import TASKS
 from deckland.evaluation import paired_difference_interval, run_episode
 
 
-def variant(spec: str) -> HierarchicalLandingAgent:
+class OracleHierarchy(HierarchicalLandingAgent):
+    """The hierarchy with sub-agents that may read the true offsets: it keeps the env's
+    whole info for them and gives its own logic the sensors alone, as for any agent."""
+
+    privileged = True
+
+    def observe(self, info) -> None:
+        self.info = info
+        super().observe(SensorReadings(info))
+
+
+class TaskOracle:
+    """The privileged expert of one sub-task, reading the info its hierarchy was given."""
+
+    def __init__(self, task: str) -> None:
+        self.task, self.hierarchy = task, None
+
+    def reset(self) -> None:
+        pass  # the hierarchy resets its sub-agents at every phase; the info stays its own
+
+    def act(self, observation) -> int:
+        info = self.hierarchy.info
+        return int(expert_actions(self.task, info["offset"][None], [info["uav_yaw"]])[0])
+
+
+class PhaseOracle:
+    """The detection net, but in the hierarchy's phase ``phase`` the expert in its place."""
+
+    def __init__(self, net, expert: TaskOracle, phase: str) -> None:
+        self.net, self.expert, self.phase = net, expert, phase
+
+    def reset(self) -> None:
+        self.net.reset()
+
+    def act(self, observation) -> int:
+        flier = self.expert if self.expert.hierarchy.phase == self.phase else self.net
+        return flier.act(observation)
+
+
+class HandedOver(SetPointHierarchy):
+    """The hierarchy on the continuous landing until it would land; from there the
+    continuous policy ``final`` flies, having read the drone's sensors all along."""
+
+    def __init__(self, hierarchy: HierarchicalLandingAgent, final) -> None:
+        self.final_policy = final
+        super().__init__(hierarchy)
+
+    def reset(self) -> None:
+        super().reset()
+        self.final_policy.reset()
+
+    def observe(self, readings) -> None:
+        super().observe(readings)
+        self.final_policy.observe(SensorReadings(readings))
+
+    def final_setpoint(self, observation: np.ndarray) -> np.ndarray:
+        return self.final_policy.act(observation)
+
+
+FORMS = ("land", "setpoints", "ppo")
+ORACLE_PHASES = {"trigger": "detection", "centring": "descent"}
+"""The detection net's two parts, by the hierarchy's phase it plays in."""
+ORACLES = ("descent", "detection", "both", *ORACLE_PHASES)
+
+
+def variant(spec: str):
     default = HierarchySettings()
     chosen = {"desc": "marine", "sym": default.descent_symmetry, "above": None, "lost": "6",
               "floor": None, "timed": "0", "waits": "5", "steady": None,
               "ring": None, "agree": "0", "det": "detection-marine", "detsym": None,
-              "detmargin": None, "looks": "0"}  # fmt: skip
+              "detmargin": None, "looks": "0", "oracle": None, "form": "land"}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -60,9 +141,21 @@ def variant(spec: str) -> HierarchicalLandingAgent:
     margin = None if chosen["detmargin"] is None else float(chosen["detmargin"])
     if not descent.endswith(".safetensors"):
         descent = f"descent-{descent}"
-    return HierarchicalLandingAgent(
-        load_model(chosen["det"], symmetry=chosen["detsym"], final_margin=margin),
-        load_model(descent, symmetry=chosen["sym"]),
+    oracle = chosen["oracle"]
+    if oracle not in (None, *ORACLES):
+        raise SystemExit(f"oracle={oracle!r}: use one of {', '.join(ORACLES)}")
+    if chosen["form"] not in FORMS:
+        raise SystemExit(f"form={chosen['form']!r}: use one of {', '.join(FORMS)}")
+    told = {task: TaskOracle(task) for task in ("detection", "descent") if oracle in (task, "both")}
+    detection = told.get("detection")
+    if detection is None:
+        detection = load_model(chosen["det"], symmetry=chosen["detsym"], final_margin=margin)
+    if oracle in ORACLE_PHASES:
+        told["detection"] = TaskOracle("detection")
+        detection = PhaseOracle(detection, told["detection"], ORACLE_PHASES[oracle])
+    agent = (OracleHierarchy if told else HierarchicalLandingAgent)(
+        detection,
+        told.get("descent") or load_model(descent, symmetry=chosen["sym"]),
         detection_centres_above=None if chosen["above"] is None else float(chosen["above"]),
         lost_after=int(chosen["lost"]),
         last_step_floor=None if chosen["floor"] is None else float(chosen["floor"]),
@@ -73,6 +166,15 @@ def variant(spec: str) -> HierarchicalLandingAgent:
         land_on_agreement=chosen["agree"] == "1",
         trigger_looks=int(chosen["looks"]),
     )
+    for expert in told.values():
+        expert.hierarchy = agent
+    if chosen["form"] == "setpoints":
+        agent = SetPointHierarchy(agent)
+    elif chosen["form"] == "ppo":
+        agent = HandedOver(agent, make_agent("ppo-marine", TASKS["continuous"].env_id))
+    if told:
+        agent.privileged = True  # evaluation hands the info to the outermost agent
+    return agent
 
 
 def main(out: str, episodes: int, variants: list[str], states: list[int], winds) -> None:
@@ -83,19 +185,22 @@ def main(out: str, episodes: int, variants: list[str], states: list[int], winds)
         landed = lost = off_pad = too_hard = 0
         per_test, each, misses = {}, [], Counter()
         for test in tests:
-            env = gym.make(test.env_id, **test.kwargs)
+            continuous = isinstance(agent, SetPointHierarchy)
+            env_id = TASKS["continuous"].env_id if continuous else test.env_id
+            env = gym.make(env_id, **test.kwargs)
             per_test[test.name] = 0
             for k in range(episodes):
                 record = run_episode(agent, env, SPLITS["validation"] + k)
                 landed += record["success"]
                 each.append(int(record["success"]))  # test and seed order: paired comparisons
                 per_test[test.name] += record["success"]
-                lost += any(why == "marker lost" for _, why in agent.events)
+                hierarchy = getattr(agent, "hierarchy", agent)
+                lost += any(why == "marker lost" for _, why in hierarchy.events)
                 if "impact_speed" in record:
                     off_pad += not record["touchdown_on_pad"]
                     too_hard += record["impact_speed"] > 1.0
                 if not record["success"]:
-                    misses[landing_ending(record, agent)] += 1
+                    misses[landing_ending(record, hierarchy)] += 1
         n = episodes * len(tests)
         results[spec] = {"landed": landed / n, "lost_marker": lost / n, "episodes": n,
                          "off_pad": off_pad, "too_hard": too_hard,

@@ -436,6 +436,10 @@ class SetPointHierarchy:
             if action != Landing.LAND:
                 return self.setpoints[action].copy()
             self.final = True
+        return self.final_setpoint(observation)
+
+    def final_setpoint(self, observation: np.ndarray) -> np.ndarray:
+        """The last descent's set-point: down, steered by the ring detector's fix."""
         offset = self.hierarchy.touchdown.offset(observation[-1], self.hierarchy.height)
         lateral = np.zeros(2) if offset is None else lateral_setpoints(offset[None])[0]
         return np.array([*lateral, -self.descent_setpoint, 0.0], np.float32)
