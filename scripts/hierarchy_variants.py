@@ -16,9 +16,9 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES
   12 m also holds back "descend"; default: a shipped model's own, 0 for a file) and
   looks=<k> (the detection's trigger taken only after k + 1 triggers in a row, hovering
   between them), oracle=<descent|detection|both|trigger|centring> (for a diagnosis only:
-  that network replaced by the privileged expert, which reads the true pad offset; trigger
-  and centring: the detection net's two parts alone, its detection phase, and its
-  centring of the descent above the height of above=) and
+  that network replaced by the privileged expert, which reads the true pad offset;
+  trigger: the expert in the detection phase only; centring: the expert only where the
+  detection net centres the descent, which needs above=) and
   form=<land|setpoints|ppo> (land: Landing-v0's own; setpoints: on the continuous landing,
   its last descent closed loop, as hierarchy-marine-continuous; ppo: on the continuous
   landing, its last descent handed to the shipped ppo-marine); e.g.
@@ -67,13 +67,15 @@ class OracleHierarchy(HierarchicalLandingAgent):
 
 
 class TaskOracle:
-    """The privileged expert of one sub-task, reading the info its hierarchy was given."""
+    """The privileged expert of one sub-task, reading the info its hierarchy was given
+    (not ``ExpertAgent``, whose reset forgets the info: the hierarchy resets its sub-agents
+    at every change of phase)."""
 
     def __init__(self, task: str) -> None:
         self.task, self.hierarchy = task, None
 
     def reset(self) -> None:
-        pass  # the hierarchy resets its sub-agents at every phase; the info stays its own
+        pass  # stateless: the info is the hierarchy's, refreshed by its every observe
 
     def act(self, observation) -> int:
         info = self.hierarchy.info
@@ -99,7 +101,7 @@ class HandedOver(SetPointHierarchy):
     continuous policy ``final`` flies, having read the drone's sensors all along."""
 
     def __init__(self, hierarchy: HierarchicalLandingAgent, final) -> None:
-        self.final_policy = final
+        self.final_policy = final  # before the base's __init__, whose reset resets it
         super().__init__(hierarchy)
 
     def reset(self) -> None:
@@ -144,6 +146,8 @@ def variant(spec: str):
     oracle = chosen["oracle"]
     if oracle not in (None, *ORACLES):
         raise SystemExit(f"oracle={oracle!r}: use one of {', '.join(ORACLES)}")
+    if oracle == "centring" and chosen["above"] is None:
+        raise SystemExit("oracle=centring needs above=: without it the detection never centres")
     if chosen["form"] not in FORMS:
         raise SystemExit(f"form={chosen['form']!r}: use one of {', '.join(FORMS)}")
     told = {task: TaskOracle(task) for task in ("detection", "descent") if oracle in (task, "both")}
@@ -173,7 +177,7 @@ def variant(spec: str):
     elif chosen["form"] == "ppo":
         agent = HandedOver(agent, make_agent("ppo-marine", TASKS["continuous"].env_id))
     if told:
-        agent.privileged = True  # evaluation hands the info to the outermost agent
+        agent.privileged = True  # a wrapper too: evaluation hands the info to the outermost
     return agent
 
 
@@ -182,25 +186,24 @@ def main(out: str, episodes: int, variants: list[str], states: list[int], winds)
     results = {}
     for spec in variants:
         agent, start = variant(spec), time.time()
+        continuous = isinstance(agent, SetPointHierarchy)
         landed = lost = off_pad = too_hard = 0
         per_test, each, misses = {}, [], Counter()
         for test in tests:
-            continuous = isinstance(agent, SetPointHierarchy)
-            env_id = TASKS["continuous"].env_id if continuous else test.env_id
-            env = gym.make(env_id, **test.kwargs)
+            flown = test.flown_by(("continuous",) if continuous else ("landing",))
+            env = gym.make(flown.env_id, **flown.kwargs)
             per_test[test.name] = 0
             for k in range(episodes):
                 record = run_episode(agent, env, SPLITS["validation"] + k)
                 landed += record["success"]
                 each.append(int(record["success"]))  # test and seed order: paired comparisons
                 per_test[test.name] += record["success"]
-                hierarchy = getattr(agent, "hierarchy", agent)
-                lost += any(why == "marker lost" for _, why in hierarchy.events)
+                lost += any(why == "marker lost" for _, why in agent.events)
                 if "impact_speed" in record:
                     off_pad += not record["touchdown_on_pad"]
                     too_hard += record["impact_speed"] > 1.0
                 if not record["success"]:
-                    misses[landing_ending(record, hierarchy)] += 1
+                    misses[landing_ending(record, agent)] += 1
         n = episodes * len(tests)
         results[spec] = {"landed": landed / n, "lost_marker": lost / n, "episodes": n,
                          "off_pad": off_pad, "too_hard": too_hard,

@@ -430,6 +430,10 @@ class SetPointHierarchy:
     def phase(self) -> str:
         return "final descent" if self.final else self.hierarchy.phase
 
+    @property
+    def events(self) -> list[tuple[int, str]]:
+        return self.hierarchy.events
+
     def act(self, observation: np.ndarray) -> np.ndarray:
         if not self.final:
             action = Landing(self.hierarchy.act(observation))

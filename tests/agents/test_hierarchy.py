@@ -99,7 +99,7 @@ def test_trigger_looks_start_over_after_a_lost_marker_and_in_a_new_episode():
 def test_landing_ending_names_the_touchdown_fault_or_the_phase_and_abort_reason():
     from types import SimpleNamespace
 
-    from deckland.agents.hierarchy import landing_ending
+    from deckland.agents.hierarchy import SetPointHierarchy, landing_ending
 
     hierarchy = SimpleNamespace(phase="abort", events=[(3, "trigger"), (9, "marker lost")])
     hierarchy.events.append((20, "marker not confirmed in the descent"))
@@ -116,6 +116,11 @@ def test_landing_ending_names_the_touchdown_fault_or_the_phase_and_abort_reason(
     searching = SimpleNamespace(phase="detection", events=[(3, "trigger")])
     assert landing_ending({"success": False}, searching) == "time-out in detection"
     assert landing_ending({"success": False}, object()) == "time-out"  # the expert: no phases
+    on_setpoints = SetPointHierarchy(SimpleNamespace(reset=lambda: None, **vars(hierarchy)))
+    on_setpoints.final = True  # its closed-loop last descent, not the hierarchy's touchdown
+    assert landing_ending({"success": False}, on_setpoints) == (
+        "time-out in final descent (marker not confirmed in the descent)"
+    )
 
 
 def test_lost_marker_goes_back_to_detection_then_aborts_without_landing():
