@@ -18,7 +18,8 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES
   between them), oracle=<descent|detection|both|trigger|centring> (for a diagnosis only:
   that network replaced by the privileged expert, which reads the true pad offset;
   trigger: the expert in the detection phase only; centring: the expert only where the
-  detection net centres the descent, which needs above=) and
+  detection net centres the descent, which needs above=), centre=<model file> (that
+  centring flown by another detection-task net, with the detection's averaging) and
   form=<land|setpoints|ppo> (land: Landing-v0's own; setpoints: on the continuous landing,
   its last descent closed loop, as hierarchy-marine-continuous; ppo: on the continuous
   landing, its last descent handed to the shipped ppo-marine); e.g.
@@ -82,18 +83,21 @@ class TaskOracle:
         return int(expert_actions(self.task, info["offset"][None], [info["uav_yaw"]])[0])
 
 
-class PhaseOracle:
-    """The detection net, but in the hierarchy's phase ``phase`` the expert in its place."""
+class PhaseSwitch:
+    """The detection slot's agent: ``usual``, but ``instead`` in the hierarchy's phase
+    ``phase`` (the detection phase, or the descent, where the slot centres the drone)."""
 
-    def __init__(self, net, expert: TaskOracle, phase: str) -> None:
-        self.net, self.expert, self.phase = net, expert, phase
+    def __init__(self, usual, instead, phase: str) -> None:
+        self.usual, self.instead, self.phase = usual, instead, phase
+        self.hierarchy = None
 
     def reset(self) -> None:
-        self.net.reset()
+        self.usual.reset()
+        self.instead.reset()
 
     def act(self, observation) -> int:
-        flier = self.expert if self.expert.hierarchy.phase == self.phase else self.net
-        return flier.act(observation)
+        flier = self.instead if self.hierarchy.phase == self.phase else self.usual
+        return int(flier.act(observation))
 
 
 class HandedOver(SetPointHierarchy):
@@ -127,7 +131,8 @@ def variant(spec: str):
     chosen = {"desc": "marine", "sym": default.descent_symmetry, "above": None, "lost": "6",
               "floor": None, "timed": "0", "waits": "5", "steady": None,
               "ring": None, "agree": "0", "det": "detection-marine", "detsym": None,
-              "detmargin": None, "looks": "0", "oracle": None, "form": "land"}  # fmt: skip
+              "detmargin": None, "looks": "0", "oracle": None, "form": "land",
+              "centre": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -146,17 +151,23 @@ def variant(spec: str):
     oracle = chosen["oracle"]
     if oracle not in (None, *ORACLES):
         raise SystemExit(f"oracle={oracle!r}: use one of {', '.join(ORACLES)}")
-    if oracle == "centring" and chosen["above"] is None:
-        raise SystemExit("oracle=centring needs above=: without it the detection never centres")
+    if (oracle == "centring" or chosen["centre"]) and chosen["above"] is None:
+        raise SystemExit("oracle=centring and centre= need above=: without it no net centres")
     if chosen["form"] not in FORMS:
         raise SystemExit(f"form={chosen['form']!r}: use one of {', '.join(FORMS)}")
     told = {task: TaskOracle(task) for task in ("detection", "descent") if oracle in (task, "both")}
     detection = told.get("detection")
     if detection is None:
         detection = load_model(chosen["det"], symmetry=chosen["detsym"], final_margin=margin)
+    switches = []
+    if chosen["centre"] is not None:
+        centring = load_model(chosen["centre"], symmetry=chosen["detsym"] or "dihedral")
+        switches.append(detection := PhaseSwitch(detection, centring, "descent"))
     if oracle in ORACLE_PHASES:
         told["detection"] = TaskOracle("detection")
-        detection = PhaseOracle(detection, told["detection"], ORACLE_PHASES[oracle])
+        switches.append(
+            detection := PhaseSwitch(detection, told["detection"], ORACLE_PHASES[oracle])
+        )
     agent = (OracleHierarchy if told else HierarchicalLandingAgent)(
         detection,
         told.get("descent") or load_model(descent, symmetry=chosen["sym"]),
@@ -170,8 +181,8 @@ def variant(spec: str):
         land_on_agreement=chosen["agree"] == "1",
         trigger_looks=int(chosen["looks"]),
     )
-    for expert in told.values():
-        expert.hierarchy = agent
+    for part in (*told.values(), *switches):
+        part.hierarchy = agent
     if chosen["form"] == "setpoints":
         agent = SetPointHierarchy(agent)
     elif chosen["form"] == "ppo":
