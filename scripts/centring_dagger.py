@@ -23,16 +23,18 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch
+from hierarchy_variants import (  # this script's folder, first on sys.path when it runs
+    OracleHierarchy,
+    PhaseSwitch,
+    TaskOracle,
+)
 from tqdm import tqdm
 
 from deckland.agents.dqn import large_margin_loss
-from deckland.agents.expert import expert_actions
-from deckland.agents.hierarchy import HierarchicalLandingAgent
 from deckland.agents.serialization import export_model, load_network
 from deckland.agents.symmetry import symmetric_q
 from deckland.agents.zoo import load_model, model_path
 from deckland.bench.suites import sea_landing_tests
-from deckland.envs.base import SensorReadings
 from deckland.evaluation import run_episode
 
 CENTRES_ABOVE = 12.0
@@ -46,38 +48,19 @@ BATCH = 64
 LEARNING_RATE = 1e-4
 
 
-class LabelledHierarchy(HierarchicalLandingAgent):
-    """The hierarchy, keeping the env's info for the labels alone; its own logic and nets
-    see the sensors and frames, as in the benchmark."""
-
-    privileged = True
-
-    def observe(self, info) -> None:
-        self.info = info
-        super().observe(SensorReadings(info))
-
-
 class RecordedCentring:
-    """The detection slot: the shipped detection net in the detection phase, the centring
-    net in the descent, each centring step's frames and expert label recorded."""
+    """The centring net, each of its steps' frames and the expert's label recorded."""
 
-    def __init__(self, detection, centring, frames: list, labels: list) -> None:
-        self.detection, self.centring = detection, centring
+    def __init__(self, centring, expert: TaskOracle, frames: list, labels: list) -> None:
+        self.centring, self.expert = centring, expert
         self.frames, self.labels = frames, labels
-        self.hierarchy = None
 
     def reset(self) -> None:
-        self.detection.reset()
         self.centring.reset()
 
     def act(self, observation) -> int:
-        if self.hierarchy.phase != "descent":
-            return int(self.detection.act(observation))
-        info = self.hierarchy.info
         self.frames.append(np.asarray(observation).copy())
-        self.labels.append(
-            int(expert_actions("detection", info["offset"][None], [info["uav_yaw"]])[0])
-        )
+        self.labels.append(self.expert.act(observation))
         return int(self.centring.act(observation))
 
 
@@ -87,14 +70,15 @@ def fly(centring_file: str | None, episodes: int, first_seed: int) -> tuple[list
     frames, labels = [], []
     detection = load_model("detection-marine")
     centring = load_model(centring_file or "detection-marine", symmetry=SYMMETRY)
-    slot = RecordedCentring(detection, centring, frames, labels)
-    agent = LabelledHierarchy(
+    expert = TaskOracle("detection")
+    slot = PhaseSwitch(detection, RecordedCentring(centring, expert, frames, labels), "descent")
+    agent = OracleHierarchy(
         slot,
         load_model("descent-marine", symmetry="rotations"),
         detection_centres_above=CENTRES_ABOVE,
         lost_after=14,
     )
-    slot.hierarchy = agent
+    slot.hierarchy = expert.hierarchy = agent
     tests = sea_landing_tests("test", None, [0, 6])  # their worlds, not their waters or seeds
     worlds = [dict(t.kwargs, textures="water-train") for t in tests]
     landed = 0
