@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from deckland.envs.base import MacroAction, TaskCore, TaskEnv, TaskVectorEnv
+from deckland.envs.base import MacroAction, TaskCore, TaskEnv, TaskVectorEnv, number_argument
 from deckland.envs.detection import planar_moves
 from deckland.envs.tasks import TASKS
 
 DESCENT_ZONE = 0.75
 """Half-side of the target zone at the end of the descent, in m."""
 END_HEIGHT = 1.5
-"""The descent ends at this height above the deck, in m."""
+"""The descent ends at this height above the deck, in m (by default)."""
 MIN_START_HEIGHT = 2.5
+START_ABOVE_END = MIN_START_HEIGHT - END_HEIGHT
+"""m: exploring starts begin at least this far above the end, one descend step."""
 
 
 def descend_action() -> MacroAction:
@@ -27,20 +29,40 @@ class DescentCore(TaskCore):
     actions = (*planar_moves(), descend_action())
     max_steps = TASKS["descent"].max_steps
     start_box = 3.0
-    zone = DESCENT_ZONE
+
+    def __init__(
+        self,
+        n: int = 1,
+        *,
+        end_height: float = END_HEIGHT,
+        end_zone: float = DESCENT_ZONE,
+        **kwargs,
+    ) -> None:
+        super().__init__(n, **kwargs)
+        self.end_height = number_argument("end_height", end_height)
+        if not END_HEIGHT <= self.end_height <= self.altitude - START_ABOVE_END:
+            raise ValueError(
+                f"end_height={end_height!r} must be a height in [{END_HEIGHT:g},"
+                f" altitude - {START_ABOVE_END:g} = {self.altitude - START_ABOVE_END:g}] m"
+                " (raise altitude for a higher end)"
+            )
+        self.zone = number_argument("end_zone", end_zone)
+        if not 0 < self.zone <= 10:
+            raise ValueError(f"end_zone={end_zone!r} must be a half-side in (0, 10] m")
 
     def start_positions(self, rng, k, pad):
         # Exploring starts: any height from just above the end of the task to `altitude`.
         start = super().start_positions(rng, k, pad)
-        start[:, 2] = pad[:, 2] + rng.uniform(MIN_START_HEIGHT, self.altitude, k)
+        lowest = self.end_height + START_ABOVE_END
+        start[:, 2] = pad[:, 2] + rng.uniform(lowest, self.altitude, k)
         return start
 
     def outcome(self, index, actions, contact):
         world = self.world
         offset = world.offset()[index]
         height = -offset[:, 2]
-        reached = (height <= END_HEIGHT) | contact
-        inside = np.all(np.abs(offset[:, :2]) <= DESCENT_ZONE, axis=1)
+        reached = (height <= self.end_height) | contact
+        inside = np.all(np.abs(offset[:, :2]) <= self.zone, axis=1)
         reward = np.where(reached, np.where(inside, 1.0, -1.0), -0.01)
         return reward, reached, reached & inside
 
@@ -65,17 +87,19 @@ class VerticalDescentEnv(TaskEnv):
     | 4 | descend | −0.25 m/s vertically for 4 s (≈ 1 m), then settle |
 
     ## Rewards and episode end
-    After a move, if the drone is 1.5 m or less above the deck (or touched it): +1 with
-    ``|dx|, |dy| <= 0.75 m``, else −1; terminated either way. Otherwise −0.01.
-    Truncated after 40 steps.
+    After a move, if the drone is ``end_height`` (1.5 m) or less above the deck (or touched
+    it): +1 with ``|dx|, |dy| <= end_zone`` (0.75 m), else −1; terminated either way.
+    Otherwise −0.01. Truncated after 40 steps.
 
     ## Start
     Uniform in a 3 m × 3 m box over the pad, height above the deck uniform in
-    [2.5 m, ``altitude``] (exploring starts; 20 m by default), uniform yaw.
+    [``end_height`` + 1 m, ``altitude``] (exploring starts; 20 m by default), uniform yaw.
     ``reset(options=...)``: ``uav_position``, ``uav_yaw``, ``texture``.
 
     ## Arguments and info
-    As `LandmarkDetectionEnv` (`deckland/LandmarkDetection-v0`).
+    As `LandmarkDetectionEnv` (`deckland/LandmarkDetection-v0`), and ``end_height`` and
+    ``end_zone`` (m): a descent that ends higher, e.g. a hierarchy's centring stage from
+    20 m down to where its descent network takes over.
 
     ## Version history
     v0: first version (QLaB vertical descent, thesis §5.3.3).

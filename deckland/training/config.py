@@ -211,6 +211,11 @@ class TrainConfig:
     (the rest start at 20 m), so that a net learning lower heights keeps its main one."""
     start_box: float | None = None
     """Side of the start square in m (None: the task's own; small for sanity checks)."""
+    end_height: float | None = None
+    """The descent only: the height above the deck it ends at, in m (None: the task's 1.5),
+    e.g. 12 for a hierarchy's centring stage from 20 m."""
+    end_zone: float | None = None
+    """The descent only: the half-side in m inside which its end succeeds (None: 0.75)."""
     eval_every: int = 10_000
     """Macro-steps between evaluations (and so between candidates for ``model.safetensors``)."""
     eval_episodes: int = 42
@@ -303,6 +308,11 @@ class TrainConfig:
             raise ValueError(
                 f"altitude_low_share must lie in (0, 1], got {self.altitude_low_share}"
             )
+        for name in ("end_height", "end_zone"):
+            if getattr(self, name) is not None and self.task != "descent":
+                raise ConfigError(
+                    name, f'{name} is the descent task\'s; remove it or set task = "descent"'
+                )
         if self.freeze_trunk and not (self.init_trunk_from or self.init_from):
             raise ValueError(
                 "freeze_trunk needs a trained trunk: set init_trunk_from (deckland"
@@ -319,6 +329,11 @@ class TrainConfig:
         kwargs["gimbal"] = self.gimbal
         kwargs["range_hz"] = self.range_hz
         return {k: v for k, v in kwargs.items() if v not in (0.0, False, None)}
+
+    def task_kwargs(self) -> dict:
+        """The task's own env arguments that the config sets (the descent's end)."""
+        kwargs = {"end_height": self.end_height, "end_zone": self.end_zone}
+        return {k: v for k, v in kwargs.items() if v is not None}
 
     @property
     def env_id(self) -> str:

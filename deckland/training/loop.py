@@ -118,6 +118,7 @@ def _evaluate_and_keep_best(
         platform=config.platform,
         marker=config.marker,
         **config.world_kwargs(),
+        **config.task_kwargs(),
         start_box=config.start_box,
     )
     policy.train()

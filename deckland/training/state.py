@@ -76,6 +76,7 @@ def make_envs(config: TrainConfig):
         platform=config.platform,
         marker=config.marker,
         **config.world_kwargs(),
+        **config.task_kwargs(),
         texture_every=config.texture_every,
         start_box=config.start_box,
         pad_shading=config.pad_shading,

@@ -137,6 +137,22 @@ def test_bad_env_arguments_name_the_argument(kwargs, says):
 
 @pytest.mark.parametrize(
     "kwargs, says",
+    [
+        ({"end_height": 1.0}, r"end_height=1.0 must be a height in \[1.5, altitude - 1 = 19\]"),
+        ({"end_height": 19.5}, r"end_height=19.5 .* \(raise altitude for a higher end\)"),
+        ({"end_height": NAN}, "end_height"),
+        ({"end_height": "12"}, "end_height must be a number"),
+        ({"end_zone": 0.0}, r"end_zone=0.0 must be a half-side in \(0, 10\] m"),
+        ({"end_zone": NAN}, "end_zone"),
+    ],
+)
+def test_bad_descent_end(kwargs, says):
+    with pytest.raises(ValueError, match=says):
+        gym.make("deckland/VerticalDescent-v0", textures="single", **kwargs)
+
+
+@pytest.mark.parametrize(
+    "kwargs, says",
     [({"max_impact_speed": NAN}, "max_impact_speed"), ({"max_deck_tilt": True}, "max_deck_tilt")],
 )
 def test_bad_touchdown_limits(kwargs, says):

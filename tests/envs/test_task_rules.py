@@ -83,6 +83,28 @@ def test_descent_high_up_continues_and_times_out():
     assert truncated and not terminated and info["success"] is False
 
 
+@pytest.mark.parametrize(
+    "x, height, reward, done",
+    [
+        (1.2, 12.8, 1.0, True),  # reaches 12 m inside the 1.5 m end zone
+        (2.0, 12.8, -1.0, True),  # reaches it outside
+        (0.0, 15.0, -0.01, False),  # still above it
+    ],
+)
+def test_descent_with_a_higher_end_ends_there(x, height, reward, done):
+    """A centring stage: end_height and end_zone move the descent's end up and widen it."""
+    env = _env("deckland/VerticalDescent-v0", end_height=12.0, end_zone=1.5)
+    _place(env, x, 0.0, height)
+    _, r, terminated, _, info = env.step(DescentAction.DESCEND)
+    assert (r, terminated, info["success"]) == (pytest.approx(reward), done, reward > 0)
+
+
+def test_descent_with_a_higher_end_starts_above_it():
+    env = _env("deckland/VerticalDescent-v0", end_height=12.0)
+    heights = [env.reset(seed=seed)[1]["height_above_deck"] for seed in range(40)]
+    assert min(heights) >= 12.9 and max(heights) > 18.0
+
+
 @pytest.mark.parametrize("platform", ["static", "usv-static", "usv-roll-pitch"])
 def test_landing_touchdown_on_pad(platform):
     env = _env("deckland/Landing-v0", platform=platform)

@@ -21,6 +21,18 @@ def test_start_box_reaches_the_training_envs():
     assert np.hypot(*wide.pad_offset.T).max() > 1.5
 
 
+def test_a_descents_end_reaches_the_training_envs_and_only_the_descent_takes_one():
+    config = tiny(task="descent", end_height=12.0, end_zone=1.5)
+    core = new_state(config).envs.core
+    assert (core.end_height, core.zone) == (12.0, 1.5)
+    assert config.task_kwargs() == {"end_height": 12.0, "end_zone": 1.5}
+    assert new_state(tiny(task="descent")).envs.core.end_height == 1.5
+    with pytest.raises(
+        ValueError, match='end_height is the descent task.s; remove it or set task = "descent"'
+    ):
+        tiny(end_height=12.0)
+
+
 def test_the_sea_worlds_wind_aerodynamics_and_camera_reach_training_and_its_evaluation():
     config = tiny(wind=3.0, camera_tier="real")
     world = new_state(config).envs.core.world
