@@ -19,10 +19,12 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES
   that network replaced by the privileged expert, which reads the true pad offset;
   trigger: the expert in the detection phase only; centring: the expert only where the
   detection net centres the descent, which needs above=), centre=<model file> (that
-  centring flown by another detection-task net, with the detection's averaging) and
+  centring flown by another net, with the detection's averaging: a detection-task net, or
+  a descent-task one that ends at the hand-over, e.g. trained with end_height = 12) and
   form=<land|setpoints|ppo> (land: Landing-v0's own; setpoints: on the continuous landing,
   its last descent closed loop, as hierarchy-marine-continuous; ppo: on the continuous
-  landing, its last descent handed to the shipped ppo-marine); e.g.
+  landing, its last descent handed to the shipped ppo-marine), final=<agent> (form=ppo's
+  continuous agent instead of ppo-marine, e.g. ppo-marine-guarded); e.g.
   python scripts/hierarchy_variants.py out.json 20 base,sym=rotations+above=12+lost=14 1,3,5
 STATES: comma-separated sea states; WINDS (optional, default 0,6): the winds in m/s.
 Each variant's misses are counted by how they ended, and each variant after the first is
@@ -132,7 +134,7 @@ def variant(spec: str):
               "floor": None, "timed": "0", "waits": "5", "steady": None,
               "ring": None, "agree": "0", "det": "detection-marine", "detsym": None,
               "detmargin": None, "looks": "0", "oracle": None, "form": "land",
-              "centre": None}  # fmt: skip
+              "centre": None, "final": "ppo-marine"}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -155,6 +157,8 @@ def variant(spec: str):
         raise SystemExit("oracle=centring and centre= need above=: without it no net centres")
     if chosen["form"] not in FORMS:
         raise SystemExit(f"form={chosen['form']!r}: use one of {', '.join(FORMS)}")
+    if chosen["final"] != "ppo-marine" and chosen["form"] != "ppo":
+        raise SystemExit("final= is form=ppo's hand-over; add form=ppo")
     told = {task: TaskOracle(task) for task in ("detection", "descent") if oracle in (task, "both")}
     detection = told.get("detection")
     if detection is None:
@@ -186,7 +190,7 @@ def variant(spec: str):
     if chosen["form"] == "setpoints":
         agent = SetPointHierarchy(agent)
     elif chosen["form"] == "ppo":
-        agent = HandedOver(agent, make_agent("ppo-marine", TASKS["continuous"].env_id))
+        agent = HandedOver(agent, make_agent(chosen["final"], TASKS["continuous"].env_id))
     if told:
         agent.privileged = True  # a wrapper too: evaluation hands the info to the outermost
     return agent
@@ -199,7 +203,7 @@ def main(out: str, episodes: int, variants: list[str], states: list[int], winds)
         agent, start = variant(spec), time.time()
         continuous = isinstance(agent, SetPointHierarchy)
         landed = lost = off_pad = too_hard = 0
-        per_test, each, misses = {}, [], Counter()
+        per_test, each, endings, misses = {}, [], [], Counter()
         for test in tests:
             flown = test.flown_by(("continuous",) if continuous else ("landing",))
             env = gym.make(flown.env_id, **flown.kwargs)
@@ -213,12 +217,14 @@ def main(out: str, episodes: int, variants: list[str], states: list[int], winds)
                 if "impact_speed" in record:
                     off_pad += not record["touchdown_on_pad"]
                     too_hard += record["impact_speed"] > 1.0
+                endings.append("landed" if record["success"] else landing_ending(record, agent))
                 if not record["success"]:
-                    misses[landing_ending(record, agent)] += 1
+                    misses[endings[-1]] += 1
         n = episodes * len(tests)
         results[spec] = {"landed": landed / n, "lost_marker": lost / n, "episodes": n,
                          "off_pad": off_pad, "too_hard": too_hard,
                          "landed_per_test": per_test, "landed_each": each,
+                         "ending_each": endings,
                          "misses": dict(misses.most_common())}  # fmt: skip
         print(f"{spec}: landed {landed}/{n} = {landed / n:.3f}, a lost marker in {lost},"
               f" off the pad {off_pad}, too hard {too_hard} ({time.time() - start:.0f} s)",
