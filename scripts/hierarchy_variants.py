@@ -24,7 +24,8 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES
   form=<land|setpoints|ppo> (land: Landing-v0's own; setpoints: on the continuous landing,
   its last descent closed loop, as hierarchy-marine-continuous; ppo: on the continuous
   landing, its last descent handed to the shipped ppo-marine), final=<agent> (form=ppo's
-  continuous agent instead of ppo-marine, e.g. ppo-marine-guarded); e.g.
+  continuous agent instead of ppo-marine, e.g. ppo-marine-guarded), climb=<m> (the
+  continuous forms: an abort climbs until the altimeter reads that much, then hovers); e.g.
   python scripts/hierarchy_variants.py out.json 20 base,sym=rotations+above=12+lost=14 1,3,5
 STATES: comma-separated sea states; WINDS (optional, default 0,6): the winds in m/s.
 Each variant's misses are counted by how they ended, and each variant after the first is
@@ -106,9 +107,9 @@ class HandedOver(SetPointHierarchy):
     """The hierarchy on the continuous landing until it would land; from there the
     continuous policy ``final`` flies, having read the drone's sensors all along."""
 
-    def __init__(self, hierarchy: HierarchicalLandingAgent, final) -> None:
+    def __init__(self, hierarchy: HierarchicalLandingAgent, final, **settings) -> None:
         self.final_policy = final  # before the base's __init__, whose reset resets it
-        super().__init__(hierarchy)
+        super().__init__(hierarchy, **settings)
 
     def reset(self) -> None:
         super().reset()
@@ -134,7 +135,7 @@ def variant(spec: str):
               "floor": None, "timed": "0", "waits": "5", "steady": None,
               "ring": None, "agree": "0", "det": "detection-marine", "detsym": None,
               "detmargin": None, "looks": "0", "oracle": None, "form": "land",
-              "centre": None, "final": "ppo-marine"}  # fmt: skip
+              "centre": None, "final": "ppo-marine", "climb": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -159,6 +160,8 @@ def variant(spec: str):
         raise SystemExit(f"form={chosen['form']!r}: use one of {', '.join(FORMS)}")
     if chosen["final"] != "ppo-marine" and chosen["form"] != "ppo":
         raise SystemExit("final= is form=ppo's hand-over; add form=ppo")
+    if chosen["climb"] is not None and chosen["form"] == "land":
+        raise SystemExit("climb= is the continuous forms' abort; add form=setpoints or form=ppo")
     told = {task: TaskOracle(task) for task in ("detection", "descent") if oracle in (task, "both")}
     detection = told.get("detection")
     if detection is None:
@@ -187,10 +190,12 @@ def variant(spec: str):
     )
     for part in (*told.values(), *switches):
         part.hierarchy = agent
+    climb = {"abort_climb_to": None if chosen["climb"] is None else float(chosen["climb"])}
     if chosen["form"] == "setpoints":
-        agent = SetPointHierarchy(agent)
+        agent = SetPointHierarchy(agent, **climb)
     elif chosen["form"] == "ppo":
-        agent = HandedOver(agent, make_agent(chosen["final"], TASKS["continuous"].env_id))
+        final = make_agent(chosen["final"], TASKS["continuous"].env_id)
+        agent = HandedOver(agent, final, **climb)
     if told:
         agent.privileged = True  # a wrapper too: evaluation hands the info to the outermost
     return agent

@@ -410,11 +410,20 @@ class SetPointHierarchy:
     (``lateral_setpoints``); where the pad overfills the frame, below about 1 m, the last
     fix is held no longer: it descends straight down."""
 
-    def __init__(self, hierarchy: HierarchicalLandingAgent, descent_setpoint: float = 1.0) -> None:
+    def __init__(
+        self,
+        hierarchy: HierarchicalLandingAgent,
+        descent_setpoint: float = 1.0,
+        abort_climb_to: float | None = None,
+    ) -> None:
         self.hierarchy = hierarchy
         self.descent_setpoint = descent_setpoint
         """The final descent's set-point as a share of full descent (1: 0.5 m/s, as
         ``land``; 0.5 was tried on validation and is not the default, docs: benchmark)."""
+        self.abort_climb_to = abort_climb_to
+        """m over what the altimeter sees: an abort climbs at full rate until it reads this
+        much, then hovers (a wave-off), where Landing-v0's abort can only hover, low over a
+        deck whose heave may rise to meet it. None: it hovers where it is."""
         self.action_space = TASKS["continuous"].action_space()
         self.setpoints = {a: _setpoint_of(a) for a in _STEPS if _STEPS[a].seconds > 0}
         self.reset()
@@ -437,10 +446,16 @@ class SetPointHierarchy:
     def act(self, observation: np.ndarray) -> np.ndarray:
         if not self.final:
             action = Landing(self.hierarchy.act(observation))
+            if self.hierarchy.phase == "abort" and self._climbing():
+                return np.array([0.0, 0.0, 1.0, 0.0], np.float32)
             if action != Landing.LAND:
                 return self.setpoints[action].copy()
             self.final = True
         return self.final_setpoint(observation)
+
+    def _climbing(self) -> bool:
+        height = self.hierarchy.height
+        return self.abort_climb_to is not None and (height is None or height < self.abort_climb_to)
 
     def final_setpoint(self, observation: np.ndarray) -> np.ndarray:
         """The last descent's set-point: down, steered by the ring detector's fix."""

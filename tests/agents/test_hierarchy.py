@@ -386,3 +386,38 @@ def test_the_continuous_hierarchy_lands_by_descending_and_steering_to_the_pad():
     slower.reset()
     slower.observe(agent_view(info, slower))
     assert slower.act(obs)[2] == -0.5
+
+
+def test_an_abort_on_the_continuous_landing_climbs_clear_of_the_deck_then_hovers():
+    """With ``abort_climb_to`` an aborted continuous hierarchy climbs at full rate until its
+    altimeter reads that height, then hovers, instead of hovering low where a heaving deck
+    can meet it; without it, it hovers where it aborted."""
+    from deckland.agents.hierarchy import SetPointHierarchy
+
+    env = gym.make("deckland/LandingContinuous-v0", textures="single")
+
+    def aborted_flight(**kwargs):
+        hierarchy = HierarchicalLandingAgent(
+            Scripted([Detection.FORWARD, Detection.BACKWARD]),
+            Scripted([Descent.DESCEND]),
+            max_detection_steps=1,
+        )
+        agent = SetPointHierarchy(hierarchy, **kwargs)
+        obs, info = env.reset(seed=0, options=_above_pad(env, dx=6.0, height=2.0))
+        agent.reset()
+        agent.observe(agent_view(info, agent))
+        actions, heights = [], []
+        for _ in range(8):
+            actions.append(agent.act(obs))
+            obs, _, _, _, info = env.step(actions[-1])
+            agent.observe(agent_view(info, agent))
+            heights.append(info["height_above_deck"])
+        assert hierarchy.phase == "abort"
+        return actions, heights
+
+    actions, heights = aborted_flight(abort_climb_to=5.0)
+    climbs = [a[2] == 1.0 for a in actions[1:]]
+    assert climbs[0] and not climbs[-1]  # it climbs, then stops climbing
+    assert 5.0 <= heights[-1] < 7.0
+    actions, heights = aborted_flight()
+    assert all(a[2] == 0.0 for a in actions[1:]) and max(heights) < 3.0
