@@ -117,7 +117,9 @@ class HandedOver(SetPointHierarchy):
 
     def observe(self, readings) -> None:
         super().observe(readings)
-        self.final_policy.observe(SensorReadings(readings))
+        observe = getattr(self.final_policy, "observe", None)  # an agent may read no sensors
+        if observe is not None:
+            observe(SensorReadings(readings))
 
     def final_setpoint(self, observation: np.ndarray) -> np.ndarray:
         return self.final_policy.act(observation)
@@ -162,6 +164,14 @@ def variant(spec: str):
         raise SystemExit("final= is form=ppo's hand-over; add form=ppo")
     if chosen["climb"] is not None and chosen["form"] == "land":
         raise SystemExit("climb= is the continuous forms' abort; add form=setpoints or form=ppo")
+    climb_to = None
+    if chosen["climb"] is not None:
+        try:
+            climb_to = float(chosen["climb"])
+        except ValueError:
+            climb_to = math.nan
+        if not climb_to > 0:
+            raise SystemExit(f"climb={chosen['climb']}: give the wave-off's height in m, above 0")
     told = {task: TaskOracle(task) for task in ("detection", "descent") if oracle in (task, "both")}
     detection = told.get("detection")
     if detection is None:
@@ -190,7 +200,7 @@ def variant(spec: str):
     )
     for part in (*told.values(), *switches):
         part.hierarchy = agent
-    climb = {"abort_climb_to": None if chosen["climb"] is None else float(chosen["climb"])}
+    climb = {"abort_climb_to": climb_to}
     if chosen["form"] == "setpoints":
         agent = SetPointHierarchy(agent, **climb)
     elif chosen["form"] == "ppo":
@@ -222,7 +232,7 @@ def main(out: str, episodes: int, variants: list[str], states: list[int], winds)
                 if "impact_speed" in record:
                     off_pad += not record["touchdown_on_pad"]
                     too_hard += record["impact_speed"] > 1.0
-                endings.append("landed" if record["success"] else landing_ending(record, agent))
+                endings.append(landing_ending(record, agent))
                 if not record["success"]:
                     misses[endings[-1]] += 1
         n = episodes * len(tests)

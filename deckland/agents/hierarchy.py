@@ -67,7 +67,7 @@ from deckland.agents.expert import lateral_setpoints
 from deckland.agents.heave import HeaveTimer
 from deckland.classic.detector import PadRingDetector
 from deckland.envs.continuous import SETPOINT_SCALE
-from deckland.envs.descent import descend_action
+from deckland.envs.descent import DESCEND_STEP
 from deckland.envs.detection import MOVE_SECONDS
 from deckland.envs.landing import LandingCore
 from deckland.envs.tasks import TASKS, DescentAction, DetectionAction
@@ -77,9 +77,6 @@ PHASES = ("detection", "descent", "touchdown", "abort")
 TRIGGER = DetectionAction.TRIGGER
 SUB_DESCEND = DescentAction.DESCEND
 """The sub-tasks' own last actions; their moves 0-3 are Landing-v0's moves."""
-_DESCEND = descend_action()
-LOWER_STEP = -_DESCEND.command[2] * _DESCEND.seconds
-"""m: how far one descend step takes the drone."""
 _STEPS = {Landing(k): action for k, action in enumerate(LandingCore.actions)}
 STEP_MOVE = {k: np.array(a.command[:2]) * a.seconds for k, a in _STEPS.items() if a.seconds > 0}
 """m, body forward and left: where each timed step moves the drone in still air."""
@@ -345,7 +342,7 @@ class HierarchicalLandingAgent:
             self.unconfirmed = 0
             if np.all(np.abs(offset) <= self.land_within):
                 floor = self._step_floor()
-                lowered = self._height_over_deck() - LOWER_STEP
+                lowered = self._height_over_deck() - DESCEND_STEP
                 if floor is not None and lowered >= floor and self._steady():
                     # Closer to the deck the touchdown comes sooner: the deck's motion is
                     # predictable only a few seconds ahead, and the wind has less time to

@@ -12,9 +12,6 @@ DESCENT_ZONE = 0.75
 """Half-side of the target zone at the end of the descent, in m."""
 END_HEIGHT = 1.5
 """The descent ends at this height above the deck, in m (by default)."""
-MIN_START_HEIGHT = 2.5
-START_ABOVE_END = MIN_START_HEIGHT - END_HEIGHT
-"""m: exploring starts begin at least this far above the end, one descend step."""
 
 
 def descend_action() -> MacroAction:
@@ -22,9 +19,14 @@ def descend_action() -> MacroAction:
     return MacroAction("descend", (0.0, 0.0, -0.25, 0.0), 4.0)
 
 
+DESCEND_STEP = -descend_action().command[2] * descend_action().seconds
+"""m: how far one descend step takes the drone; exploring starts begin at least this far
+above the end."""
+
+
 class DescentCore(TaskCore):
-    """The descent task's rules: four moves and descend, success on reaching 1.5 m over the
-    pad; exploring starts at any height."""
+    """The descent task's rules: four moves and descend, success on reaching ``end_height``
+    (1.5 m) over the pad; exploring starts at any height above it."""
 
     actions = (*planar_moves(), descend_action())
     max_steps = TASKS["descent"].max_steps
@@ -40,20 +42,24 @@ class DescentCore(TaskCore):
     ) -> None:
         super().__init__(n, **kwargs)
         self.end_height = number_argument("end_height", end_height)
-        if not END_HEIGHT <= self.end_height <= self.altitude - START_ABOVE_END:
+        if self.end_height < END_HEIGHT:
             raise ValueError(
-                f"end_height={end_height!r} must be a height in [{END_HEIGHT:g},"
-                f" altitude - {START_ABOVE_END:g} = {self.altitude - START_ABOVE_END:g}] m"
-                " (raise altitude for a higher end)"
+                f"end_height={end_height!r} must be >= {END_HEIGHT:g} m, the task's own end"
             )
-        self.zone = number_argument("end_zone", end_zone)
-        if not 0 < self.zone <= 10:
+        highest = self.altitude - DESCEND_STEP
+        if self.end_height > highest:
+            raise ValueError(
+                f"end_height={end_height!r} must be <= altitude - {DESCEND_STEP:g} ="
+                f" {highest:g} m, to leave a descend step; lower it or raise altitude"
+            )
+        self.end_zone = number_argument("end_zone", end_zone)
+        if not 0 < self.end_zone <= 10:
             raise ValueError(f"end_zone={end_zone!r} must be a half-side in (0, 10] m")
 
     def start_positions(self, rng, k, pad):
         # Exploring starts: any height from just above the end of the task to `altitude`.
         start = super().start_positions(rng, k, pad)
-        lowest = self.end_height + START_ABOVE_END
+        lowest = self.end_height + DESCEND_STEP
         start[:, 2] = pad[:, 2] + rng.uniform(lowest, self.altitude, k)
         return start
 
@@ -62,7 +68,7 @@ class DescentCore(TaskCore):
         offset = world.offset()[index]
         height = -offset[:, 2]
         reached = (height <= self.end_height) | contact
-        inside = np.all(np.abs(offset[:, :2]) <= self.zone, axis=1)
+        inside = np.all(np.abs(offset[:, :2]) <= self.end_zone, axis=1)
         reward = np.where(reached, np.where(inside, 1.0, -1.0), -0.01)
         return reward, reached, reached & inside
 

@@ -416,8 +416,10 @@ def test_an_abort_on_the_continuous_landing_climbs_clear_of_the_deck_then_hovers
         return actions, heights
 
     actions, heights = aborted_flight(abort_climb_to=5.0)
-    climbs = [a[2] == 1.0 for a in actions[1:]]
-    assert climbs[0] and not climbs[-1]  # it climbs, then stops climbing
+    climbing = [a.tolist() == [0.0, 0.0, 1.0, 0.0] for a in actions[1:]]
+    climbed = climbing.index(False)
+    assert climbed > 0 and not any(climbing[climbed:])  # a climb, then only hovers
+    assert all(a.tolist() == [0.0, 0.0, 0.0, 0.0] for a in actions[1 + climbed :])
     assert 5.0 <= heights[-1] < 7.0
     actions, heights = aborted_flight()
     assert all(a[2] == 0.0 for a in actions[1:]) and max(heights) < 3.0

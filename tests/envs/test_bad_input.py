@@ -138,8 +138,11 @@ def test_bad_env_arguments_name_the_argument(kwargs, says):
 @pytest.mark.parametrize(
     "kwargs, says",
     [
-        ({"end_height": 1.0}, r"end_height=1.0 must be a height in \[1.5, altitude - 1 = 19\]"),
-        ({"end_height": 19.5}, r"end_height=19.5 .* \(raise altitude for a higher end\)"),
+        ({"end_height": 1.0}, r"end_height=1.0 must be >= 1.5 m, the task's own end"),
+        (
+            {"end_height": 19.5},
+            r"end_height=19.5 must be <= altitude - 1 = 19 m, .* raise altitude",
+        ),
         ({"end_height": NAN}, "end_height"),
         ({"end_height": "12"}, "end_height must be a number"),
         ({"end_zone": 0.0}, r"end_zone=0.0 must be a half-side in \(0, 10\] m"),

@@ -24,7 +24,7 @@ def test_start_box_reaches_the_training_envs():
 def test_a_descents_end_reaches_the_training_envs_and_only_the_descent_takes_one():
     config = tiny(task="descent", end_height=12.0, end_zone=1.5)
     core = new_state(config).envs.core
-    assert (core.end_height, core.zone) == (12.0, 1.5)
+    assert (core.end_height, core.end_zone) == (12.0, 1.5)
     assert config.task_kwargs() == {"end_height": 12.0, "end_zone": 1.5}
     assert new_state(tiny(task="descent")).envs.core.end_height == 1.5
     with pytest.raises(

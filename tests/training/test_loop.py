@@ -112,3 +112,22 @@ def test_learns_a_trivial_case(tmp_path):
         start_box=2.0,
     )
     assert result["success_rate"] >= 0.9, result
+
+
+def test_a_descents_end_reaches_the_runs_evaluations(tmp_path, monkeypatch):
+    """The evaluation that picks the model flies the same stage as training: a descent
+    that ends at 12 m is scored at 12 m, not on the task's own 1.5 m end."""
+    import deckland.training.loop as loop
+
+    seen = []
+
+    def recorded(*args, **kwargs):
+        seen.append(kwargs)
+        return {"success_rate": 0.0}
+
+    monkeypatch.setattr(loop, "evaluate", recorded)
+    config = tiny(
+        "descent", steps=32, eval_every=16, eval_episodes=1, end_height=12.0, end_zone=1.5
+    )
+    train(config, tmp_path, progress=False)
+    assert seen and all((k["end_height"], k["end_zone"]) == (12.0, 1.5) for k in seen)
