@@ -11,6 +11,9 @@ INPUT_NORMS = ("unit", "frame")
 """How the uint8 frames enter the network. ``unit``: scaled to [0, 1] (SPEC, QLaB).
 ``frame``: each frame standardised to mean 0.5 and standard deviation 0.25 (see
 ``deckland.agents.dqn.standardise_frames``)."""
+HIDDEN = 512
+"""Width of the Q-network's dense layer between its trunk and its Q-values (QLaB's and
+Nature's)."""
 
 
 @runtime_checkable

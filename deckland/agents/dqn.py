@@ -23,7 +23,7 @@ except ImportError as error:  # pragma: no cover - exercised only without the ex
     ) from error
 
 from deckland import hardware
-from deckland.agents.base import INPUT_NORMS
+from deckland.agents.base import HIDDEN, INPUT_NORMS
 from deckland.agents.symmetry import SYMMETRIES, symmetric_q
 from deckland.envs.tasks import get_task
 
@@ -72,13 +72,17 @@ class QNetwork(nn.Module):
         frames: int = 4,
         size: int = 84,
         input_norm: str = "unit",
+        hidden: int = HIDDEN,
     ) -> None:
         super().__init__()
         if layout not in LAYOUTS:
             raise ValueError(f"unknown network layout {layout!r}; valid: {', '.join(LAYOUTS)}")
         if input_norm not in INPUT_NORMS:
             raise ValueError(f"unknown input_norm {input_norm!r}; valid: {', '.join(INPUT_NORMS)}")
+        if type(hidden) is not int or hidden < 1:
+            raise ValueError(f"hidden must be a whole number of units >= 1, got {hidden!r}")
         self.n_actions = n_actions
+        self.hidden = hidden
         self.layout = layout
         self.input_norm = input_norm
         layers: list[nn.Module] = []
@@ -100,9 +104,9 @@ class QNetwork(nn.Module):
         """Side of the last conv layer's feature map (11 for QLaB's layout)."""
         self.head = nn.Sequential(
             nn.Flatten(),
-            nn.Linear(channels * size * size, 512),
+            nn.Linear(channels * size * size, hidden),
             nn.ReLU(),
-            nn.Linear(512, n_actions),
+            nn.Linear(hidden, n_actions),
         )
         for module in self.modules():
             if isinstance(module, (nn.Conv2d, nn.Linear)):
@@ -221,19 +225,24 @@ class DQNLearner:
         average_decay: float = 0.0,
         value_bound: float | None = None,
         input_norm: str = "unit",
+        hidden: int = HIDDEN,
     ) -> None:
         if not 0.0 <= average_decay < 1.0:
             raise ValueError(f"average_decay must lie in [0, 1), got {average_decay}")
         self.device = torch.device(device)
-        self.online = QNetwork(n_actions, layout, input_norm=input_norm).to(self.device)
-        self.target = QNetwork(n_actions, layout, input_norm=input_norm).to(self.device)
+
+        def network() -> QNetwork:
+            return QNetwork(n_actions, layout, input_norm=input_norm, hidden=hidden).to(self.device)
+
+        self.online = network()
+        self.target = network()
         self.target.load_state_dict(self.online.state_dict())
         self.target.requires_grad_(False)
         self.average_decay = average_decay
         self.value_bound = value_bound
         self.average = None
         if average_decay > 0:
-            self.average = QNetwork(n_actions, layout, input_norm=input_norm).to(self.device)
+            self.average = network()
             self.average.load_state_dict(self.online.state_dict())
             self.average.requires_grad_(False)
         self.pad_head = nn.Conv2d(self.online.feature_channels, 1, 1).to(self.device)

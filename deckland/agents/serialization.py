@@ -31,6 +31,7 @@ import torch
 from safetensors.torch import load as load_safetensors
 from safetensors.torch import save as save_safetensors
 
+from deckland.agents.base import HIDDEN
 from deckland.agents.dqn import QNetwork
 from deckland.agents.sb3 import SENSOR_COUNTS, SENSOR_FEATURES
 from deckland.files import write_bytes
@@ -416,7 +417,11 @@ def _policy(meta: dict, tensors: dict[str, torch.Tensor], path: Path):
 def _network(meta: dict, tensors: dict[str, torch.Tensor], path: Path) -> QNetwork:
     """The network the metadata describes, with the file's weights (in fp32)."""
     try:
-        network = QNetwork(meta["n_actions"], meta["layout"], input_norm=meta["input_norm"])
+        # The dense layer's width is read off its weights, so files from before it varied load.
+        hidden = tensors["head.1.weight"].shape[0] if "head.1.weight" in tensors else HIDDEN
+        network = QNetwork(
+            meta["n_actions"], meta["layout"], input_norm=meta["input_norm"], hidden=hidden
+        )
         network.load_state_dict({k: v.float() for k, v in tensors.items()})
     except (ValueError, RuntimeError) as error:
         raise ValueError(

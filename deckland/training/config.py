@@ -16,7 +16,7 @@ try:
 except ImportError:  # Python 3.10
     import tomli as tomllib
 
-from deckland.agents.base import INPUT_NORMS
+from deckland.agents.base import HIDDEN, INPUT_NORMS
 from deckland.envs.tasks import TASKS, get_task
 from deckland.sim.camera_tier import camera_tier
 from deckland.sim.grounds import is_validation_ground
@@ -123,6 +123,9 @@ class TrainConfig:
     """Envs acting in one batch (one forward pass for all)."""
     layout: str = "qlab"
     """Q-network layout: ``qlab``, ``thesis`` or ``nature`` (``deckland.agents.dqn.LAYOUTS``)."""
+    hidden: int = HIDDEN
+    """Width of the dense layer before the Q-values, which holds nearly all of a model
+    file's bytes: a narrower one ships in a smaller file."""
     input_norm: str = "unit"
     """How frames enter the network: ``unit`` ([0, 1], the SPEC's) or ``frame`` (each
     frame standardised, so that a faint pad on a smooth ground is not faint to the
@@ -304,6 +307,8 @@ class TrainConfig:
                 raise ValueError(f"TrainConfig.{f.name} must be finite, got {value}")
         if self.steps < 1 or self.num_envs < 1 or self.batch_size < 1:
             raise ValueError("steps, num_envs and batch_size must be >= 1")
+        if self.hidden < 1:
+            raise ConfigError("hidden", f"hidden={self.hidden} must be >= 1 (units, e.g. 64)")
         if not 0.0 < self.altitude_low_share <= 1.0:
             raise ValueError(
                 f"altitude_low_share must lie in (0, 1], got {self.altitude_low_share}"

@@ -166,6 +166,7 @@ def make_learner(config: TrainConfig) -> DQNLearner:
         average_decay=config.average_decay,
         value_bound=config.value_bound,
         input_norm=config.input_norm,
+        hidden=config.hidden,
     )
     if config.freeze_trunk:
         # No gradient reaches the trunk, so the optimiser leaves it as loaded.

@@ -58,6 +58,9 @@ def test_qnetwork_layouts_and_initialisation():
         assert all(torch.count_nonzero(b) == 0 for b in biases)
     with pytest.raises(ValueError, match="qlab"):
         QNetwork(5, "resnet")
+    for bad in (0, 64.0):
+        with pytest.raises(ValueError, match="hidden must be a whole number of units"):
+            QNetwork(5, hidden=bad)
 
 
 def test_frame_input_norm_ignores_ground_brightness_and_restores_contrast():

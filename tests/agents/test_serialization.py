@@ -68,6 +68,17 @@ def test_exported_model_keeps_its_input_norm(tmp_path):
     assert torch.allclose(loaded(obs), net(obs), atol=1e-2)
 
 
+def test_a_narrow_network_loads_at_its_own_width_in_a_smaller_file(tmp_path):
+    wide = export_model(QNetwork(5), "descent", tmp_path / "wide.safetensors")
+    net = QNetwork(5, hidden=64)
+    narrow = export_model(net, "descent", tmp_path / "narrow.safetensors")
+    loaded = load_network(narrow, 5)
+    assert loaded.hidden == 64
+    obs = _frames()
+    assert torch.allclose(loaded(obs), net(obs), atol=1e-2)
+    assert narrow.stat().st_size < wide.stat().st_size / 6
+
+
 def test_export_is_fp16_safetensors_with_json_metadata(tmp_path):
     """The file is plain safetensors: fp16 tensors and deckland's JSON in its header."""
     path = export_model(QNetwork(7), "landing", tmp_path / "m.safetensors")

@@ -48,6 +48,13 @@ def test_the_sea_worlds_wind_aerodynamics_and_camera_reach_training_and_its_eval
         tiny(camera_tier="fancy")
 
 
+def test_the_dense_width_reaches_every_network_of_the_run():
+    learner = new_state(tiny(hidden=24, average_decay=0.5)).learner
+    for network in (learner.online, learner.target, learner.average):
+        assert network.head[1].out_features == network.head[3].in_features == 24
+    assert learner.offset_head.in_features == 24
+
+
 def test_time_outs_bootstrap_unless_configured_terminal():
     thesis, finite = TrainConfig(), TrainConfig(terminal_timeouts=True)
     assert stored_done(thesis, True, False) and stored_done(finite, True, False)
@@ -118,6 +125,7 @@ def test_the_task_of_a_config_file_picks_the_presets_task_settings(tmp_path):
         ('texture_weights = ["sand-4"]', "must be a table"),
         ('texture_weights = {"sand-4" = true}', "whole numbers"),
         ("lr = nan", "finite"),
+        ("hidden = 0", "bad.toml.*hidden=0 must be >= 1"),
         ("steps = [", "not valid TOML"),
     ],
 )
