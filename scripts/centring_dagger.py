@@ -25,7 +25,6 @@ import numpy as np
 import torch
 from hierarchy_variants import (  # this script's folder, first on sys.path when it runs
     OracleHierarchy,
-    PhaseSwitch,
     TaskOracle,
 )
 from tqdm import tqdm
@@ -71,14 +70,14 @@ def fly(centring_file: str | None, episodes: int, first_seed: int) -> tuple[list
     detection = load_model("detection-marine")
     centring = load_model(centring_file or "detection-marine", symmetry=SYMMETRY)
     expert = TaskOracle("detection")
-    slot = PhaseSwitch(detection, RecordedCentring(centring, expert, frames, labels), "descent")
     agent = OracleHierarchy(
-        slot,
+        detection,
         load_model("descent-marine", symmetry="rotations"),
         detection_centres_above=CENTRES_ABOVE,
         lost_after=14,
+        centring=RecordedCentring(centring, expert, frames, labels),
     )
-    slot.hierarchy = expert.hierarchy = agent
+    expert.hierarchy = agent
     tests = sea_landing_tests("test", None, [0, 6])  # their worlds, not their waters or seeds
     worlds = [dict(t.kwargs, textures="water-train") for t in tests]
     landed = 0

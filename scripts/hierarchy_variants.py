@@ -27,7 +27,9 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES
   continuous agent instead of ppo-marine, e.g. ppo-marine-guarded), climb=<m> (the
   continuous forms: an abort climbs until the altimeter reads that much, then hovers); e.g.
   python scripts/hierarchy_variants.py out.json 20 base,sym=rotations+above=12+lost=14 1,3,5
-STATES: comma-separated sea states; WINDS (optional, default 0,6): the winds in m/s.
+STATES: comma-separated sea states; WINDS (optional, default 0,6): the winds in m/s;
+FIRST (optional, default 0): the first episode's place in the validation split's seeds, so
+that a confirmation flies seeds that no screen has.
 Each variant's misses are counted by how they ended, and each variant after the first is
 compared with the first on the same episodes (the paired difference in landings and its
 95 % interval).
@@ -88,7 +90,7 @@ class TaskOracle:
 
 class PhaseSwitch:
     """The detection slot's agent: ``usual``, but ``instead`` in the hierarchy's phase
-    ``phase`` (the detection phase, or the descent, where the slot centres the drone)."""
+    ``phase`` (the detection phase: the slot also centres the drone in the descent)."""
 
     def __init__(self, usual, instead, phase: str) -> None:
         self.usual, self.instead, self.phase = usual, instead, phase
@@ -126,9 +128,7 @@ class HandedOver(SetPointHierarchy):
 
 
 FORMS = ("land", "setpoints", "ppo")
-ORACLE_PHASES = {"trigger": "detection", "centring": "descent"}
-"""The detection net's two parts, by the hierarchy's phase it plays in."""
-ORACLES = ("descent", "detection", "both", *ORACLE_PHASES)
+ORACLES = ("descent", "detection", "both", "trigger", "centring")
 
 
 def variant(spec: str):
@@ -176,15 +176,14 @@ def variant(spec: str):
     detection = told.get("detection")
     if detection is None:
         detection = load_model(chosen["det"], symmetry=chosen["detsym"], final_margin=margin)
-    switches = []
+    switches, centring = [], None
     if chosen["centre"] is not None:
         centring = load_model(chosen["centre"], symmetry=chosen["detsym"] or "dihedral")
-        switches.append(detection := PhaseSwitch(detection, centring, "descent"))
-    if oracle in ORACLE_PHASES:
+    if oracle == "centring":
+        centring = told["detection"] = TaskOracle("detection")
+    elif oracle == "trigger":
         told["detection"] = TaskOracle("detection")
-        switches.append(
-            detection := PhaseSwitch(detection, told["detection"], ORACLE_PHASES[oracle])
-        )
+        switches.append(detection := PhaseSwitch(detection, told["detection"], "detection"))
     agent = (OracleHierarchy if told else HierarchicalLandingAgent)(
         detection,
         told.get("descent") or load_model(descent, symmetry=chosen["sym"]),
@@ -197,6 +196,7 @@ def variant(spec: str):
         touchdown=PadRingDetector(scales=scales),
         land_on_agreement=chosen["agree"] == "1",
         trigger_looks=int(chosen["looks"]),
+        centring=centring,
     )
     for part in (*told.values(), *switches):
         part.hierarchy = agent
@@ -211,7 +211,9 @@ def variant(spec: str):
     return agent
 
 
-def main(out: str, episodes: int, variants: list[str], states: list[int], winds) -> None:
+def main(
+    out: str, episodes: int, variants: list[str], states: list[int], winds, first: int = 0
+) -> None:
     tests = sea_landing_tests("validation", states, winds)
     results = {}
     for spec in variants:
@@ -224,7 +226,7 @@ def main(out: str, episodes: int, variants: list[str], states: list[int], winds)
             env = gym.make(flown.env_id, **flown.kwargs)
             per_test[test.name] = 0
             for k in range(episodes):
-                record = run_episode(agent, env, SPLITS["validation"] + k)
+                record = run_episode(agent, env, SPLITS["validation"] + first + k)
                 landed += record["success"]
                 each.append(int(record["success"]))  # test and seed order: paired comparisons
                 per_test[test.name] += record["success"]
@@ -257,8 +259,9 @@ def main(out: str, episodes: int, variants: list[str], states: list[int], winds)
 
 
 if __name__ == "__main__":
-    if len(sys.argv) not in (5, 6):
+    if len(sys.argv) not in (5, 6, 7):
         sys.exit(__doc__)
     states = [int(s) for s in sys.argv[4].split(",")]
-    winds = [float(w) for w in (sys.argv[5] if len(sys.argv) == 6 else "0,6").split(",")]
-    main(sys.argv[1], int(sys.argv[2]), sys.argv[3].split(","), states, winds)
+    winds = [float(w) for w in (sys.argv[5] if len(sys.argv) >= 6 else "0,6").split(",")]
+    first = int(sys.argv[6]) if len(sys.argv) == 7 else 0
+    main(sys.argv[1], int(sys.argv[2]), sys.argv[3].split(","), states, winds, first)

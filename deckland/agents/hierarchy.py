@@ -3,8 +3,9 @@
 A small state machine over two trained networks and a closed-loop touchdown step:
 
 ``detection`` — the detection DQN moves the drone at 20 m until it triggers; then
-``descent`` — the descent DQN (above ``detection_centres_above``, if set, the detection
-DQN, its trigger read as "descend") centres and descends until the altimeter reads
+``descent`` — the descent DQN (above ``detection_centres_above``, if set, the ``centring``
+DQN, by default the detection DQN, its trigger read as "descend") centres and descends
+until the altimeter reads
 ``touchdown_height`` (2.5 m) or less above the deck; then
 ``touchdown`` — closed loop on the camera (:class:`PadRingDetector`): from 1.5–2.5 m the
 pad fills a third to a half of the image and its size is known from the altimeter, so a
@@ -109,9 +110,15 @@ class HierarchicalLandingAgent:
         steady_drift: float | None = None,
         land_on_agreement: bool = False,
         trigger_looks: int = 0,
+        centring=None,
     ) -> None:
+        if centring is not None and detection_centres_above is None:
+            raise ValueError(
+                "a centring net centres above detection_centres_above: set that height too"
+            )
         self.detection = detection
         self.descent = descent
+        self.centring = centring
         self.touchdown_height = touchdown_height
         self.lost_after = lost_after
         self.max_reacquisitions = max_reacquisitions
@@ -153,6 +160,8 @@ class HierarchicalLandingAgent:
         self.drift: float | None = None
         self.detection.reset()
         self.descent.reset()
+        if self.centring is not None:
+            self.centring.reset()
         if self.heave is not None:
             self.heave.reset()
 
@@ -236,14 +245,18 @@ class HierarchicalLandingAgent:
             self.looks = 0
         elif phase == "descent":
             self.descent.reset()
+            if self.centring is not None:
+                self.centring.reset()
             self.unseen = 0
 
     def _descent_action(self, observation: np.ndarray) -> int:
-        """The descent's move or descend. Above ``detection_centres_above`` the detection
-        net chooses, its trigger meaning "centred: descend" (see ``shipped_hierarchy``)."""
+        """The descent's move or descend. Above ``detection_centres_above`` the centring net
+        (or the detection net) chooses, a trigger meaning "centred: descend" (see
+        ``shipped_hierarchy``)."""
         high = self.detection_centres_above is not None and self.height is not None
         if high and self.height > self.detection_centres_above:
-            action = int(self.detection.act(observation))
+            centre = self.detection if self.centring is None else self.centring
+            action = int(centre.act(observation))
             return SUB_DESCEND if action == TRIGGER else action
         return int(self.descent.act(observation))
 

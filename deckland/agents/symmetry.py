@@ -65,7 +65,8 @@ def _view_permutations(symmetry: str, n_actions: int) -> torch.Tensor:
     )
 
 
-def _transform_frames(frames: torch.Tensor, transform: tuple[bool, bool, bool]) -> torch.Tensor:
+def transform_frames(frames: torch.Tensor, transform: tuple[bool, bool, bool]) -> torch.Tensor:
+    """``frames`` (…, h, w) under one of SYMMETRIES' transforms."""
     transpose, flip_rows, flip_columns = transform
     if transpose:
         frames = frames.transpose(-1, -2)
@@ -83,7 +84,7 @@ def symmetric_q(network: nn.Module, obs: torch.Tensor, symmetry: str = "none") -
     if len(transforms) == 1:
         return network(obs)
     n = obs.shape[0]
-    q = network(torch.cat([_transform_frames(obs, t) for t in transforms]))
+    q = network(torch.cat([transform_frames(obs, t) for t in transforms]))
     q = q.view(len(transforms), n, -1)  # (views, n, actions)
     permutations = _view_permutations(symmetry, q.shape[-1])
     index = permutations[:, None, :].expand(-1, n, -1)

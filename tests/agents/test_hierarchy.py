@@ -299,6 +299,27 @@ def test_above_the_set_height_the_detection_net_centres_the_descent():
     assert low and all(action == Landing.DESCEND for action in low)  # the descent script
 
 
+def test_a_centring_net_centres_high_in_the_descent_in_the_detection_nets_place():
+    """centring: above detection_centres_above its moves are flown, its descend descends,
+    and the detection net is not asked; below, the descent net takes over. It needs the
+    height."""
+    env = gym.make("deckland/Landing-v0", textures="single")
+    detection = Scripted([Detection.TRIGGER, *[Detection.FORWARD] * 20])
+    centring = Scripted([Descent.LEFT, Descent.DESCEND, Descent.RIGHT, Descent.DESCEND])
+    agent = HierarchicalLandingAgent(
+        detection, Scripted([Descent.DESCEND]), detection_centres_above=17.0, centring=centring
+    )
+    trace, _, _ = _run(agent, env, _above_pad(env, height=20.0), max_steps=12)
+    descent = [(action, height) for phase, action, height in trace if phase == "descent"]
+    high = [action for action, height in descent if height > 17.0]
+    low = [action for action, height in descent if height <= 17.0]
+    assert high[:4] == [Landing.LEFT, Landing.DESCEND, Landing.RIGHT, Landing.DESCEND]
+    assert Landing.FORWARD not in high  # the detection net's moves are never flown there
+    assert low and all(action == Landing.DESCEND for action in low)
+    with pytest.raises(ValueError, match="set that height too"):
+        HierarchicalLandingAgent(detection, Scripted([Descent.DESCEND]), centring=centring)
+
+
 class _CentredPad:
     """A ring detector that always sees the pad under the drone, at a size that does or
     does not agree with the altimeter."""
