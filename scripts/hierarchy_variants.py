@@ -25,7 +25,10 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES
   its last descent closed loop, as hierarchy-marine-continuous; ppo: on the continuous
   landing, its last descent handed to the shipped ppo-marine), final=<agent> (form=ppo's
   continuous agent instead of ppo-marine, e.g. ppo-marine-guarded), climb=<m> (the
-  continuous forms: an abort climbs until the altimeter reads that much, then hovers); e.g.
+  continuous forms: an abort climbs until the altimeter reads that much, then hovers),
+  hold=1 (the continuous forms: each heave timer, timed=1's and a -timed final's, predicts
+  the touchdown of a set-point held MOVE_SECONDS and then a hover, not of a descent to
+  contact); e.g.
   python scripts/hierarchy_variants.py out.json 20 base,sym=rotations+above=12+lost=14 1,3,5
 STATES: comma-separated sea states; WINDS (optional, default 0,6): the winds in m/s;
 FIRST (optional, default 0): the first episode's place in the validation split's seeds, so
@@ -57,6 +60,7 @@ from deckland.agents.zoo import load_model
 from deckland.bench.suites import SPLITS, sea_landing_tests
 from deckland.classic.detector import PadRingDetector
 from deckland.envs.base import SensorReadings
+from deckland.envs.detection import MOVE_SECONDS
 from deckland.envs.tasks import TASKS
 from deckland.evaluation import paired_difference_interval, run_episode
 
@@ -137,7 +141,8 @@ def variant(spec: str):
               "floor": None, "timed": "0", "waits": "5", "steady": None,
               "ring": None, "agree": "0", "det": "detection-marine", "detsym": None,
               "detmargin": None, "looks": "0", "oracle": None, "form": "land",
-              "centre": None, "final": "ppo-marine", "climb": None}  # fmt: skip
+              "centre": None, "final": "ppo-marine", "climb": None,
+              "hold": "0"}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -172,6 +177,12 @@ def variant(spec: str):
             climb_to = math.nan
         if not climb_to > 0:
             raise SystemExit(f"climb={chosen['climb']}: give the wave-off's height in m, above 0")
+    timed_final = chosen["final"].endswith("-timed")
+    timers = chosen["timed"] == "1" or timed_final
+    if chosen["hold"] == "1" and (chosen["form"] == "land" or not timers):
+        raise SystemExit("hold=1 is a heave timer's on the continuous forms: add form=setpoints"
+                         " or form=ppo, and timed=1 or a -timed final=")  # fmt: skip
+    held = {"hold": MOVE_SECONDS, "horizon": 2 * MOVE_SECONDS} if chosen["hold"] == "1" else {}
     told = {task: TaskOracle(task) for task in ("detection", "descent") if oracle in (task, "both")}
     detection = told.get("detection")
     if detection is None:
@@ -190,7 +201,7 @@ def variant(spec: str):
         detection_centres_above=None if chosen["above"] is None else float(chosen["above"]),
         lost_after=int(chosen["lost"]),
         last_step_floor=None if chosen["floor"] is None else float(chosen["floor"]),
-        heave=HeaveTimer() if chosen["timed"] == "1" else None,
+        heave=HeaveTimer(**held) if chosen["timed"] == "1" else None,
         max_waits=int(chosen["waits"]),
         steady_drift=None if chosen["steady"] is None else float(chosen["steady"]),
         touchdown=PadRingDetector(scales=scales),
@@ -205,6 +216,8 @@ def variant(spec: str):
         agent = SetPointHierarchy(agent, **climb)
     elif chosen["form"] == "ppo":
         final = make_agent(chosen["final"], TASKS["continuous"].env_id)
+        if held and timed_final:
+            final.heave = HeaveTimer(**held)  # the guard's timer (PadGuard.heave)
         agent = HandedOver(agent, final, **climb)
     if told:
         agent.privileged = True  # a wrapper too: evaluation hands the info to the outermost

@@ -113,17 +113,26 @@ def predicted_touchdown(
     descent_speed: float,
     drone_height: float = 0.0,
     horizon: float = 15.0,
+    hold: float | None = None,
 ) -> tuple[float, float]:
     """When and how hard a drone hovering at ``drone_height`` (in the fit's frame) meets
     the deck if it starts down at ``descent_speed`` at time ``start``: (seconds after
-    ``start``, closing speed in m/s at contact, the deck's own motion counted)."""
-    times = start + np.arange(0.0, horizon, 0.02)
-    drone = drone_height - descent_speed * (times - start)
+    ``start``, closing speed in m/s at contact, the deck's own motion counted).
+
+    ``hold``: the descent lasts that many seconds and the drone then hovers, as a set-point
+    of the continuous landing does, so a deck that meets it later rises into a hovering
+    drone; no contact within ``horizon`` is then no touchdown, (``horizon``, 0). None: it
+    descends until contact, as Landing-v0's land does."""
+    elapsed = np.arange(0.0, horizon, 0.02)
+    times = start + elapsed
+    descending = elapsed if hold is None else np.minimum(elapsed, hold)
+    drone = drone_height - descent_speed * descending
     below = np.flatnonzero(drone <= fit.height(times))
     if len(below) == 0:
-        return horizon, descent_speed
+        return horizon, descent_speed if hold is None else 0.0
     contact = times[below[0]]
-    return float(contact - start), float(descent_speed + fit.velocity(contact))
+    closing = descent_speed if hold is None or elapsed[below[0]] <= hold else 0.0
+    return float(contact - start), float(closing + fit.velocity(contact))
 
 
 def land_now(
@@ -134,21 +143,25 @@ def land_now(
     max_impact_speed: float,
     margin: float = GENTLE_SHARE,
     drone_height: float = 0.0,
+    hold: float | None = None,
+    horizon: float = 15.0,
 ) -> bool:
     """Whether a hovering drone at ``drone_height`` (in the fit's frame; 0 when the fit is
     of the deck relative to the drone, minus the range) should start its touchdown now
     rather than hover ``wait`` seconds more. Now if no fit is ready (a calm deck needs
     none), if a touchdown now is predicted gentle (below ``margin`` ×
-    ``max_impact_speed``), or if waiting is predicted no gentler."""
+    ``max_impact_speed``), or if waiting is predicted no gentler. ``hold`` and
+    ``horizon``: the descent's, as :func:`predicted_touchdown` takes them."""
     if fit is None:
         return True
-    _, impact_now = predicted_touchdown(fit, now, descent_speed, drone_height)
+
+    def impact(start: float) -> float:
+        return predicted_touchdown(fit, start, descent_speed, drone_height, horizon, hold)[1]
+
+    impact_now = impact(now)
     if impact_now <= margin * max_impact_speed:
         return True
-    later = [
-        predicted_touchdown(fit, now + d, descent_speed, drone_height)[1] for d in (wait, 2 * wait)
-    ]
-    return impact_now <= min(later)
+    return impact_now <= min(impact(now + wait), impact(now + 2 * wait))
 
 
 class HeaveTimer:
@@ -161,7 +174,9 @@ class HeaveTimer:
     A gap of more than ``max_gap`` seconds between readings (above the range finder's
     reach the history holds one reading per macro-step) starts the series again.
     ``calm`` (m): a deck whose heights over the last ``recent`` seconds spread less than
-    this needs no timing."""
+    this needs no timing. ``hold`` and ``horizon``: the touchdown's descent, as
+    :func:`predicted_touchdown` takes them (the continuous landing's set-point: held for
+    ``MOVE_SECONDS``, then a hover until the next step, twice that after the first)."""
 
     def __init__(
         self,
@@ -172,6 +187,8 @@ class HeaveTimer:
         max_gap: float = 0.5,
         calm: float = 0.1,
         recent: float = 20.0,
+        hold: float | None = None,
+        horizon: float = 15.0,
     ) -> None:
         # A 3-s memory: a touchdown comes after a descent of about 20 s in the range
         # finder's reach, too short a series for a longer model.
@@ -182,6 +199,7 @@ class HeaveTimer:
         self.max_gap = max_gap
         self.calm = calm
         self.recent = recent
+        self.hold, self.horizon = hold, horizon
         self.reset()
 
     def reset(self) -> None:
@@ -265,4 +283,6 @@ class HeaveTimer:
             self.max_impact_speed,
             self.margin,
             self.drone_height,
+            self.hold,
+            self.horizon,
         )
