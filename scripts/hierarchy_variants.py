@@ -2,7 +2,7 @@
 landings over the tests in calm air and 6 m/s at the chosen sea states, and how many
 episodes read a lost marker. Used to choose HIERARCHY_SETTINGS["marine"].
 
-Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES
+Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [WINDS [FIRST]]
   VARIANTS: comma-separated, each "base" or "+"-joined settings among desc=<set>
   (the descent net: a shipped set's name, or a .safetensors file), sym=<symmetry>, above=<m>,
   lost=<moves>, floor=<m> (the last step down's floor before the touchdown), timed=1
@@ -27,8 +27,8 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES
   continuous agent instead of ppo-marine, e.g. ppo-marine-guarded), climb=<m> (the
   continuous forms: an abort climbs until the altimeter reads that much, then hovers),
   hold=1 (the continuous forms: each heave timer, timed=1's and a -timed final's, predicts
-  the touchdown of a set-point held MOVE_SECONDS and then a hover, not of a descent to
-  contact); e.g.
+  the touchdown of set-points that descend MOVE_SECONDS of every step and hover for the
+  rest, not of a descent to contact); e.g.
   python scripts/hierarchy_variants.py out.json 20 base,sym=rotations+above=12+lost=14 1,3,5
 STATES: comma-separated sea states; WINDS (optional, default 0,6): the winds in m/s;
 FIRST (optional, default 0): the first episode's place in the validation split's seeds, so
@@ -177,12 +177,14 @@ def variant(spec: str):
             climb_to = math.nan
         if not climb_to > 0:
             raise SystemExit(f"climb={chosen['climb']}: give the wave-off's height in m, above 0")
+    if chosen["hold"] not in ("0", "1"):
+        raise SystemExit(f"hold={chosen['hold']}: use hold=1, or leave it out")
     timed_final = chosen["final"].endswith("-timed")
     timers = chosen["timed"] == "1" or timed_final
     if chosen["hold"] == "1" and (chosen["form"] == "land" or not timers):
         raise SystemExit("hold=1 is a heave timer's on the continuous forms: add form=setpoints"
                          " or form=ppo, and timed=1 or a -timed final=")  # fmt: skip
-    held = {"hold": MOVE_SECONDS, "horizon": 2 * MOVE_SECONDS} if chosen["hold"] == "1" else {}
+    held = {"hold": MOVE_SECONDS, "period": 2 * MOVE_SECONDS} if chosen["hold"] == "1" else {}
     told = {task: TaskOracle(task) for task in ("detection", "descent") if oracle in (task, "both")}
     detection = told.get("detection")
     if detection is None:

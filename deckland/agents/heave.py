@@ -114,25 +114,43 @@ def predicted_touchdown(
     drone_height: float = 0.0,
     horizon: float = 15.0,
     hold: float | None = None,
+    period: float | None = None,
 ) -> tuple[float, float]:
     """When and how hard a drone hovering at ``drone_height`` (in the fit's frame) meets
     the deck if it starts down at ``descent_speed`` at time ``start``: (seconds after
     ``start``, closing speed in m/s at contact, the deck's own motion counted).
 
-    ``hold``: the descent lasts that many seconds and the drone then hovers, as a set-point
-    of the continuous landing does, so a deck that meets it later rises into a hovering
-    drone; no contact within ``horizon`` is then no touchdown, (``horizon``, 0). None: it
-    descends until contact, as Landing-v0's land does."""
+    ``hold`` and ``period``: the drone descends for the first ``hold`` seconds of every
+    ``period`` and hovers for the rest, as the continuous landing's set-points do (2 s of
+    every 4), so a deck that meets it in a hover rises into it at the deck's own speed.
+    None: it descends until contact, as Landing-v0's land does."""
+    check_held_descent(hold, period)
     elapsed = np.arange(0.0, horizon, 0.02)
     times = start + elapsed
-    descending = elapsed if hold is None else np.minimum(elapsed, hold)
+    if hold is None:
+        descending, moving = elapsed, np.ones(len(elapsed), bool)
+    else:
+        into = elapsed % period
+        descending = (elapsed // period) * hold + np.minimum(into, hold)
+        moving = into < hold
     drone = drone_height - descent_speed * descending
     below = np.flatnonzero(drone <= fit.height(times))
     if len(below) == 0:
-        return horizon, descent_speed if hold is None else 0.0
+        return horizon, descent_speed
     contact = times[below[0]]
-    closing = descent_speed if hold is None or elapsed[below[0]] <= hold else 0.0
+    closing = descent_speed if moving[below[0]] else 0.0
     return float(contact - start), float(closing + fit.velocity(contact))
+
+
+def check_held_descent(hold: float | None, period: float | None) -> None:
+    """A ValueError unless both are None, or 0 < ``hold`` <= ``period`` (seconds)."""
+    if hold is None and period is None:
+        return
+    if hold is None or period is None or not (0 < hold <= period < math.inf):
+        raise ValueError(
+            f"a held descent needs 0 < hold <= period (seconds), got hold={hold!r},"
+            f" period={period!r}; give both, or neither for a descent to contact"
+        )
 
 
 def land_now(
@@ -144,19 +162,21 @@ def land_now(
     margin: float = GENTLE_SHARE,
     drone_height: float = 0.0,
     hold: float | None = None,
-    horizon: float = 15.0,
+    period: float | None = None,
 ) -> bool:
     """Whether a hovering drone at ``drone_height`` (in the fit's frame; 0 when the fit is
     of the deck relative to the drone, minus the range) should start its touchdown now
     rather than hover ``wait`` seconds more. Now if no fit is ready (a calm deck needs
     none), if a touchdown now is predicted gentle (below ``margin`` ×
     ``max_impact_speed``), or if waiting is predicted no gentler. ``hold`` and
-    ``horizon``: the descent's, as :func:`predicted_touchdown` takes them."""
+    ``period``: the descent's, as :func:`predicted_touchdown` takes them."""
     if fit is None:
         return True
 
     def impact(start: float) -> float:
-        return predicted_touchdown(fit, start, descent_speed, drone_height, horizon, hold)[1]
+        return predicted_touchdown(
+            fit, start, descent_speed, drone_height=drone_height, hold=hold, period=period
+        )[1]
 
     impact_now = impact(now)
     if impact_now <= margin * max_impact_speed:
@@ -174,9 +194,9 @@ class HeaveTimer:
     A gap of more than ``max_gap`` seconds between readings (above the range finder's
     reach the history holds one reading per macro-step) starts the series again.
     ``calm`` (m): a deck whose heights over the last ``recent`` seconds spread less than
-    this needs no timing. ``hold`` and ``horizon``: the touchdown's descent, as
-    :func:`predicted_touchdown` takes them (the continuous landing's set-point: held for
-    ``MOVE_SECONDS``, then a hover until the next step, twice that after the first)."""
+    this needs no timing. ``hold`` and ``period``: the touchdown's descent, as
+    :func:`predicted_touchdown` takes them (the continuous landing's: ``MOVE_SECONDS`` of
+    descent in every step of twice that)."""
 
     def __init__(
         self,
@@ -188,8 +208,9 @@ class HeaveTimer:
         calm: float = 0.1,
         recent: float = 20.0,
         hold: float | None = None,
-        horizon: float = 15.0,
+        period: float | None = None,
     ) -> None:
+        check_held_descent(hold, period)
         # A 3-s memory: a touchdown comes after a descent of about 20 s in the range
         # finder's reach, too short a series for a longer model.
         self.predictor = predictor or HeavePredictor(memory=3.0)
@@ -199,7 +220,7 @@ class HeaveTimer:
         self.max_gap = max_gap
         self.calm = calm
         self.recent = recent
-        self.hold, self.horizon = hold, horizon
+        self.hold, self.period = hold, period
         self.reset()
 
     def reset(self) -> None:
@@ -282,7 +303,7 @@ class HeaveTimer:
             wait,
             self.max_impact_speed,
             self.margin,
-            self.drone_height,
-            self.hold,
-            self.horizon,
+            drone_height=self.drone_height,
+            hold=self.hold,
+            period=self.period,
         )

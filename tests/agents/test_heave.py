@@ -65,30 +65,35 @@ def test_the_touchdown_rule_waits_while_the_deck_rises_to_meet_the_drone():
     assert land_now(fit, softest, 0.5, 2.5, 1.0)
 
 
-def test_a_held_descent_hovers_after_its_hold_and_a_deck_that_meets_it_then_closes_alone():
-    """hold: the continuous landing's set-point descends for its hold and then hovers, so
-    a deck met after the hold closes at its own speed, and one not met within the horizon
-    is no touchdown."""
+def test_a_held_descent_hovers_between_holds_and_a_deck_that_meets_it_then_closes_alone():
+    """hold and period: the continuous landing's set-points descend for 2 s of every 4 and
+    hover for the rest, so a deck met in a hover closes at its own speed; the touchdown
+    rule then times a different start than for a descent to contact."""
     predictor = HeavePredictor()
     omega = 2 * math.pi / 8.0
     for s in np.arange(0.0, 40.0, 0.1):
         predictor.add(s, 0.8 * math.sin(omega * s) - 1.2)
     fit = predictor.fit()
-    met = set()
+    met, differs = set(), False
     for start in np.arange(40.0, 48.0, 0.25):
-        after, impact = predicted_touchdown(fit, start, 0.5, horizon=4.0, hold=2.0)
-        if after >= 4.0:
-            met.add("never")
-            assert impact == 0.0
-            continue
+        after, impact = predicted_touchdown(fit, start, 0.5, hold=2.0, period=4.0)
         contact = start + after
+        descended = (after // 4.0) * 2.0 + min(after % 4.0, 2.0)
         deck = 0.8 * math.sin(omega * contact) - 1.2
-        assert -0.5 * min(after, 2.0) == pytest.approx(deck, abs=0.05)
-        descending = after <= 2.0
+        assert -0.5 * descended == pytest.approx(deck, abs=0.05)
+        descending = after % 4.0 < 2.0
         met.add("descending" if descending else "hovering")
         deck_speed = 0.8 * omega * math.cos(omega * contact)
         assert impact == pytest.approx(deck_speed + 0.5 * descending, abs=0.1)
-    assert met == {"descending", "hovering", "never"}
+        differs |= land_now(fit, start, 0.5, 2.5, 1.0) != land_now(
+            fit, start, 0.5, 2.5, 1.0, hold=2.0, period=4.0
+        )
+    assert met == {"descending", "hovering"} and differs
+    timer = HeaveTimer(hold=2.0, period=4.0)
+    assert (timer.hold, timer.period) == (2.0, 4.0)
+    for bad in ({"hold": 2.0}, {"hold": 5.0, "period": 4.0}, {"hold": -1.0, "period": 4.0}):
+        with pytest.raises(ValueError, match="a held descent needs 0 < hold <= period"):
+            HeaveTimer(**bad)
 
 
 def _history(times, ranges, climbs):
