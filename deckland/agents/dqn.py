@@ -7,6 +7,7 @@ module without it raises an ImportError that says so.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,10 +80,10 @@ class QNetwork(nn.Module):
             raise ValueError(f"unknown network layout {layout!r}; valid: {', '.join(LAYOUTS)}")
         if input_norm not in INPUT_NORMS:
             raise ValueError(f"unknown input_norm {input_norm!r}; valid: {', '.join(INPUT_NORMS)}")
-        if type(hidden) is not int or hidden < 1:
+        if not isinstance(hidden, numbers.Integral) or isinstance(hidden, bool) or hidden < 1:
             raise ValueError(f"hidden must be a whole number of units >= 1, got {hidden!r}")
         self.n_actions = n_actions
-        self.hidden = hidden
+        self.hidden = hidden = int(hidden)
         self.layout = layout
         self.input_norm = input_norm
         layers: list[nn.Module] = []
@@ -194,7 +195,7 @@ class DQNLearner:
     ``pad_weight`` > 0 it adds an auxiliary task: a 1×1 conv on the last feature maps
     names the cell that holds the pad (cross-entropy over the cells). The pad is a 3–4 px
     blob from 20 m; without this dense signal the features collapse to the action prior
-    for thousands of updates. With ``offset_weight`` > 0 a linear head on the 512 hidden
+    for thousands of updates. With ``offset_weight`` > 0 a linear head on the dense layer's
     units regresses the pad's body-frame offset (m / ``OFFSET_SCALE``, Huber): the expert's
     choice hangs on that offset to within a pixel (the 1.5 m zone is 3.7 px from 20 m),
     finer than the 11 × 11 cells tell. Auxiliary heads are training-only: models leave

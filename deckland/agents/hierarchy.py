@@ -5,8 +5,7 @@ A small state machine over two trained networks and a closed-loop touchdown step
 ``detection`` — the detection DQN moves the drone at 20 m until it triggers; then
 ``descent`` — the descent DQN (above ``detection_centres_above``, if set, the ``centring``
 DQN, by default the detection DQN, its trigger read as "descend") centres and descends
-until the altimeter reads
-``touchdown_height`` (2.5 m) or less above the deck; then
+until the altimeter reads ``touchdown_height`` (2.5 m) or less above the deck; then
 ``touchdown`` — closed loop on the camera (:class:`PadRingDetector`): from 1.5–2.5 m the
 pad fills a third to a half of the image and its size is known from the altimeter, so a
 template match at that one scale both confirms that the pad is there and measures the

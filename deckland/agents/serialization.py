@@ -44,6 +44,9 @@ META_KEY = "deckland"
 """The safetensors metadata key that holds the model's JSON metadata."""
 _MAX_ACTIONS = 1024
 """More actions than any task has: a larger count in a file's metadata is corrupt."""
+_MAX_HIDDEN = 65_536
+"""A wider dense layer than any model file holds: a file that claims one is corrupt, and
+building it first would take gigabytes."""
 _PICKLE_SCAN_OPS = 10_000
 """How many pickle opcodes :func:`file_kind` reads looking for a format string."""
 
@@ -416,9 +419,15 @@ def _policy(meta: dict, tensors: dict[str, torch.Tensor], path: Path):
 
 def _network(meta: dict, tensors: dict[str, torch.Tensor], path: Path) -> QNetwork:
     """The network the metadata describes, with the file's weights (in fp32)."""
+    # The dense layer's width is read off its weights, so files from before it varied load.
+    dense = tensors.get("head.1.weight")
+    hidden = HIDDEN if dense is None else (dense.shape[0] if dense.ndim == 2 else 0)
+    if not 1 <= hidden <= _MAX_HIDDEN:
+        raise ValueError(
+            f"model file {str(path)!r} is corrupt: its dense layer head.1.weight has shape"
+            f" {tuple(dense.shape)}; restore or re-export it"
+        )
     try:
-        # The dense layer's width is read off its weights, so files from before it varied load.
-        hidden = tensors["head.1.weight"].shape[0] if "head.1.weight" in tensors else HIDDEN
         network = QNetwork(
             meta["n_actions"], meta["layout"], input_norm=meta["input_norm"], hidden=hidden
         )

@@ -120,7 +120,13 @@ def new_state(config: TrainConfig) -> RunState:
     obs, infos = envs.reset(seed=config.seed)
     learner = make_learner(config)
     if config.init_from:
-        learner.reset_weights(load_model(config.init_from).network.state_dict())
+        source = load_model(config.init_from).network
+        if source.hidden != config.hidden:
+            raise ValueError(
+                f"init_from={config.init_from!r} has a dense layer {source.hidden} wide and this"
+                f" run {config.hidden}: set hidden = {source.hidden}"
+            )
+        learner.reset_weights(source.state_dict())
     if config.init_trunk_from:
         load_trunk(learner.online, config.init_trunk_from)
         learner.reset_weights(learner.online.state_dict())

@@ -299,13 +299,23 @@ def test_above_the_set_height_the_detection_net_centres_the_descent():
     assert low and all(action == Landing.DESCEND for action in low)  # the descent script
 
 
+class Counted(Scripted):
+    """A scripted sub-agent that counts its resets."""
+
+    resets = 0
+
+    def reset(self):
+        super().reset()
+        self.resets += 1
+
+
 def test_a_centring_net_centres_high_in_the_descent_in_the_detection_nets_place():
     """centring: above detection_centres_above its moves are flown, its descend descends,
     and the detection net is not asked; below, the descent net takes over. It needs the
     height."""
     env = gym.make("deckland/Landing-v0", textures="single")
     detection = Scripted([Detection.TRIGGER, *[Detection.FORWARD] * 20])
-    centring = Scripted([Descent.LEFT, Descent.DESCEND, Descent.RIGHT, Descent.DESCEND])
+    centring = Counted([Descent.LEFT, Descent.DESCEND, Descent.RIGHT, Descent.DESCEND])
     agent = HierarchicalLandingAgent(
         detection, Scripted([Descent.DESCEND]), detection_centres_above=17.0, centring=centring
     )
@@ -316,6 +326,7 @@ def test_a_centring_net_centres_high_in_the_descent_in_the_detection_nets_place(
     assert high[:4] == [Landing.LEFT, Landing.DESCEND, Landing.RIGHT, Landing.DESCEND]
     assert Landing.FORWARD not in high  # the detection net's moves are never flown there
     assert low and all(action == Landing.DESCEND for action in low)
+    assert centring.resets == 3  # at construction, the episode's reset, its one descent
     with pytest.raises(ValueError, match="set that height too"):
         HierarchicalLandingAgent(detection, Scripted([Descent.DESCEND]), centring=centring)
 

@@ -79,6 +79,19 @@ def test_a_narrow_network_loads_at_its_own_width_in_a_smaller_file(tmp_path):
     assert narrow.stat().st_size < wide.stat().st_size / 6
 
 
+def test_a_dense_layer_of_a_bad_shape_is_a_corrupt_file_not_a_crash(tmp_path):
+    from deckland.agents.serialization import _model_bytes
+
+    tensors = {k: v.half() for k, v in QNetwork(5).state_dict().items()}
+    meta = {"task": "descent", "layout": "qlab", "input_norm": "unit", "n_actions": 5}
+    for shape in ((512,), (10**6, 0)):
+        tensors["head.1.weight"] = torch.zeros(shape, dtype=torch.float16)
+        path = tmp_path / "bad.safetensors"
+        path.write_bytes(_model_bytes(tensors, meta))
+        with pytest.raises(ValueError, match="is corrupt: its dense layer head.1.weight has"):
+            load_network(path, 5)
+
+
 def test_export_is_fp16_safetensors_with_json_metadata(tmp_path):
     """The file is plain safetensors: fp16 tensors and deckland's JSON in its header."""
     path = export_model(QNetwork(7), "landing", tmp_path / "m.safetensors")

@@ -55,6 +55,16 @@ def test_the_dense_width_reaches_every_network_of_the_run():
     assert learner.offset_head.in_features == 24
 
 
+def test_a_run_started_from_a_model_of_another_width_is_told_which_width(tmp_path):
+    from deckland.agents.dqn import QNetwork
+    from deckland.agents.serialization import export_model
+
+    narrow = export_model(QNetwork(5, hidden=24), "detection", tmp_path / "narrow.safetensors")
+    with pytest.raises(ValueError, match="dense layer 24 wide and this run 512: set hidden = 24"):
+        new_state(tiny(init_from=str(narrow)))
+    assert new_state(tiny(init_from=str(narrow), hidden=24)).learner.online.hidden == 24
+
+
 def test_time_outs_bootstrap_unless_configured_terminal():
     thesis, finite = TrainConfig(), TrainConfig(terminal_timeouts=True)
     assert stored_done(thesis, True, False) and stored_done(finite, True, False)
