@@ -335,6 +335,18 @@ class TrainConfig:
         kwargs["range_hz"] = self.range_hz
         return {k: v for k, v in kwargs.items() if v not in (0.0, False, None)}
 
+    def evaluation_kwargs(self) -> dict:
+        """The env arguments of the run's evaluations: its evaluation textures in its world,
+        stage and start box."""
+        return dict(
+            textures=self.eval_textures or self.training_textures(),
+            platform=self.platform,
+            marker=self.marker,
+            **self.world_kwargs(),
+            **self.task_kwargs(),
+            start_box=self.start_box,
+        )
+
     def task_kwargs(self) -> dict:
         """The task's own env arguments that the config sets (the descent's end)."""
         kwargs = {"end_height": self.end_height, "end_zone": self.end_zone}

@@ -114,12 +114,7 @@ def _evaluate_and_keep_best(
         config.eval_episodes,
         seed=VALIDATION_SEED,
         progress=False,
-        textures=config.eval_textures or config.training_textures(),
-        platform=config.platform,
-        marker=config.marker,
-        **config.world_kwargs(),
-        **config.task_kwargs(),
-        start_box=config.start_box,
+        **config.evaluation_kwargs(),
     )
     policy.train()
     success = result["success_rate"]
