@@ -1,0 +1,135 @@
+"""A trained Q-network's dense layer without the units that never fire: a smaller file
+that gives the same Q-values.
+
+Most of a trained net's 512 dense units end dead (a ReLU that no frame lifts above 0),
+and that layer holds nearly all of a model file's bytes. A unit is kept if any frame
+lifts it above 0. The frames come from the network's own flights in its recipe's world
+and stage on its training textures (seeds apart from both splits), its actions averaged
+over the frame's eight symmetries as the hierarchy flies it, with a share ``EPSILON`` of
+random actions so that the states beside its path count too; each frame is taken in all
+eight views. A unit that none of those frames lifts could still fire on another frame, so
+the script also reports how far the two nets' Q-values part on the frames of a quarter as
+many flights more, which chose nothing, and evaluates both as training evaluates a run (on
+the recipe's evaluation textures from training's validation seeds), alone and averaged.
+The recipe's training-only draws (``randomize_images``, ``pad_shading``) are left out.
+
+Usage: python scripts/prune_dense.py MODEL.safetensors RECIPE.toml OUT.safetensors EPISODES
+  e.g. python scripts/prune_dense.py runs/s18/centring-J/model.safetensors
+         configs/experiments/centring-marine.toml runs/s19/J-pruned.safetensors 1500
+"""
+
+import sys
+import time
+
+import gymnasium as gym
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from deckland.agents.dqn import DQNAgent, QNetwork
+from deckland.agents.serialization import export_model
+from deckland.agents.symmetry import SYMMETRIES, symmetric_q, transform_frames
+from deckland.agents.zoo import load_model
+from deckland.evaluation import evaluate
+from deckland.training.config import VALIDATION_SEED, config_from
+
+FLIGHT_SEED = 3_000_000
+"""The network's flights: seeds apart from the test split's, the validation split's and
+training's own."""
+EPSILON = 0.2
+SYMMETRY = "dihedral"
+
+
+def flights(network: QNetwork, config, episodes: int, first: int = 0) -> np.ndarray:
+    """The frames (n, 4, 84, 84) uint8 of ``episodes`` flights of ``network`` from the
+    ``first``-th seed on, its actions on its Q-values averaged over SYMMETRY, with random
+    actions at a rate of EPSILON."""
+    world = dict(config.evaluation_kwargs(), textures=config.training_textures())
+    env = gym.make(config.env_id, **world)
+    rng = np.random.default_rng(FLIGHT_SEED + first)
+    frames = []
+    for k in tqdm(range(episodes), desc="flights", unit="ep"):
+        obs, _ = env.reset(seed=FLIGHT_SEED + first + k)
+        done = False
+        while not done:
+            frames.append(obs)
+            if rng.random() < EPSILON:
+                action = int(rng.integers(env.action_space.n))
+            else:
+                with torch.no_grad():
+                    q = symmetric_q(network, torch.as_tensor(obs[None]), SYMMETRY)
+                action = int(q.argmax())
+            obs, _, terminated, truncated, _ = env.step(action)
+            done = terminated or truncated
+    return np.stack(frames)
+
+
+def views(frames: np.ndarray, batch: int = 128):
+    """Batches of ``frames`` under every SYMMETRY view."""
+    for start in tqdm(range(0, len(frames), batch), desc="frames", unit="batch"):
+        chunk = torch.as_tensor(frames[start : start + batch])
+        yield torch.cat([transform_frames(chunk, t) for t in SYMMETRIES[SYMMETRY]])
+
+
+def live_units(network: QNetwork, frames: np.ndarray) -> torch.Tensor:
+    """The dense units that some view of some frame lifts above 0."""
+    dense = network.head[1]
+    live = torch.zeros(dense.out_features, dtype=torch.bool)
+    with torch.no_grad():
+        for batch in views(frames):
+            live |= (dense(network.feature_maps(batch).flatten(1)) > 0).any(0)
+    return live.nonzero()[:, 0]
+
+
+def pruned(network: QNetwork, keep: torch.Tensor) -> QNetwork:
+    """``network`` with only the dense units ``keep``."""
+    smaller = QNetwork(network.n_actions, network.layout, input_norm=network.input_norm,
+                       hidden=len(keep))  # fmt: skip
+    smaller.features.load_state_dict(network.features.state_dict())
+    with torch.no_grad():
+        smaller.head[1].weight.copy_(network.head[1].weight[keep])
+        smaller.head[1].bias.copy_(network.head[1].bias[keep])
+        smaller.head[3].weight.copy_(network.head[3].weight[:, keep])
+        smaller.head[3].bias.copy_(network.head[3].bias)
+    return smaller.eval()
+
+
+def main(model_file: str, recipe: str, out: str, episodes: int) -> None:
+    start = time.time()
+    config = config_from("cpu", recipe)
+    network = load_model(model_file).network.eval()
+    frames = flights(network, config, episodes)
+    keep = live_units(network, frames)
+    smaller = pruned(network, keep)
+    unseen = flights(network, config, max(1, episodes // 4), first=episodes)
+    parted, same = 0.0, 0
+    with torch.no_grad():
+        for batch in views(unseen):
+            q, q_pruned = network(batch), smaller(batch)
+            parted = max(parted, float((q - q_pruned).abs().max()))
+            same += int((q.argmax(1) == q_pruned.argmax(1)).sum())
+    path = export_model(smaller, config.task, out)
+    print(f"{len(frames)} frames, each in {len(SYMMETRIES[SYMMETRY])} views: {len(keep)} of"
+          f" {network.hidden} dense units fire. On {len(unseen)} frames of other flights, in"
+          f" every view: the Q-values part by at most {parted:.2g}, and the best action is the"
+          f" same in {same} of {len(unseen) * len(SYMMETRIES[SYMMETRY])} views. {out}:"
+          f" {path.stat().st_size / 1e6:.2f} MB")  # fmt: skip
+    print(f"validation over {config.eval_episodes} episodes, as training evaluates:")
+    for name, net in (("the network", network), ("pruned", smaller)):
+        for symmetry in ("none", SYMMETRY):
+            result = evaluate(
+                DQNAgent(net, config.task, symmetry=symmetry),
+                config.env_id,
+                config.eval_episodes,
+                seed=VALIDATION_SEED,
+                progress=False,
+                **config.evaluation_kwargs(),
+            )
+            print(f"  {name}, symmetry {symmetry}: {result['success_rate']:.3f}", flush=True)
+    print(f"({time.time() - start:.0f} s)")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 5:
+        sys.exit(__doc__)
+    main(*sys.argv[1:4], int(sys.argv[4]))
