@@ -17,9 +17,9 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   looks=<k> (the detection's trigger taken only after k + 1 triggers in a row, hovering
   between them), oracle=<descent|detection|both|trigger|centring> (for a diagnosis only:
   that network replaced by the privileged expert, which reads the true pad offset;
-  trigger: the expert in the detection phase only; centring: the expert only where the
-  detection net centres the descent, which needs above=), centre=<model file> (that
-  centring flown by another net, with the detection's averaging: a detection-task net, or
+  trigger: the expert in the detection phase only; centring: the expert only where a
+  centring net centres the descent above above=), centre=<model file> (that centring
+  flown by another net than the detection's, with its averaging: a detection-task net, or
   a descent-task one that ends at the hand-over, e.g. trained with end_height = 12) and
   form=<land|setpoints|ppo> (land: Landing-v0's own; setpoints: on the continuous landing,
   its last descent closed loop, as hierarchy-marine-continuous; ppo: on the continuous
@@ -161,6 +161,8 @@ def variant(spec: str):
     oracle = chosen["oracle"]
     if oracle not in (None, *ORACLES):
         raise SystemExit(f"oracle={oracle!r}: use one of {', '.join(ORACLES)}")
+    if oracle == "centring" and chosen["centre"] is not None:
+        raise SystemExit("oracle=centring and centre= fill the same slot: give one of them")
     if (oracle == "centring" or chosen["centre"]) and chosen["above"] is None:
         raise SystemExit("oracle=centring and centre= need above=: without it no net centres")
     if chosen["form"] not in FORMS:
