@@ -28,7 +28,7 @@ from tqdm import tqdm
 
 from deckland.agents.dqn import DQNAgent, QNetwork
 from deckland.agents.serialization import export_model
-from deckland.agents.symmetry import SYMMETRIES, symmetric_q, transform_frames
+from deckland.agents.symmetry import SYMMETRIES, transform_frames
 from deckland.agents.zoo import load_model
 from deckland.evaluation import evaluate
 from deckland.training.config import VALIDATION_SEED, config_from
@@ -46,20 +46,16 @@ def flights(network: QNetwork, config, episodes: int, first: int = 0) -> np.ndar
     actions at a rate of EPSILON."""
     world = dict(config.evaluation_kwargs(), textures=config.training_textures())
     env = gym.make(config.env_id, **world)
-    rng = np.random.default_rng(FLIGHT_SEED + first)
+    pilot = DQNAgent(
+        network, config.task, epsilon=EPSILON, seed=FLIGHT_SEED + first, symmetry=SYMMETRY
+    )
     frames = []
     for k in tqdm(range(episodes), desc="flights", unit="ep"):
         obs, _ = env.reset(seed=FLIGHT_SEED + first + k)
         done = False
         while not done:
             frames.append(obs)
-            if rng.random() < EPSILON:
-                action = int(rng.integers(env.action_space.n))
-            else:
-                with torch.no_grad():
-                    q = symmetric_q(network, torch.as_tensor(obs[None]), SYMMETRY)
-                action = int(q.argmax())
-            obs, _, terminated, truncated, _ = env.step(action)
+            obs, _, terminated, truncated, _ = env.step(pilot.act(obs))
             done = terminated or truncated
     return np.stack(frames)
 
