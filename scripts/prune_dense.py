@@ -11,9 +11,13 @@ eight views. A unit that none of those frames lifts could still fire on another 
 the script also reports how far the two nets' Q-values part on the frames of a quarter as
 many flights more, which chose nothing, and evaluates both as training evaluates a run (on
 the recipe's evaluation textures from training's validation seeds), alone and averaged.
+On the further flights' frames it also counts how often the two agents act alike when
+played with the model's symmetry averaging and final margin (a shipped name's, from
+``MODELS.json``; a model file's: none and 0).
 The recipe's training-only draws (``randomize_images``, ``pad_shading``) are left out.
 
-Usage: python scripts/prune_dense.py MODEL.safetensors RECIPE.toml OUT.safetensors EPISODES
+Usage: python scripts/prune_dense.py MODEL RECIPE.toml OUT.safetensors EPISODES
+  MODEL: a model file, or a shipped name (played with its MODELS.json symmetry and margin)
   e.g. python scripts/prune_dense.py runs/s18/centring-J/model.safetensors
          configs/experiments/centring-marine.toml runs/s19/J-pruned.safetensors 1500
 """
@@ -26,7 +30,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from deckland.agents.dqn import DQNAgent, QNetwork
+from deckland.agents.dqn import DQNAgent, QNetwork, keep_units
 from deckland.agents.serialization import export_model
 from deckland.agents.symmetry import SYMMETRIES, transform_frames
 from deckland.agents.zoo import load_model
@@ -77,26 +81,14 @@ def live_units(network: QNetwork, frames: np.ndarray) -> torch.Tensor:
     return live.nonzero()[:, 0]
 
 
-def pruned(network: QNetwork, keep: torch.Tensor) -> QNetwork:
-    """``network`` with only the dense units ``keep``."""
-    smaller = QNetwork(network.n_actions, network.layout, input_norm=network.input_norm,
-                       hidden=len(keep))  # fmt: skip
-    smaller.features.load_state_dict(network.features.state_dict())
-    with torch.no_grad():
-        smaller.head[1].weight.copy_(network.head[1].weight[keep])
-        smaller.head[1].bias.copy_(network.head[1].bias[keep])
-        smaller.head[3].weight.copy_(network.head[3].weight[:, keep])
-        smaller.head[3].bias.copy_(network.head[3].bias)
-    return smaller.eval()
-
-
 def main(model_file: str, recipe: str, out: str, episodes: int) -> None:
     start = time.time()
     config = config_from("cpu", recipe)
-    network = load_model(model_file).network.eval()
+    shipped = load_model(model_file)  # a shipped name plays with its margin and averaging
+    network = shipped.network.eval()
     frames = flights(network, config, episodes)
     keep = live_units(network, frames)
-    smaller = pruned(network, keep)
+    smaller = keep_units(network, keep)
     unseen = flights(network, config, max(1, episodes // 4), first=episodes)
     parted, same = 0.0, 0
     with torch.no_grad():
@@ -104,11 +96,18 @@ def main(model_file: str, recipe: str, out: str, episodes: int) -> None:
             q, q_pruned = network(batch), smaller(batch)
             parted = max(parted, float((q - q_pruned).abs().max()))
             same += int((q.argmax(1) == q_pruned.argmax(1)).sum())
+    # The decision the agent flies: Q averaged over its views, its final action's margin.
+    pruned_agent = DQNAgent(
+        smaller, config.task, final_margin=shipped.final_margin, symmetry=shipped.symmetry
+    )
+    decided = sum(shipped.act(frame) == pruned_agent.act(frame) for frame in unseen)
     path = export_model(smaller, config.task, out)
     print(f"{len(frames)} frames, each in {len(SYMMETRIES[SYMMETRY])} views: {len(keep)} of"
           f" {network.hidden} dense units fire. On {len(unseen)} frames of other flights, in"
           f" every view: the Q-values part by at most {parted:.2g}, and the best action is the"
-          f" same in {same} of {len(unseen) * len(SYMMETRIES[SYMMETRY])} views. {out}:"
+          f" same in {same} of {len(unseen) * len(SYMMETRIES[SYMMETRY])} views; played with"
+          f" symmetry {shipped.symmetry} and margin {shipped.final_margin:g}, both"
+          f" take the same action on {decided} of {len(unseen)} frames. {out}:"
           f" {path.stat().st_size / 1e6:.2f} MB")  # fmt: skip
     print(f"validation over {config.eval_episodes} episodes, as training evaluates:")
     for name, net in (("the network", network), ("pruned", smaller)):

@@ -125,6 +125,40 @@ class QNetwork(nn.Module):
         return self.head(self.feature_maps(obs))
 
 
+def keep_units(network: QNetwork, keep: torch.Tensor) -> QNetwork:
+    """``network`` with only the dense units ``keep`` (indices): the same Q-values on every
+    frame where the others do not fire (their ReLU is 0 there)."""
+    smaller = QNetwork(network.n_actions, network.layout, input_norm=network.input_norm,
+                       hidden=len(keep))  # fmt: skip
+    smaller.features.load_state_dict(network.features.state_dict())
+    with torch.no_grad():
+        smaller.head[1].weight.copy_(network.head[1].weight[keep])
+        smaller.head[1].bias.copy_(network.head[1].bias[keep])
+        smaller.head[3].weight.copy_(network.head[3].weight[:, keep])
+        smaller.head[3].bias.copy_(network.head[3].bias)
+    return smaller.eval()
+
+
+def widened_weights(network: QNetwork, wider: QNetwork) -> dict[str, torch.Tensor]:
+    """``wider``'s weights with ``network``'s trunk and dense units in place of its first
+    ones, and the other units' output weights at 0: ``network``'s Q-values, with room to
+    learn more. Why: a pruned net fine-tunes at the full width."""
+    same = ("n_actions", "layout", "input_norm")
+    if any(getattr(wider, a) != getattr(network, a) for a in same) or wider.hidden < network.hidden:
+        raise ValueError(
+            f"widened_weights needs a net as wide or wider, of the same {', '.join(same)}"
+        )
+    units = network.hidden
+    state = {name: tensor.clone() for name, tensor in wider.state_dict().items()}
+    state.update({f"features.{k}": v for k, v in network.features.state_dict().items()})
+    state["head.1.weight"][:units] = network.head[1].weight
+    state["head.1.bias"][:units] = network.head[1].bias
+    state["head.3.weight"][:, :units] = network.head[3].weight
+    state["head.3.weight"][:, units:] = 0.0
+    state["head.3.bias"][:] = network.head[3].bias
+    return state
+
+
 def pad_cells(pad_pixel: np.ndarray, grid: int, image_size: int = 84) -> np.ndarray:
     """Index (row · grid + column) of the feature-map cell holding the pad centre, per row
     of (column, row) pixels; −1 where the pad centre is outside the image (or NaN)."""

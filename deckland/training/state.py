@@ -13,7 +13,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from deckland.agents.dqn import DQNLearner, QNetwork, pad_cells
+from deckland.agents.dqn import DQNLearner, QNetwork, pad_cells, widened_weights
 from deckland.agents.expert import body_offsets, expert_actions_from_infos
 from deckland.agents.replay import PartitionedReplay, ReplayBuffer
 from deckland.agents.zoo import load_model, model_names
@@ -86,16 +86,21 @@ def make_envs(config: TrainConfig):
     )
 
 
+def _check_source(source: QNetwork, network: QNetwork, option: str, name: str, fix: str) -> None:
+    """Refuse a start net ``source`` whose layout or input norm differs from the run's."""
+    for attribute in ("layout", "input_norm"):
+        if getattr(source, attribute) != getattr(network, attribute):
+            raise ValueError(
+                f"{option}={name!r} has {attribute} {getattr(source, attribute)!r} and this"
+                f" run {getattr(network, attribute)!r}: {fix} {attribute}"
+            )
+
+
 def load_trunk(network: QNetwork, source: str | Path) -> None:
     """Copy the convolutional trunk (``features``) of model file or shipped model
     ``source`` into ``network``; the layouts and input norms must match."""
     trunk = load_model(str(source)).network
-    for name in ("layout", "input_norm"):
-        if getattr(trunk, name) != getattr(network, name):
-            raise ValueError(
-                f"init_trunk_from={str(source)!r} has {name} {getattr(trunk, name)!r} and this"
-                f" run {getattr(network, name)!r}: pre-train a trunk of the run's {name}"
-            )
+    _check_source(trunk, network, "init_trunk_from", str(source), "pre-train a trunk of the run's")
     network.features.load_state_dict(trunk.features.state_dict())
 
 
@@ -121,12 +126,14 @@ def new_state(config: TrainConfig) -> RunState:
     learner = make_learner(config)
     if config.init_from:
         source = load_model(config.init_from).network
-        if source.hidden != config.hidden:
+        _check_source(source, learner.online, "init_from", config.init_from, "set the model's")
+        if source.hidden > config.hidden:
             raise ValueError(
                 f"init_from={config.init_from!r} has a dense layer {source.hidden} wide and this"
-                f" run {config.hidden}: set hidden = {source.hidden}"
+                f" run {config.hidden}: set hidden = {source.hidden} or more"
             )
-        learner.reset_weights(source.state_dict())
+        # A narrower net (a pruned one) starts the run with its own Q-values.
+        learner.reset_weights(widened_weights(source, learner.online))
     if config.init_trunk_from:
         load_trunk(learner.online, config.init_trunk_from)
         learner.reset_weights(learner.online.state_dict())

@@ -1,5 +1,5 @@
 """The DQN: TD and large-margin targets by hand, network layouts, input norm, weight average,
-the trigger margin."""
+the trigger margin, pruning dead dense units."""
 
 import numpy as np
 import pytest
@@ -10,6 +10,7 @@ from deckland.agents.dqn import (  # noqa: E402
     DQNAgent,
     DQNLearner,
     QNetwork,
+    keep_units,
     large_margin_loss,
     standardise_frames,
     td_targets,
@@ -137,3 +138,19 @@ def test_final_margin_holds_back_a_trigger_the_net_is_not_sure_of():
     assert DQNAgent(net, "detection", final_margin=0.3).act(obs) == forward
     with pytest.raises(ValueError, match="final_margin"):
         DQNAgent(net, "detection", final_margin=-1.0)
+
+
+def test_keep_units_gives_the_same_q_values_without_the_units_that_never_fire():
+    torch.manual_seed(0)
+    network = QNetwork(5).eval()
+    with torch.no_grad():
+        network.head[1].bias[::2] = -1e6  # every other unit can never fire
+        network.head[3].bias.uniform_(-1, 1)
+        frames = torch.randint(0, 256, (8, 4, 84, 84), dtype=torch.uint8)
+        live = (network.head[:3](network.feature_maps(frames)) > 0).any(0).nonzero()[:, 0]
+        assert 0 < len(live) <= 256
+        smaller = keep_units(network, live)
+        assert smaller.hidden == len(live)
+        assert torch.allclose(smaller(frames), network(frames), atol=1e-5)
+        # Dropping one unit that fires changes them: the check can fail.
+        assert not torch.allclose(keep_units(network, live[1:])(frames), network(frames))

@@ -55,14 +55,35 @@ def test_the_dense_width_reaches_every_network_of_the_run():
     assert learner.offset_head.in_features == 24
 
 
-def test_a_run_started_from_a_model_of_another_width_is_told_which_width(tmp_path):
+def test_a_run_from_a_narrower_model_starts_wider_with_its_q_values(tmp_path):
+    """A pruned model fine-tunes at the run's width: its units come first, the new ones
+    have no say in the Q-values until they learn; a narrower run is told which width."""
+    import torch
+
     from deckland.agents.dqn import QNetwork
     from deckland.agents.serialization import export_model
+    from deckland.agents.zoo import load_model
 
-    narrow = export_model(QNetwork(5, hidden=24), "detection", tmp_path / "narrow.safetensors")
-    with pytest.raises(ValueError, match="dense layer 24 wide and this run 512: set hidden = 24"):
-        new_state(tiny(init_from=str(narrow)))
-    assert new_state(tiny(init_from=str(narrow), hidden=24)).learner.online.hidden == 24
+    torch.manual_seed(3)
+    source = QNetwork(5, hidden=24)
+    with torch.no_grad():  # biases start at 0: make them count
+        source.head[1].bias.uniform_(-0.1, 0.1)
+        source.head[3].bias.uniform_(-1, 1)
+    narrow = export_model(source, "detection", tmp_path / "narrow.safetensors")
+    frames = torch.randint(0, 256, (6, 4, 84, 84), dtype=torch.uint8)
+    with torch.no_grad():
+        expected = load_model(str(narrow)).network(frames)
+    learner = new_state(tiny(init_from=str(narrow), average_decay=0.5)).learner
+    for network in (learner.online, learner.target, learner.average):
+        assert network.hidden == 512
+        with torch.no_grad():
+            assert torch.allclose(network(frames), expected, atol=1e-5)
+        assert network.head[3].weight[:, 24:].abs().sum() == 0
+        assert network.head[1].weight[24:].abs().sum() > 0  # the new units can learn
+    with pytest.raises(ValueError, match="dense layer 24 wide and this run 16: set hidden = 24"):
+        new_state(tiny(init_from=str(narrow), hidden=16))
+    with pytest.raises(ValueError, match="init_from=.* has input_norm 'unit'.*set the model's"):
+        new_state(tiny(init_from=str(narrow), input_norm="frame"))
 
 
 def test_time_outs_bootstrap_unless_configured_terminal():
