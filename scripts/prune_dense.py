@@ -16,7 +16,11 @@ played with the model's symmetry averaging and final margin (a shipped name's, f
 ``MODELS.json``; a model file's: none and 0).
 The recipe's training-only draws (``randomize_images``, ``pad_shading``) are left out.
 
-Usage: python scripts/prune_dense.py MODEL RECIPE.toml OUT.safetensors EPISODES
+With HIERARCHY (the shipped hierarchy over a shipped MODEL, e.g. hierarchy-marine), the
+frames that MODEL is shown while the hierarchy flies EPISODES // 50 landings of each of
+the validation split's landing tests, from seeds apart from both splits, count too.
+
+Usage: python scripts/prune_dense.py MODEL RECIPE.toml OUT.safetensors EPISODES [HIERARCHY]
   MODEL: a model file, or a shipped name (played with its MODELS.json symmetry and margin)
   e.g. python scripts/prune_dense.py runs/s18/centring-J/model.safetensors
          configs/experiments/centring-marine.toml runs/s19/J-pruned.safetensors 1500
@@ -31,9 +35,11 @@ import torch
 from tqdm import tqdm
 
 from deckland.agents.dqn import DQNAgent, QNetwork, keep_units
+from deckland.agents.factory import make_agent
 from deckland.agents.serialization import export_model
 from deckland.agents.symmetry import SYMMETRIES, transform_frames
 from deckland.agents.zoo import load_model
+from deckland.bench.suites import split_suites
 from deckland.evaluation import evaluate
 from deckland.training.config import VALIDATION_SEED, config_from
 
@@ -42,6 +48,7 @@ FLIGHT_SEED = 3_000_000
 training's own."""
 EPSILON = 0.2
 SYMMETRY = "dihedral"
+LANDING_SUITES = ("landing", "sea-landing")
 
 
 def flights(network: QNetwork, config, episodes: int, first: int = 0) -> np.ndarray:
@@ -64,6 +71,30 @@ def flights(network: QNetwork, config, episodes: int, first: int = 0) -> np.ndar
     return np.stack(frames)
 
 
+def hierarchy_frames(model: str, hierarchy: str, landings: int) -> np.ndarray:
+    """The frames (n, 4, 84, 84) uint8 that net ``model`` (a shipped name) is asked about
+    when ``hierarchy`` flies ``landings`` landings of each of the validation split's
+    landing tests, from seed FLIGHT_SEED on (apart from both splits): a hierarchy shows
+    its nets frames that their own stage does not."""
+    stage = model.split("-")[0]
+    if not hierarchy.startswith("hierarchy") or f"{stage}-{hierarchy[10:] or 'multi'}" != model:
+        sys.exit(f"{hierarchy} does not fly {model}: give the hierarchy over it")
+    frames = []
+    suites = split_suites("validation")
+    for test in tqdm([t for s in LANDING_SUITES for t in suites[s]], desc="landing tests"):
+        agent = make_agent(hierarchy, test.env_id)
+        net = getattr(agent, stage)
+        act = net.act
+
+        def recording(observation, act=act):
+            frames.append(observation)
+            return act(observation)
+
+        net.act = recording
+        evaluate(agent, test.env_id, landings, seed=FLIGHT_SEED, progress=False, **test.kwargs)
+    return np.stack(frames)
+
+
 def views(frames: np.ndarray, batch: int = 128):
     """Batches of ``frames`` under every SYMMETRY view."""
     for start in tqdm(range(0, len(frames), batch), desc="frames", unit="batch"):
@@ -81,12 +112,16 @@ def live_units(network: QNetwork, frames: np.ndarray) -> torch.Tensor:
     return live.nonzero()[:, 0]
 
 
-def main(model_file: str, recipe: str, out: str, episodes: int) -> None:
+def main(model_file: str, recipe: str, out: str, episodes: int, hierarchy: str | None) -> None:
     start = time.time()
     config = config_from("cpu", recipe)
     shipped = load_model(model_file)  # a shipped name plays with its margin and averaging
     network = shipped.network.eval()
     frames = flights(network, config, episodes)
+    if hierarchy is not None:
+        landings = hierarchy_frames(model_file, hierarchy, max(1, episodes // 50))
+        print(f"{len(landings)} frames of {hierarchy}'s landings beside {len(frames)} of its own")
+        frames = np.concatenate([frames, landings])
     keep = live_units(network, frames)
     smaller = keep_units(network, keep)
     unseen = flights(network, config, max(1, episodes // 4), first=episodes)
@@ -125,6 +160,6 @@ def main(model_file: str, recipe: str, out: str, episodes: int) -> None:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 5:
+    if len(sys.argv) not in (5, 6):
         sys.exit(__doc__)
-    main(*sys.argv[1:4], int(sys.argv[4]))
+    main(*sys.argv[1:4], int(sys.argv[4]), sys.argv[5] if len(sys.argv) == 6 else None)
