@@ -17,8 +17,9 @@ played with the model's symmetry averaging and final margin (a shipped name's, f
 The recipe's training-only draws (``randomize_images``, ``pad_shading``) are left out.
 
 With HIERARCHY (the shipped hierarchy over a shipped MODEL, e.g. hierarchy-marine), the
-frames that MODEL is shown while the hierarchy flies EPISODES // 50 landings of each of
-the validation split's landing tests, from seeds apart from both splits, count too.
+frames that MODEL is shown while the hierarchy flies EPISODES // 50 landings of each
+landing test, on the test textures' training set and from seeds apart from both
+splits, count too.
 
 Usage: python scripts/prune_dense.py MODEL RECIPE.toml OUT.safetensors EPISODES [HIERARCHY]
   MODEL: a model file, or a shipped name (played with its MODELS.json symmetry and margin)
@@ -28,6 +29,7 @@ Usage: python scripts/prune_dense.py MODEL RECIPE.toml OUT.safetensors EPISODES 
 
 import sys
 import time
+from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
@@ -35,11 +37,11 @@ import torch
 from tqdm import tqdm
 
 from deckland.agents.dqn import DQNAgent, QNetwork, keep_units
-from deckland.agents.factory import make_agent
+from deckland.agents.factory import hierarchy_sets, make_agent
 from deckland.agents.serialization import export_model
 from deckland.agents.symmetry import SYMMETRIES, transform_frames
 from deckland.agents.zoo import load_model
-from deckland.bench.suites import split_suites
+from deckland.bench.suites import SUITES
 from deckland.evaluation import evaluate
 from deckland.training.config import VALIDATION_SEED, config_from
 
@@ -49,6 +51,10 @@ training's own."""
 EPSILON = 0.2
 SYMMETRY = "dihedral"
 LANDING_SUITES = ("landing", "sea-landing")
+"""The suites whose landings a hierarchy's frames come from."""
+TRAINING_TEXTURES = {"test": "train", "water-test": "water-train"}
+"""Each test texture set's training set: the hierarchy's landings stay off both splits'
+textures (the validation split's waters are held out)."""
 
 
 def flights(network: QNetwork, config, episodes: int, first: int = 0) -> np.ndarray:
@@ -71,26 +77,36 @@ def flights(network: QNetwork, config, episodes: int, first: int = 0) -> np.ndar
     return np.stack(frames)
 
 
-def hierarchy_frames(model: str, hierarchy: str, landings: int) -> np.ndarray:
-    """The frames (n, 4, 84, 84) uint8 that net ``model`` (a shipped name) is asked about
-    when ``hierarchy`` flies ``landings`` landings of each of the validation split's
-    landing tests, from seed FLIGHT_SEED on (apart from both splits): a hierarchy shows
-    its nets frames that their own stage does not."""
-    stage = model.split("-")[0]
-    if not hierarchy.startswith("hierarchy") or f"{stage}-{hierarchy[10:] or 'multi'}" != model:
-        sys.exit(f"{hierarchy} does not fly {model}: give the hierarchy over it")
+def hierarchy_over(model: str) -> tuple[str, ...]:
+    """The shipped hierarchies whose nets include shipped model ``model``."""
+    _, _, models = model.partition("-")
+    if models not in hierarchy_sets():
+        return ()
+    return ("hierarchy",) if models == "multi" else (f"hierarchy-{models}",)
+
+
+def hierarchy_frames(stage: str, hierarchy: str, landings: int) -> np.ndarray:
+    """The frames (n, 4, 84, 84) uint8 that ``hierarchy``'s ``stage`` net is asked about
+    while it flies ``landings`` landings of each landing test in the training world (its
+    test textures' training set), from seed FLIGHT_SEED on: a hierarchy shows its nets
+    frames that their own stage does not."""
     frames = []
-    suites = split_suites("validation")
-    for test in tqdm([t for s in LANDING_SUITES for t in suites[s]], desc="landing tests"):
+    tests = [
+        replace(t, kwargs={**t.kwargs, "textures": TRAINING_TEXTURES[t.kwargs["textures"]]})
+        for suite in LANDING_SUITES
+        for t in SUITES[suite]
+        if t.kwargs.get("textures") in TRAINING_TEXTURES
+    ]
+    for test in tqdm(tests, desc="landing tests"):
         agent = make_agent(hierarchy, test.env_id)
-        net = getattr(agent, stage)
-        act = net.act
+        sub_agent = getattr(agent, stage)
+        act = sub_agent.act
 
         def recording(observation, act=act):
             frames.append(observation)
             return act(observation)
 
-        net.act = recording
+        sub_agent.act = recording
         evaluate(agent, test.env_id, landings, seed=FLIGHT_SEED, progress=False, **test.kwargs)
     return np.stack(frames)
 
@@ -115,12 +131,18 @@ def live_units(network: QNetwork, frames: np.ndarray) -> torch.Tensor:
 def main(model_file: str, recipe: str, out: str, episodes: int, hierarchy: str | None) -> None:
     start = time.time()
     config = config_from("cpu", recipe)
+    if hierarchy is not None and hierarchy not in hierarchy_over(model_file):
+        sys.exit(
+            f"{hierarchy!r} does not fly {model_file!r}: give the shipped hierarchy over it"
+            f" ({', '.join(hierarchy_over(model_file)) or 'none'})"
+        )
     shipped = load_model(model_file)  # a shipped name plays with its margin and averaging
     network = shipped.network.eval()
     frames = flights(network, config, episodes)
     if hierarchy is not None:
-        landings = hierarchy_frames(model_file, hierarchy, max(1, episodes // 50))
-        print(f"{len(landings)} frames of {hierarchy}'s landings beside {len(frames)} of its own")
+        landings = hierarchy_frames(shipped.task, hierarchy, max(1, episodes // 50))
+        print(f"{len(landings)} frames of {hierarchy}'s landings beside {len(frames)} of the"
+              " net's own flights")  # fmt: skip
         frames = np.concatenate([frames, landings])
     keep = live_units(network, frames)
     smaller = keep_units(network, keep)
