@@ -546,7 +546,9 @@ AGENT_KINDS = (
     " them), a model file (runs/NAME/model.safetensors), hierarchy, hierarchy-X over the"
     " shipped detection-X and descent-X (hierarchy-marine), hierarchy-timed (its"
     " touchdown timed to the deck's heave), hierarchy-marine-continuous (on the continuous"
-    " landing, its last descent closed loop), sb3:PATH.zip, module:callable; a continuous"
+    " landing, its last descent closed loop), hierarchy-marine-following (the same on the"
+    " continuous landing's 0.5-s steps, its last descent following the deck's heave),"
+    " sb3:PATH.zip, module:callable; a continuous"
     " agent with -guarded after it (ppo-marine-guarded) descends low down only over the pad,"
     " with -guarded-timed also for a quiet deck"
 )

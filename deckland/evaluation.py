@@ -15,7 +15,7 @@ import numpy as np
 from tqdm import tqdm
 
 import deckland.checks as checks
-from deckland.envs.base import agent_view, check_plays
+from deckland.envs.base import agent_view, check_control, check_plays
 
 
 def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float, float]:
@@ -103,10 +103,12 @@ def run_episode(agent, env, seed: int) -> dict:
     after every reset and step (``agent_view``: never the ground truth of ``info``).
 
     An agent that declares an action space other than the env's (``action_space``,
-    ``n_actions``, a model's task) is refused before the episode starts."""
+    ``n_actions``, a model's task), or a step other than the env's (``control``), is
+    refused before the episode starts."""
     seed = checks.seed("seed", seed)
     name = env.spec.id if env.spec is not None else type(env.unwrapped).__name__
     check_plays(agent, env.action_space, name)
+    check_control(agent, env, name)
     obs, info = env.reset(seed=seed)
     agent.reset()
     observe = getattr(agent, "observe", None)

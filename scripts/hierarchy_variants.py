@@ -21,9 +21,11 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   centring net centres the descent above above=), centre=<model file> (that centring
   flown by another net than the detection's, with its averaging: a detection-task net, or
   a descent-task one that ends at the hand-over, e.g. trained with end_height = 12) and
-  form=<land|setpoints|ppo> (land: Landing-v0's own; setpoints: on the continuous landing,
-  its last descent closed loop, as hierarchy-marine-continuous; ppo: on the continuous
-  landing, its last descent handed to the shipped ppo-marine), final=<agent> (form=ppo's
+  form=<land|setpoints|ppo|follow> (land: Landing-v0's own; setpoints: on the continuous
+  landing, its last descent closed loop, as hierarchy-marine-continuous; ppo: on the
+  continuous landing, its last descent handed to the shipped ppo-marine; follow: on the
+  continuous landing's 0.5-s steps, its last descent following the deck down, as
+  hierarchy-marine-following), final=<agent> (form=ppo's
   continuous agent instead of ppo-marine, e.g. ppo-marine-guarded), climb=<m> (the
   continuous forms: an abort climbs until the altimeter reads that much, then hovers),
   hold=1 (the continuous forms: each heave timer, timed=1's and a -timed final's, predicts
@@ -49,8 +51,9 @@ import numpy as np
 
 from deckland.agents.expert import expert_actions
 from deckland.agents.factory import make_agent
-from deckland.agents.heave import HeaveTimer
+from deckland.agents.heave import DeckFollower, HeaveTimer
 from deckland.agents.hierarchy import (
+    FOLLOWING_HOLD_SECONDS,
     HierarchicalLandingAgent,
     HierarchySettings,
     SetPointHierarchy,
@@ -131,7 +134,7 @@ class HandedOver(SetPointHierarchy):
         return self.final_policy.act(observation)
 
 
-FORMS = ("land", "setpoints", "ppo")
+FORMS = ("land", "setpoints", "ppo", "follow")
 ORACLES = ("descent", "detection", "both", "trigger", "centring")
 
 
@@ -170,7 +173,7 @@ def variant(spec: str):
     if chosen["final"] != "ppo-marine" and chosen["form"] != "ppo":
         raise SystemExit("final= is form=ppo's hand-over; add form=ppo")
     if chosen["climb"] is not None and chosen["form"] == "land":
-        raise SystemExit("climb= is the continuous forms' abort; add form=setpoints or form=ppo")
+        raise SystemExit("climb= is the continuous forms' abort; add form=setpoints, ppo or follow")
     climb_to = None
     if chosen["climb"] is not None:
         try:
@@ -183,7 +186,7 @@ def variant(spec: str):
         raise SystemExit(f"hold={chosen['hold']}: use hold=1, or leave it out")
     timed_final = chosen["final"].endswith("-timed")
     timers = chosen["timed"] == "1" or timed_final
-    if chosen["hold"] == "1" and (chosen["form"] == "land" or not timers):
+    if chosen["hold"] == "1" and (chosen["form"] in ("land", "follow") or not timers):
         raise SystemExit("hold=1 is a heave timer's on the continuous forms: add form=setpoints"
                          " or form=ppo, and timed=1 or a -timed final=")  # fmt: skip
     held = {"hold": MOVE_SECONDS, "period": 2 * MOVE_SECONDS} if chosen["hold"] == "1" else {}
@@ -218,6 +221,11 @@ def variant(spec: str):
     climb = {"abort_climb_to": climb_to}
     if chosen["form"] == "setpoints":
         agent = SetPointHierarchy(agent, **climb)
+    elif chosen["form"] == "follow":
+        follower = DeckFollower()
+        agent = SetPointHierarchy(
+            agent, hold_seconds=FOLLOWING_HOLD_SECONDS, follower=follower, **climb
+        )
     elif chosen["form"] == "ppo":
         final = make_agent(chosen["final"], TASKS["continuous"].env_id)
         if held and timed_final:
@@ -240,6 +248,7 @@ def main(
         per_test, each, endings, misses = {}, [], [], Counter()
         for test in tests:
             flown = test.flown_by(("continuous",) if continuous else ("landing",))
+            flown = flown.with_control(getattr(agent, "control", None))
             env = gym.make(flown.env_id, **flown.kwargs)
             per_test[test.name] = 0
             for k in range(episodes):

@@ -27,7 +27,9 @@ def main(out: str, agents: list[str], episodes: int, winds: list[float]) -> None
     for name in agents:
         for test in tests:
             flown = test.flown_by(agent_tasks(name))  # a -continuous agent: set-points
-            agent, env = make_agent(name, flown.env_id), gym.make(flown.env_id, **flown.kwargs)
+            agent = make_agent(name, flown.env_id)
+            flown = flown.with_control(getattr(agent, "control", None))
+            env = gym.make(flown.env_id, **flown.kwargs)
             hierarchy = getattr(agent, "hierarchy", agent)
             for k in range(episodes):
                 record = run_episode(agent, env, SPLITS["validation"] + k)

@@ -7,7 +7,10 @@
   (``hierarchy-marine``, …); with ``-timed`` (``hierarchy-timed``,
   ``hierarchy-marine-timed``): its touchdown timed to the deck's heave (``HeaveTimer``);
   with ``-continuous`` after that (``hierarchy-marine-continuous``): on the continuous
-  landing, its last descent closed loop (``SetPointHierarchy``);
+  landing, its last descent closed loop (``SetPointHierarchy``); with ``-following``
+  instead (``hierarchy-marine-following``): on the continuous landing's short steps
+  (``hold_seconds=0.5, settle_seconds=0``), its last descent following the deck's heave
+  down (``DeckFollower``);
 * any agent of the continuous landing with ``-guarded`` after its name
   (``ppo-marine-guarded``): low down, it descends only while the camera sees the pad
   beneath it (``PadGuard``); with ``-guarded-timed`` (``ppo-marine-guarded-timed``): the
@@ -45,12 +48,15 @@ BUILT_IN = (
     "hierarchy-timed",
     "hierarchy-marine-timed",
     "hierarchy-marine-continuous",
+    "hierarchy-marine-following",
 )
 HIERARCHY_TASK = "landing"
 """The task the hierarchy plays (detection → descent → touchdown)."""
 CONTINUOUS_SUFFIX = "-continuous"
 """``hierarchy…-continuous``: the hierarchy on the continuous landing, its steps as
 set-points and its touchdown a closed-loop descent (``SetPointHierarchy``)."""
+FOLLOWING_SUFFIX = "-following"
+"""``hierarchy…-following``: as ``-continuous``, on short steps, following the deck down."""
 GUARD_SUFFIX = "-guarded"
 """``NAME-guarded``: continuous agent ``NAME`` with the touchdown guard (``PadGuard``)."""
 TIMED_GUARD_SUFFIX = "-guarded-timed"
@@ -140,7 +146,8 @@ def agent_tasks(name: str) -> tuple[str, ...]:
     if name == "ar-tracker":
         return ARTrackerAgent.PLAYS
     if name.startswith("hierarchy"):
-        return ("continuous",) if name.endswith(CONTINUOUS_SUFFIX) else (HIERARCHY_TASK,)
+        continuous = name.endswith((CONTINUOUS_SUFFIX, FOLLOWING_SUFFIX))
+        return ("continuous",) if continuous else (HIERARCHY_TASK,)
     shipped = registry()
     if name in shipped:
         return (shipped[name]["task"],)
@@ -218,13 +225,19 @@ def _build(name: str, task: Task, seed: int):
         inner = name.removesuffix(TIMED_GUARD_SUFFIX if timed else GUARD_SUFFIX)
         return PadGuard(make_agent(inner, env_id, seed), heave=HeaveTimer() if timed else None)
     if name.startswith("hierarchy"):
-        continuous = name.endswith(CONTINUOUS_SUFFIX)
+        following = name.endswith(FOLLOWING_SUFFIX)
+        continuous = following or name.endswith(CONTINUOUS_SUFFIX)
         plays = "continuous" if continuous else HIERARCHY_TASK
         if task.name != plays:
             raise ValueError(f"{name} plays {TASKS[plays].env_id}, not {env_id}")
-        from deckland.agents.hierarchy import SetPointHierarchy, shipped_hierarchy
+        from deckland.agents.heave import DeckFollower
+        from deckland.agents.hierarchy import (
+            FOLLOWING_HOLD_SECONDS,
+            SetPointHierarchy,
+            shipped_hierarchy,
+        )
 
-        flown = name.removesuffix(CONTINUOUS_SUFFIX)
+        flown = name.removesuffix(FOLLOWING_SUFFIX if following else CONTINUOUS_SUFFIX)
         timed = flown.endswith("-timed")
         flown = flown.removesuffix("-timed")
         models = "multi" if flown == "hierarchy" else flown.removeprefix("hierarchy-")
@@ -233,9 +246,13 @@ def _build(name: str, task: Task, seed: int):
             raise ValueError(
                 f"unknown agent {name!r}: no shipped detection-{models} and descent-{models}"
                 f" to fly it; valid: hierarchy, {valid}, each also with -timed and then"
-                f" {CONTINUOUS_SUFFIX}"
+                f" {CONTINUOUS_SUFFIX} or {FOLLOWING_SUFFIX}"
             )
         hierarchy = shipped_hierarchy(models, seed, heave_timed=timed)
+        if following:
+            return SetPointHierarchy(
+                hierarchy, hold_seconds=FOLLOWING_HOLD_SECONDS, follower=DeckFollower()
+            )
         return SetPointHierarchy(hierarchy) if continuous else hierarchy
     if name == "expert":
         from deckland.agents.expert import EXPERT_TASKS, ExpertAgent

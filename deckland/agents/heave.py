@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from deckland import checks
+
 
 @dataclass(frozen=True)
 class HeaveFit:
@@ -307,3 +309,58 @@ class HeaveTimer:
             hold=self.hold,
             period=self.period,
         )
+
+
+class DeckFollower:
+    """The vertical set-point of a touchdown that follows the deck down: the deck's own
+    vertical speed, predicted ``lead`` seconds past the middle of the next held set-point,
+    minus a closing speed.
+
+    A drone that meets a heaving deck while hovering, or at a fixed descent, meets it at one
+    of its up-crossings, and at sea states 4–5 a quarter of those are faster than the
+    impact limit (docs: benchmark). Moving with the deck and closing on it slowly leaves
+    only the closing speed and the tracking error at contact. The closing speed is
+    ``closing_speed`` (m/s) within ``near`` metres of the deck and grows by
+    ``closing_per_metre`` above that, so the descent from the touchdown height stays
+    short, and the wind has little time to drift it off the pad. The deck's speed comes
+    from the heave timer's fit of the range finder's history; before the fit is ready
+    (20 s of readings) the deck counts as still. The set-point's range, ±``max_climb``,
+    caps how fast the drone can rise with the deck."""
+
+    def __init__(
+        self,
+        timer: HeaveTimer | None = None,
+        closing_speed: float = 0.3,
+        closing_per_metre: float = 0.5,
+        near: float = 0.6,
+        lead: float = 0.2,
+        max_climb: float = 0.5,
+    ) -> None:
+        self.closing_speed = checks.positive_number("DeckFollower closing_speed", closing_speed)
+        self.max_climb = checks.positive_number("DeckFollower max_climb", max_climb)
+        self.closing_per_metre = checks.number(
+            "DeckFollower closing_per_metre", closing_per_metre, minimum=0.0
+        )
+        self.near = checks.number("DeckFollower near", near, minimum=0.0)
+        self.lead = checks.number("DeckFollower lead", lead, minimum=0.0)
+        self.timer = timer or HeaveTimer()
+        self.reset()
+
+    def reset(self) -> None:
+        self.timer.reset()
+
+    def observe(self, readings) -> None:
+        self.timer.observe(readings)
+
+    def deck_speed(self, hold: float) -> float:
+        """The deck's predicted vertical speed (m/s, up positive) over the next set-point,
+        held ``hold`` seconds; 0 before the fit is ready."""
+        fit = self.timer.predictor.fit()
+        if fit is None or self.timer.last_time is None:
+            return 0.0
+        return float(fit.velocity(self.timer.last_time + hold / 2 + self.lead))
+
+    def climb(self, height: float, hold: float) -> float:
+        """The climb set-point (m/s, negative down) at ``height`` m over the deck."""
+        closing = self.closing_speed + self.closing_per_metre * max(height - self.near, 0.0)
+        return float(np.clip(self.deck_speed(hold) - closing, -self.max_climb, self.max_climb))

@@ -58,15 +58,16 @@ drone's range finder (its barometer beyond the range finder's reach) through
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from deckland.agents.base import HeightEstimate
 from deckland.agents.expert import lateral_setpoints
-from deckland.agents.heave import HeaveTimer
+from deckland.agents.heave import DeckFollower, HeaveTimer
 from deckland.classic.detector import PadRingDetector
-from deckland.envs.continuous import SETPOINT_SCALE
+from deckland.envs.continuous import DEFAULT_SETTLE_SECONDS, SETPOINT_SCALE
 from deckland.envs.descent import DESCEND_STEP
 from deckland.envs.detection import MOVE_SECONDS
 from deckland.envs.landing import LandingCore
@@ -408,6 +409,12 @@ def _setpoint_of(action: Landing) -> np.ndarray:
     )
 
 
+FOLLOWING_HOLD_SECONDS = 0.5
+"""s: the continuous landing's step for a last descent that follows the deck (with no
+settle): a quarter of a 2-s hold, short beside the hulls' heave periods of several
+seconds."""
+
+
 class SetPointHierarchy:
     """The hierarchy on ``deckland/LandingContinuous-v0``: each of its steps flown as the
     set-point that goes as far, and its ``land`` replaced by a closed-loop descent.
@@ -417,14 +424,38 @@ class SetPointHierarchy:
     set-point at a time, and each frame's fix of the pad (the ring detector, at the
     range finder's height) steers the set-point towards it as the expert's does
     (``lateral_setpoints``); where the pad overfills the frame, below about 1 m, the last
-    fix is held no longer: it descends straight down."""
+    fix is held no longer: it descends straight down.
+
+    ``hold_seconds`` shorter than ``MOVE_SECONDS`` flies the env's shorter steps
+    (``LandingContinuous-v0(hold_seconds=..., settle_seconds=0)``, :attr:`control`): each of
+    the hierarchy's steps as that many held set-points and as many hovering ones (the
+    settle), its networks shown the frames at the ends of its steps, as they learnt; the
+    last descent and a wave-off's climb are flown step by step. With a ``follower``
+    (:class:`~deckland.agents.heave.DeckFollower`) the last descent's vertical set-point
+    follows the deck's heave down, which only a short step can do."""
 
     def __init__(
         self,
         hierarchy: HierarchicalLandingAgent,
         descent_setpoint: float = 1.0,
         abort_climb_to: float | None = None,
+        hold_seconds: float = MOVE_SECONDS,
+        follower: DeckFollower | None = None,
     ) -> None:
+        repeats = MOVE_SECONDS / hold_seconds if hold_seconds > 0 else math.nan
+        if not (repeats >= 1 and abs(repeats - round(repeats)) < 1e-9):
+            raise ValueError(
+                f"hold_seconds={hold_seconds!r} must divide MOVE_SECONDS={MOVE_SECONDS:g} s"
+                " (each of the hierarchy's steps is a whole number of the env's), e.g. 0.5"
+            )
+        self.repeats = round(repeats)
+        self.hold_seconds = float(hold_seconds)
+        self.control = {
+            "hold_seconds": self.hold_seconds,
+            "settle_seconds": 0.0 if self.repeats > 1 else DEFAULT_SETTLE_SECONDS,
+        }
+        """The env's step this agent flies (``LandingContinuous-v0``'s arguments)."""
+        self.follower = follower
         self.hierarchy = hierarchy
         self.descent_setpoint = descent_setpoint
         """The final descent's set-point as a share of full descent (1: 0.5 m/s, as
@@ -440,9 +471,17 @@ class SetPointHierarchy:
     def reset(self) -> None:
         self.hierarchy.reset()
         self.final = False
+        self.queue: list[np.ndarray] = []
+        """The rest of a hierarchy's step in the env's shorter steps."""
+        self.stack: np.ndarray | None = None
+        """The frames at the ends of the hierarchy's last steps (its networks' input)."""
+        if self.follower is not None:
+            self.follower.reset()
 
     def observe(self, readings) -> None:
         self.hierarchy.observe(readings)
+        if self.follower is not None:
+            self.follower.observe(readings)
 
     @property
     def phase(self) -> str:
@@ -453,12 +492,27 @@ class SetPointHierarchy:
         return self.hierarchy.events
 
     def act(self, observation: np.ndarray) -> np.ndarray:
+        if self.queue:
+            return self.queue.pop(0)
         if not self.final:
-            action = Landing(self.hierarchy.act(observation))
+            frames = observation
+            if self.repeats > 1:
+                latest = observation[-1:]
+                self.stack = (
+                    observation.copy()
+                    if self.stack is None
+                    else np.concatenate([self.stack[1:], latest])
+                )
+                frames = self.stack
+            action = Landing(self.hierarchy.act(frames))
             if self.hierarchy.phase == "abort" and self._climbing():
                 return np.array([0.0, 0.0, 1.0, 0.0], np.float32)
             if action != Landing.LAND:
-                return self.setpoints[action].copy()
+                setpoint = self.setpoints[action]
+                hover = np.zeros_like(setpoint)
+                self.queue = [setpoint.copy() for _ in range(self.repeats - 1)]
+                self.queue += [hover.copy() for _ in range(self.repeats if self.repeats > 1 else 0)]
+                return setpoint.copy()
             self.final = True
         return self.final_setpoint(observation)
 
@@ -467,10 +521,15 @@ class SetPointHierarchy:
         return self.abort_climb_to is not None and (height is None or height < self.abort_climb_to)
 
     def final_setpoint(self, observation: np.ndarray) -> np.ndarray:
-        """The last descent's set-point: down, steered by the ring detector's fix."""
-        offset = self.hierarchy.touchdown.offset(observation[-1], self.hierarchy.height)
+        """The last descent's set-point: down (with the deck, given a follower), steered by
+        the ring detector's fix."""
+        height = self.hierarchy.height
+        offset = self.hierarchy.touchdown.offset(observation[-1], height)
         lateral = np.zeros(2) if offset is None else lateral_setpoints(offset[None])[0]
-        return np.array([*lateral, -self.descent_setpoint, 0.0], np.float32)
+        climb = -self.descent_setpoint
+        if self.follower is not None:
+            climb = self.follower.climb(height, self.hold_seconds) / SETPOINT_SCALE[2]
+        return np.array([*lateral, climb, 0.0], np.float32)
 
 
 @dataclass(frozen=True)

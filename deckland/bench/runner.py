@@ -218,9 +218,13 @@ def run_bench(
             f"none of the agents {agents} plays a test of the suites {suites}: a detection"
             " model plays the detection suites, the hierarchy the landing suite"
         )
-    # Build each agent once here so that a bad name fails before the pool starts.
-    for agent in {a for a, _, _ in jobs}:
-        make_agent(agent, next(t.env_id for a, _, t in jobs if a == agent))
+    # Build each agent once here so that a bad name fails before the pool starts, and fly
+    # each test on the step the agent flies.
+    controls = {}
+    for agent in dict.fromkeys(a for a, _, _ in jobs):
+        built = make_agent(agent, next(t.env_id for a, _, t in jobs if a == agent))
+        controls[agent] = getattr(built, "control", None)
+    jobs = [(a, s, t.with_control(controls[a])) for a, s, t in jobs]
     fingerprint = protocol_hash(split)
     previous = (
         {}

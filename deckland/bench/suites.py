@@ -83,6 +83,14 @@ class Test:
                 return replace(self, env_id=TASKS[form].env_id)
         return None
 
+    def with_control(self, control: dict | None) -> Test:
+        """This test on the continuous landing's step that an agent flies (its ``control``:
+        ``hold_seconds`` and ``settle_seconds``); other tests, and agents that declare no
+        step, as they are. The cases are the same: a control loop's rate is the pilot's."""
+        if not control or self.task != "continuous":
+            return self
+        return replace(self, kwargs={**self.kwargs, **control})
+
 
 def _floating(env_id: str) -> list[Test]:
     return [Test(p, env_id, {"textures": "water-test", "platform": p}) for p in FLOATING]

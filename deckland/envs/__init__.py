@@ -31,7 +31,9 @@ def register_envs() -> None:
             id=task.env_id,
             entry_point=f"deckland.envs.{task.module}:{task.env_class}",
             vector_entry_point=f"deckland.envs.{task.module}:{vector}",
-            max_episode_steps=task.max_steps,
+            # The continuous landing's step count follows its hold (its limit is in flight
+            # time), so its core, not a fixed TimeLimit, ends its episodes.
+            max_episode_steps=None if task.name == "continuous" else task.max_steps,
         )
 
 

@@ -143,6 +143,25 @@ def check_plays(agent, space: spaces.Space, env_name: str, agent_name: str | Non
     )
 
 
+def check_control(agent, env, env_name: str) -> None:
+    """Refuse, before any episode, an agent that flies another step than ``env``'s: one
+    that declares ``control`` (the env arguments of its step, ``hold_seconds`` and
+    ``settle_seconds``) on an env made with others would fly its steps at the wrong
+    rate."""
+    control = getattr(agent, "control", None)
+    if not control:
+        return
+    core = getattr(env.unwrapped, "core", None)
+    has = {key: getattr(core, key, None) for key in control}
+    if has != control:
+        wanted = ", ".join(f"{key}={value:g}" for key, value in control.items())
+        found = ", ".join(f"{key}={value}" for key, value in has.items())
+        raise ValueError(
+            f"the agent ({type(agent).__name__}) flies steps of {wanted}, but {env_name} has"
+            f" {found}: make the env with {wanted}"
+        )
+
+
 @dataclass(frozen=True)
 class MacroAction:
     """A set-point held for ``seconds``, then a zero command for ``settle`` seconds."""

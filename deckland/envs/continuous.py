@@ -6,20 +6,52 @@ rule and limit as ``Landing-v0``, but each step holds a continuous set-point.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from gymnasium import spaces
 
-from deckland.envs.base import TaskEnv, TaskVectorEnv, number_array, type_name
+from deckland.envs.base import (
+    TaskEnv,
+    TaskVectorEnv,
+    number_argument,
+    number_array,
+    type_name,
+)
 from deckland.envs.detection import MOVE_SECONDS
 from deckland.envs.landing import LandingCore
 from deckland.envs.tasks import SETPOINTS, TASKS
 
 SETPOINT_SCALE = np.array([1.0, 1.0, 0.5, 0.5])
 """Action [-1, 1] → (vx, vy in m/s, vz in m/s, yaw rate in rad/s), heading frame."""
+DEFAULT_SETTLE_SECONDS = 2.0
+FLIGHT_SECONDS = TASKS["continuous"].max_steps * (MOVE_SECONDS + DEFAULT_SETTLE_SECONDS)
+"""The episode's limit in flight time: the task's steps of a held set-point and its
+settle, whatever the steps are (a shorter hold gives more steps, not a shorter flight)."""
+MAX_HOLD_SECONDS = 10.0
+
+
+def check_hold(hold_seconds, physics_hz) -> float:
+    """``hold_seconds`` as a float, or a ValueError naming its valid range."""
+    hold = number_argument("hold_seconds", hold_seconds)
+    steps = hold * float(physics_hz)
+    if not (0 < hold <= MAX_HOLD_SECONDS and steps >= 1 and abs(steps - round(steps)) < 1e-9):
+        raise ValueError(
+            f"hold_seconds={hold_seconds!r} must be in (0, {MAX_HOLD_SECONDS:g}] s and a whole"
+            f" number of physics steps (physics_hz={physics_hz:g}), e.g. 0.5 or 2"
+        )
+    return hold
 
 
 class ContinuousLandingCore(LandingCore):
-    """The landing with velocity set-points in place of the macro-action table."""
+    """The landing with velocity set-points in place of the macro-action table, each held
+    ``hold_seconds`` and followed by the env's ``settle_seconds``."""
+
+    def __init__(self, n: int = 1, *, hold_seconds: float = MOVE_SECONDS, **kwargs) -> None:
+        hold = check_hold(hold_seconds, kwargs.get("physics_hz", 100.0))
+        super().__init__(n, **kwargs)
+        self.hold_seconds = hold
+        self.max_steps = math.ceil(FLIGHT_SECONDS / (hold + self.settle_seconds) - 1e-9)
 
     def action_space(self) -> spaces.Box:
         return TASKS["continuous"].action_space()
@@ -49,7 +81,7 @@ class ContinuousLandingCore(LandingCore):
 
     def command_of(self, actions: np.ndarray):
         actions = np.clip(np.asarray(actions, np.float64).reshape(-1, 4), -1.0, 1.0)
-        return actions * SETPOINT_SCALE, np.full(len(actions), MOVE_SECONDS)
+        return actions * SETPOINT_SCALE, np.full(len(actions), self.hold_seconds)
 
     def outcome(self, index, actions, contact):
         # Touchdown by descending onto a surface; there is no "land" action to take.
@@ -68,18 +100,27 @@ class LandingContinuousEnv(TaskEnv):
 
     ## Actions (``Box(-1, 1, (4,))``)
     Heading-frame set-points, scaled to (vx ±1 m/s, vy ±1 m/s, vz ±0.5 m/s, yaw rate
-    ±0.5 rad/s), held for 2 s, then 2 s of settling and one frame.
+    ±0.5 rad/s), held for ``hold_seconds`` (2 s), then ``settle_seconds`` (2 s) of settling
+    and one frame. A shorter step (``hold_seconds=0.5, settle_seconds=0``) is a faster
+    control loop, as an autopilot takes set-points at any rate: fast enough to follow a
+    heaving deck down.
 
     ## Rewards and episode end
     Touchdown (descending onto a surface) on the pad: +1, ``success``; anywhere else: −1;
-    both terminate. Otherwise −0.01; truncated after 80 steps.
+    both terminate. Otherwise −0.01; truncated after 320 s of flight (80 steps of 2 s and
+    their settle; ``max_steps`` steps of whatever length the step has).
 
     ## Start, arguments and info
-    As `LandingEnv` (`deckland/Landing-v0`).
+    As `LandingEnv` (`deckland/Landing-v0`), and ``hold_seconds`` (2 s; a whole number of
+    physics steps, at most 10 s). The bench flies an agent that declares its step
+    (``control``, e.g. ``hierarchy-marine-following``) on envs made with it, on the same
+    cases.
 
     ## Version history
     v0: first version; 2026-12-21: a touchdown is judged on the marker where it came down,
-    not where the drone rests when its step ends (a moving deck carried landings off it).
+    not where the drone rests when its step ends (a moving deck carried landings off it);
+    2026-12-24: ``hold_seconds``, and the limit is in flight time (a settle of 0 s used to
+    halve it).
     """
 
     core_class = ContinuousLandingCore

@@ -152,6 +152,14 @@ def test_a_hierarchy_flies_over_each_shipped_pair_of_networks_and_no_other():
         assert (agent.hierarchy.heave is not None) == ("timed" in name)
     with pytest.raises(ValueError, match=f"plays {CONTINUOUS}, not {landing}"):
         make_agent("hierarchy-marine-continuous", landing)
+    # -following: the same on the short step, its last descent following the deck.
+    following = make_agent("hierarchy-marine-following", CONTINUOUS)
+    assert agent_tasks("hierarchy-marine-following") == ("continuous",)
+    assert following.follower is not None and following.repeats == 4
+    assert following.control == {"hold_seconds": 0.5, "settle_seconds": 0.0}
+    assert make_agent("hierarchy-marine-continuous", CONTINUOUS).follower is None
+    with pytest.raises(ValueError, match=f"plays {CONTINUOUS}, not {landing}"):
+        make_agent("hierarchy-marine-following", landing)
 
 
 def test_dqn_models_and_the_hierarchy_are_refused_on_the_continuous_env():

@@ -81,3 +81,16 @@ def test_a_continuous_agent_flies_the_landing_tests_with_set_points(tmp_path):
     # It plays no detection or descent test: their actions are not set-points.
     with pytest.raises(ValueError, match="none of the agents"):
         run_bench([agent], ["detection", "descent"], episodes=1, workers=1, progress=False)
+
+
+def test_an_agent_on_the_short_step_is_benched_on_envs_made_with_it():
+    """``hierarchy-marine-following`` flies the continuous landing's 0.5-s steps: the bench
+    makes each landing test's env with them (or the agent would refuse the env), and
+    records them with the test's arguments."""
+    results = run_bench(
+        ["hierarchy-marine-following"], ["landing"], episodes=1, workers=1, progress=False
+    )
+    assert [r["test"] for r in results] == [t.name for t in SUITES["landing"]]
+    for result, test in zip(results, SUITES["landing"], strict=True):
+        assert result["env"] == TASKS["continuous"].env_id
+        assert result["env_kwargs"] == {**test.kwargs, "hold_seconds": 0.5, "settle_seconds": 0.0}

@@ -123,3 +123,15 @@ def test_the_sea_landing_tests_are_chosen_by_sea_state_and_wind():
     assert [t.name for t in chosen] == ["sea state 1, wind 6 m/s", "sea state 3, wind 6 m/s"]
     assert all(t.kwargs["textures"] == "water-validation" for t in chosen)
     assert len(sea_landing_tests()) == len(SUITES["sea-landing"])
+
+
+def test_a_landing_test_is_flown_on_the_step_its_agent_flies():
+    """An agent on the continuous landing's short step (its ``control``) gets the test's
+    env made with that step; the cases stay the same, and a Landing-v0 test or an agent
+    that declares no step is left as it is."""
+    landing = SUITES["sea-landing"][0]
+    continuous = landing.flown_by(("continuous",))
+    short = {"hold_seconds": 0.5, "settle_seconds": 0.0}
+    assert continuous.with_control(short).kwargs == {**landing.kwargs, **short}
+    assert continuous.with_control(None) is continuous
+    assert landing.with_control(short) is landing

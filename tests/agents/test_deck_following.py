@@ -1,0 +1,178 @@
+"""The continuous landing's short step and the touchdown that follows the deck down: the
+env holds each set-point ``hold_seconds`` and keeps its flight-time limit, the hierarchy
+flies its steps there as it does on the long step, an agent on the wrong step is refused,
+and following the deck at sea state 4 touches down softer than a fixed-rate descent."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import deckland  # noqa: F401  (registers the envs)
+from deckland.agents.heave import DeckFollower, HeaveTimer
+from deckland.agents.hierarchy import HierarchicalLandingAgent, SetPointHierarchy
+from deckland.envs.base import SensorReadings, agent_view
+from deckland.envs.tasks import DescentAction as Descent
+from deckland.envs.tasks import DetectionAction as Detection
+from deckland.evaluation import run_episode
+
+CONTINUOUS = "deckland/LandingContinuous-v0"
+SHORT = {"hold_seconds": 0.5, "settle_seconds": 0.0}
+QUIET = {"textures": "single", "drift": False, "command_noise": False}
+
+
+class Recording:
+    """A sub-agent that plays a fixed list of actions (then the last), keeping what it saw."""
+
+    def __init__(self, actions):
+        self.actions, self.seen = list(actions), []
+
+    def reset(self):
+        self.k = 0
+
+    def act(self, observation):
+        self.seen.append(observation.copy())
+        self.k += 1
+        return self.actions[min(self.k, len(self.actions)) - 1]
+
+
+def test_a_short_step_holds_its_set_point_that_long_and_keeps_the_flight_time_limit():
+    env = gym.make(CONTINUOUS, **QUIET, **SHORT)
+    env.reset(seed=0)
+    core = env.unwrapped.core
+    env.step(np.zeros(4, np.float32))
+    assert core.world.time[0] == pytest.approx(0.5)
+    # 320 s of flight either way: 80 steps of 2 s and their settle, or 640 of 0.5 s.
+    assert core.max_steps == 640
+    assert gym.make(CONTINUOUS, **QUIET).unwrapped.core.max_steps == 80
+    for bad in (0, -1.0, math.nan, 0.123, 20.0, "0.5", True):
+        with pytest.raises(ValueError, match="hold_seconds"):
+            gym.make(CONTINUOUS, hold_seconds=bad)
+
+
+def test_on_the_short_step_the_hierarchy_flies_where_it_flies_on_the_long_step():
+    """Each of the hierarchy's steps becomes four held set-points and four hovering ones
+    (the settle), and its networks see the frames at the ends of its steps: in a quiet
+    world the drone is where the long step leaves it, and the networks see the same
+    frames."""
+    moves = [Detection.FORWARD, Detection.LEFT, Detection.BACKWARD, Detection.TRIGGER]
+
+    def flight(hold_seconds, env_kwargs):
+        detection = Recording(moves)
+        hierarchy = HierarchicalLandingAgent(detection, Recording([Descent.DESCEND]))
+        agent = SetPointHierarchy(hierarchy, hold_seconds=hold_seconds)
+        env = gym.make(CONTINUOUS, **QUIET, **env_kwargs)
+        obs, info = env.reset(seed=3)
+        agent.reset()
+        agent.observe(agent_view(info, agent))
+        positions, actions = [], []
+        for _ in range(len(moves) * agent.repeats * 2):
+            actions.append(agent.act(obs))
+            obs, *_, info = env.step(actions[-1])
+            agent.observe(agent_view(info, agent))
+            positions.append(info["uav_position"])
+        return np.array(positions), np.array(actions), detection.seen
+
+    long_positions, long_actions, long_seen = flight(2.0, {})
+    short_positions, short_actions, short_seen = flight(0.5, SHORT)
+    assert np.allclose(short_positions[7::8], long_positions[:4], atol=1e-6)
+    assert np.array_equal(short_actions[:4], np.repeat(long_actions[:1], 4, axis=0))
+    assert not np.any(short_actions[4:8])  # the settle: hovering set-points
+    assert len(short_seen) == len(long_seen) == len(moves)
+    for short, long in zip(short_seen, long_seen, strict=True):
+        assert np.array_equal(short, long)
+
+
+def test_an_agent_flown_on_another_step_than_its_own_is_refused():
+    agent = SetPointHierarchy(
+        HierarchicalLandingAgent(Recording([Detection.TRIGGER]), Recording([Descent.DESCEND])),
+        hold_seconds=0.5,
+        follower=DeckFollower(),
+    )
+    assert agent.control == SHORT
+    with pytest.raises(ValueError, match="make the env with hold_seconds=0.5, settle_seconds=0"):
+        run_episode(agent, gym.make(CONTINUOUS, **QUIET), seed=0)
+    with pytest.raises(ValueError, match="must divide MOVE_SECONDS"):
+        SetPointHierarchy(agent.hierarchy, hold_seconds=0.75)
+
+
+def _history(times, ranges, climbs):
+    return {"range_history": np.column_stack([times, ranges, climbs])}
+
+
+def test_the_follower_moves_with_the_deck_and_closes_on_it_slowly():
+    """Over a deck heaving 0.4 m in 8 s, seen for 30 s from a hover, the climb set-point is
+    the deck's speed a little ahead less the closing speed, which grows with the height
+    and is capped by the set-point's range; before a fit the deck counts as still."""
+    follower = DeckFollower()
+    assert follower.climb(height=0.5, hold=0.5) == pytest.approx(-0.3)  # nothing seen yet
+    t = np.arange(0.0, 30.0, 0.1)
+    deck = 0.4 * np.sin(2 * math.pi * t / 8.0)
+    follower.observe(_history(t, 2.0 - deck, np.zeros(len(t))))
+    ahead = t[-1] + 0.5 / 2 + follower.lead
+    deck_speed = 0.4 * 2 * math.pi / 8.0 * math.cos(2 * math.pi * ahead / 8.0)
+    assert follower.deck_speed(0.5) == pytest.approx(deck_speed, abs=0.03)
+    assert follower.climb(0.5, 0.5) == pytest.approx(deck_speed - 0.3, abs=0.03)
+    assert follower.climb(1.0, 0.5) == pytest.approx(deck_speed - 0.5, abs=0.03)
+    assert follower.climb(5.0, 0.5) == -0.5  # capped at the full descent
+    for bad in ({"closing_speed": 0.0}, {"near": -1.0}, {"max_climb": math.nan}):
+        with pytest.raises(ValueError, match="DeckFollower"):
+            DeckFollower(**bad)
+
+
+def _touchdown(seed: int, follower: DeckFollower | None) -> dict:
+    """From 2.4 m over the pad of a sea-state-4 hull, after 20 s of hovering (as after a
+    descent through the range finder's reach), the hierarchy's last descent on the short
+    step (entered directly): with the follower, or at the fixed full rate."""
+    kwargs = {"platform": "usv-sea-state-4", "textures": "water-train", "range_hz": 10.0}
+    env = gym.make(CONTINUOUS, **kwargs, **SHORT)
+    _, info = env.reset(seed=seed)
+    start = info["pad_position"] + np.array([0.0, 0.0, 2.4])
+    obs, info = env.reset(seed=seed, options={"uav_position": start, "uav_yaw": 0.0})
+    hierarchy = HierarchicalLandingAgent(
+        Recording([Detection.TRIGGER]), Recording([Descent.DESCEND])
+    )
+    agent = SetPointHierarchy(hierarchy, hold_seconds=0.5, follower=follower)
+    agent.reset()
+    agent.observe(SensorReadings(info))
+    for _ in range(40):
+        obs, *_, info = env.step(np.zeros(4, np.float32))
+        agent.observe(SensorReadings(info))
+    agent.final = True  # the hierarchy's "land", as centred at the touchdown height
+    for _ in range(60):  # 30 s: a descent from 2.4 m takes under 10
+        obs, _, terminated, _, info = env.step(agent.act(obs))
+        agent.observe(SensorReadings(info))
+        if terminated:
+            return info
+    raise AssertionError(f"seed {seed}: no touchdown in 30 s")
+
+
+def test_following_the_deck_down_touches_down_softer_than_a_fixed_descent():
+    """Issue 16, land in waves: on fixed sea-state-4 cases (seeds 0-9) the last descent that
+    follows the deck breaks the 1 m/s limit less often than the same descent at a fixed
+    rate, meets the deck slower on average, and comes down on the pad as often."""
+    fixed = [_touchdown(seed, None) for seed in range(10)]
+    following = [_touchdown(seed, DeckFollower(HeaveTimer())) for seed in range(10)]
+    fixed_speeds = np.array([info["impact_speed"] for info in fixed])
+    following_speeds = np.array([info["impact_speed"] for info in following])
+    assert (fixed_speeds > 1.0).sum() >= 2
+    assert (following_speeds > 1.0).sum() < (fixed_speeds > 1.0).sum()
+    assert following_speeds.mean() < fixed_speeds.mean() - 0.15
+    on_pad = [sum(info["touchdown_on_pad"] for info in runs) for runs in (fixed, following)]
+    assert on_pad[1] >= on_pad[0]
+
+
+def test_the_expert_made_for_the_long_step_is_refused_on_the_short_one():
+    """The continuous expert covers a share of the offset in one 2-s hold: flown or asked
+    for training labels on 0.5-s steps it would overshoot, so both are refused."""
+    from deckland.agents.expert import ExpertAgent
+    from deckland.envs.continuous import LandingContinuousVectorEnv
+    from deckland.training.sb3 import expert_labels
+
+    with pytest.raises(ValueError, match="make the env with hold_seconds=2, settle_seconds=2"):
+        run_episode(ExpertAgent("continuous"), gym.make(CONTINUOUS, **QUIET, **SHORT), seed=0)
+    envs = LandingContinuousVectorEnv(2, **QUIET, **SHORT)
+    envs.reset(seed=0)
+    with pytest.raises(ValueError, match="train with hold_seconds=2"):
+        expert_labels(envs.core, np.arange(2))
