@@ -57,11 +57,13 @@ def _cmd_episode(args) -> int:
     import gymnasium as gym
 
     from deckland.agents.factory import make_agent
+    from deckland.envs.base import agent_control
     from deckland.viz.video import film_episode, write_video
 
     task_of_env(args.env)
     agent = make_agent(args.agent, args.env, seed=args.seed)
-    env = gym.make(args.env, render_mode="rgb_array", frame_hz=args.frame_hz, **_world(args))
+    world = {**agent_control(agent, args.env), **_world(args)}
+    env = gym.make(args.env, render_mode="rgb_array", frame_hz=args.frame_hz, **world)
     views, infos, total = film_episode(env, agent, args.seed)
     info, steps = infos[-1], len(infos) - 1
     video = write_video(args.video, views, fps=args.fps)
@@ -239,11 +241,13 @@ def _world(args) -> dict:
 def _cmd_eval(args) -> int:
     """One agent's success rate on one env, with its 95 % interval."""
     from deckland.agents.factory import make_agent
+    from deckland.envs.base import agent_control
     from deckland.evaluation import evaluate
 
     task_of_env(args.env)
     agent = make_agent(args.agent, args.env, seed=args.seed)
-    result = evaluate(agent, args.env, episodes=args.episodes, seed=args.seed, **_world(args))
+    world = {**agent_control(agent, args.env), **_world(args)}  # an option given wins
+    result = evaluate(agent, args.env, episodes=args.episodes, seed=args.seed, **world)
     if args.json:
         print(json.dumps(result, indent=2))
     else:

@@ -186,6 +186,8 @@ def variant(spec: str):
         raise SystemExit(f"hold={chosen['hold']}: use hold=1, or leave it out")
     timed_final = chosen["final"].endswith("-timed")
     timers = chosen["timed"] == "1" or timed_final
+    if chosen["form"] == "follow" and chosen["timed"] == "1":
+        raise SystemExit("timed=1 waits in the hierarchy's 4-s hovers; form=follow times itself")
     if chosen["hold"] == "1" and (chosen["form"] in ("land", "follow") or not timers):
         raise SystemExit("hold=1 is a heave timer's on the continuous forms: add form=setpoints"
                          " or form=ppo, and timed=1 or a -timed final=")  # fmt: skip
@@ -248,7 +250,7 @@ def main(
         per_test, each, endings, misses = {}, [], [], Counter()
         for test in tests:
             flown = test.flown_by(("continuous",) if continuous else ("landing",))
-            flown = flown.with_control(getattr(agent, "control", None))
+            flown = flown.with_control(agent)
             env = gym.make(flown.env_id, **flown.kwargs)
             per_test[test.name] = 0
             for k in range(episodes):

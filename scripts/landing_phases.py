@@ -28,7 +28,7 @@ def main(out: str, agents: list[str], episodes: int, winds: list[float]) -> None
         for test in tests:
             flown = test.flown_by(agent_tasks(name))  # a -continuous agent: set-points
             agent = make_agent(name, flown.env_id)
-            flown = flown.with_control(getattr(agent, "control", None))
+            flown = flown.with_control(agent)
             env = gym.make(flown.env_id, **flown.kwargs)
             hierarchy = getattr(agent, "hierarchy", agent)
             for k in range(episodes):

@@ -239,14 +239,20 @@ def _build(name: str, task: Task, seed: int):
 
         flown = name.removesuffix(FOLLOWING_SUFFIX if following else CONTINUOUS_SUFFIX)
         timed = flown.endswith("-timed")
+        if timed and following:
+            # The timer's waits are the hierarchy's 4-s hovers; the follower times itself.
+            raise ValueError(
+                f"{name}: -timed and {FOLLOWING_SUFFIX} do not go together (the follower"
+                f" times the touchdown itself); use {name.replace('-timed', '')}"
+            )
         flown = flown.removesuffix("-timed")
         models = "multi" if flown == "hierarchy" else flown.removeprefix("hierarchy-")
         if models not in hierarchy_sets():
             valid = ", ".join(f"hierarchy-{m}" for m in hierarchy_sets())
             raise ValueError(
                 f"unknown agent {name!r}: no shipped detection-{models} and descent-{models}"
-                f" to fly it; valid: hierarchy, {valid}, each also with -timed and then"
-                f" {CONTINUOUS_SUFFIX} or {FOLLOWING_SUFFIX}"
+                f" to fly it; valid: hierarchy, {valid}, each also with -timed (and then"
+                f" {CONTINUOUS_SUFFIX}) or {FOLLOWING_SUFFIX}"
             )
         hierarchy = shipped_hierarchy(models, seed, heave_timed=timed)
         if following:

@@ -67,6 +67,11 @@ class PadGuard:
     def action_space(self):
         return getattr(self.agent, "action_space", None)
 
+    @property
+    def control(self) -> dict | None:
+        """The step the guarded agent flies (its env arguments), if it declares one."""
+        return getattr(self.agent, "control", None)
+
     def reset(self) -> None:
         if hasattr(self.agent, "reset"):
             self.agent.reset()

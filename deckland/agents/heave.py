@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from deckland import checks
+from deckland.envs.continuous import SETPOINT_SCALE
 
 
 @dataclass(frozen=True)
@@ -317,15 +318,15 @@ class DeckFollower:
     minus a closing speed.
 
     A drone that meets a heaving deck while hovering, or at a fixed descent, meets it at one
-    of its up-crossings, and at sea states 4–5 a quarter of those are faster than the
-    impact limit (docs: benchmark). Moving with the deck and closing on it slowly leaves
-    only the closing speed and the tracking error at contact. The closing speed is
+    of its up-crossings, which at sea states 4–5 are often faster than the impact limit
+    (docs: benchmark). Moving with the deck and closing on it slowly leaves only the closing
+    speed and the tracking error at contact. The closing speed is
     ``closing_speed`` (m/s) within ``near`` metres of the deck and grows by
     ``closing_per_metre`` above that, so the descent from the touchdown height stays
     short, and the wind has little time to drift it off the pad. The deck's speed comes
     from the heave timer's fit of the range finder's history; before the fit is ready
-    (20 s of readings) the deck counts as still. The set-point's range, ±``max_climb``,
-    caps how fast the drone can rise with the deck."""
+    (``HeavePredictor.min_span``) the deck counts as still. The continuous landing's
+    set-point range (±0.5 m/s) caps how fast the drone can rise with the deck."""
 
     def __init__(
         self,
@@ -334,10 +335,8 @@ class DeckFollower:
         closing_per_metre: float = 0.5,
         near: float = 0.6,
         lead: float = 0.2,
-        max_climb: float = 0.5,
     ) -> None:
         self.closing_speed = checks.positive_number("DeckFollower closing_speed", closing_speed)
-        self.max_climb = checks.positive_number("DeckFollower max_climb", max_climb)
         self.closing_per_metre = checks.number(
             "DeckFollower closing_per_metre", closing_per_metre, minimum=0.0
         )
@@ -361,6 +360,8 @@ class DeckFollower:
         return float(fit.velocity(self.timer.last_time + hold / 2 + self.lead))
 
     def climb(self, height: float, hold: float) -> float:
-        """The climb set-point (m/s, negative down) at ``height`` m over the deck."""
+        """The climb set-point (m/s, negative down, within the set-point's range) at
+        ``height`` m over the deck."""
+        top = float(SETPOINT_SCALE[2])
         closing = self.closing_speed + self.closing_per_metre * max(height - self.near, 0.0)
-        return float(np.clip(self.deck_speed(hold) - closing, -self.max_climb, self.max_climb))
+        return float(np.clip(self.deck_speed(hold) - closing, -top, top))

@@ -58,7 +58,6 @@ drone's range finder (its barometer beyond the range finder's reach) through
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,7 +66,8 @@ from deckland.agents.base import HeightEstimate
 from deckland.agents.expert import lateral_setpoints
 from deckland.agents.heave import DeckFollower, HeaveTimer
 from deckland.classic.detector import PadRingDetector
-from deckland.envs.continuous import DEFAULT_SETTLE_SECONDS, SETPOINT_SCALE
+from deckland.envs.base import SETTLE_SECONDS, number_argument
+from deckland.envs.continuous import SETPOINT_SCALE
 from deckland.envs.descent import DESCEND_STEP
 from deckland.envs.detection import MOVE_SECONDS
 from deckland.envs.landing import LandingCore
@@ -442,19 +442,27 @@ class SetPointHierarchy:
         hold_seconds: float = MOVE_SECONDS,
         follower: DeckFollower | None = None,
     ) -> None:
-        repeats = MOVE_SECONDS / hold_seconds if hold_seconds > 0 else math.nan
-        if not (repeats >= 1 and abs(repeats - round(repeats)) < 1e-9):
+        hold = number_argument("hold_seconds", hold_seconds)
+        holds, settles = (MOVE_SECONDS / hold, SETTLE_SECONDS / hold) if hold > 0 else (0, 0)
+        if not all(k >= 1 and abs(k - round(k)) < 1e-9 for k in (holds, settles)):
             raise ValueError(
-                f"hold_seconds={hold_seconds!r} must divide MOVE_SECONDS={MOVE_SECONDS:g} s"
-                " (each of the hierarchy's steps is a whole number of the env's), e.g. 0.5"
+                f"hold_seconds={hold_seconds!r} must divide MOVE_SECONDS={MOVE_SECONDS:g} s and"
+                f" the settle's {SETTLE_SECONDS:g} s (each of the hierarchy's steps is a whole"
+                " number of the env's), e.g. 0.5"
             )
-        self.repeats = round(repeats)
-        self.hold_seconds = float(hold_seconds)
+        self.repeats, self.hovers = round(holds), round(settles)
+        """Each hierarchy step in the env's steps: held set-points, then hovering ones."""
+        self.hold_seconds = hold
         self.control = {
-            "hold_seconds": self.hold_seconds,
-            "settle_seconds": 0.0 if self.repeats > 1 else DEFAULT_SETTLE_SECONDS,
+            "hold_seconds": hold,
+            "settle_seconds": 0.0 if self.repeats > 1 else SETTLE_SECONDS,
         }
         """The env's step this agent flies (``LandingContinuous-v0``'s arguments)."""
+        if follower is not None and self.repeats == 1:
+            raise ValueError(
+                "a DeckFollower needs a short step to follow the deck: give hold_seconds"
+                f" under {MOVE_SECONDS:g}, e.g. 0.5"
+            )
         self.follower = follower
         self.hierarchy = hierarchy
         self.descent_setpoint = descent_setpoint
@@ -511,7 +519,8 @@ class SetPointHierarchy:
                 setpoint = self.setpoints[action]
                 hover = np.zeros_like(setpoint)
                 self.queue = [setpoint.copy() for _ in range(self.repeats - 1)]
-                self.queue += [hover.copy() for _ in range(self.repeats if self.repeats > 1 else 0)]
+                if self.repeats > 1:
+                    self.queue += [hover.copy() for _ in range(self.hovers)]
                 return setpoint.copy()
             self.final = True
         return self.final_setpoint(observation)

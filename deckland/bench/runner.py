@@ -220,11 +220,8 @@ def run_bench(
         )
     # Build each agent once here so that a bad name fails before the pool starts, and fly
     # each test on the step the agent flies.
-    controls = {}
-    for agent in dict.fromkeys(a for a, _, _ in jobs):
-        built = make_agent(agent, next(t.env_id for a, _, t in jobs if a == agent))
-        controls[agent] = getattr(built, "control", None)
-    jobs = [(a, s, t.with_control(controls[a])) for a, s, t in jobs]
+    built = {key: make_agent(*key) for key in dict.fromkeys((a, t.env_id) for a, _, t in jobs)}
+    jobs = [(a, s, t.with_control(built[a, t.env_id])) for a, s, t in jobs]
     fingerprint = protocol_hash(split)
     previous = (
         {}

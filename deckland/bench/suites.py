@@ -54,9 +54,10 @@ gusts (``deckland.sim.wind``)."""
 CONTROL_FORMS = {"landing": ("continuous",)}
 """The other controls a task's tests may be flown with. A landing test is flown with
 Landing-v0's macro-actions, or with LandingContinuous-v0's velocity set-points by an agent
-that plays those: the same starts, frames, sensors, touchdown rule and step limit, as the
-thesis's pilots flew its tests by keypad or by joystick. The cases, and so the protocol's
-hash, are the same for both."""
+that plays those: the same starts, frames, sensors, touchdown rule and flight-time limit,
+as the thesis's pilots flew its tests by keypad or by joystick, on the step the agent
+declares (``Test.with_control``). The cases, and so the protocol's hash, are the same for
+all."""
 
 
 @dataclass(frozen=True)
@@ -83,13 +84,14 @@ class Test:
                 return replace(self, env_id=TASKS[form].env_id)
         return None
 
-    def with_control(self, control: dict | None) -> Test:
-        """This test on the continuous landing's step that an agent flies (its ``control``:
+    def with_control(self, agent) -> Test:
+        """This test on the continuous landing's step that ``agent`` flies (its ``control``:
         ``hold_seconds`` and ``settle_seconds``); other tests, and agents that declare no
         step, as they are. The cases are the same: a control loop's rate is the pilot's."""
-        if not control or self.task != "continuous":
-            return self
-        return replace(self, kwargs={**self.kwargs, **control})
+        from deckland.envs.base import agent_control
+
+        control = agent_control(agent, self.env_id)
+        return replace(self, kwargs={**self.kwargs, **control}) if control else self
 
 
 def _floating(env_id: str) -> list[Test]:

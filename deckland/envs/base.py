@@ -21,7 +21,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 import deckland.checks as checks
-from deckland.envs.tasks import ENV_IDS, TASKS
+from deckland.envs.tasks import ENV_IDS, TASKS, task_of_env
 from deckland.sim.render import ImageEffects
 from deckland.sim.sensors import HISTORY_ROWS, Barometer, DroneSensors, RangeFinder
 from deckland.sim.texture_sets import get_texture, texture_names
@@ -155,11 +155,21 @@ def check_control(agent, env, env_name: str) -> None:
     has = {key: getattr(core, key, None) for key in control}
     if has != control:
         wanted = ", ".join(f"{key}={value:g}" for key, value in control.items())
-        found = ", ".join(f"{key}={value}" for key, value in has.items())
+        found = ", ".join(f"{key}={value!s}" for key, value in has.items())
         raise ValueError(
             f"the agent ({type(agent).__name__}) flies steps of {wanted}, but {env_name} has"
-            f" {found}: make the env with {wanted}"
+            f" {found}: make the env with {wanted} (the bench and the command line do so"
+            " unless told otherwise)"
         )
+
+
+def agent_control(agent, env_id: str) -> dict:
+    """The env arguments of the step ``agent`` flies on ``env_id`` (its ``control``; only
+    the continuous landing's step can change), or none."""
+    control = getattr(agent, "control", None)
+    if not control or task_of_env(env_id).name != "continuous":
+        return {}
+    return dict(control)
 
 
 @dataclass(frozen=True)
@@ -172,6 +182,8 @@ class MacroAction:
     seconds: float
 
 
+SETTLE_SECONDS = 2.0
+"""s of a zero command after each move, by default (the thesis's macro-actions)."""
 MAX_SETTLE_SECONDS = 60.0
 MAX_PHYSICS_HZ = 1000.0
 """Upper limits that keep one macro-step's physics (and a video's frames) to seconds of work."""
@@ -351,7 +363,7 @@ class TaskCore:
         pad_shading: bool = False,
         altitude_low: float | None = None,
         altitude_low_share: float = 1.0,
-        settle_seconds: float = 2.0,
+        settle_seconds: float = SETTLE_SECONDS,
         physics_hz: float = 100.0,
         frame_hz: float | None = None,
         range_hz: float | None = None,

@@ -12,6 +12,7 @@ import numpy as np
 from gymnasium import spaces
 
 from deckland.envs.base import (
+    SETTLE_SECONDS,
     TaskEnv,
     TaskVectorEnv,
     number_argument,
@@ -24,21 +25,25 @@ from deckland.envs.tasks import SETPOINTS, TASKS
 
 SETPOINT_SCALE = np.array([1.0, 1.0, 0.5, 0.5])
 """Action [-1, 1] → (vx, vy in m/s, vz in m/s, yaw rate in rad/s), heading frame."""
-DEFAULT_SETTLE_SECONDS = 2.0
-FLIGHT_SECONDS = TASKS["continuous"].max_steps * (MOVE_SECONDS + DEFAULT_SETTLE_SECONDS)
+DEFAULT_STEP_SECONDS = MOVE_SECONDS + SETTLE_SECONDS
+FLIGHT_SECONDS = TASKS["continuous"].max_steps * DEFAULT_STEP_SECONDS
 """The episode's limit in flight time: the task's steps of a held set-point and its
 settle, whatever the steps are (a shorter hold gives more steps, not a shorter flight)."""
-MAX_HOLD_SECONDS = 10.0
+STEP_PENALTY = 0.01
+"""The reward of a default step (2 s held, 2 s settled) that ends nothing; a shorter step's
+is its share of that, so that a flight's return does not depend on its step."""
 
 
-def check_hold(hold_seconds, physics_hz) -> float:
-    """``hold_seconds`` as a float, or a ValueError naming its valid range."""
+def check_hold(hold_seconds, physics_dt: float) -> float:
+    """``hold_seconds`` as a float, or a ValueError naming its valid range: up to the
+    default hold (the sensor history and the range finder's reach are sized for it), in
+    whole physics steps."""
     hold = number_argument("hold_seconds", hold_seconds)
-    steps = hold * float(physics_hz)
-    if not (0 < hold <= MAX_HOLD_SECONDS and steps >= 1 and abs(steps - round(steps)) < 1e-9):
+    steps = hold / physics_dt
+    if not (0 < hold <= MOVE_SECONDS and steps >= 1 - 1e-9 and abs(steps - round(steps)) < 1e-9):
         raise ValueError(
-            f"hold_seconds={hold_seconds!r} must be in (0, {MAX_HOLD_SECONDS:g}] s and a whole"
-            f" number of physics steps (physics_hz={physics_hz:g}), e.g. 0.5 or 2"
+            f"hold_seconds={hold_seconds!r} must be in (0, {MOVE_SECONDS:g}] s and a whole"
+            f" number of physics steps ({physics_dt:g} s each), e.g. 0.5 or 2"
         )
     return hold
 
@@ -48,10 +53,11 @@ class ContinuousLandingCore(LandingCore):
     ``hold_seconds`` and followed by the env's ``settle_seconds``."""
 
     def __init__(self, n: int = 1, *, hold_seconds: float = MOVE_SECONDS, **kwargs) -> None:
-        hold = check_hold(hold_seconds, kwargs.get("physics_hz", 100.0))
-        super().__init__(n, **kwargs)
-        self.hold_seconds = hold
-        self.max_steps = math.ceil(FLIGHT_SECONDS / (hold + self.settle_seconds) - 1e-9)
+        super().__init__(n, **kwargs)  # checks physics_hz first
+        self.hold_seconds = check_hold(hold_seconds, self.world.vehicles.dt)
+        step = self.hold_seconds + self.settle_seconds
+        self.max_steps = math.ceil(FLIGHT_SECONDS / step - 1e-9)
+        self.step_penalty = STEP_PENALTY * step / DEFAULT_STEP_SECONDS
 
     def action_space(self) -> spaces.Box:
         return TASKS["continuous"].action_space()
@@ -85,7 +91,8 @@ class ContinuousLandingCore(LandingCore):
 
     def outcome(self, index, actions, contact):
         # Touchdown by descending onto a surface; there is no "land" action to take.
-        return super().outcome(index, np.zeros(len(index), np.int64), contact)
+        reward, terminated, success = super().outcome(index, np.zeros(len(index)), contact)
+        return np.where(contact, reward, -self.step_penalty), terminated, success
 
 
 class LandingContinuousEnv(TaskEnv):
@@ -100,15 +107,18 @@ class LandingContinuousEnv(TaskEnv):
 
     ## Actions (``Box(-1, 1, (4,))``)
     Heading-frame set-points, scaled to (vx ±1 m/s, vy ±1 m/s, vz ±0.5 m/s, yaw rate
-    ±0.5 rad/s), held for ``hold_seconds`` (2 s), then ``settle_seconds`` (2 s) of settling
-    and one frame. A shorter step (``hold_seconds=0.5, settle_seconds=0``) is a faster
-    control loop, as an autopilot takes set-points at any rate: fast enough to follow a
-    heaving deck down.
+    ±0.5 rad/s), held for ``hold_seconds`` (2 s, at most), then ``settle_seconds`` (2 s) of
+    settling and one frame. A shorter step (``hold_seconds=0.5, settle_seconds=0``) is a
+    faster control loop, as an autopilot takes set-points at any rate: fast enough to
+    follow a heaving deck down.
 
     ## Rewards and episode end
     Touchdown (descending onto a surface) on the pad: +1, ``success``; anywhere else: −1;
-    both terminate. Otherwise −0.01; truncated after 320 s of flight (80 steps of 2 s and
-    their settle; ``max_steps`` steps of whatever length the step has).
+    both terminate. Otherwise −0.01 for a step of 4 s, and that share of it for a shorter
+    step; truncated after 320 s of flight: 80 steps of 2 s and their settle, or
+    ceil(320 / (``hold_seconds`` + ``settle_seconds``)) steps of another length
+    (``env.unwrapped.core.max_steps``). There is no ``TimeLimit`` wrapper
+    (``env.spec.max_episode_steps`` is None): the env truncates its episodes itself.
 
     ## Start, arguments and info
     As `LandingEnv` (`deckland/Landing-v0`), and ``hold_seconds`` (2 s; a whole number of
@@ -119,8 +129,9 @@ class LandingContinuousEnv(TaskEnv):
     ## Version history
     v0: first version; 2026-12-21: a touchdown is judged on the marker where it came down,
     not where the drone rests when its step ends (a moving deck carried landings off it);
-    2026-12-24: ``hold_seconds``, and the limit is in flight time (a settle of 0 s used to
-    halve it).
+    2026-12-24: ``hold_seconds``; the limit is in flight time (with ``settle_seconds=0`` an
+    episode used to end after 80 steps, now after 160) and the step's reward scales with
+    its length; no ``TimeLimit`` wrapper.
     """
 
     core_class = ContinuousLandingCore

@@ -15,7 +15,7 @@ import cv2
 import numpy as np
 
 from deckland import checks, files
-from deckland.envs.base import agent_view
+from deckland.envs.base import agent_view, check_control
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 H264_ENCODERS = ("libx264", "libopenh264")
@@ -157,6 +157,7 @@ def film_episode(env, agent, seed: int):
     an ``observe(readings)`` method (the hierarchy reads the range finder) get the drone's
     sensor readings (``agent_view``), as in evaluation.
     """
+    check_control(agent, env, env.spec.id if env.spec is not None else type(env).__name__)
     obs, info = env.reset(seed=seed)
     agent.reset()
     observe = getattr(agent, "observe", None)

@@ -38,15 +38,26 @@ class Recording:
 
 
 def test_a_short_step_holds_its_set_point_that_long_and_keeps_the_flight_time_limit():
+    """A step holds its set-point ``hold_seconds``; an episode ends after 320 s of flight
+    (80 steps of 2 s and their settle, or 640 of 0.5 s), by the env itself rather than a
+    TimeLimit of 80 steps, and a step's reward is its share of a 4-s step's."""
     env = gym.make(CONTINUOUS, **QUIET, **SHORT)
+    assert env.spec.max_episode_steps is None
     env.reset(seed=0)
     core = env.unwrapped.core
-    env.step(np.zeros(4, np.float32))
+    _, reward, *_ = env.step(np.zeros(4, np.float32))
     assert core.world.time[0] == pytest.approx(0.5)
-    # 320 s of flight either way: 80 steps of 2 s and their settle, or 640 of 0.5 s.
+    assert reward == pytest.approx(-0.01 / 8)
     assert core.max_steps == 640
-    assert gym.make(CONTINUOUS, **QUIET).unwrapped.core.max_steps == 80
-    for bad in (0, -1.0, math.nan, 0.123, 20.0, "0.5", True):
+    core.steps[0] = 639  # steps taken so far
+    assert env.step(np.zeros(4, np.float32))[3]  # the 640th step truncates
+    vector = gym.make_vec(CONTINUOUS, num_envs=2, **QUIET, **SHORT)
+    assert vector.unwrapped.core.max_steps == 640
+    default = gym.make(CONTINUOUS, **QUIET)
+    default.reset(seed=0)
+    assert default.unwrapped.core.max_steps == 80
+    assert default.step(np.zeros(4, np.float32))[1] == pytest.approx(-0.01)
+    for bad in (0, -1.0, math.nan, 0.123, 4.0, "0.5", True):
         with pytest.raises(ValueError, match="hold_seconds"):
             gym.make(CONTINUOUS, hold_seconds=bad)
 
@@ -95,6 +106,14 @@ def test_an_agent_flown_on_another_step_than_its_own_is_refused():
         run_episode(agent, gym.make(CONTINUOUS, **QUIET), seed=0)
     with pytest.raises(ValueError, match="must divide MOVE_SECONDS"):
         SetPointHierarchy(agent.hierarchy, hold_seconds=0.75)
+    with pytest.raises(ValueError, match="DeckFollower needs a short step"):
+        SetPointHierarchy(agent.hierarchy, follower=DeckFollower())
+    # A guard around it flies the same step, and the timer's 4-s waits do not fit it.
+    from deckland.agents.factory import make_agent
+
+    assert make_agent("hierarchy-marine-following-guarded", CONTINUOUS).control == SHORT
+    with pytest.raises(ValueError, match="use hierarchy-marine-following"):
+        make_agent("hierarchy-marine-timed-following", CONTINUOUS)
 
 
 def _history(times, ranges, climbs):
@@ -116,7 +135,7 @@ def test_the_follower_moves_with_the_deck_and_closes_on_it_slowly():
     assert follower.climb(0.5, 0.5) == pytest.approx(deck_speed - 0.3, abs=0.03)
     assert follower.climb(1.0, 0.5) == pytest.approx(deck_speed - 0.5, abs=0.03)
     assert follower.climb(5.0, 0.5) == -0.5  # capped at the full descent
-    for bad in ({"closing_speed": 0.0}, {"near": -1.0}, {"max_climb": math.nan}):
+    for bad in ({"closing_speed": 0.0}, {"near": -1.0}, {"lead": math.nan}):
         with pytest.raises(ValueError, match="DeckFollower"):
             DeckFollower(**bad)
 

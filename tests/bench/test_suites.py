@@ -129,9 +129,12 @@ def test_a_landing_test_is_flown_on_the_step_its_agent_flies():
     """An agent on the continuous landing's short step (its ``control``) gets the test's
     env made with that step; the cases stay the same, and a Landing-v0 test or an agent
     that declares no step is left as it is."""
+    from types import SimpleNamespace
+
     landing = SUITES["sea-landing"][0]
     continuous = landing.flown_by(("continuous",))
     short = {"hold_seconds": 0.5, "settle_seconds": 0.0}
-    assert continuous.with_control(short).kwargs == {**landing.kwargs, **short}
-    assert continuous.with_control(None) is continuous
-    assert landing.with_control(short) is landing
+    agent = SimpleNamespace(control=short)
+    assert continuous.with_control(agent).kwargs == {**landing.kwargs, **short}
+    assert continuous.with_control(object()) is continuous
+    assert landing.with_control(agent) is landing
