@@ -30,12 +30,15 @@ BENCH_AGENTS = (
     "hierarchy-marine",
 )
 """The shipped agents every benchmark table reports."""
-SEA_AGENTS = (*BENCH_AGENTS, "ppo-marine")
-"""The sea tables' agents: with the PPO baseline, trained at sea, which flies the landings
-(its guarded form left the tables on validation, docs: benchmark)."""
+SEA_AGENTS = (*BENCH_AGENTS, "hierarchy-marine-following", "ppo-marine")
+"""The sea tables' agents: with the marine hierarchy on the continuous landing's short
+steps, following the deck down (it passed its validation confirmation, docs: benchmark),
+and the PPO baseline, trained at sea, which flies the landings (its guarded form left the
+tables on validation)."""
 LANDING_COLUMNS = ("hierarchy", "hierarchy-marine")
-"""The agents of the README's landing tables (the sea's adds the PPO baseline)."""
-SEA_LANDING_COLUMNS = (*LANDING_COLUMNS, "ppo-marine")
+"""The agents of the README's landing tables (the sea's adds the following hierarchy and
+the PPO baseline)."""
+SEA_LANDING_COLUMNS = (*LANDING_COLUMNS, "hierarchy-marine-following", "ppo-marine")
 
 
 @dataclass(frozen=True)
