@@ -483,9 +483,15 @@ def _cmd_heave_timing(args) -> int:
     """The shipped hierarchy at sea in calm air, landing at once and heave-timed."""
     from deckland.studies import heave_timing as study
 
+    if args.trials and args.following:
+        raise ValueError("--trials and --following are two measures: give one")
     if args.trials:
         rows = study.touchdown_trials(args.split, args.episodes or 40)
         text = study.touchdown_markdown(rows)
+    elif args.following:
+        rows = study.following_trials(args.split, args.episodes or 30)
+        text = study.following_markdown(rows, args.split)
+        rows = [{k: v for k, v in r.items() if k != "trace"} for r in rows]
     else:
         rows = study.heave_timing(args.split, args.episodes)
         text = study.heave_timing_markdown(rows, args.split)
@@ -793,12 +799,18 @@ def build_parser() -> argparse.ArgumentParser:
         "--episodes",
         type=episodes,
         default=None,
-        help="per sea state (default: the suite's 50; 40 with --trials)",
+        help="per sea state (default: the suite's 50; 40 with --trials, 30 with --following)",
     )
     p.add_argument(
         "--trials",
         action="store_true",
         help="the touchdown alone, in each timing it was chosen among (sea states 3-5)",
+    )
+    p.add_argument(
+        "--following",
+        action="store_true",
+        help="the continuous landing's last descent alone, following the deck or not"
+        " (sea states 3-5, calm and 6 m/s)",
     )
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
     p.set_defaults(func=_cmd_heave_timing)

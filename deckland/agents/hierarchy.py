@@ -491,6 +491,12 @@ class SetPointHierarchy:
         if self.follower is not None:
             self.follower.observe(readings)
 
+    def enter_final_descent(self) -> None:
+        """Start at the last descent, as where the hierarchy would land (for trials of the
+        touchdown alone, ``deckland.studies.heave_timing``)."""
+        self.queue = []
+        self.final = True
+
     @property
     def phase(self) -> str:
         return "final descent" if self.final else self.hierarchy.phase

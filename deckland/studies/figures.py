@@ -329,6 +329,22 @@ def heave_timing(settings: Settings) -> list[Figure]:
     return [("heave-timing", command, text)]
 
 
+def deck_following(settings: Settings) -> list[Figure]:
+    """The continuous landing's last descent alone, following the deck against the full
+    rate, on validation and test, and a plot of one rough-sea case."""
+    from deckland.studies.heave_timing import (
+        following_markdown,
+        following_trials,
+        plot_following,
+    )
+
+    splits = {split: following_trials(split, progress=False) for split in ("validation", "test")}
+    plot_following(splits["validation"], "sea state 5", "docs/deck-following.png")
+    text = "\n".join(following_markdown(rows, split) for split, rows in splits.items())
+    command = "deckland heave-timing --following --split validation; the same with --split test"
+    return [("deck-following", command, text)]
+
+
 def speed(settings: Settings) -> list[Figure]:
     """Simulator speed against QLaB, and the cost of a training update."""
     from deckland.studies.speed import bench_speed, bench_updates, format_speed, format_updates
@@ -507,6 +523,7 @@ FIGURES: dict[str, Callable[[Settings], list[Figure]]] = {
     "bench-thesis": bench_thesis,
     "bench-sea": bench_sea,
     "heave-timing": heave_timing,
+    "deck-following": deck_following,
     "recipes": recipes,
     "recipe-seeds": recipe_seeds,
     "sb3-baseline": sb3_baseline,

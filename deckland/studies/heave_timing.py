@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from deckland.agents.hierarchy import FOLLOWING_HOLD_SECONDS
 from deckland.bench.suites import SEA_RANGE_HZ, SPLITS, sea_landing_tests
+from deckland.envs.detection import MOVE_SECONDS
 
 VARIANTS = ("at once", "heave-timed")
 STATES = (2, 3, 4, 5)
@@ -175,3 +177,145 @@ def heave_timing_markdown(rows: list[dict], split: str) -> str:
             f" | {row['off_pad']} | {impact} |"
         )
     return "\n".join(lines) + "\n"
+
+
+FOLLOWING_CHOICES = {
+    "2-s steps, full descent": (MOVE_SECONDS, False),
+    "0.5-s steps, full descent": (FOLLOWING_HOLD_SECONDS, False),
+    "0.5-s steps, following the deck": (FOLLOWING_HOLD_SECONDS, True),
+}
+"""The continuous landing's last descent: its step (hold, s) and whether it follows the
+deck (``DeckFollower``); the first is ``hierarchy-marine-continuous``'s, the last
+``hierarchy-marine-following``'s."""
+HOVER_SECONDS = 20.0
+"""s over the deck before a trial's touchdown, as after a descent through the range
+finder's reach (the heave fit needs them)."""
+
+
+def following_trial(seed: int, hold: float, follow: bool, **env_kwargs) -> dict:
+    """One last descent on the continuous landing from :data:`TOUCHDOWN_HEIGHT` over the
+    pad, after :data:`HOVER_SECONDS` of hovering: on steps of ``hold`` seconds, following
+    the deck or at the full rate. Returns the impact speed (NaN: no touchdown in the
+    episode), whether it landed and came down on the pad, and its trace: the range
+    finder's readings (s, m over what it sees) and the pad's height then (m)."""
+    import gymnasium as gym
+
+    from deckland.agents.heave import DeckFollower
+    from deckland.agents.hierarchy import HierarchicalLandingAgent, SetPointHierarchy
+    from deckland.envs.base import SensorReadings
+
+    hierarchy = HierarchicalLandingAgent(_Descending(), _Descending())
+    follower = DeckFollower() if follow else None
+    agent = SetPointHierarchy(hierarchy, hold_seconds=hold, follower=follower)
+    kwargs = {"range_hz": SEA_RANGE_HZ, **env_kwargs, **agent.control}
+    env = gym.make("deckland/LandingContinuous-v0", **kwargs)
+    _, info = env.reset(seed=seed)
+    start = info["pad_position"] + np.array([0.0, 0.0, TOUCHDOWN_HEIGHT])
+    observation, info = env.reset(seed=seed, options={"uav_position": start})
+    agent.reset()
+    agent.observe(SensorReadings(info))
+    readings: dict[float, float] = {}
+
+    def step(action) -> tuple:
+        observation, _, terminated, truncated, info = env.step(action)
+        agent.observe(SensorReadings(info))
+        # The history holds the step's 10-Hz readings, not only the one at its end.
+        readings.update((t, r) for t, r, _ in info["range_history"] if np.isfinite(t))
+        return observation, terminated or truncated, info
+
+    step_seconds = agent.control["hold_seconds"] + agent.control["settle_seconds"]
+    for _ in range(round(HOVER_SECONDS / step_seconds)):
+        observation, _, info = step(np.zeros(4, np.float32))
+    agent.enter_final_descent()
+    ended = False
+    while not ended:
+        observation, ended, info = step(agent.act(observation))
+    times = np.array(sorted(readings))
+    platform = env.unwrapped.core.world.platform
+    deck = platform.pose(times, np.zeros(len(times), np.int64))[0][:, 2]
+    deck += info["pad_position"][2] - platform.pose(times[-1:], np.zeros(1, np.int64))[0][0, 2]
+    return {
+        "impact_speed": float(info.get("impact_speed", np.nan)),
+        "success": bool(info["success"]),
+        "on_pad": bool(info.get("touchdown_on_pad", False)),
+        "trace": np.column_stack([times, [readings[t] for t in times], deck]),
+    }
+
+
+def following_trials(
+    split: str = "validation", episodes: int = 30, states=(3, 4, 5), winds=(0.0, 6.0),
+    progress=True,
+) -> list[dict]:  # fmt: skip
+    """Each of :data:`FOLLOWING_CHOICES` in ``episodes`` last descents per sea state and
+    wind, in the sea tests' world; each row keeps the first episode's trace."""
+    from tqdm import tqdm
+
+    rows = []
+    tests = sea_landing_tests(split, states, winds)
+    jobs = [(test, name) for test in tests for name in FOLLOWING_CHOICES]
+    for test, name in tqdm(jobs, desc="last descents", unit="job", disable=not progress):
+        hold, follow = FOLLOWING_CHOICES[name]
+        trials = [
+            following_trial(SPLITS[split] + k, hold, follow, **test.kwargs) for k in range(episodes)
+        ]
+        impact = np.array([t["impact_speed"] for t in trials])
+        rows.append(
+            {
+                "test": test.name,
+                "variant": name,
+                "episodes": episodes,
+                "landed": sum(t["success"] for t in trials),
+                "off_pad": sum(np.isfinite(t["impact_speed"]) and not t["on_pad"] for t in trials),
+                "over_limit": int(np.sum(impact > 1.0)),
+                "mean_impact_speed": float(np.nanmean(impact)),
+                "trace": trials[0]["trace"],
+                "trace_impact_speed": trials[0]["impact_speed"],
+            }
+        )
+    return rows
+
+
+def following_markdown(rows: list[dict], split: str) -> str:
+    lines = [
+        f"The last descent alone on the continuous landing, {split} split"
+        f" ({rows[0]['episodes']} per row): {TOUCHDOWN_HEIGHT} m over the pad after"
+        f" {HOVER_SECONDS:g} s over the deck, at the full rate on the long and the short"
+        " step, and following the deck on the short step (`hierarchy-marine-following`'s):",
+        "",
+        "| test | last descent | landed | over 1 m/s | off the pad | mean impact (m/s) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for row in rows:
+        lines.append(
+            f"| {row['test']} | {row['variant']} | {row['landed']} | {row['over_limit']}"
+            f" | {row['off_pad']} | {row['mean_impact_speed']:.2f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def plot_following(rows: list[dict], test: str, path) -> None:
+    """The first episode of ``test`` in each last descent: the pad's height and the range
+    finder's (the pad's plus its reading, the finder some 0.3 m above the feet) against
+    time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    chosen = [r for r in rows if r["test"] == test]
+    figure, axes = plt.subplots(1, len(chosen), figsize=(4.2 * len(chosen), 3.2), sharey=True)
+    for axis, row in zip(np.atleast_1d(axes), chosen, strict=True):
+        t, reading, pad = row["trace"].T
+        axis.plot(t, pad, color="tab:blue", label="deck (pad)")
+        axis.plot(t, pad + reading, color="tab:orange", label="range finder (pad + reading)")
+        axis.axvline(HOVER_SECONDS, color="grey", lw=0.8, ls=":")
+        impact = row["trace_impact_speed"]
+        axis.set_title(f"{row['variant']}\nimpact {impact:.2f} m/s", fontsize=9)
+        axis.set_xlabel("s")
+        axis.set_xlim(HOVER_SECONDS - 6, t[-1] + 1)
+    np.atleast_1d(axes)[0].set_ylabel("height, m")
+    np.atleast_1d(axes)[0].legend(fontsize=8, loc="upper right")
+    figure.suptitle(f"{test}: the last descent from {TOUCHDOWN_HEIGHT} m", fontsize=10)
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)

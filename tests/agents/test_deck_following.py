@@ -158,7 +158,7 @@ def _touchdown(seed: int, follower: DeckFollower | None) -> dict:
     for _ in range(40):
         obs, *_, info = env.step(np.zeros(4, np.float32))
         agent.observe(SensorReadings(info))
-    agent.final = True  # the hierarchy's "land", as centred at the touchdown height
+    agent.enter_final_descent()  # the hierarchy's "land", as centred at the touchdown height
     for _ in range(60):  # 30 s: a descent from 2.4 m takes under 10
         obs, _, terminated, _, info = env.step(agent.act(obs))
         agent.observe(SensorReadings(info))
