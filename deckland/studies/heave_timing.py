@@ -100,15 +100,23 @@ def touchdown_trials(
             {
                 "test": test.name,
                 "variant": name,
-                "episodes": episodes,
-                "landed": sum(t["success"] for t in trials),
-                "over_limit": int(np.sum(impact > 1.0)),
+                **_counts(trials),
                 "touchdowns": int(np.sum(np.isfinite(impact))),
-                "mean_impact_speed": float(np.nanmean(impact)),
                 "mean_waits": float(np.mean([t["waits"] for t in trials])),
             }
         )
     return rows
+
+
+def _counts(trials: list[dict]) -> dict:
+    """The episodes, landings, touchdowns over 1 m/s and mean impact speed of trials."""
+    impact = np.array([t["impact_speed"] for t in trials])
+    return {
+        "episodes": len(trials),
+        "landed": sum(t["success"] for t in trials),
+        "over_limit": int(np.sum(impact > 1.0)),
+        "mean_impact_speed": float(np.nanmean(impact)),
+    }
 
 
 def touchdown_markdown(rows: list[dict]) -> str:
@@ -258,16 +266,12 @@ def following_trials(
         trials = [
             following_trial(SPLITS[split] + k, hold, follow, **test.kwargs) for k in range(episodes)
         ]
-        impact = np.array([t["impact_speed"] for t in trials])
         rows.append(
             {
                 "test": test.name,
                 "variant": name,
-                "episodes": episodes,
-                "landed": sum(t["success"] for t in trials),
+                **_counts(trials),
                 "off_pad": sum(np.isfinite(t["impact_speed"]) and not t["on_pad"] for t in trials),
-                "over_limit": int(np.sum(impact > 1.0)),
-                "mean_impact_speed": float(np.nanmean(impact)),
                 "trace": trials[0]["trace"],
                 "trace_impact_speed": trials[0]["impact_speed"],
             }
