@@ -302,30 +302,28 @@ def sea_states(settings: Settings) -> list[Figure]:
     return [("sea-states", command, sea_state_table(rows))]
 
 
+def touchdown_trials(settings: Settings) -> list[Figure]:
+    """The hierarchy's touchdown alone over a heaving deck, in each timing it was chosen
+    among (validation)."""
+    from deckland.studies.heave_timing import touchdown_markdown
+    from deckland.studies.heave_timing import touchdown_trials as measure
+
+    text = touchdown_markdown(measure(progress=False))
+    return [("touchdown-trials", "deckland heave-timing --trials", text)]
+
+
 def heave_timing(settings: Settings) -> list[Figure]:
     """The hierarchy at sea in calm air, landing at once and heave-timed: validation (where
     its settings were chosen) and test."""
     from deckland.studies.heave_timing import heave_timing as measure
-    from deckland.studies.heave_timing import (
-        heave_timing_markdown,
-        touchdown_markdown,
-        touchdown_trials,
-    )
+    from deckland.studies.heave_timing import heave_timing_markdown
 
     text = "\n".join(
-        [
-            touchdown_markdown(touchdown_trials(progress=False)),
-            *(
-                heave_timing_markdown(measure(split, settings.episodes, progress=False), split)
-                for split in ("validation", "test")
-            ),
-        ]
+        heave_timing_markdown(measure(split, settings.episodes, progress=False), split)
+        for split in ("validation", "test")
     )
     episodes = "" if settings.episodes is None else f" --episodes {settings.episodes}"
-    command = (
-        f"deckland heave-timing --trials; deckland heave-timing --split validation{episodes};"
-        " the same with --split test"
-    )
+    command = f"deckland heave-timing --split validation{episodes}; the same with --split test"
     return [("heave-timing", command, text)]
 
 
@@ -522,6 +520,7 @@ FIGURES: dict[str, Callable[[Settings], list[Figure]]] = {
     "models": shipped_models,
     "bench-thesis": bench_thesis,
     "bench-sea": bench_sea,
+    "touchdown-trials": touchdown_trials,
     "heave-timing": heave_timing,
     "deck-following": deck_following,
     "recipes": recipes,

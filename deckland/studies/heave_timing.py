@@ -49,7 +49,9 @@ class _Descending:
 def touchdown_trial(seed: int, settings: dict | None, **env_kwargs) -> dict:
     """One touchdown of the hierarchy from :data:`TOUCHDOWN_HEIGHT` over the pad:
     ``settings`` are its timing arguments (None: land at once). Returns the impact speed
-    (NaN when it never touched down), the clock at the end, the waits and the success."""
+    (NaN when it never touched down), the clock at the end, the waits, the success, and
+    whether the deck rose into the drone while it hovered (``struck_hovering``: the trial
+    then ends there, before its touchdown)."""
     import gymnasium as gym
 
     from deckland.agents.heave import HeaveTimer
@@ -64,11 +66,14 @@ def touchdown_trial(seed: int, settings: dict | None, **env_kwargs) -> dict:
     timer = None if settings is None else HeaveTimer()
     agent = HierarchicalLandingAgent(_Descending(), _Descending(), heave=timer, **(settings or {}))
     agent.observe(SensorReadings(info))
-    for _ in range(5):  # 20 s over the deck, as in a descent through the finder's reach
-        observation, *_, info = env.step(LandingAction.STOP)
-        agent.observe(SensorReadings(info))
-    agent.enter_touchdown()
     terminated = truncated = False
+    for _ in range(5):  # 20 s over the deck, as in a descent through the finder's reach
+        observation, _, terminated, truncated, info = env.step(LandingAction.STOP)
+        agent.observe(SensorReadings(info))
+        if terminated:
+            break
+    struck_hovering = terminated
+    agent.enter_touchdown()
     while not (terminated or truncated):
         observation, _, terminated, truncated, info = env.step(agent.act(observation))
         agent.observe(SensorReadings(info))
@@ -77,6 +82,8 @@ def touchdown_trial(seed: int, settings: dict | None, **env_kwargs) -> dict:
         "time": float(env.unwrapped.core.world.time[0]),
         "waits": agent.waits,
         "success": bool(info["success"]),
+        "on_pad": bool(info.get("touchdown_on_pad", False)),
+        "struck_hovering": bool(struck_hovering),
     }
 
 
@@ -95,13 +102,11 @@ def touchdown_trials(
             touchdown_trial(SPLITS[split] + k, TOUCHDOWN_CHOICES[name], **test.kwargs)
             for k in range(episodes)
         ]
-        impact = np.array([t["impact_speed"] for t in trials])
         rows.append(
             {
                 "test": test.name,
                 "variant": name,
                 **_counts(trials),
-                "touchdowns": int(np.sum(np.isfinite(impact))),
                 "mean_waits": float(np.mean([t["waits"] for t in trials])),
             }
         )
@@ -109,29 +114,43 @@ def touchdown_trials(
 
 
 def _counts(trials: list[dict]) -> dict:
-    """The episodes, landings, touchdowns over 1 m/s and mean impact speed of trials."""
-    impact = np.array([t["impact_speed"] for t in trials])
+    """The episodes, how many the deck struck while the drone hovered before its
+    touchdown, and of the rest (the touchdowns the variant flew): landings, touchdowns,
+    those over 1 m/s or off the pad, and the mean impact speed (NaN: none)."""
+    flown = [t for t in trials if not t["struck_hovering"]]
+    impact = np.array([t["impact_speed"] for t in flown], np.float64)
+    touched = np.isfinite(impact)
     return {
         "episodes": len(trials),
-        "landed": sum(t["success"] for t in trials),
-        "over_limit": int(np.sum(impact > 1.0)),
-        "mean_impact_speed": float(np.nanmean(impact)),
+        "struck_hovering": len(trials) - len(flown),
+        "landed": sum(t["success"] for t in flown),
+        "touchdowns": int(np.sum(touched)),
+        "over_limit": int(np.sum(impact[touched] > 1.0)),
+        "off_pad": sum(bool(np.isfinite(t["impact_speed"])) and not t["on_pad"] for t in flown),
+        "mean_impact_speed": float(np.mean(impact[touched])) if touched.any() else float("nan"),
     }
+
+
+STRUCK_NOTE = (
+    "*Struck hovering*: the deck rose into the drone in those 20 s, before its touchdown"
+    " began; the other columns count the rest."
+)
 
 
 def touchdown_markdown(rows: list[dict]) -> str:
     lines = [
         f"The touchdown alone, validation split ({rows[0]['episodes']} touchdowns per row):"
         f" the hierarchy centred {TOUCHDOWN_HEIGHT} m over the pad after 20 s over the deck,"
-        " in each timing it was chosen among:",
+        f" in each timing it was chosen among. {STRUCK_NOTE}",
         "",
-        "| test | touchdown | landed | touchdowns | over 1 m/s | mean impact (m/s) | mean waits |",
-        "|---|---|---|---|---|---|---|",
+        "| test | touchdown | struck hovering | landed | touchdowns | over 1 m/s"
+        " | mean impact (m/s) | mean waits |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for row in rows:
         lines.append(
-            f"| {row['test']} | {row['variant']} | {row['landed']} | {row['touchdowns']}"
-            f" | {row['over_limit']}"
+            f"| {row['test']} | {row['variant']} | {row['struck_hovering']} | {row['landed']}"
+            f" | {row['touchdowns']} | {row['over_limit']}"
             f" | {row['mean_impact_speed']:.2f} | {row['mean_waits']:.1f} |"
         )
     return "\n".join(lines) + "\n"
@@ -204,8 +223,9 @@ def following_trial(seed: int, hold: float, follow: bool, **env_kwargs) -> dict:
     """One last descent on the continuous landing from :data:`TOUCHDOWN_HEIGHT` over the
     pad, after :data:`HOVER_SECONDS` of hovering: on steps of ``hold`` seconds, following
     the deck or at the full rate. Returns the impact speed (NaN: no touchdown in the
-    episode), whether it landed and came down on the pad, and its trace: the range
-    finder's readings (s, m over what it sees) and the pad's height then (m)."""
+    episode), whether it landed and came down on the pad, whether the deck rose into the
+    drone while it hovered (``struck_hovering``: the trial then ends there), and its trace:
+    the range finder's readings (s, m over what it sees) and the pad's height then (m)."""
     import gymnasium as gym
 
     from deckland.agents.heave import DeckFollower
@@ -232,10 +252,13 @@ def following_trial(seed: int, hold: float, follow: bool, **env_kwargs) -> dict:
         return observation, terminated or truncated, info
 
     step_seconds = agent.control["hold_seconds"] + agent.control["settle_seconds"]
-    for _ in range(round(HOVER_SECONDS / step_seconds)):
-        observation, _, info = step(np.zeros(4, np.float32))
-    agent.enter_final_descent()
     ended = False
+    for _ in range(round(HOVER_SECONDS / step_seconds)):
+        observation, ended, info = step(np.zeros(4, np.float32))
+        if ended:
+            break
+    struck_hovering = ended
+    agent.enter_final_descent()
     while not ended:
         observation, ended, info = step(agent.act(observation))
     times = np.array(sorted(readings))
@@ -246,6 +269,7 @@ def following_trial(seed: int, hold: float, follow: bool, **env_kwargs) -> dict:
         "impact_speed": float(info.get("impact_speed", np.nan)),
         "success": bool(info["success"]),
         "on_pad": bool(info.get("touchdown_on_pad", False)),
+        "struck_hovering": bool(struck_hovering),
         "trace": np.column_stack([times, [readings[t] for t in times], deck]),
     }
 
@@ -271,7 +295,6 @@ def following_trials(
                 "test": test.name,
                 "variant": name,
                 **_counts(trials),
-                "off_pad": sum(np.isfinite(t["impact_speed"]) and not t["on_pad"] for t in trials),
                 "trace": trials[0]["trace"],
                 "trace_impact_speed": trials[0]["impact_speed"],
             }
@@ -284,15 +307,17 @@ def following_markdown(rows: list[dict], split: str) -> str:
         f"The last descent alone on the continuous landing, {split} split"
         f" ({rows[0]['episodes']} per row): {TOUCHDOWN_HEIGHT} m over the pad after"
         f" {HOVER_SECONDS:g} s over the deck, at the full rate on the long and the short"
-        " step, and following the deck on the short step (`hierarchy-marine-following`'s):",
+        " step, and following the deck on the short step (`hierarchy-marine-following`'s)."
+        f" {STRUCK_NOTE}",
         "",
-        "| test | last descent | landed | over 1 m/s | off the pad | mean impact (m/s) |",
-        "|---|---|---|---|---|---|",
+        "| test | last descent | struck hovering | landed | over 1 m/s | off the pad"
+        " | mean impact (m/s) |",
+        "|---|---|---|---|---|---|---|",
     ]
     for row in rows:
         lines.append(
-            f"| {row['test']} | {row['variant']} | {row['landed']} | {row['over_limit']}"
-            f" | {row['off_pad']} | {row['mean_impact_speed']:.2f} |"
+            f"| {row['test']} | {row['variant']} | {row['struck_hovering']} | {row['landed']}"
+            f" | {row['over_limit']} | {row['off_pad']} | {row['mean_impact_speed']:.2f} |"
         )
     return "\n".join(lines) + "\n"
 

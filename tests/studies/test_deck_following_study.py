@@ -3,9 +3,14 @@ descent, its touchdowns counted, a trace of the range finder over the deck, and 
 
 import numpy as np
 
+from deckland.agents.hierarchy import FOLLOWING_HOLD_SECONDS
+from deckland.bench.suites import SPLITS, sea_landing_tests
 from deckland.studies.heave_timing import (
     FOLLOWING_CHOICES,
+    HOVER_SECONDS,
+    _counts,
     following_markdown,
+    following_trial,
     following_trials,
     plot_following,
 )
@@ -26,3 +31,21 @@ def test_each_last_descent_is_counted_traced_and_plotted(tmp_path):
     assert text.count("| sea state 4 |") == len(FOLLOWING_CHOICES)
     plot_following(rows, "sea state 4", tmp_path / "plot.png")
     assert (tmp_path / "plot.png").stat().st_size > 10_000
+
+
+def test_a_deck_that_rises_into_the_hovering_drone_is_not_counted_as_its_descent():
+    """At sea state 5 the deck can rise 2.4 m and strike the drone in the trial's hover
+    (validation seed 3 does, seed 0 does not). That trial ends there, and the last
+    descent's counts leave it out: a strike in the hover says nothing of the descent."""
+    kwargs = sea_landing_tests("validation", (5,), (0.0,))[0].kwargs
+    struck, flown = (
+        following_trial(SPLITS["validation"] + k, FOLLOWING_HOLD_SECONDS, True, **kwargs)
+        for k in (3, 0)
+    )
+    assert struck["struck_hovering"] and struck["impact_speed"] > 1.0
+    assert struck["trace"][-1, 0] < HOVER_SECONDS  # it ended in the hover
+    assert not flown["struck_hovering"] and flown["trace"][-1, 0] > HOVER_SECONDS
+    counts = _counts([struck, flown])
+    assert counts["struck_hovering"] == 1 and counts["touchdowns"] == 1
+    assert counts["over_limit"] == 0  # the strike's 1.6 m/s is not the descent's
+    assert counts["mean_impact_speed"] == flown["impact_speed"]
