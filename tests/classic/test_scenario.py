@@ -1,5 +1,6 @@
 """The classic landing loop: full landings on a static and a rolling pad, unknown scenarios."""
 
+import numpy as np
 import pytest
 
 from deckland.classic.scenario import FlightConfig, fly
@@ -26,9 +27,12 @@ def test_a_flight_reports_its_touchdown_and_flies_a_sea_state():
     # steady 0.5 m/s descent, inside Landing-v0's 1.0 m/s limit (a motor cut would fall
     # at about 3.5 m/s).
     assert 0.3 < result.impact_speed < 0.7 and result.touchdown_tilt == 0.0
-    sea, _ = fly(FlightConfig(scenario="usv-sea-state-2", max_seconds=60.0), seed=0)
-    outcomes = ("landed", "missed the deck", "too hard", "deck too steep", "timeout")
-    assert sea.outcome in (*outcomes, "never saw the marker")
+    # A sea-state scenario flies over a deck that heaves and rolls (8 s are enough to see
+    # it; the sea flights' outcomes are the classic-sea figure's).
+    sea, log = fly(FlightConfig(scenario="usv-sea-state-2", max_seconds=8.0), seed=0)
+    pad = np.array(log.pad)
+    assert sea.scenario == "usv-sea-state-2" and len(pad) > 20
+    assert np.ptp(pad[:, 2]) > 0.05 and np.ptp(pad[:, 3:], axis=0).max() > 0.01
 
 
 def test_a_touchdown_faster_than_the_limit_is_not_a_landing():
@@ -43,8 +47,6 @@ def test_a_touchdown_faster_than_the_limit_is_not_a_landing():
 
 def test_offset_starts_put_the_marker_to_the_side_but_in_the_front_cameras_view():
     import math
-
-    import numpy as np
 
     from deckland.classic.scenario import start_pose
     from deckland.sim.world import World, WorldConfig
@@ -67,8 +69,6 @@ def test_offset_starts_put_the_marker_to_the_side_but_in_the_front_cameras_view(
 
 
 def test_wind_blows_a_flight_off_its_calm_path_and_a_bad_wind_is_refused():
-    import numpy as np
-
     _, calm = fly(FlightConfig("static", max_seconds=8.0), seed=3)
     _, windy = fly(FlightConfig("static", max_seconds=8.0, wind=6.0), seed=3)
     _, again = fly(FlightConfig("static", max_seconds=8.0, wind=6.0), seed=3)
