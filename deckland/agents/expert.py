@@ -16,8 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from deckland.agents.heave import GENTLE_SHARE
-from deckland.envs.base import SETTLE_SECONDS
-from deckland.envs.continuous import SETPOINT_SCALE
+from deckland.envs.continuous import DEFAULT_CONTROL, SETPOINT_SCALE
 from deckland.envs.detection import MOVE_SECONDS
 from deckland.envs.landing import MAX_DECK_TILT, MAX_IMPACT_SPEED
 from deckland.envs.tasks import TASKS, LandingAction
@@ -260,7 +259,7 @@ class ExpertAgent:
         self.info = None
         if task == "continuous":
             # Its set-points cover a share of the offset in one 2-s hold and its settle.
-            self.control = {"hold_seconds": MOVE_SECONDS, "settle_seconds": SETTLE_SECONDS}
+            self.control = dict(DEFAULT_CONTROL)
 
     def reset(self) -> None:
         self.info = None

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
+from deckland.envs.continuous import DEFAULT_CONTROL
 from deckland.sim.sensors import EMPTY_ROW, HISTORY_COLUMNS, RangeFinder
 
 FRAMES = "frames"
@@ -167,10 +168,20 @@ class SB3Agent:
     """A Stable-Baselines3 model (a saved zip, or a model or policy in memory), played
     deterministically. ``task``, when known (a shipped policy's), names what it plays."""
 
-    def __init__(self, model, task: str | None = None) -> None:
+    def __init__(self, model, task: str | None = None, control: dict | None = None) -> None:
         self.model = load_sb3_model(model) if isinstance(model, str) else model
         self.sensors: np.ndarray | None = None
         self.task = task
+        if isinstance(self.model.action_space, spaces.Box):
+            # train-sb3 learns on the continuous landing's own step, and neither a zip nor
+            # a policy file records the step: a set-point model flies that one unless told.
+            self.control = dict(DEFAULT_CONTROL if control is None else control)
+            """The env's step this agent flies (``LandingContinuous-v0``'s arguments)."""
+        elif control is not None:
+            raise ValueError(
+                f"control= is the continuous landing's step, for a set-point model; this"
+                f" model's actions are {self.model.action_space}"
+            )
 
     @property
     def env_id(self) -> str | None:

@@ -26,6 +26,9 @@ from deckland.envs.tasks import SETPOINTS, TASKS
 SETPOINT_SCALE = np.array([1.0, 1.0, 0.5, 0.5])
 """Action [-1, 1] → (vx, vy in m/s, vz in m/s, yaw rate in rad/s), heading frame."""
 DEFAULT_STEP_SECONDS = MOVE_SECONDS + SETTLE_SECONDS
+DEFAULT_CONTROL = {"hold_seconds": MOVE_SECONDS, "settle_seconds": SETTLE_SECONDS}
+"""The env's own step, as an agent's ``control``: what an agent that learnt on the default
+env flies."""
 FLIGHT_SECONDS = TASKS["continuous"].max_steps * DEFAULT_STEP_SECONDS
 """The episode's limit in flight time: the task's steps of a held set-point and its
 settle, whatever the steps are (a shorter hold gives more steps, not a shorter flight)."""

@@ -88,3 +88,10 @@ def test_the_shipped_ppo_policy_flies_the_continuous_landing():
     action = agent.act(obs)
     assert action.shape == (4,) and np.all(np.abs(action) <= 1)
     assert zoo.registry()["ppo-marine"]["wall_clock_s"] > 0
+    # It learnt on the env's own 2-s step, so a short-step env is refused before it flies.
+    from deckland.evaluation import run_episode
+
+    assert agent.control == {"hold_seconds": 2.0, "settle_seconds": 2.0}
+    short = gym.make(agent.env_id, textures="water-train", hold_seconds=0.5, settle_seconds=0)
+    with pytest.raises(ValueError, match="flies steps of hold_seconds=2, settle_seconds=2"):
+        run_episode(agent, short, seed=0)

@@ -66,6 +66,8 @@ def test_a_continuous_agent_flies_the_landing_tests_with_set_points(tmp_path):
     sb3 = pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed")
     import gymnasium as gym
 
+    from deckland.envs.continuous import DEFAULT_CONTROL
+
     env = gym.make(TASKS["continuous"].env_id, textures="single")
     sb3.PPO("CnnPolicy", env, n_steps=16, batch_size=16, seed=0, device="cpu").save(
         tmp_path / "ppo"
@@ -76,7 +78,9 @@ def test_a_continuous_agent_flies_the_landing_tests_with_set_points(tmp_path):
     for test in SUITES["landing"]:
         flown = by_agent[(agent, test.name)]
         assert flown["env"] == TASKS["continuous"].env_id
-        assert flown["env_kwargs"] == by_agent[("random", test.name)]["env_kwargs"]
+        # The test's arguments, and the env's own step that the model learnt on.
+        same = {**by_agent[("random", test.name)]["env_kwargs"], **DEFAULT_CONTROL}
+        assert flown["env_kwargs"] == same
         assert by_agent[("random", test.name)]["env"] == TASKS["landing"].env_id
     # It plays no detection or descent test: their actions are not set-points.
     with pytest.raises(ValueError, match="none of the agents"):
