@@ -28,7 +28,9 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   hierarchy-marine-following), final=<agent> (form=ppo's
   continuous agent instead of ppo-marine, e.g. ppo-marine-guarded), climb=<m> (the
   continuous forms: an abort climbs until the altimeter reads that much, then hovers),
-  hold=1 (the continuous forms: each heave timer, timed=1's and a -timed final's, predicts
+  quiet=<m/s> (form=follow: the close only while the deck is predicted to rise no faster,
+  else it keeps standoff=<m>, default 1.5, over the deck), hold=1 (the continuous forms:
+  each heave timer, timed=1's and a -timed final's, predicts
   the touchdown of set-points that descend MOVE_SECONDS of every step and hover for the
   rest, not of a descent to contact); e.g.
   python scripts/hierarchy_variants.py out.json 20 base,sym=rotations+above=12+lost=14 1,3,5
@@ -145,7 +147,7 @@ def variant(spec: str):
               "ring": None, "agree": "0", "det": "detection-marine", "detsym": None,
               "detmargin": None, "looks": "0", "oracle": None, "form": "land",
               "centre": None, "final": "ppo-marine", "climb": None,
-              "hold": "0"}  # fmt: skip
+              "hold": "0", "quiet": None, "standoff": "1.5"}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -172,6 +174,8 @@ def variant(spec: str):
         raise SystemExit(f"form={chosen['form']!r}: use one of {', '.join(FORMS)}")
     if chosen["final"] != "ppo-marine" and chosen["form"] != "ppo":
         raise SystemExit("final= is form=ppo's hand-over; add form=ppo")
+    if chosen["quiet"] is not None and chosen["form"] != "follow":
+        raise SystemExit("quiet= gates form=follow's close on a quiet deck; add form=follow")
     if chosen["climb"] is not None and chosen["form"] == "land":
         raise SystemExit("climb= is the continuous forms' abort; add form=setpoints, ppo or follow")
     climb_to = None
@@ -224,7 +228,8 @@ def variant(spec: str):
     if chosen["form"] == "setpoints":
         agent = SetPointHierarchy(agent, **climb)
     elif chosen["form"] == "follow":
-        follower = DeckFollower()
+        quiet = None if chosen["quiet"] is None else float(chosen["quiet"])
+        follower = DeckFollower(quiet_rise=quiet, standoff=float(chosen["standoff"]))
         agent = SetPointHierarchy(
             agent, hold_seconds=FOLLOWING_HOLD_SECONDS, follower=follower, **climb
         )

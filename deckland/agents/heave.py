@@ -326,7 +326,13 @@ class DeckFollower:
     short, and the wind has little time to drift it off the pad. The deck's speed comes
     from the heave timer's fit of the range finder's history; before the fit is ready
     (``HeavePredictor.min_span``) the deck counts as still. The continuous landing's
-    set-point range (±0.5 m/s) caps how fast the drone can rise with the deck."""
+    set-point range (±0.5 m/s) caps how fast the drone can rise with the deck.
+
+    ``quiet_rise`` (m/s; None: off) gates the close on a quiet deck: where the deck is
+    predicted to rise faster than that at any time of the close from the drone's height
+    (:meth:`quiet`), the drone keeps ``standoff`` m over it instead, closing towards that
+    height at ``closing_per_metre`` per metre, and climbing back to it from below; a
+    moving deck with no fit yet is not quiet."""
 
     def __init__(
         self,
@@ -335,6 +341,8 @@ class DeckFollower:
         closing_per_metre: float = 0.5,
         near: float = 0.6,
         lead: float = 0.2,
+        quiet_rise: float | None = None,
+        standoff: float = 1.5,
     ) -> None:
         self.closing_speed = checks.positive_number("DeckFollower closing_speed", closing_speed)
         self.closing_per_metre = checks.number(
@@ -342,6 +350,10 @@ class DeckFollower:
         )
         self.near = checks.number("DeckFollower near", near, minimum=0.0)
         self.lead = checks.number("DeckFollower lead", lead, minimum=0.0)
+        self.quiet_rise = (
+            None if quiet_rise is None else checks.number("DeckFollower quiet_rise", quiet_rise)
+        )
+        self.standoff = checks.positive_number("DeckFollower standoff", standoff)
         self.timer = timer or HeaveTimer()
         self.reset()
 
@@ -364,4 +376,26 @@ class DeckFollower:
         ``height`` m over the deck."""
         top = float(SETPOINT_SCALE[2])
         closing = self.closing_speed + self.closing_per_metre * max(height - self.near, 0.0)
+        if self.quiet_rise is not None and not self.quiet(height, hold):
+            closing = self.closing_per_metre * (height - self.standoff)
         return float(np.clip(self.deck_speed(hold) - closing, -top, top))
+
+    def close_seconds(self, height: float) -> float:
+        """How long the close from ``height`` m over the deck to contact takes, at the
+        closing speeds (the deck's own motion left out)."""
+        c, k = self.closing_speed, self.closing_per_metre
+        above = max(height - self.near, 0.0)
+        # Above `near` the closing speed grows by k per metre: the time there is a logarithm.
+        upper = math.log1p(k * above / c) / k if k > 0 else above / c
+        return min(height, self.near) / c + upper
+
+    def quiet(self, height: float, hold: float) -> bool:
+        """Whether the deck is predicted to rise no faster than ``quiet_rise`` over the
+        next set-point and the close from ``height`` after it; a moving deck with no fit
+        yet is not."""
+        fit = self.timer.predictor.fit()
+        if fit is None or self.timer.last_time is None:
+            return not self.timer.moving
+        span = hold + self.lead + self.close_seconds(max(height, 0.0))
+        times = self.timer.last_time + np.arange(0.0, span + 0.1, 0.1)
+        return float(np.max(fit.velocity(times))) <= self.quiet_rise

@@ -156,8 +156,9 @@ def _touchdown(seed: int, follower: DeckFollower | None) -> dict:
     agent.reset()
     agent.observe(SensorReadings(info))
     for _ in range(40):
-        obs, *_, info = env.step(np.zeros(4, np.float32))
+        obs, _, terminated, _, info = env.step(np.zeros(4, np.float32))
         agent.observe(SensorReadings(info))
+        assert not terminated, f"seed {seed}: the deck rose into the hovering drone"
     agent.enter_final_descent()  # the hierarchy's "land", as centred at the touchdown height
     for _ in range(60):  # 30 s: a descent from 2.4 m takes under 10
         obs, _, terminated, _, info = env.step(agent.act(obs))
@@ -195,3 +196,39 @@ def test_the_expert_made_for_the_long_step_is_refused_on_the_short_one():
     envs.reset(seed=0)
     with pytest.raises(ValueError, match="train with hold_seconds=2"):
         expert_labels(envs.core, np.arange(2))
+
+
+def test_the_gated_follower_closes_only_while_the_deck_is_predicted_quiet():
+    """With ``quiet_rise``, the close waits at ``standoff`` over a deck predicted to rise
+    faster than that within the close (climbing back to it from below), and is the ungated
+    close over a slow one; a moving deck not yet fitted is not quiet, a calm one is."""
+    gated = DeckFollower(quiet_rise=0.3, standoff=1.5)
+    plain = DeckFollower()
+    assert gated.close_seconds(0.6) == pytest.approx(2.0)  # 0.6 m at 0.3 m/s
+    # Above `near` the speed grows 0.5 m/s per metre: dh/dt = -(0.3 + 0.5 (h - 0.6)).
+    assert gated.close_seconds(1.6) == pytest.approx(2.0 + math.log(1 + 0.5 / 0.3) / 0.5)
+    t = np.arange(0.0, 10.0, 0.1)
+    gated.observe(_history(t, 2.0 + 0.2 * np.sin(t), np.zeros(len(t))))  # 20 cm, no fit
+    assert gated.timer.moving and not gated.quiet(1.0, 0.5)
+    calm = DeckFollower(quiet_rise=0.3)
+    calm.observe(_history(t, np.full(len(t), 2.0), np.zeros(len(t))))
+    assert calm.quiet(1.0, 0.5) and calm.climb(1.0, 0.5) == plain.climb(1.0, 0.5)
+    t = np.arange(0.0, 30.0, 0.1)
+    fast, slow = (DeckFollower(quiet_rise=0.3, standoff=1.5) for _ in range(2))
+    for follower, amplitude in ((fast, 0.8), (slow, 0.1)):  # peak speeds 0.63 and 0.08 m/s
+        plain_twin = DeckFollower(follower.timer)  # the same deck seen, no gate (resets it)
+        deck = amplitude * np.sin(2 * math.pi * t / 8.0)
+        follower.observe(_history(t, 2.0 - deck, np.zeros(len(t))))
+        for height in (0.4, 1.0, 2.5):
+            ungated = plain_twin.climb(height, 0.5)
+            if follower is slow:
+                assert follower.quiet(height, 0.5)
+                assert follower.climb(height, 0.5) == ungated
+            else:
+                assert not follower.quiet(height, 0.5)
+                # Towards the standoff: up from below it, down from above, at 0.5 m/s per m.
+                wanted = follower.deck_speed(0.5) - 0.5 * (height - 1.5)
+                assert follower.climb(height, 0.5) == pytest.approx(np.clip(wanted, -0.5, 0.5))
+    assert fast.climb(0.4, 0.5) > fast.deck_speed(0.5)  # it climbs away from the deck
+    with pytest.raises(ValueError, match="DeckFollower standoff"):
+        DeckFollower(standoff=0.0)
