@@ -29,10 +29,10 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   continuous agent instead of ppo-marine, e.g. ppo-marine-guarded), climb=<m> (the
   continuous forms: an abort climbs until the altimeter reads that much, then hovers),
   quiet=<m/s> (form=follow: the close only while the deck is predicted to rise no faster,
-  else it keeps standoff=<m>, default 1.5, over the deck), hold=1 (the continuous forms:
-  each heave timer, timed=1's and a -timed final's, predicts
-  the touchdown of set-points that descend MOVE_SECONDS of every step and hover for the
-  rest, not of a descent to contact); e.g.
+  else it keeps standoff=<m>, DeckFollower's by default, over the deck), hold=1 (the
+  continuous forms: each heave timer, timed=1's and a -timed final's, predicts the
+  touchdown of set-points that descend MOVE_SECONDS of every step and hover for the rest,
+  not of a descent to contact); e.g.
   python scripts/hierarchy_variants.py out.json 20 base,sym=rotations+above=12+lost=14 1,3,5
 STATES: comma-separated sea states; WINDS (optional, default 0,6): the winds in m/s;
 FIRST (optional, default 0): the first episode's place in the validation split's seeds, so
@@ -147,7 +147,7 @@ def variant(spec: str):
               "ring": None, "agree": "0", "det": "detection-marine", "detsym": None,
               "detmargin": None, "looks": "0", "oracle": None, "form": "land",
               "centre": None, "final": "ppo-marine", "climb": None,
-              "hold": "0", "quiet": None, "standoff": "1.5"}  # fmt: skip
+              "hold": "0", "quiet": None, "standoff": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -176,6 +176,15 @@ def variant(spec: str):
         raise SystemExit("final= is form=ppo's hand-over; add form=ppo")
     if chosen["quiet"] is not None and chosen["form"] != "follow":
         raise SystemExit("quiet= gates form=follow's close on a quiet deck; add form=follow")
+    if chosen["standoff"] is not None and chosen["quiet"] is None:
+        raise SystemExit("standoff= is where quiet='s gate waits; add quiet=<m/s>")
+    gate = {}
+    for key, name in (("quiet", "quiet_rise"), ("standoff", "standoff")):
+        if chosen[key] is not None:
+            try:
+                gate[name] = float(chosen[key])
+            except ValueError:
+                raise SystemExit(f"{key}={chosen[key]}: give a number") from None
     if chosen["climb"] is not None and chosen["form"] == "land":
         raise SystemExit("climb= is the continuous forms' abort; add form=setpoints, ppo or follow")
     climb_to = None
@@ -228,8 +237,7 @@ def variant(spec: str):
     if chosen["form"] == "setpoints":
         agent = SetPointHierarchy(agent, **climb)
     elif chosen["form"] == "follow":
-        quiet = None if chosen["quiet"] is None else float(chosen["quiet"])
-        follower = DeckFollower(quiet_rise=quiet, standoff=float(chosen["standoff"]))
+        follower = DeckFollower(**gate)
         agent = SetPointHierarchy(
             agent, hold_seconds=FOLLOWING_HOLD_SECONDS, follower=follower, **climb
         )

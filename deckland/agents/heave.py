@@ -332,7 +332,8 @@ class DeckFollower:
     predicted to rise faster than that at any time of the close from the drone's height
     (:meth:`quiet`), the drone keeps ``standoff`` m over it instead, closing towards that
     height at ``closing_per_metre`` per metre, and climbing back to it from below; a
-    moving deck with no fit yet is not quiet."""
+    moving deck with no fit yet is not quiet. It waits as long as the deck is not quiet:
+    only the episode's limit bounds the wait."""
 
     def __init__(
         self,
@@ -351,9 +352,16 @@ class DeckFollower:
         self.near = checks.number("DeckFollower near", near, minimum=0.0)
         self.lead = checks.number("DeckFollower lead", lead, minimum=0.0)
         self.quiet_rise = (
-            None if quiet_rise is None else checks.number("DeckFollower quiet_rise", quiet_rise)
+            None
+            if quiet_rise is None
+            else checks.number("DeckFollower quiet_rise", quiet_rise, minimum=0.0)
         )
         self.standoff = checks.positive_number("DeckFollower standoff", standoff)
+        if self.quiet_rise is not None and self.closing_per_metre == 0:
+            raise ValueError(
+                "DeckFollower quiet_rise needs closing_per_metre > 0: it is how fast the"
+                " drone goes back to its standoff while the deck is not quiet"
+            )
         self.timer = timer or HeaveTimer()
         self.reset()
 
@@ -363,11 +371,17 @@ class DeckFollower:
     def observe(self, readings) -> None:
         self.timer.observe(readings)
 
+    def _fit(self):
+        """The heave fit, or None before it is ready."""
+        return None if self.timer.last_time is None else self.timer.predictor.fit()
+
     def deck_speed(self, hold: float) -> float:
         """The deck's predicted vertical speed (m/s, up positive) over the next set-point,
         held ``hold`` seconds; 0 before the fit is ready."""
-        fit = self.timer.predictor.fit()
-        if fit is None or self.timer.last_time is None:
+        return self._deck_speed(self._fit(), hold)
+
+    def _deck_speed(self, fit, hold: float) -> float:
+        if fit is None:
             return 0.0
         return float(fit.velocity(self.timer.last_time + hold / 2 + self.lead))
 
@@ -375,15 +389,17 @@ class DeckFollower:
         """The climb set-point (m/s, negative down, within the set-point's range) at
         ``height`` m over the deck."""
         top = float(SETPOINT_SCALE[2])
+        fit = self._fit()
         closing = self.closing_speed + self.closing_per_metre * max(height - self.near, 0.0)
-        if self.quiet_rise is not None and not self.quiet(height, hold):
+        if not self._quiet(fit, height, hold):
             closing = self.closing_per_metre * (height - self.standoff)
-        return float(np.clip(self.deck_speed(hold) - closing, -top, top))
+        return float(np.clip(self._deck_speed(fit, hold) - closing, -top, top))
 
     def close_seconds(self, height: float) -> float:
-        """How long the close from ``height`` m over the deck to contact takes, at the
-        closing speeds (the deck's own motion left out)."""
+        """How long the close from ``height`` m over the deck (0 below it) to contact takes,
+        at the closing speeds (the deck's own motion left out)."""
         c, k = self.closing_speed, self.closing_per_metre
+        height = max(height, 0.0)
         above = max(height - self.near, 0.0)
         # Above `near` the closing speed grows by k per metre: the time there is a logarithm.
         upper = math.log1p(k * above / c) / k if k > 0 else above / c
@@ -392,10 +408,14 @@ class DeckFollower:
     def quiet(self, height: float, hold: float) -> bool:
         """Whether the deck is predicted to rise no faster than ``quiet_rise`` over the
         next set-point and the close from ``height`` after it; a moving deck with no fit
-        yet is not."""
-        fit = self.timer.predictor.fit()
-        if fit is None or self.timer.last_time is None:
+        yet is not. Without a gate (``quiet_rise`` None) every deck is."""
+        return self._quiet(self._fit(), height, hold)
+
+    def _quiet(self, fit, height: float, hold: float) -> bool:
+        if self.quiet_rise is None:
+            return True
+        if fit is None:
             return not self.timer.moving
-        span = hold + self.lead + self.close_seconds(max(height, 0.0))
+        span = hold + self.lead + self.close_seconds(height)
         times = self.timer.last_time + np.arange(0.0, span + 0.1, 0.1)
         return float(np.max(fit.velocity(times))) <= self.quiet_rise

@@ -166,7 +166,9 @@ def load_sb3_model(path: str):
 
 class SB3Agent:
     """A Stable-Baselines3 model (a saved zip, or a model or policy in memory), played
-    deterministically. ``task``, when known (a shipped policy's), names what it plays."""
+    deterministically. ``task``, when known (a shipped policy's), names what it plays;
+    ``control``, for a set-point model, the continuous landing's step it flies (the env's
+    own by default)."""
 
     def __init__(self, model, task: str | None = None, control: dict | None = None) -> None:
         self.model = load_sb3_model(model) if isinstance(model, str) else model

@@ -70,7 +70,7 @@ def touchdown_trial(seed: int, settings: dict | None, **env_kwargs) -> dict:
     for _ in range(5):  # 20 s over the deck, as in a descent through the finder's reach
         observation, _, terminated, truncated, info = env.step(LandingAction.STOP)
         agent.observe(SensorReadings(info))
-        if terminated:
+        if terminated or truncated:
             break
     struck_hovering = terminated
     agent.enter_touchdown()
@@ -107,7 +107,7 @@ def touchdown_trials(
                 "test": test.name,
                 "variant": name,
                 **_counts(trials),
-                "mean_waits": float(np.mean([t["waits"] for t in trials])),
+                "mean_waits": _mean([t["waits"] for t in trials if not t["struck_hovering"]]),
             }
         )
     return rows
@@ -120,15 +120,26 @@ def _counts(trials: list[dict]) -> dict:
     flown = [t for t in trials if not t["struck_hovering"]]
     impact = np.array([t["impact_speed"] for t in flown], np.float64)
     touched = np.isfinite(impact)
+    on_pad = np.array([t["on_pad"] for t in flown], bool)
     return {
         "episodes": len(trials),
         "struck_hovering": len(trials) - len(flown),
         "landed": sum(t["success"] for t in flown),
         "touchdowns": int(np.sum(touched)),
         "over_limit": int(np.sum(impact[touched] > 1.0)),
-        "off_pad": sum(bool(np.isfinite(t["impact_speed"])) and not t["on_pad"] for t in flown),
-        "mean_impact_speed": float(np.mean(impact[touched])) if touched.any() else float("nan"),
+        "off_pad": int(np.sum(touched & ~on_pad)),
+        "mean_impact_speed": _mean(impact[touched]),
     }
+
+
+def _mean(values) -> float:
+    """The mean, NaN of none (a row whose every trial was struck)."""
+    return float(np.mean(values)) if len(values) else float("nan")
+
+
+def _shown(value: float) -> str:
+    """A table's mean: two decimals, or – where there was none to take."""
+    return "–" if np.isnan(value) else f"{value:.2f}"
 
 
 STRUCK_NOTE = (
@@ -151,7 +162,7 @@ def touchdown_markdown(rows: list[dict]) -> str:
         lines.append(
             f"| {row['test']} | {row['variant']} | {row['struck_hovering']} | {row['landed']}"
             f" | {row['touchdowns']} | {row['over_limit']}"
-            f" | {row['mean_impact_speed']:.2f} | {row['mean_waits']:.1f} |"
+            f" | {_shown(row['mean_impact_speed'])} | {_shown(row['mean_waits'])} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -249,18 +260,18 @@ def following_trial(seed: int, hold: float, follow: bool, **env_kwargs) -> dict:
         agent.observe(SensorReadings(info))
         # The history holds the step's 10-Hz readings, not only the one at its end.
         readings.update((t, r) for t, r, _ in info["range_history"] if np.isfinite(t))
-        return observation, terminated or truncated, info
+        return observation, terminated, truncated, info
 
     step_seconds = agent.control["hold_seconds"] + agent.control["settle_seconds"]
-    ended = False
+    terminated = truncated = False
     for _ in range(round(HOVER_SECONDS / step_seconds)):
-        observation, ended, info = step(np.zeros(4, np.float32))
-        if ended:
+        observation, terminated, truncated, info = step(np.zeros(4, np.float32))
+        if terminated or truncated:
             break
-    struck_hovering = ended
+    struck_hovering = terminated
     agent.enter_final_descent()
-    while not ended:
-        observation, ended, info = step(agent.act(observation))
+    while not (terminated or truncated):
+        observation, terminated, truncated, info = step(agent.act(observation))
     times = np.array(sorted(readings))
     platform = env.unwrapped.core.world.platform
     deck = platform.pose(times, np.zeros(len(times), np.int64))[0][:, 2]
@@ -317,7 +328,7 @@ def following_markdown(rows: list[dict], split: str) -> str:
     for row in rows:
         lines.append(
             f"| {row['test']} | {row['variant']} | {row['struck_hovering']} | {row['landed']}"
-            f" | {row['over_limit']} | {row['off_pad']} | {row['mean_impact_speed']:.2f} |"
+            f" | {row['over_limit']} | {row['off_pad']} | {_shown(row['mean_impact_speed'])} |"
         )
     return "\n".join(lines) + "\n"
 

@@ -95,3 +95,14 @@ def test_the_shipped_ppo_policy_flies_the_continuous_landing():
     short = gym.make(agent.env_id, textures="water-train", hold_seconds=0.5, settle_seconds=0)
     with pytest.raises(ValueError, match="flies steps of hold_seconds=2, settle_seconds=2"):
         run_episode(agent, short, seed=0)
+    # Only a set-point model has a step to name.
+    from types import SimpleNamespace
+
+    from gymnasium import spaces
+
+    from deckland.agents.sb3 import SB3Agent
+
+    discrete = SimpleNamespace(action_space=spaces.Discrete(7))
+    assert not hasattr(SB3Agent(discrete), "control")
+    with pytest.raises(ValueError, match="control= is the continuous landing's step"):
+        SB3Agent(discrete, control={"hold_seconds": 0.5, "settle_seconds": 0.0})

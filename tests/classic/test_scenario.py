@@ -32,7 +32,7 @@ def test_a_flight_reports_its_touchdown_and_flies_a_sea_state():
     sea, log = fly(FlightConfig(scenario="usv-sea-state-2", max_seconds=8.0), seed=0)
     pad = np.array(log.pad)
     assert sea.scenario == "usv-sea-state-2" and len(pad) > 20
-    assert np.ptp(pad[:, 2]) > 0.05 and np.ptp(pad[:, 3:], axis=0).max() > 0.01
+    assert np.ptp(pad[:, 2]) > 0.05 and np.ptp(pad[:, 3]) > 0.01  # heave and roll
 
 
 def test_a_touchdown_faster_than_the_limit_is_not_a_landing():

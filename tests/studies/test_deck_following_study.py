@@ -13,6 +13,7 @@ from deckland.studies.heave_timing import (
     following_trial,
     following_trials,
     plot_following,
+    touchdown_trial,
 )
 
 
@@ -34,7 +35,7 @@ def test_each_last_descent_is_counted_traced_and_plotted(tmp_path):
 
 
 def test_a_deck_that_rises_into_the_hovering_drone_is_not_counted_as_its_descent():
-    """At sea state 5 the deck can rise 2.4 m and strike the drone in the trial's hover
+    """At sea state 5 the deck can rise into the drone hovering at the trial's start height
     (validation seed 3 does, seed 0 does not). That trial ends there, and the last
     descent's counts leave it out: a strike in the hover says nothing of the descent."""
     kwargs = sea_landing_tests("validation", (5,), (0.0,))[0].kwargs
@@ -47,5 +48,17 @@ def test_a_deck_that_rises_into_the_hovering_drone_is_not_counted_as_its_descent
     assert not flown["struck_hovering"] and flown["trace"][-1, 0] > HOVER_SECONDS
     counts = _counts([struck, flown])
     assert counts["struck_hovering"] == 1 and counts["touchdowns"] == 1
-    assert counts["over_limit"] == 0  # the strike's 1.6 m/s is not the descent's
+    assert counts["over_limit"] == 0  # the strike's hard touch is not the descent's
     assert counts["mean_impact_speed"] == flown["impact_speed"]
+
+
+def test_the_touchdown_trial_ends_where_the_deck_strikes_the_hovering_drone():
+    """The hierarchy's touchdown trial on Landing-v0 hovers its 20 s in 4-s steps: a deck
+    that rises into the drone there (validation seed 3 at sea state 5) ends the trial
+    before the touchdown, in every timing alike."""
+    kwargs = sea_landing_tests("validation", (5,), (0.0,))[0].kwargs
+    for settings in (None, {}):
+        trial = touchdown_trial(SPLITS["validation"] + 3, settings, **kwargs)
+        assert trial["struck_hovering"] and trial["time"] < HOVER_SECONDS
+        assert trial["waits"] == 0  # the timer never got to wait
+    assert not touchdown_trial(SPLITS["validation"], None, **kwargs)["struck_hovering"]
