@@ -43,6 +43,7 @@ from deckland.agents.expert import (
 from deckland.agents.sb3 import FRAMES, SENSORS, SB3Agent, sensor_features
 from deckland.agents.sb3 import sensor_observation_space as _sensor_space
 from deckland.envs.base import SETTLE_SECONDS
+from deckland.envs.continuous import DEFAULT_CONTROL
 from deckland.envs.detection import MOVE_SECONDS
 from deckland.sim.markers import PAD_SIZE
 from deckland.sim.waves import SEA_STATES
@@ -257,7 +258,7 @@ def expert_labels(
     default the two steps')."""
     if look_ahead is not None and not heave_timed:
         raise ValueError("look_ahead limits the heave timing's future: set heave_timed too")
-    if (core.hold_seconds, core.settle_seconds) != (MOVE_SECONDS, SETTLE_SECONDS):
+    if {key: getattr(core, key) for key in DEFAULT_CONTROL} != DEFAULT_CONTROL:
         raise ValueError(
             f"the expert labels set-points held {MOVE_SECONDS:g} s and settled"
             f" {SETTLE_SECONDS:g} s, but this env's are {core.hold_seconds:g} s and"
