@@ -29,7 +29,9 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   continuous agent instead of ppo-marine, e.g. ppo-marine-guarded), climb=<m> (the
   continuous forms: an abort climbs until the altimeter reads that much, then hovers),
   quiet=<m/s> (form=follow: the close only while the deck is predicted to rise no faster,
-  else it keeps standoff=<m>, DeckFollower's by default, over the deck), hold=1 (the
+  else it keeps standoff=<m>, DeckFollower's by default, over the deck), around=<k> (the
+  continuous forms: the first k aborts climb until the altimeter reads aroundat=<m>, 12 by
+  default, and start again from detection), hold=1 (the
   continuous forms: each heave timer, timed=1's and a -timed final's, predicts the
   touchdown of set-points that descend MOVE_SECONDS of every step and hover for the rest,
   not of a descent to contact); e.g.
@@ -147,7 +149,8 @@ def variant(spec: str):
               "ring": None, "agree": "0", "det": "detection-marine", "detsym": None,
               "detmargin": None, "looks": "0", "oracle": None, "form": "land",
               "centre": None, "final": "ppo-marine", "climb": None,
-              "hold": "0", "quiet": None, "standoff": None}  # fmt: skip
+              "hold": "0", "quiet": None, "standoff": None, "around": "0",
+              "aroundat": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -195,6 +198,17 @@ def variant(spec: str):
             climb_to = math.nan
         if not climb_to > 0:
             raise SystemExit(f"climb={chosen['climb']}: give the wave-off's height in m, above 0")
+    around = {}
+    if chosen["around"] != "0" or chosen["aroundat"] is not None:
+        if chosen["form"] == "land":
+            raise SystemExit("around= is the continuous forms' go-around; add form=setpoints,"
+                             " ppo or follow")  # fmt: skip
+        try:
+            around["go_arounds"] = int(chosen["around"])
+            if chosen["aroundat"] is not None:
+                around["go_around_height"] = float(chosen["aroundat"])
+        except ValueError:
+            raise SystemExit("around=<count> and aroundat=<m>: give numbers") from None
     if chosen["hold"] not in ("0", "1"):
         raise SystemExit(f"hold={chosen['hold']}: use hold=1, or leave it out")
     timed_final = chosen["final"].endswith("-timed")
@@ -233,7 +247,7 @@ def variant(spec: str):
     )
     for part in (*told.values(), *switches):
         part.hierarchy = agent
-    climb = {"abort_climb_to": climb_to}
+    climb = {"abort_climb_to": climb_to, **around}
     if chosen["form"] == "setpoints":
         agent = SetPointHierarchy(agent, **climb)
     elif chosen["form"] == "follow":
@@ -259,7 +273,7 @@ def main(
     for spec in variants:
         agent, start = variant(spec), time.time()
         continuous = isinstance(agent, SetPointHierarchy)
-        landed = lost = off_pad = too_hard = 0
+        landed = lost = off_pad = too_hard = arounds = 0
         per_test, each, endings, misses = {}, [], [], Counter()
         for test in tests:
             flown = test.flown_by(("continuous",) if continuous else ("landing",))
@@ -272,6 +286,7 @@ def main(
                 each.append(int(record["success"]))  # test and seed order: paired comparisons
                 per_test[test.name] += record["success"]
                 lost += any(why == "marker lost" for _, why in agent.events)
+                arounds += getattr(agent, "flown_arounds", 0)
                 if "impact_speed" in record:
                     off_pad += not record["touchdown_on_pad"]
                     too_hard += record["impact_speed"] > 1.0
@@ -280,12 +295,13 @@ def main(
                     misses[endings[-1]] += 1
         n = episodes * len(tests)
         results[spec] = {"landed": landed / n, "lost_marker": lost / n, "episodes": n,
-                         "off_pad": off_pad, "too_hard": too_hard,
+                         "off_pad": off_pad, "too_hard": too_hard, "go_arounds": arounds,
                          "landed_per_test": per_test, "landed_each": each,
                          "ending_each": endings,
                          "misses": dict(misses.most_common())}  # fmt: skip
         print(f"{spec}: landed {landed}/{n} = {landed / n:.3f}, a lost marker in {lost},"
-              f" off the pad {off_pad}, too hard {too_hard} ({time.time() - start:.0f} s)",
+              f" off the pad {off_pad}, too hard {too_hard}, go-arounds {arounds}"
+              f" ({time.time() - start:.0f} s)",
               flush=True)  # fmt: skip
         print("  misses:", ", ".join(f"{why} {k}" for why, k in misses.most_common()) or "none")
     with open(out, "w") as file:

@@ -51,9 +51,11 @@ Failure paths, never an exception, and none of them lands off the pad:
 
 ``abort``: the drone hovers (``stop``) and never lands, so the episode ends as a timeout,
 not as a landing off the pad; at sea, though, a heaving deck or a wave may rise to meet a
-drone hovering low, and Landing-v0 has no climb to keep it clear. The agent reads the
-drone's range finder (its barometer beyond the range finder's reach) through
-:meth:`observe`; everything else it decides from the camera frames.
+drone hovering low, and Landing-v0 has no climb to keep it clear. On the continuous
+landing an abort may instead climb clear and start again from detection (a go-around,
+``SetPointHierarchy(go_arounds=...)``, :meth:`HierarchicalLandingAgent.go_around`).
+The agent reads the drone's range finder (its barometer beyond the range finder's reach)
+through :meth:`observe`; everything else it decides from the camera frames.
 """
 
 from __future__ import annotations
@@ -62,6 +64,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from deckland import checks
 from deckland.agents.base import HeightEstimate
 from deckland.agents.expert import lateral_setpoints
 from deckland.agents.heave import DeckFollower, HeaveTimer
@@ -141,10 +144,23 @@ class HierarchicalLandingAgent:
         self.reset()
 
     def reset(self) -> None:
-        self.phase = "detection"
         self.height: float | None = None
         self.steps = 0
+        self.events: list[tuple[int, str]] = []
+        self.height_estimate = HeightEstimate()
+        self._new_attempt()
+        self.phase = "detection"
         self.phase_steps = 0
+        self.detection.reset()
+        self.descent.reset()
+        if self.centring is not None:
+            self.centring.reset()
+        if self.heave is not None:
+            self.heave.reset()
+
+    def _new_attempt(self) -> None:
+        """Forget what one try at the pad used up or saw (its re-acquisitions, corrections,
+        confirmation and fixes); the height, the heave timer and the events carry on."""
         self.unseen = 0
         self.looks = 0
         self.reacquisitions = 0
@@ -153,17 +169,17 @@ class HierarchicalLandingAgent:
         self.confirmed = False
         self.waits = 0
         self.lowered = False
-        self.events: list[tuple[int, str]] = []
-        self.height_estimate = HeightEstimate()
         self.fix: np.ndarray | None = None
         self.last_fix: tuple[np.ndarray, int] | None = None
         self.drift: float | None = None
-        self.detection.reset()
-        self.descent.reset()
-        if self.centring is not None:
-            self.centring.reset()
-        if self.heave is not None:
-            self.heave.reset()
+
+    def go_around(self) -> None:
+        """Start again from detection after an abort, as a fresh try (the caller has
+        climbed clear first: ``SetPointHierarchy(go_arounds=...)``)."""
+        if self.phase != "abort":
+            raise RuntimeError(f"a go-around follows an abort, not the {self.phase} phase")
+        self._new_attempt()
+        self._enter("detection", "go-around")
 
     def observe(self, readings) -> None:
         """The drone's height above what is below it, from its range finder (its barometer
@@ -409,6 +425,9 @@ def _setpoint_of(action: Landing) -> np.ndarray:
     )
 
 
+CLIMB = np.array([0.0, 0.0, 1.0, 0.0], np.float32)
+"""The continuous landing's set-point that climbs straight up at full rate."""
+
 FOLLOWING_HOLD_SECONDS = 0.5
 """s: the continuous landing's step for a last descent that follows the deck (with no
 settle): a quarter of a 2-s hold, short beside the hulls' heave periods of several
@@ -432,7 +451,13 @@ class SetPointHierarchy:
     settle), its networks shown the frames at the ends of its steps, as they learnt; the
     last descent and a wave-off's climb are flown step by step. With a ``follower``
     (:class:`~deckland.agents.heave.DeckFollower`) the last descent's vertical set-point
-    follows the deck's heave down, which only a short step can do."""
+    follows the deck's heave down, which only a short step can do.
+
+    ``go_arounds`` k: the first k aborts are not final. The drone climbs at full rate
+    until the altimeter reads ``go_around_height``, and the hierarchy starts again from
+    detection as a fresh try (:meth:`HierarchicalLandingAgent.go_around`), where an abort
+    would otherwise hover for the rest of the episode. Only a later abort waves off
+    (``abort_climb_to``) or hovers."""
 
     def __init__(
         self,
@@ -441,6 +466,8 @@ class SetPointHierarchy:
         abort_climb_to: float | None = None,
         hold_seconds: float = MOVE_SECONDS,
         follower: DeckFollower | None = None,
+        go_arounds: int = 0,
+        go_around_height: float = 12.0,
     ) -> None:
         hold = number_argument("hold_seconds", hold_seconds)
         holds, settles = (MOVE_SECONDS / hold, SETTLE_SECONDS / hold) if hold > 0 else (0, 0)
@@ -472,6 +499,10 @@ class SetPointHierarchy:
         """m over what the altimeter sees: an abort climbs at full rate until it reads this
         much, then hovers (a wave-off), where Landing-v0's abort can only hover, low over a
         deck whose heave may rise to meet it. None: it hovers where it is."""
+        self.go_arounds = checks.integer("SetPointHierarchy go_arounds", go_arounds, minimum=0)
+        self.go_around_height = checks.positive_number(
+            "SetPointHierarchy go_around_height", go_around_height
+        )
         self.action_space = TASKS["continuous"].action_space()
         self.setpoints = {a: _setpoint_of(a) for a in _STEPS if _STEPS[a].seconds > 0}
         self.reset()
@@ -479,6 +510,7 @@ class SetPointHierarchy:
     def reset(self) -> None:
         self.hierarchy.reset()
         self.final = False
+        self.flown_arounds = 0
         self.queue: list[np.ndarray] = []
         """The rest of a hierarchy's step in the env's shorter steps."""
         self.stack: np.ndarray | None = None
@@ -519,8 +551,18 @@ class SetPointHierarchy:
                 )
                 frames = self.stack
             action = Landing(self.hierarchy.act(frames))
-            if self.hierarchy.phase == "abort" and self._climbing():
-                return np.array([0.0, 0.0, 1.0, 0.0], np.float32)
+            if self.hierarchy.phase == "abort" and self.flown_arounds < self.go_arounds:
+                if not self._above(self.go_around_height):
+                    return CLIMB.copy()
+                self.flown_arounds += 1
+                self.hierarchy.go_around()
+                if self.repeats > 1:
+                    # The networks' frames start over as at a reset: the climb's were taken
+                    # a short step apart, not a hierarchy step.
+                    self.stack = frames = np.repeat(observation[-1:], len(observation), 0)
+                action = Landing(self.hierarchy.act(frames))
+            elif self.hierarchy.phase == "abort" and self._climbing():
+                return CLIMB.copy()
             if action != Landing.LAND:
                 setpoint = self.setpoints[action]
                 hover = np.zeros_like(setpoint)
@@ -532,8 +574,11 @@ class SetPointHierarchy:
         return self.final_setpoint(observation)
 
     def _climbing(self) -> bool:
-        height = self.hierarchy.height
-        return self.abort_climb_to is not None and (height is None or height < self.abort_climb_to)
+        return self.abort_climb_to is not None and not self._above(self.abort_climb_to)
+
+    def _above(self, height: float) -> bool:
+        """Whether the altimeter reads at least ``height`` (no reading: not known to)."""
+        return self.hierarchy.height is not None and self.hierarchy.height >= height
 
     def final_setpoint(self, observation: np.ndarray) -> np.ndarray:
         """The last descent's set-point: down (with the deck, given a follower), steered by

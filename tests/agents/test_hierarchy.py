@@ -455,3 +455,76 @@ def test_an_abort_on_the_continuous_landing_climbs_clear_of_the_deck_then_hovers
     assert 5.0 <= heights[-1] < 7.0
     actions, heights = aborted_flight()
     assert all(a[2] == 0.0 for a in actions[1:]) and max(heights) < 3.0
+
+
+class _ScriptPerTry:
+    """A detection sub-agent that plays one script per try at the pad: a reset after it has
+    acted (the hierarchy's return to detection) starts the next script."""
+
+    def __init__(self, *scripts):
+        self.scripts, self.tries, self.k = scripts, 0, 0
+        self.first_frames = {}
+        """Each try's first observation."""
+
+    def reset(self):
+        self.tries += self.k > 0
+        self.k = 0
+
+    def act(self, observation):
+        self.first_frames.setdefault(self.tries, observation.copy())
+        script = self.scripts[min(self.tries, len(self.scripts) - 1)]
+        self.k += 1
+        return script[min(self.k, len(script)) - 1]
+
+
+def test_a_go_around_climbs_clear_and_tries_again_from_detection():
+    """With ``go_arounds`` the first abort is not final: a continuous hierarchy whose first
+    trigger came 6 m off the pad (no pad below it to confirm) climbs at full rate
+    to ``go_around_height``, starts over in detection with its counts of the first try
+    forgotten, and lands on its second try; the same flight without a go-around hovers
+    where it aborted and never lands."""
+    from deckland.agents.hierarchy import ABORT_REASONS, CLIMB, SetPointHierarchy
+
+    env = gym.make("deckland/LandingContinuous-v0", textures="single")
+    backward = [Detection.BACKWARD] * 6 + [Detection.TRIGGER]
+
+    def flight(**kwargs):
+        hierarchy = HierarchicalLandingAgent(
+            _ScriptPerTry([Detection.TRIGGER], backward), Scripted([Descent.DESCEND])
+        )
+        agent = SetPointHierarchy(hierarchy, **kwargs)
+        steps = 60 * agent.repeats * 2
+        trace, info, terminated = _run(agent, env, _above_pad(env, dx=6.0, height=4.0), steps)
+        return agent, trace, info, terminated
+
+    agent, trace, info, terminated = flight(go_arounds=1, go_around_height=5.0)
+    assert terminated and info["success"] and info["touchdown_on_pad"]
+    whys = [why for _, why in agent.events]
+    assert whys.count("go-around") == 1
+    before = whys[: whys.index("go-around")]
+    assert before[0] == "trigger" and before[-1].startswith(ABORT_REASONS)
+    assert whys[-1] == "land" and agent.flown_arounds == 1
+    climbs = [height for phase, action, height in trace if np.array_equal(action, CLIMB)]
+    assert climbs and max(climbs) < 5.0  # the climb stops once the altimeter reads 5 m
+    agent, trace, info, terminated = flight()
+    assert not terminated and agent.phase == "abort"
+    assert "go-around" not in [why for _, why in agent.events]
+    # On short steps the second try's nets see one frame, as at a reset, not the climb's.
+    env = gym.make("deckland/LandingContinuous-v0", textures="single", hold_seconds=0.5,
+                   settle_seconds=0.0)  # fmt: skip
+    agent, trace, info, terminated = flight(go_arounds=1, go_around_height=5.0, hold_seconds=0.5)
+    assert terminated and info["success"] and agent.flown_arounds == 1
+    second = agent.hierarchy.detection.first_frames[1]
+    assert all(np.array_equal(frame, second[-1]) for frame in second)
+
+
+def test_a_go_around_is_refused_a_negative_count_and_needs_an_abort():
+    from deckland.agents.hierarchy import SetPointHierarchy
+
+    hierarchy = HierarchicalLandingAgent(Scripted([Detection.TRIGGER]), Scripted([Descent.DESCEND]))
+    with pytest.raises(ValueError, match="go_arounds"):
+        SetPointHierarchy(hierarchy, go_arounds=-1)
+    with pytest.raises(ValueError, match="go_around_height"):
+        SetPointHierarchy(hierarchy, go_arounds=1, go_around_height=float("nan"))
+    with pytest.raises(RuntimeError, match="follows an abort"):
+        hierarchy.go_around()
