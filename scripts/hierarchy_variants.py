@@ -29,7 +29,9 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   continuous agent instead of ppo-marine, e.g. ppo-marine-guarded), climb=<m> (the
   continuous forms: an abort climbs until the altimeter reads that much, then hovers),
   quiet=<m/s> (form=follow: the close only while the deck is predicted to rise no faster,
-  else it keeps standoff=<m>, DeckFollower's by default, over the deck), around=<k> (the
+  else it keeps standoff=<m>, DeckFollower's by default, over the deck), rise=<s> (form=
+  follow: the deck's speed no slower upward than measured over the last that many
+  seconds of range readings), around=<k> (the
   continuous forms: the first k aborts climb until the altimeter reads aroundat=<m>, 12 by
   default, and start again from detection), hold=1 (the
   continuous forms: each heave timer, timed=1's and a -timed final's, predicts the
@@ -149,7 +151,7 @@ def variant(spec: str):
               "ring": None, "agree": "0", "det": "detection-marine", "detsym": None,
               "detmargin": None, "looks": "0", "oracle": None, "form": "land",
               "centre": None, "final": "ppo-marine", "climb": None,
-              "hold": "0", "quiet": None, "standoff": None, "around": "0",
+              "hold": "0", "quiet": None, "standoff": None, "rise": None, "around": "0",
               "aroundat": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
@@ -179,10 +181,12 @@ def variant(spec: str):
         raise SystemExit("final= is form=ppo's hand-over; add form=ppo")
     if chosen["quiet"] is not None and chosen["form"] != "follow":
         raise SystemExit("quiet= gates form=follow's close on a quiet deck; add form=follow")
+    if chosen["rise"] is not None and chosen["form"] != "follow":
+        raise SystemExit("rise= is form=follow's measured deck speed; add form=follow")
     if chosen["standoff"] is not None and chosen["quiet"] is None:
         raise SystemExit("standoff= is where quiet='s gate waits; add quiet=<m/s>")
     gate = {}
-    for key, name in (("quiet", "quiet_rise"), ("standoff", "standoff")):
+    for key, name in (("quiet", "quiet_rise"), ("standoff", "standoff"), ("rise", "rise_window")):
         if chosen[key] is not None:
             try:
                 gate[name] = float(chosen[key])

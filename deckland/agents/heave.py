@@ -333,7 +333,13 @@ class DeckFollower:
     (:meth:`quiet`), the drone keeps ``standoff`` m over it instead, closing towards that
     height at ``closing_per_metre`` per metre, and climbing back to it from below; a
     moving deck with no fit yet is not quiet. It waits as long as the deck is not quiet:
-    only the episode's limit bounds the wait."""
+    only the episode's limit bounds the wait.
+
+    ``rise_window`` (s; None: off) takes the deck's speed as the faster upward of the fit's
+    prediction and its speed measured over the last that many seconds of range readings
+    (a straight line through the dead-reckoned deck heights): where an irregular sea's
+    upswing comes sooner than the fit predicts, the drone reacts to the deck already
+    rising under it."""
 
     def __init__(
         self,
@@ -344,6 +350,7 @@ class DeckFollower:
         lead: float = 0.2,
         quiet_rise: float | None = None,
         standoff: float = 1.5,
+        rise_window: float | None = None,
     ) -> None:
         self.closing_speed = checks.positive_number("DeckFollower closing_speed", closing_speed)
         self.closing_per_metre = checks.number(
@@ -357,6 +364,11 @@ class DeckFollower:
             else checks.number("DeckFollower quiet_rise", quiet_rise, minimum=0.0)
         )
         self.standoff = checks.positive_number("DeckFollower standoff", standoff)
+        self.rise_window = (
+            None
+            if rise_window is None
+            else checks.positive_number("DeckFollower rise_window", rise_window)
+        )
         if self.quiet_rise is not None and self.closing_per_metre == 0:
             raise ValueError(
                 "DeckFollower quiet_rise needs closing_per_metre > 0: it is how fast the"
@@ -377,13 +389,28 @@ class DeckFollower:
 
     def deck_speed(self, hold: float) -> float:
         """The deck's predicted vertical speed (m/s, up positive) over the next set-point,
-        held ``hold`` seconds; 0 before the fit is ready."""
+        held ``hold`` seconds (0 before the fit is ready); with ``rise_window``, no slower
+        upward than the measured one."""
         return self._deck_speed(self._fit(), hold)
 
     def _deck_speed(self, fit, hold: float) -> float:
-        if fit is None:
-            return 0.0
-        return float(fit.velocity(self.timer.last_time + hold / 2 + self.lead))
+        predicted = (
+            0.0 if fit is None else float(fit.velocity(self.timer.last_time + hold / 2 + self.lead))
+        )
+        measured = self.measured_deck_speed()
+        return predicted if measured is None else max(predicted, measured)
+
+    def measured_deck_speed(self) -> float | None:
+        """The deck's vertical speed (m/s, up positive) over the last ``rise_window``
+        seconds of readings, or None without the window or with under three readings."""
+        times = np.asarray(self.timer.predictor.times)
+        if self.rise_window is None or len(times) < 3:
+            return None
+        heights = np.asarray(self.timer.predictor.heights)
+        recent = times >= times[-1] - self.rise_window
+        if recent.sum() < 3:
+            return None
+        return float(np.polyfit(times[recent], heights[recent], 1)[0])
 
     def climb(self, height: float, hold: float) -> float:
         """The climb set-point (m/s, negative down, within the set-point's range) at

@@ -232,3 +232,31 @@ def test_the_gated_follower_closes_only_while_the_deck_is_predicted_quiet():
     assert fast.climb(0.4, 0.5) > fast.deck_speed(0.5)  # it climbs away from the deck
     with pytest.raises(ValueError, match="DeckFollower standoff"):
         DeckFollower(standoff=0.0)
+
+
+def test_with_a_rise_window_the_follower_reacts_to_a_deck_already_rising_under_it():
+    """With ``rise_window`` the deck's speed is no slower upward than the range readings'
+    own over that window: over a deck heaving 0.4 m in 8 s that rises 0.8 m/s faster in
+    its last half second, where the fit predicts it falling, the close at 1 m turns into a
+    climb; where the measured deck falls, the fit's speed stands."""
+    t = np.arange(0.0, 30.0, 0.1)
+    heave = 0.4 * np.sin(2 * math.pi * (t + 4.0) / 8.0)
+    surge = np.where(t > t[-1] - 0.5, 0.8 * (t - (t[-1] - 0.5)), 0.0)
+    windowed, plain = DeckFollower(rise_window=0.3), DeckFollower()
+    for follower in (windowed, plain):
+        follower.observe(_history(t, 2.0 - heave - surge, np.zeros(len(t))))
+    assert plain.measured_deck_speed() is None and plain.deck_speed(0.5) < 0.0
+    measured = windowed.measured_deck_speed()
+    assert 0.7 < measured < 1.0  # the surge and the heave's own slow rise
+    assert windowed.deck_speed(0.5) == measured
+    assert windowed.climb(1.0, 0.5) == pytest.approx(measured - 0.5)  # 0.5 m/s closing at 1 m
+    assert plain.climb(1.0, 0.5) == -0.5
+    falling = DeckFollower(rise_window=0.3)
+    unwindowed = DeckFollower(falling.timer)  # the same deck seen (made first: it resets it)
+    falling.observe(
+        _history(t, 2.0 - 0.4 * np.sin(2 * math.pi * (t + 6.0) / 8.0), np.zeros(len(t)))
+    )
+    assert falling.measured_deck_speed() < -0.25
+    assert falling.deck_speed(0.5) == unwindowed.deck_speed(0.5)
+    with pytest.raises(ValueError, match="DeckFollower rise_window"):
+        DeckFollower(rise_window=0.0)
