@@ -33,7 +33,8 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   follow: the deck's speed no slower upward than measured over the last that many
   seconds of range readings), around=<k> (the
   continuous forms: the first k aborts climb until the altimeter reads aroundat=<m>, 12 by
-  default, and start again from detection), hold=1 (the
+  default, and start again from detection; aroundsea=<m>: only where the deck's heave
+  spread no more when the abort came), hold=1 (the
   continuous forms: each heave timer, timed=1's and a -timed final's, predicts the
   touchdown of set-points that descend MOVE_SECONDS of every step and hover for the rest,
   not of a descent to contact); e.g.
@@ -152,7 +153,7 @@ def variant(spec: str):
               "detmargin": None, "looks": "0", "oracle": None, "form": "land",
               "centre": None, "final": "ppo-marine", "climb": None,
               "hold": "0", "quiet": None, "standoff": None, "rise": None, "around": "0",
-              "aroundat": None}  # fmt: skip
+              "aroundat": None, "aroundsea": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -203,7 +204,7 @@ def variant(spec: str):
         if not climb_to > 0:
             raise SystemExit(f"climb={chosen['climb']}: give the wave-off's height in m, above 0")
     around = {}
-    if chosen["around"] != "0" or chosen["aroundat"] is not None:
+    if chosen["around"] != "0" or chosen["aroundat"] is not None or chosen["aroundsea"]:
         if chosen["form"] == "land":
             raise SystemExit("around= is the continuous forms' go-around; add form=setpoints,"
                              " ppo or follow")  # fmt: skip
@@ -211,6 +212,8 @@ def variant(spec: str):
             around["go_arounds"] = int(chosen["around"])
             if chosen["aroundat"] is not None:
                 around["go_around_height"] = float(chosen["aroundat"])
+            if chosen["aroundsea"] is not None:
+                around["go_around_spread"] = float(chosen["aroundsea"])
         except ValueError:
             raise SystemExit("around=<count> and aroundat=<m>: give numbers") from None
     if chosen["hold"] not in ("0", "1"):

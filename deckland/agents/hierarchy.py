@@ -457,7 +457,10 @@ class SetPointHierarchy:
     until the altimeter reads ``go_around_height``, and the hierarchy starts again from
     detection as a fresh try (:meth:`HierarchicalLandingAgent.go_around`), where an abort
     would otherwise hover for the rest of the episode. Only a later abort waves off
-    (``abort_climb_to``) or hovers."""
+    (``abort_climb_to``) or hovers. ``go_around_spread`` (m; None: off) allows a go-around
+    only where the deck's heave, as the follower's heave timer measured it when the abort
+    came (its heights' spread, :attr:`~deckland.agents.heave.HeaveTimer.spread`), is no
+    larger: in a rough sea a second try risks a hard touchdown, and the abort stands."""
 
     def __init__(
         self,
@@ -468,6 +471,7 @@ class SetPointHierarchy:
         follower: DeckFollower | None = None,
         go_arounds: int = 0,
         go_around_height: float = 12.0,
+        go_around_spread: float | None = None,
     ) -> None:
         hold = number_argument("hold_seconds", hold_seconds)
         holds, settles = (MOVE_SECONDS / hold, SETTLE_SECONDS / hold) if hold > 0 else (0, 0)
@@ -503,6 +507,16 @@ class SetPointHierarchy:
         self.go_around_height = checks.positive_number(
             "SetPointHierarchy go_around_height", go_around_height
         )
+        self.go_around_spread = (
+            None
+            if go_around_spread is None
+            else checks.number("SetPointHierarchy go_around_spread", go_around_spread, minimum=0.0)
+        )
+        if self.go_around_spread is not None and follower is None:
+            raise ValueError(
+                "SetPointHierarchy go_around_spread reads the deck's heave from a follower's"
+                " heave timer: give follower=DeckFollower() too"
+            )
         self.action_space = TASKS["continuous"].action_space()
         self.setpoints = {a: _setpoint_of(a) for a in _STEPS if _STEPS[a].seconds > 0}
         self.reset()
@@ -511,6 +525,8 @@ class SetPointHierarchy:
         self.hierarchy.reset()
         self.final = False
         self.flown_arounds = 0
+        self.going_around: bool | None = None
+        """Whether the abort under way goes around (None: no abort judged yet)."""
         self.queue: list[np.ndarray] = []
         """The rest of a hierarchy's step in the env's shorter steps."""
         self.stack: np.ndarray | None = None
@@ -551,10 +567,13 @@ class SetPointHierarchy:
                 )
                 frames = self.stack
             action = Landing(self.hierarchy.act(frames))
-            if self.hierarchy.phase == "abort" and self.flown_arounds < self.go_arounds:
+            if self.hierarchy.phase == "abort" and self.going_around is None:
+                self.going_around = self._may_go_around()
+            if self.hierarchy.phase == "abort" and self.going_around:
                 if not self._above(self.go_around_height):
                     return CLIMB.copy()
                 self.flown_arounds += 1
+                self.going_around = None
                 self.hierarchy.go_around()
                 if self.repeats > 1:
                     # The networks' frames start over as at a reset: the climb's were taken
@@ -572,6 +591,15 @@ class SetPointHierarchy:
                 return setpoint.copy()
             self.final = True
         return self.final_setpoint(observation)
+
+    def _may_go_around(self) -> bool:
+        """Whether the abort just come may go around: a go-around left, and a deck that
+        heaves no more than ``go_around_spread``."""
+        if self.flown_arounds >= self.go_arounds:
+            return False
+        return self.go_around_spread is None or (
+            self.follower.timer.spread <= self.go_around_spread
+        )
 
     def _climbing(self) -> bool:
         return self.abort_climb_to is not None and not self._above(self.abort_climb_to)

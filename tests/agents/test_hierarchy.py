@@ -518,6 +518,48 @@ def test_a_go_around_climbs_clear_and_tries_again_from_detection():
     assert all(np.array_equal(frame, second[-1]) for frame in second)
 
 
+def test_a_go_around_waits_for_a_deck_that_heaves_no_more_than_its_spread():
+    """With ``go_around_spread`` an abort goes around only where the follower's heave timer
+    measured the deck's spread no larger when the abort came: over a still pad the same
+    flight as without it goes around and lands; where the timer reads a rough deck the abort
+    stands, and with ``abort_climb_to`` the drone climbs there and hovers."""
+    from deckland.agents.heave import DeckFollower, HeaveTimer
+    from deckland.agents.hierarchy import SetPointHierarchy
+
+    class RoughDeck(HeaveTimer):
+        spread = 0.6  # m: what the timer reads over a sea-state-5 deck
+
+    env = gym.make("deckland/LandingContinuous-v0", textures="single", hold_seconds=0.5,
+                   settle_seconds=0.0)  # fmt: skip
+    backward = [Detection.BACKWARD] * 6 + [Detection.TRIGGER]
+
+    def flight(timer, **kwargs):
+        hierarchy = HierarchicalLandingAgent(
+            _ScriptPerTry([Detection.TRIGGER], backward), Scripted([Descent.DESCEND])
+        )
+        agent = SetPointHierarchy(
+            hierarchy, hold_seconds=0.5, follower=DeckFollower(timer), go_arounds=1,
+            go_around_height=5.0, go_around_spread=0.3, **kwargs,
+        )  # fmt: skip
+        trace, info, terminated = _run(agent, env, _above_pad(env, dx=6.0, height=4.0), 480)
+        return agent, trace, info, terminated
+
+    agent, _, info, terminated = flight(HeaveTimer())
+    assert terminated and info["success"] and agent.flown_arounds == 1
+    agent, trace, info, terminated = flight(RoughDeck())
+    assert not terminated and agent.phase == "abort" and agent.flown_arounds == 0
+    assert max(height for *_, height in trace) < 4.5  # it hovered where it aborted
+    agent, trace, info, terminated = flight(RoughDeck(), abort_climb_to=5.0)
+    assert not terminated and agent.flown_arounds == 0
+    assert 5.0 <= trace[-1][2] < 7.0  # waved off to 5 m, and no second try from there
+    with pytest.raises(ValueError, match="follower"):
+        SetPointHierarchy(
+            HierarchicalLandingAgent(Scripted([Detection.TRIGGER]), Scripted([Descent.DESCEND])),
+            go_arounds=1,
+            go_around_spread=0.3,
+        )
+
+
 def test_a_go_around_is_refused_a_negative_count_and_needs_an_abort():
     from deckland.agents.hierarchy import SetPointHierarchy
 
