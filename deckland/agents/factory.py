@@ -10,7 +10,8 @@
   landing, its last descent closed loop (``SetPointHierarchy``); with ``-following``
   instead (``hierarchy-marine-following``): on the continuous landing's short steps
   (``hold_seconds=0.5, settle_seconds=0``), its last descent following the deck's heave
-  down (``DeckFollower``);
+  down (``DeckFollower``), and an abort climbing to 12 m and, over a deck that heaves
+  little, starting again from detection (at most twice);
 * any agent of the continuous landing with ``-guarded`` after its name
   (``ppo-marine-guarded``): low down, it descends only while the camera sees the pad
   beneath it (``PadGuard``); with ``-guarded-timed`` (``ppo-marine-guarded-timed``): the
@@ -230,10 +231,9 @@ def _build(name: str, task: Task, seed: int):
         plays = "continuous" if continuous else HIERARCHY_TASK
         if task.name != plays:
             raise ValueError(f"{name} plays {TASKS[plays].env_id}, not {env_id}")
-        from deckland.agents.heave import DeckFollower
         from deckland.agents.hierarchy import (
-            FOLLOWING_HOLD_SECONDS,
             SetPointHierarchy,
+            following_hierarchy,
             shipped_hierarchy,
         )
 
@@ -256,9 +256,7 @@ def _build(name: str, task: Task, seed: int):
             )
         hierarchy = shipped_hierarchy(models, seed, heave_timed=timed)
         if following:
-            return SetPointHierarchy(
-                hierarchy, hold_seconds=FOLLOWING_HOLD_SECONDS, follower=DeckFollower()
-            )
+            return following_hierarchy(hierarchy)
         return SetPointHierarchy(hierarchy) if continuous else hierarchy
     if name == "expert":
         from deckland.agents.expert import EXPERT_TASKS, ExpertAgent

@@ -620,6 +620,30 @@ class SetPointHierarchy:
         return np.array([*lateral, climb, 0.0], np.float32)
 
 
+FOLLOWING_GO_AROUNDS = 2
+"""Aborts that ``hierarchy-marine-following`` turns into second tries (chosen on
+validation, docs: benchmark)."""
+FOLLOWING_GO_AROUND_HEIGHT = 12.0
+"""m: where its aborts climb to, both before a go-around and to hover there after the last."""
+FOLLOWING_GO_AROUND_SPREAD = 0.4
+"""m: its go-arounds only over a deck whose heave spreads no more (sea states 0-3 and the
+calmer sea-state-4 hulls); in a rougher sea a second try is hard too often."""
+
+
+def following_hierarchy(hierarchy: HierarchicalLandingAgent) -> SetPointHierarchy:
+    """``hierarchy`` as ``hierarchy-marine-following`` flies it: on the continuous landing's
+    0.5-s steps, its last descent following the deck down, and its aborts going around."""
+    return SetPointHierarchy(
+        hierarchy,
+        hold_seconds=FOLLOWING_HOLD_SECONDS,
+        follower=DeckFollower(),
+        abort_climb_to=FOLLOWING_GO_AROUND_HEIGHT,
+        go_arounds=FOLLOWING_GO_AROUNDS,
+        go_around_height=FOLLOWING_GO_AROUND_HEIGHT,
+        go_around_spread=FOLLOWING_GO_AROUND_SPREAD,
+    )
+
+
 @dataclass(frozen=True)
 class HierarchySettings:
     """How the hierarchy flies one set of shipped networks."""
