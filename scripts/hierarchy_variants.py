@@ -204,18 +204,22 @@ def variant(spec: str):
         if not climb_to > 0:
             raise SystemExit(f"climb={chosen['climb']}: give the wave-off's height in m, above 0")
     around = {}
-    if chosen["around"] != "0" or chosen["aroundat"] is not None or chosen["aroundsea"]:
-        if chosen["form"] == "land":
-            raise SystemExit("around= is the continuous forms' go-around; add form=setpoints,"
-                             " ppo or follow")  # fmt: skip
-        try:
-            around["go_arounds"] = int(chosen["around"])
-            if chosen["aroundat"] is not None:
-                around["go_around_height"] = float(chosen["aroundat"])
-            if chosen["aroundsea"] is not None:
-                around["go_around_spread"] = float(chosen["aroundsea"])
-        except ValueError:
-            raise SystemExit("around=<count> and aroundat=<m>: give numbers") from None
+    for key, name, kind in (("around", "go_arounds", int), ("aroundat", "go_around_height", float),
+                            ("aroundsea", "go_around_spread", float)):  # fmt: skip
+        if chosen[key] is not None and (key != "around" or chosen[key] != "0"):
+            try:
+                around[name] = kind(chosen[key])
+            except ValueError:
+                raise SystemExit(f"{key}={chosen[key]}: give a number") from None
+    if around and chosen["form"] == "land":
+        raise SystemExit("around= is the continuous forms' go-around; add form=setpoints, ppo"
+                         " or follow")  # fmt: skip
+    if around.get("go_arounds", 1) < 1:
+        raise SystemExit(f"around={chosen['around']}: give how many go-arounds, 1 or more")
+    if around and "go_arounds" not in around:
+        raise SystemExit("aroundat= and aroundsea= shape the go-around: add around=<k>")
+    if "go_around_spread" in around and chosen["form"] != "follow":
+        raise SystemExit("aroundsea= reads form=follow's heave timer; add form=follow")
     if chosen["hold"] not in ("0", "1"):
         raise SystemExit(f"hold={chosen['hold']}: use hold=1, or leave it out")
     timed_final = chosen["final"].endswith("-timed")
@@ -254,19 +258,19 @@ def variant(spec: str):
     )
     for part in (*told.values(), *switches):
         part.hierarchy = agent
-    climb = {"abort_climb_to": climb_to, **around}
+    abort_settings = {"abort_climb_to": climb_to, **around}
     if chosen["form"] == "setpoints":
-        agent = SetPointHierarchy(agent, **climb)
+        agent = SetPointHierarchy(agent, **abort_settings)
     elif chosen["form"] == "follow":
         follower = DeckFollower(**gate)
         agent = SetPointHierarchy(
-            agent, hold_seconds=FOLLOWING_HOLD_SECONDS, follower=follower, **climb
+            agent, hold_seconds=FOLLOWING_HOLD_SECONDS, follower=follower, **abort_settings
         )
     elif chosen["form"] == "ppo":
         final = make_agent(chosen["final"], TASKS["continuous"].env_id)
         if held and timed_final:
             final.heave = HeaveTimer(**held)  # the guard's timer (PadGuard.heave)
-        agent = HandedOver(agent, final, **climb)
+        agent = HandedOver(agent, final, **abort_settings)
     if told:
         agent.privileged = True  # a wrapper too: evaluation hands the info to the outermost
     return agent
@@ -293,7 +297,7 @@ def main(
                 each.append(int(record["success"]))  # test and seed order: paired comparisons
                 per_test[test.name] += record["success"]
                 lost += any(why == "marker lost" for _, why in agent.events)
-                arounds += getattr(agent, "flown_arounds", 0)
+                arounds += getattr(agent, "go_arounds_flown", 0)
                 if "impact_speed" in record:
                     off_pad += not record["touchdown_on_pad"]
                     too_hard += record["impact_speed"] > 1.0

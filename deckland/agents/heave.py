@@ -325,7 +325,8 @@ class DeckFollower:
     ``closing_per_metre`` above that, so the descent from the touchdown height stays
     short, and the wind has little time to drift it off the pad. The deck's speed comes
     from the heave timer's fit of the range finder's history; before the fit is ready
-    (``HeavePredictor.min_span``) the deck counts as still. The continuous landing's
+    (``HeavePredictor.min_span``) the deck counts as still (with ``rise_window``, as
+    still as measured). The continuous landing's
     set-point range (±0.5 m/s) caps how fast the drone can rise with the deck.
 
     ``quiet_rise`` (m/s; None: off) gates the close on a quiet deck: where the deck is

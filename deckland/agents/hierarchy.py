@@ -394,8 +394,9 @@ ABORT_REASONS = ("time out", "marker", "not centred", "too low", "range finder")
 
 def landing_ending(record: dict, agent) -> str:
     """How a landing episode ended, for diagnoses: ``landed``, how its touchdown failed, or
-    the phase the time-out found the hierarchy ``agent`` in, with its last event that
-    aborted or lost the marker (an agent without phases, the expert: ``time-out``).
+    the phase the time-out found the hierarchy ``agent`` in, with its last try's last event
+    that aborted or lost the marker and how many go-arounds came before that try (an
+    agent without phases, the expert: ``time-out``).
     ``record``: ``run_episode``'s."""
     if record["success"]:
         return "landed"
@@ -405,8 +406,13 @@ def landing_ending(record: dict, agent) -> str:
         return "touchdown too hard" if record["impact_speed"] > 1.0 else "touchdown too steep"
     if not hasattr(agent, "phase"):
         return "time-out"
-    aborts = [why for _, why in agent.events if why.startswith(ABORT_REASONS)]
-    return f"time-out in {agent.phase}" + (f" ({aborts[-1]})" if aborts else "")
+    whys = [why for _, why in agent.events]
+    tries = whys.count("go-around")
+    if tries:
+        whys = whys[len(whys) - whys[::-1].index("go-around") :]  # the last try's alone
+    aborts = [why for why in whys if why.startswith(ABORT_REASONS)]
+    after = f", after {tries} go-around{'s' * (tries > 1)}" if tries else ""
+    return f"time-out in {agent.phase}" + (f" ({aborts[-1]}{after})" if aborts else after)
 
 
 def _move_towards(offset) -> int:
@@ -499,7 +505,11 @@ class SetPointHierarchy:
         self.descent_setpoint = descent_setpoint
         """The final descent's set-point as a share of full descent (1: 0.5 m/s, as
         ``land``; 0.5 was tried on validation and is not the default, docs: benchmark)."""
-        self.abort_climb_to = abort_climb_to
+        self.abort_climb_to = (
+            None
+            if abort_climb_to is None
+            else checks.positive_number("SetPointHierarchy abort_climb_to", abort_climb_to)
+        )
         """m over what the altimeter sees: an abort climbs at full rate until it reads this
         much, then hovers (a wave-off), where Landing-v0's abort can only hover, low over a
         deck whose heave may rise to meet it. None: it hovers where it is."""
@@ -512,6 +522,10 @@ class SetPointHierarchy:
             if go_around_spread is None
             else checks.number("SetPointHierarchy go_around_spread", go_around_spread, minimum=0.0)
         )
+        if self.go_arounds == 0 and go_around_spread is not None:
+            raise ValueError(
+                "SetPointHierarchy go_around_spread gates the go-arounds: give go_arounds=1 or more"
+            )
         if self.go_around_spread is not None and follower is None:
             raise ValueError(
                 "SetPointHierarchy go_around_spread reads the deck's heave from a follower's"
@@ -524,9 +538,9 @@ class SetPointHierarchy:
     def reset(self) -> None:
         self.hierarchy.reset()
         self.final = False
-        self.flown_arounds = 0
-        self.going_around: bool | None = None
-        """Whether the abort under way goes around (None: no abort judged yet)."""
+        self.go_arounds_flown = 0
+        self.abort_goes_around: bool | None = None
+        """Whether the abort under way goes around (None: no abort under way)."""
         self.queue: list[np.ndarray] = []
         """The rest of a hierarchy's step in the env's shorter steps."""
         self.stack: np.ndarray | None = None
@@ -566,20 +580,15 @@ class SetPointHierarchy:
                     else np.concatenate([self.stack[1:], latest])
                 )
                 frames = self.stack
+            # An aborted hierarchy only hovers; it is still asked at each of a climb's short
+            # steps, and counts them as its own.
             action = Landing(self.hierarchy.act(frames))
-            if self.hierarchy.phase == "abort" and self.going_around is None:
-                self.going_around = self._may_go_around()
-            if self.hierarchy.phase == "abort" and self.going_around:
-                if not self._above(self.go_around_height):
+            if self.hierarchy.phase == "abort" and self.abort_goes_around is None:
+                self.abort_goes_around = self._may_go_around()
+            if self.hierarchy.phase == "abort" and self.abort_goes_around:
+                if not self._altimeter_reads(self.go_around_height):
                     return CLIMB.copy()
-                self.flown_arounds += 1
-                self.going_around = None
-                self.hierarchy.go_around()
-                if self.repeats > 1:
-                    # The networks' frames start over as at a reset: the climb's were taken
-                    # a short step apart, not a hierarchy step.
-                    self.stack = frames = np.repeat(observation[-1:], len(observation), 0)
-                action = Landing(self.hierarchy.act(frames))
+                action = Landing(self.hierarchy.act(self._go_around(frames)))
             elif self.hierarchy.phase == "abort" and self._climbing():
                 return CLIMB.copy()
             if action != Landing.LAND:
@@ -592,20 +601,35 @@ class SetPointHierarchy:
             self.final = True
         return self.final_setpoint(observation)
 
+    def _go_around(self, frames: np.ndarray) -> np.ndarray:
+        """Start the hierarchy's new try; the frames its networks see first. On the long
+        step they are the env's own stack, the climb's last frames."""
+        self.go_arounds_flown += 1
+        self.abort_goes_around = None
+        self.hierarchy.go_around()
+        if self.repeats == 1:
+            return frames
+        # The networks' frames start over as at a reset: the climb's were taken a short
+        # step apart, not a hierarchy step.
+        self.stack = np.repeat(frames[-1:], len(frames), 0)
+        return self.stack
+
     def _may_go_around(self) -> bool:
         """Whether the abort just come may go around: a go-around left, and a deck that
-        heaves no more than ``go_around_spread``."""
-        if self.flown_arounds >= self.go_arounds:
+        heaves no more than ``go_around_spread``. A deck the heave timer has no readings
+        of (an abort above the range finder's reach) spreads 0 m."""
+        if self.go_arounds_flown >= self.go_arounds:
             return False
         return self.go_around_spread is None or (
             self.follower.timer.spread <= self.go_around_spread
         )
 
     def _climbing(self) -> bool:
-        return self.abort_climb_to is not None and not self._above(self.abort_climb_to)
+        return self.abort_climb_to is not None and not self._altimeter_reads(self.abort_climb_to)
 
-    def _above(self, height: float) -> bool:
-        """Whether the altimeter reads at least ``height`` (no reading: not known to)."""
+    def _altimeter_reads(self, height: float) -> bool:
+        """Whether the altimeter reads at least ``height``; before any reading it does not
+        (the barometer gives one from the first observation)."""
         return self.hierarchy.height is not None and self.hierarchy.height >= height
 
     def final_setpoint(self, observation: np.ndarray) -> np.ndarray:
@@ -621,13 +645,13 @@ class SetPointHierarchy:
 
 
 FOLLOWING_GO_AROUNDS = 2
-"""Aborts that ``hierarchy-marine-following`` turns into second tries (chosen on
-validation, docs: benchmark)."""
+"""Aborts that ``hierarchy-marine-following`` turns into new tries (chosen on validation,
+docs: benchmark)."""
 FOLLOWING_GO_AROUND_HEIGHT = 12.0
 """m: where its aborts climb to, both before a go-around and to hover there after the last."""
 FOLLOWING_GO_AROUND_SPREAD = 0.4
-"""m: its go-arounds only over a deck whose heave spreads no more (sea states 0-3 and the
-calmer sea-state-4 hulls); in a rougher sea a second try is hard too often."""
+"""m: its go-arounds only over a deck whose heave spreads no more; in a rougher sea a new
+try adds touchdowns that are often hard (docs: benchmark)."""
 
 
 def following_hierarchy(hierarchy: HierarchicalLandingAgent) -> SetPointHierarchy:

@@ -238,7 +238,8 @@ def test_with_a_rise_window_the_follower_reacts_to_a_deck_already_rising_under_i
     """With ``rise_window`` the deck's speed is no slower upward than the range readings'
     own over that window: over a deck heaving 0.4 m in 8 s that rises 0.8 m/s faster in
     its last half second, where the fit predicts it falling, the close at 1 m turns into a
-    climb; where the measured deck falls, the fit's speed stands."""
+    climb; where the fit predicts the deck no slower upward than measured (here a deck
+    falling as fitted), the fit's speed stands."""
     t = np.arange(0.0, 30.0, 0.1)
     heave = 0.4 * np.sin(2 * math.pi * (t + 4.0) / 8.0)
     surge = np.where(t > t[-1] - 0.5, 0.8 * (t - (t[-1] - 0.5)), 0.0)

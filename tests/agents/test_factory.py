@@ -158,8 +158,12 @@ def test_a_hierarchy_flies_over_each_shipped_pair_of_networks_and_no_other():
     assert following.follower is not None and following.repeats == 4
     assert following.control == {"hold_seconds": 0.5, "settle_seconds": 0.0}
     # Its aborts climb clear, and over a deck that heaves little they go around.
-    assert following.go_arounds > 0 and following.go_around_spread is not None
+    from deckland.agents import hierarchy as flown
+
+    assert following.go_arounds == flown.FOLLOWING_GO_AROUNDS > 0
+    assert following.go_around_spread == flown.FOLLOWING_GO_AROUND_SPREAD
     assert following.abort_climb_to == following.go_around_height
+    assert following.go_around_height == flown.FOLLOWING_GO_AROUND_HEIGHT
     assert make_agent("hierarchy-marine-continuous", CONTINUOUS).follower is None
     with pytest.raises(ValueError, match=f"plays {CONTINUOUS}, not {landing}"):
         make_agent("hierarchy-marine-following", landing)

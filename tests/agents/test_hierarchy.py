@@ -115,6 +115,14 @@ def test_landing_ending_names_the_touchdown_fault_or_the_phase_and_abort_reason(
     )
     searching = SimpleNamespace(phase="detection", events=[(3, "trigger")])
     assert landing_ending({"success": False}, searching) == "time-out in detection"
+    # After a go-around only the last try's events say why it missed.
+    tried = SimpleNamespace(phase="descent", events=[*hierarchy.events, (30, "go-around")])
+    assert landing_ending({"success": False}, tried) == "time-out in descent, after 1 go-around"
+    tried.events += [(40, "trigger"), (50, "too low to see the pad whole"), (60, "go-around")]
+    tried.events += [(70, "marker lost")]
+    assert landing_ending({"success": False}, tried) == (
+        "time-out in descent (marker lost, after 2 go-arounds)"
+    )
     assert landing_ending({"success": False}, object()) == "time-out"  # the expert: no phases
     on_setpoints = SetPointHierarchy(SimpleNamespace(reset=lambda: None, **vars(hierarchy)))
     on_setpoints.final = True  # its closed-loop last descent, not the hierarchy's touchdown
@@ -503,7 +511,7 @@ def test_a_go_around_climbs_clear_and_tries_again_from_detection():
     assert whys.count("go-around") == 1
     before = whys[: whys.index("go-around")]
     assert before[0] == "trigger" and before[-1].startswith(ABORT_REASONS)
-    assert whys[-1] == "land" and agent.flown_arounds == 1
+    assert whys[-1] == "land" and agent.go_arounds_flown == 1
     climbs = [height for phase, action, height in trace if np.array_equal(action, CLIMB)]
     assert climbs and max(climbs) < 5.0  # the climb stops once the altimeter reads 5 m
     agent, trace, info, terminated = flight()
@@ -513,7 +521,7 @@ def test_a_go_around_climbs_clear_and_tries_again_from_detection():
     env = gym.make("deckland/LandingContinuous-v0", textures="single", hold_seconds=0.5,
                    settle_seconds=0.0)  # fmt: skip
     agent, trace, info, terminated = flight(go_arounds=1, go_around_height=5.0, hold_seconds=0.5)
-    assert terminated and info["success"] and agent.flown_arounds == 1
+    assert terminated and info["success"] and agent.go_arounds_flown == 1
     second = agent.hierarchy.detection.first_frames[1]
     assert all(np.array_equal(frame, second[-1]) for frame in second)
 
@@ -545,12 +553,12 @@ def test_a_go_around_waits_for_a_deck_that_heaves_no_more_than_its_spread():
         return agent, trace, info, terminated
 
     agent, _, info, terminated = flight(HeaveTimer())
-    assert terminated and info["success"] and agent.flown_arounds == 1
+    assert terminated and info["success"] and agent.go_arounds_flown == 1
     agent, trace, info, terminated = flight(RoughDeck())
-    assert not terminated and agent.phase == "abort" and agent.flown_arounds == 0
+    assert not terminated and agent.phase == "abort" and agent.go_arounds_flown == 0
     assert max(height for *_, height in trace) < 4.5  # it hovered where it aborted
     agent, trace, info, terminated = flight(RoughDeck(), abort_climb_to=5.0)
-    assert not terminated and agent.flown_arounds == 0
+    assert not terminated and agent.go_arounds_flown == 0
     assert 5.0 <= trace[-1][2] < 7.0  # waved off to 5 m, and no second try from there
     with pytest.raises(ValueError, match="follower"):
         SetPointHierarchy(
@@ -558,6 +566,28 @@ def test_a_go_around_waits_for_a_deck_that_heaves_no_more_than_its_spread():
             go_arounds=1,
             go_around_spread=0.3,
         )
+
+
+def test_a_go_around_starts_a_fresh_try_and_a_new_episode_forgets_the_go_arounds():
+    """``go_around`` forgets what the aborted try used up or saw (its corrections,
+    re-acquisitions, confirmation, timed touchdown) but keeps the height and the events;
+    a reset starts the next episode with every go-around left."""
+    from deckland.agents.hierarchy import SetPointHierarchy
+
+    hierarchy = HierarchicalLandingAgent(Scripted([Detection.TRIGGER]), Scripted([Descent.DESCEND]))
+    agent = SetPointHierarchy(hierarchy, go_arounds=1)
+    hierarchy.height = 2.4
+    hierarchy.phase = "abort"
+    used = {"corrections": 4, "reacquisitions": 2, "unconfirmed": 3, "waits": 5, "unseen": 6}
+    for name, value in {**used, "confirmed": True, "lowered": True}.items():
+        setattr(hierarchy, name, value)
+    hierarchy.go_around()
+    assert hierarchy.phase == "detection" and hierarchy.events[-1][1] == "go-around"
+    assert all(getattr(hierarchy, name) == 0 for name in used)
+    assert not hierarchy.confirmed and not hierarchy.lowered and hierarchy.height == 2.4
+    agent.go_arounds_flown, agent.abort_goes_around = 1, True
+    agent.reset()
+    assert agent.go_arounds_flown == 0 and agent.abort_goes_around is None
 
 
 def test_a_go_around_is_refused_a_negative_count_and_needs_an_abort():
@@ -568,5 +598,9 @@ def test_a_go_around_is_refused_a_negative_count_and_needs_an_abort():
         SetPointHierarchy(hierarchy, go_arounds=-1)
     with pytest.raises(ValueError, match="go_around_height"):
         SetPointHierarchy(hierarchy, go_arounds=1, go_around_height=float("nan"))
+    with pytest.raises(ValueError, match="give go_arounds=1"):
+        SetPointHierarchy(hierarchy, go_around_spread=0.4)
+    with pytest.raises(ValueError, match="abort_climb_to"):
+        SetPointHierarchy(hierarchy, abort_climb_to=float("nan"))
     with pytest.raises(RuntimeError, match="follows an abort"):
         hierarchy.go_around()
