@@ -254,11 +254,18 @@ class HeaveTimer:
                 self.step_seconds = self.last_time - self.step_start
             self.step_start = self.last_time
 
-    def _recent_heights(self) -> np.ndarray:
-        # The last ``recent`` seconds only: the dead reckoning drifts over a longer span.
+    def readings_since(self, seconds: float) -> tuple[np.ndarray, np.ndarray]:
+        """The times and deck heights of the last ``seconds`` of readings."""
         times = np.asarray(self.predictor.times)
         heights = np.asarray(self.predictor.heights)
-        return heights[times >= times[-1] - self.recent] if len(times) else heights
+        if not len(times):
+            return times, heights
+        recent = times >= times[-1] - seconds
+        return times[recent], heights[recent]
+
+    def _recent_heights(self) -> np.ndarray:
+        # The last ``recent`` seconds only: the dead reckoning drifts over a longer span.
+        return self.readings_since(self.recent)[1]
 
     @property
     def deck_height(self) -> float:
@@ -326,8 +333,8 @@ class DeckFollower:
     short, and the wind has little time to drift it off the pad. The deck's speed comes
     from the heave timer's fit of the range finder's history; before the fit is ready
     (``HeavePredictor.min_span``) the deck counts as still (with ``rise_window``, as
-    still as measured). The continuous landing's
-    set-point range (±0.5 m/s) caps how fast the drone can rise with the deck.
+    still as measured). The continuous landing's set-point range (±0.5 m/s) caps how fast
+    the drone can rise with the deck.
 
     ``quiet_rise`` (m/s; None: off) gates the close on a quiet deck: where the deck is
     predicted to rise faster than that at any time of the close from the drone's height
@@ -404,14 +411,10 @@ class DeckFollower:
     def measured_deck_speed(self) -> float | None:
         """The deck's vertical speed (m/s, up positive) over the last ``rise_window``
         seconds of readings, or None without the window or with under three readings."""
-        times = np.asarray(self.timer.predictor.times)
-        if self.rise_window is None or len(times) < 3:
+        if self.rise_window is None:
             return None
-        heights = np.asarray(self.timer.predictor.heights)
-        recent = times >= times[-1] - self.rise_window
-        if recent.sum() < 3:
-            return None
-        return float(np.polyfit(times[recent], heights[recent], 1)[0])
+        times, heights = self.timer.readings_since(self.rise_window)
+        return float(np.polyfit(times, heights, 1)[0]) if len(times) >= 3 else None
 
     def climb(self, height: float, hold: float) -> float:
         """The climb set-point (m/s, negative down, within the set-point's range) at

@@ -485,25 +485,33 @@ class _ScriptPerTry:
         return script[min(self.k, len(script)) - 1]
 
 
+def _missed_first_try(env, steps: int, **agent_kwargs):
+    """A continuous hierarchy whose first trigger comes 6 m off the pad, from 4 m, and
+    whose second try moves onto it first; its flight on ``env``."""
+    from deckland.agents.hierarchy import SetPointHierarchy
+
+    backward = [Detection.BACKWARD] * 6 + [Detection.TRIGGER]
+    hierarchy = HierarchicalLandingAgent(
+        _ScriptPerTry([Detection.TRIGGER], backward), Scripted([Descent.DESCEND])
+    )
+    agent = SetPointHierarchy(hierarchy, **agent_kwargs)
+    trace, info, terminated = _run(agent, env, _above_pad(env, dx=6.0, height=4.0), steps)
+    return agent, trace, info, terminated
+
+
 def test_a_go_around_climbs_clear_and_tries_again_from_detection():
     """With ``go_arounds`` the first abort is not final: a continuous hierarchy whose first
     trigger came 6 m off the pad (no pad below it to confirm) climbs at full rate
     to ``go_around_height``, starts over in detection with its counts of the first try
     forgotten, and lands on its second try; the same flight without a go-around hovers
     where it aborted and never lands."""
-    from deckland.agents.hierarchy import ABORT_REASONS, CLIMB, SetPointHierarchy
+    from deckland.agents.hierarchy import ABORT_REASONS, CLIMB
 
     env = gym.make("deckland/LandingContinuous-v0", textures="single")
-    backward = [Detection.BACKWARD] * 6 + [Detection.TRIGGER]
 
     def flight(**kwargs):
-        hierarchy = HierarchicalLandingAgent(
-            _ScriptPerTry([Detection.TRIGGER], backward), Scripted([Descent.DESCEND])
-        )
-        agent = SetPointHierarchy(hierarchy, **kwargs)
-        steps = 60 * agent.repeats * 2
-        trace, info, terminated = _run(agent, env, _above_pad(env, dx=6.0, height=4.0), steps)
-        return agent, trace, info, terminated
+        steps = 480 if kwargs.get("hold_seconds") == 0.5 else 120
+        return _missed_first_try(env, steps, **kwargs)
 
     agent, trace, info, terminated = flight(go_arounds=1, go_around_height=5.0)
     assert terminated and info["success"] and info["touchdown_on_pad"]
@@ -539,18 +547,12 @@ def test_a_go_around_waits_for_a_deck_that_heaves_no_more_than_its_spread():
 
     env = gym.make("deckland/LandingContinuous-v0", textures="single", hold_seconds=0.5,
                    settle_seconds=0.0)  # fmt: skip
-    backward = [Detection.BACKWARD] * 6 + [Detection.TRIGGER]
 
     def flight(timer, **kwargs):
-        hierarchy = HierarchicalLandingAgent(
-            _ScriptPerTry([Detection.TRIGGER], backward), Scripted([Descent.DESCEND])
-        )
-        agent = SetPointHierarchy(
-            hierarchy, hold_seconds=0.5, follower=DeckFollower(timer), go_arounds=1,
+        return _missed_first_try(
+            env, 480, hold_seconds=0.5, follower=DeckFollower(timer), go_arounds=1,
             go_around_height=5.0, go_around_spread=0.3, **kwargs,
         )  # fmt: skip
-        trace, info, terminated = _run(agent, env, _above_pad(env, dx=6.0, height=4.0), 480)
-        return agent, trace, info, terminated
 
     agent, _, info, terminated = flight(HeaveTimer())
     assert terminated and info["success"] and agent.go_arounds_flown == 1
