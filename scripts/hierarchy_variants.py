@@ -34,7 +34,11 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   seconds of range readings), around=<k> (the
   continuous forms: the first k aborts climb until the altimeter reads aroundat=<m>, 12 by
   default, and start again from detection; aroundsea=<m>: only where the deck's heave
-  spread no more when the abort came), hold=1 (the
+  spread no more when the abort came), closed=<s> (form=follow: the touchdown's centring
+  flown closed loop on the short step, for at most that long), rate=<1/s> (form=follow: the
+  share of the fix's offset a lateral set-point covers per second), within=<m> (form=follow:
+  the last descent holds its height while the fix is farther off), closedsea=<m> (closed=
+  only over a deck whose heave spreads no more), hold=1 (the
   continuous forms: each heave timer, timed=1's and a -timed final's, predicts the
   touchdown of set-points that descend MOVE_SECONDS of every step and hover for the rest,
   not of a descent to contact); e.g.
@@ -153,7 +157,8 @@ def variant(spec: str):
               "detmargin": None, "looks": "0", "oracle": None, "form": "land",
               "centre": None, "final": "ppo-marine", "climb": None,
               "hold": "0", "quiet": None, "standoff": None, "rise": None, "around": "0",
-              "aroundat": None, "aroundsea": None}  # fmt: skip
+              "aroundat": None, "aroundsea": None, "closed": None, "rate": None,
+              "within": None, "closedsea": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -220,6 +225,18 @@ def variant(spec: str):
         raise SystemExit("aroundat= and aroundsea= shape the go-around: add around=<k>")
     if "go_around_spread" in around and chosen["form"] != "follow":
         raise SystemExit("aroundsea= reads form=follow's heave timer; add form=follow")
+    closed_loop = {}
+    for key, name in (("closed", "centre_seconds"), ("rate", "centring_rate"),
+                      ("within", "descent_within"), ("closedsea", "centre_spread")):  # fmt: skip
+        if chosen[key] is not None:
+            if chosen["form"] != "follow":
+                raise SystemExit(f"{key}= shapes form=follow's touchdown; add form=follow")
+            try:
+                closed_loop[name] = float(chosen[key])
+            except ValueError:
+                raise SystemExit(f"{key}={chosen[key]}: give a number") from None
+    if "centre_spread" in closed_loop and "centre_seconds" not in closed_loop:
+        raise SystemExit("closedsea= gates closed='s centring: add closed=<s>")
     if chosen["hold"] not in ("0", "1"):
         raise SystemExit(f"hold={chosen['hold']}: use hold=1, or leave it out")
     timed_final = chosen["final"].endswith("-timed")
@@ -264,7 +281,11 @@ def variant(spec: str):
     elif chosen["form"] == "follow":
         follower = DeckFollower(**gate)
         agent = SetPointHierarchy(
-            agent, hold_seconds=FOLLOWING_HOLD_SECONDS, follower=follower, **abort_settings
+            agent,
+            hold_seconds=FOLLOWING_HOLD_SECONDS,
+            follower=follower,
+            **abort_settings,
+            **closed_loop,
         )
     elif chosen["form"] == "ppo":
         final = make_agent(chosen["final"], TASKS["continuous"].env_id)

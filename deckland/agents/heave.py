@@ -419,11 +419,20 @@ class DeckFollower:
     def climb(self, height: float, hold: float) -> float:
         """The climb set-point (m/s, negative down, within the set-point's range) at
         ``height`` m over the deck."""
-        top = float(SETPOINT_SCALE[2])
         fit = self._fit()
         closing = self.closing_speed + self.closing_per_metre * max(height - self.near, 0.0)
         if not self._quiet(fit, height, hold):
             closing = self.closing_per_metre * (height - self.standoff)
+        return self._with_deck(fit, hold, closing)
+
+    def keep(self, height: float, hold: float, over: float) -> float:
+        """The climb set-point (m/s, within the set-point's range) that keeps the drone
+        ``over`` m over the deck from ``height``: it moves with the deck and closes towards
+        that height at ``closing_per_metre`` per metre, as the standoff does."""
+        return self._with_deck(self._fit(), hold, self.closing_per_metre * (height - over))
+
+    def _with_deck(self, fit, hold: float, closing: float) -> float:
+        top = float(SETPOINT_SCALE[2])
         return float(np.clip(self._deck_speed(fit, hold) - closing, -top, top))
 
     def close_seconds(self, height: float) -> float:

@@ -66,7 +66,7 @@ import numpy as np
 
 from deckland import checks
 from deckland.agents.base import HeightEstimate
-from deckland.agents.expert import lateral_setpoints
+from deckland.agents.expert import CONTINUOUS_GAIN, lateral_setpoints
 from deckland.agents.heave import DeckFollower, HeaveTimer
 from deckland.classic.detector import PadRingDetector
 from deckland.envs.base import SETTLE_SECONDS, number_argument
@@ -180,6 +180,11 @@ class HierarchicalLandingAgent:
             raise RuntimeError(f"a go-around follows an abort, not the {self.phase} phase")
         self._new_attempt()
         self._enter("detection", "go-around")
+
+    def abort(self, why: str) -> None:
+        """End this try as the hierarchy's own checks would (``why``: the event), for a
+        touchdown flown outside it (``SetPointHierarchy(centre_seconds=...)``)."""
+        self._enter("abort", why)
 
     def observe(self, readings) -> None:
         """The drone's height above what is below it, from its range finder (its barometer
@@ -434,6 +439,10 @@ def _setpoint_of(action: Landing) -> np.ndarray:
 CLIMB = np.array([0.0, 0.0, 1.0, 0.0], np.float32)
 """The continuous landing's set-point that climbs straight up at full rate."""
 
+CENTRING_RATE = CONTINUOUS_GAIN / MOVE_SECONDS
+"""1/s: the share of the pad's offset the last descent's lateral set-point covers per
+second by default, the expert's (``lateral_setpoints``)."""
+
 FOLLOWING_HOLD_SECONDS = 0.5
 """s: the continuous landing's step for a last descent that follows the deck (with no
 settle): a quarter of a 2-s hold, short beside the hulls' heave periods of several
@@ -466,7 +475,24 @@ class SetPointHierarchy:
     (``abort_climb_to``) or hovers. ``go_around_spread`` (m; None: off) allows a go-around
     only where the deck's heave, as the follower's heave timer measured it when the abort
     came (its heights' spread, :attr:`~deckland.agents.heave.HeaveTimer.spread`), is no
-    larger: in a rough sea a second try risks a hard touchdown, and the abort stands."""
+    larger: in a rough sea a second try risks a hard touchdown, and the abort stands.
+
+    ``centre_seconds`` (s; None: off) flies the touchdown's centring closed loop on the
+    short step wherever the ring detector has a fix, where the hierarchy's own makes ~1 m
+    moves a hierarchy step apart: each frame's fix steers the set-point towards the pad
+    while the drone keeps the touchdown height over the deck (with the follower; else it
+    holds its height), and once the fix is within the hierarchy's ``land_within`` the last
+    descent starts. A frame without a fix hands the touchdown back to the hierarchy (its
+    looks, and the descent net's moves towards the part of the pad in view), and the try
+    aborts once its closed-loop centring has lasted ``centre_seconds``. ``centring_rate`` (1/s) is
+    the share of the fix's offset a lateral set-point covers per second, in the centring
+    and the last descent (the expert's by default). ``descent_within`` (m; None: off) holds
+    the last descent's height, above the hierarchy's ``ring_min_height``, while the fix
+    lies farther off than that on either axis. ``centre_spread`` (m; None: off) flies the
+    closed loop only over a deck whose heave the follower's heave timer measures spreading
+    no more, as ``go_around_spread`` does the go-around: over a rougher one the hierarchy's
+    own touchdown aborts more often, and its aborts keep the drone off a deck that would
+    meet it hard."""
 
     def __init__(
         self,
@@ -478,6 +504,10 @@ class SetPointHierarchy:
         go_arounds: int = 0,
         go_around_height: float = 12.0,
         go_around_spread: float | None = None,
+        centre_seconds: float | None = None,
+        centring_rate: float = CENTRING_RATE,
+        descent_within: float | None = None,
+        centre_spread: float | None = None,
     ) -> None:
         hold = number_argument("hold_seconds", hold_seconds)
         holds, settles = (MOVE_SECONDS / hold, SETTLE_SECONDS / hold) if hold > 0 else (0, 0)
@@ -531,6 +561,34 @@ class SetPointHierarchy:
                 "SetPointHierarchy go_around_spread reads the deck's heave from a follower's"
                 " heave timer: give follower=DeckFollower() too"
             )
+        if centre_seconds is not None and self.repeats == 1:
+            raise ValueError(
+                "SetPointHierarchy centre_seconds flies the centring on a short step: give"
+                f" hold_seconds under {MOVE_SECONDS:g}, e.g. 0.5"
+            )
+        self.centre_seconds = (
+            None
+            if centre_seconds is None
+            else checks.positive_number("SetPointHierarchy centre_seconds", centre_seconds)
+        )
+        self.centring_rate = checks.positive_number(
+            "SetPointHierarchy centring_rate", centring_rate
+        )
+        self.descent_within = (
+            None
+            if descent_within is None
+            else checks.positive_number("SetPointHierarchy descent_within", descent_within)
+        )
+        self.centre_spread = (
+            None
+            if centre_spread is None
+            else checks.number("SetPointHierarchy centre_spread", centre_spread, minimum=0.0)
+        )
+        if self.centre_spread is not None and (follower is None or centre_seconds is None):
+            raise ValueError(
+                "SetPointHierarchy centre_spread gates the closed-loop centring on the deck's"
+                " heave: give centre_seconds and follower=DeckFollower() too"
+            )
         self.action_space = TASKS["continuous"].action_space()
         self.setpoints = {a: _setpoint_of(a) for a in _STEPS if _STEPS[a].seconds > 0}
         self.reset()
@@ -541,6 +599,10 @@ class SetPointHierarchy:
         self.go_arounds_flown = 0
         self.abort_goes_around: bool | None = None
         """Whether the abort under way goes around (None: no abort under way)."""
+        self.centring = False
+        """Whether the closed-loop centring flies the touchdown now."""
+        self.centring_steps = 0
+        """Its short steps in this try."""
         self.queue: list[np.ndarray] = []
         """The rest of a hierarchy's step in the env's shorter steps."""
         self.stack: np.ndarray | None = None
@@ -570,6 +632,8 @@ class SetPointHierarchy:
     def act(self, observation: np.ndarray) -> np.ndarray:
         if self.queue:
             return self.queue.pop(0)
+        if self.centring:
+            return self._centre(observation)
         if not self.final:
             frames = observation
             if self.repeats > 1:
@@ -591,6 +655,10 @@ class SetPointHierarchy:
                 action = Landing(self.hierarchy.act(self._go_around(frames)))
             elif self.hierarchy.phase == "abort" and self._climbing():
                 return CLIMB.copy()
+            if self._centres(action):
+                # The hierarchy's own touchdown step is not flown: the closed loop takes over.
+                self.centring = True
+                return self._centre(observation)
             if action != Landing.LAND:
                 setpoint = self.setpoints[action]
                 hover = np.zeros_like(setpoint)
@@ -606,6 +674,7 @@ class SetPointHierarchy:
         step they are the env's own stack, the climb's last frames."""
         self.go_arounds_flown += 1
         self.abort_goes_around = None
+        self.centring_steps = 0
         self.hierarchy.go_around()
         if self.repeats == 1:
             return frames
@@ -613,6 +682,54 @@ class SetPointHierarchy:
         # step apart, not a hierarchy step.
         self.stack = np.repeat(frames[-1:], len(frames), 0)
         return self.stack
+
+    def _centres(self, action: Landing) -> bool:
+        """Whether the closed loop takes over the hierarchy's touchdown step ``action``: it
+        is on, the step was made on a fix (a move towards it, or the land), and the deck
+        heaves no more than ``centre_spread``."""
+        hierarchy = self.hierarchy
+        return (
+            self.centre_seconds is not None
+            and hierarchy.phase == "touchdown"
+            and hierarchy.fix is not None
+            and action != Landing.STOP
+            and (self.centre_spread is None or self.follower.timer.spread <= self.centre_spread)
+        )
+
+    def _centre(self, observation: np.ndarray) -> np.ndarray:
+        """One short step of the closed-loop centring at the touchdown height."""
+        hierarchy = self.hierarchy
+        height = hierarchy.height
+        fix = hierarchy.touchdown.offset(observation[-1], height)
+        hover = np.zeros(4, np.float32)
+        if fix is None:
+            # Back to the hierarchy's own step; its networks' frames start over, as after
+            # a go-around, for the stack holds none of the centring's.
+            self.centring = False
+            self.stack = np.repeat(observation[-1:], len(observation), 0)
+            return hover
+        if np.all(np.abs(fix) <= hierarchy.land_within):
+            self.centring = False
+            self.final = True
+            hierarchy.events.append((hierarchy.steps, "land"))
+            return self.final_setpoint(observation)
+        self.centring_steps += 1
+        if self.centring_steps * self.hold_seconds > self.centre_seconds:
+            self.centring = False
+            hierarchy.abort("not centred: centring timed out")
+            return hover
+        climb = self._keep(height, hierarchy.touchdown_height)
+        return np.array([*self._lateral(fix), climb, 0.0], np.float32)
+
+    def _lateral(self, fix: np.ndarray) -> np.ndarray:
+        return lateral_setpoints((fix * (self.centring_rate / CENTRING_RATE))[None])[0]
+
+    def _keep(self, height: float, over: float) -> float:
+        """The vertical set-point that keeps ``over`` m over the deck with the follower,
+        else holds the height."""
+        if self.follower is None:
+            return 0.0
+        return self.follower.keep(height, self.hold_seconds, over) / SETPOINT_SCALE[2]
 
     def _may_go_around(self) -> bool:
         """Whether the abort just come may go around: a go-around left, and a deck that
@@ -637,11 +754,23 @@ class SetPointHierarchy:
         the ring detector's fix."""
         height = self.hierarchy.height
         offset = self.hierarchy.touchdown.offset(observation[-1], height)
-        lateral = np.zeros(2) if offset is None else lateral_setpoints(offset[None])[0]
+        lateral = np.zeros(2) if offset is None else self._lateral(offset)
         climb = -self.descent_setpoint
         if self.follower is not None:
             climb = self.follower.climb(height, self.hold_seconds) / SETPOINT_SCALE[2]
+        if self._off_course(offset, height):
+            climb = self._keep(height, height)
         return np.array([*lateral, climb, 0.0], np.float32)
+
+    def _off_course(self, offset: np.ndarray | None, height: float) -> bool:
+        """Whether the last descent holds its height: its fix lies off by more than
+        ``descent_within``, high enough for the ring to be whole."""
+        return (
+            self.descent_within is not None
+            and offset is not None
+            and height > self.hierarchy.ring_min_height
+            and bool(np.any(np.abs(offset) > self.descent_within))
+        )
 
 
 FOLLOWING_GO_AROUNDS = 2

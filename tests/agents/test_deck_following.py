@@ -135,6 +135,9 @@ def test_the_follower_moves_with_the_deck_and_closes_on_it_slowly():
     assert follower.climb(0.5, 0.5) == pytest.approx(deck_speed - 0.3, abs=0.03)
     assert follower.climb(1.0, 0.5) == pytest.approx(deck_speed - 0.5, abs=0.03)
     assert follower.climb(5.0, 0.5) == -0.5  # capped at the full descent
+    # Keeping a height over the deck: its speed, less half of each metre too high.
+    assert follower.keep(2.0, 0.5, over=2.5) == pytest.approx(deck_speed + 0.25, abs=0.03)
+    assert follower.keep(2.5, 0.5, over=2.5) == pytest.approx(deck_speed, abs=0.03)
     for bad in ({"closing_speed": 0.0}, {"near": -1.0}, {"lead": math.nan}):
         with pytest.raises(ValueError, match="DeckFollower"):
             DeckFollower(**bad)

@@ -606,3 +606,125 @@ def test_a_go_around_is_refused_a_negative_count_and_needs_an_abort():
         SetPointHierarchy(hierarchy, abort_climb_to=float("nan"))
     with pytest.raises(RuntimeError, match="follows an abort"):
         hierarchy.go_around()
+
+
+def _touchdown_agent(**agent_kwargs):
+    """A continuous hierarchy on the short step with a follower, and its env."""
+    from deckland.agents.heave import DeckFollower
+    from deckland.agents.hierarchy import SetPointHierarchy
+
+    env = gym.make("deckland/LandingContinuous-v0", textures="single", hold_seconds=0.5,
+                   settle_seconds=0.0)  # fmt: skip
+    hierarchy = HierarchicalLandingAgent(Scripted([Detection.TRIGGER]), Scripted([Descent.DESCEND]))
+    agent_kwargs.setdefault("follower", DeckFollower())
+    agent = SetPointHierarchy(hierarchy, hold_seconds=0.5, **agent_kwargs)
+    return agent, env
+
+
+def _touchdown_flight(dx: float, steps: int = 60, **agent_kwargs):
+    """That hierarchy's flight from 2.4 m, ``dx`` m behind the pad (at the touchdown height
+    at once): the agent, its set-points, the last info and whether it touched down."""
+    agent, env = _touchdown_agent(**agent_kwargs)
+    trace, info, terminated = _run(agent, env, _above_pad(env, dx=-dx, height=2.4), steps)
+    return agent, trace, info, terminated
+
+
+def test_the_closed_loop_centring_steers_onto_the_pad_at_the_touchdown_height():
+    """With ``centre_seconds`` the touchdown's centring is flown one short step at a time:
+    0.8 m behind the pad (outside ``land_within``) the drone steers forward while it keeps
+    its height, then starts the last descent and lands near the pad's centre; the
+    hierarchy's own touchdown instead makes its ~1 m move, a held macro set-point."""
+    agent, trace, info, terminated = _touchdown_flight(0.8, centre_seconds=15.0)
+    assert terminated and info["success"] and abs(info["touchdown_offset"][0]) < 0.3
+    centring = [(action, height) for phase, action, height in trace if phase == "touchdown"]
+    assert len(centring) >= 2 and all(a[0] > 0 for a, _ in centring)
+    assert all(abs(h - 2.4) < 0.2 for _, h in centring)  # it held the touchdown height
+    assert [why for _, why in agent.events][-1] == "land"
+    # Twice the centring rate, twice the first lateral set-point (0.45 of 0.8 m per second).
+    assert centring[0][0][0] == pytest.approx(0.45 * 0.8, abs=0.05)
+    _, faster, *_ = _touchdown_flight(0.8, steps=1, centre_seconds=15.0, centring_rate=0.9)
+    assert faster[0][1][0] == pytest.approx(2 * centring[0][0][0], rel=1e-5)
+    forward = agent.setpoints[Landing.FORWARD]
+    agent, trace, *_ = _touchdown_flight(0.8, steps=8)
+    assert any(np.array_equal(action, forward) for _, action, _ in trace)
+
+
+def test_the_closed_loop_centring_hands_a_lost_fix_back_and_aborts_past_its_time():
+    """The closed loop flies only on a fix: over bare ground the hierarchy's own touchdown
+    looks three times and aborts, as without it; a fix lost mid-centring hands the
+    touchdown back to the hierarchy's steps (its networks' frames started over); and a
+    pad not centred on within ``centre_seconds`` aborts the try."""
+    closed, trace, _, terminated = _touchdown_flight(6.0, steps=40, centre_seconds=15.0)
+    plain, plain_trace, *_ = _touchdown_flight(6.0, steps=40)
+    assert not terminated and closed.phase == "abort"
+    assert closed.events == plain.events
+    assert closed.events[-1][1] == "marker not confirmed at touchdown"
+    pairs = zip(trace, plain_trace, strict=True)
+    assert all(np.array_equal(a, b) for (_, a, _), (_, b, _) in pairs)
+
+    class FixTwice:
+        """The ring detector's fix in its first two frames only."""
+
+        def __init__(self, detector):
+            self.detector, self.calls = detector, 0
+
+        def offset(self, frame, height):
+            self.calls += 1
+            return self.detector.offset(frame, height) if self.calls <= 2 else None
+
+    agent, env = _touchdown_agent(centre_seconds=15.0)
+    agent.hierarchy.touchdown = FixTwice(agent.hierarchy.touchdown)
+    obs, info = env.reset(seed=0, options=_above_pad(env, dx=-0.8, height=2.4))
+    agent.reset()
+    agent.observe(agent_view(info, agent))
+    first = agent.act(obs)  # the hierarchy's fix, and the closed loop's first set-point
+    assert agent.centring and first[0] > 0
+    obs, *_ = env.step(first)
+    assert np.array_equal(agent.act(obs), np.zeros(4, np.float32))  # no fix: handed back
+    assert not agent.centring and np.all(agent.stack == obs[-1])
+    closed, _, _, terminated = _touchdown_flight(0.8, steps=10, centre_seconds=0.5)
+    assert not terminated and closed.events[-1][1] == "not centred: centring timed out"
+
+
+def test_the_closed_loop_centring_flies_only_over_a_deck_that_heaves_no_more_than_its_spread():
+    """With ``centre_spread`` the closed loop takes over only where the follower's heave
+    timer reads the deck's spread no larger: over a still pad it centres as without the
+    gate; where the timer reads a rough deck the hierarchy's own ~1 m move is flown."""
+    from deckland.agents.heave import DeckFollower, HeaveTimer
+
+    class RoughDeck(HeaveTimer):
+        spread = 0.6  # m: what the timer reads over a sea-state-5 deck
+
+    calm, trace, *_ = _touchdown_flight(0.8, steps=1, centre_seconds=15.0, centre_spread=0.3)
+    assert calm.centring and trace[0][1][0] > 0
+    rough, trace, *_ = _touchdown_flight(
+        0.8, steps=1, centre_seconds=15.0, centre_spread=0.3, follower=DeckFollower(RoughDeck())
+    )
+    assert not rough.centring
+    assert np.array_equal(trace[0][1], rough.setpoints[Landing.FORWARD])
+    with pytest.raises(ValueError, match="centre_spread"):
+        _touchdown_agent(centre_spread=0.3)
+
+
+def test_the_last_descent_holds_its_height_while_the_fix_is_off_by_more_than_descent_within():
+    """With ``descent_within`` the last descent, entered 0.4 m off the pad (inside
+    ``land_within``), first steers there at its height, then descends and lands centred;
+    without it, it descends from the first set-point."""
+    agent, trace, info, terminated = _touchdown_flight(0.4, descent_within=0.2)
+    assert terminated and info["success"] and abs(info["touchdown_offset"][0]) < 0.3
+    held = [a for phase, a, _ in trace if phase == "final descent"]
+    assert held[0][0] > 0 and abs(held[0][2]) < 0.1 and min(a[2] for a in held) < -0.3
+    agent, trace, *_ = _touchdown_flight(0.4, steps=3)
+    assert trace[0][1][2] < -0.3
+
+
+def test_the_closed_loop_touchdown_options_are_checked():
+    from deckland.agents.hierarchy import SetPointHierarchy
+
+    hierarchy = HierarchicalLandingAgent(Scripted([Detection.TRIGGER]), Scripted([Descent.DESCEND]))
+    with pytest.raises(ValueError, match="short step"):
+        SetPointHierarchy(hierarchy, centre_seconds=15.0)
+    for bad in ({"centre_seconds": 0.0}, {"centring_rate": float("nan")},
+                {"descent_within": -0.1}):  # fmt: skip
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            SetPointHierarchy(hierarchy, hold_seconds=0.5, **bad)
