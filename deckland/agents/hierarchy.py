@@ -783,9 +783,20 @@ FOLLOWING_GO_AROUND_SPREAD = 0.4
 try adds touchdowns that are often hard (docs: benchmark)."""
 
 
+FOLLOWING_CENTRE_SECONDS = 15.0
+"""s: its closed-loop centring at the touchdown height, at most this long in a try."""
+FOLLOWING_CENTRING_RATE = 0.9
+"""1/s: the share of the pad's offset its lateral set-points cover per second, twice the
+expert's (chosen on validation, docs: benchmark)."""
+FOLLOWING_CENTRE_SPREAD = FOLLOWING_GO_AROUND_SPREAD
+"""m: its closed-loop centring only over a deck whose heave spreads no more, the
+go-around's gate; over a rougher deck the hierarchy's own touchdown flies."""
+
+
 def following_hierarchy(hierarchy: HierarchicalLandingAgent) -> SetPointHierarchy:
     """``hierarchy`` as ``hierarchy-marine-following`` flies it: on the continuous landing's
-    0.5-s steps, its last descent following the deck down, and its aborts going around."""
+    0.5-s steps, its touchdown centred closed loop over a calm deck, its last descent
+    following the deck down, and its aborts going around."""
     return SetPointHierarchy(
         hierarchy,
         hold_seconds=FOLLOWING_HOLD_SECONDS,
@@ -794,6 +805,9 @@ def following_hierarchy(hierarchy: HierarchicalLandingAgent) -> SetPointHierarch
         go_arounds=FOLLOWING_GO_AROUNDS,
         go_around_height=FOLLOWING_GO_AROUND_HEIGHT,
         go_around_spread=FOLLOWING_GO_AROUND_SPREAD,
+        centre_seconds=FOLLOWING_CENTRE_SECONDS,
+        centring_rate=FOLLOWING_CENTRING_RATE,
+        centre_spread=FOLLOWING_CENTRE_SPREAD,
     )
 
 

@@ -164,6 +164,10 @@ def test_a_hierarchy_flies_over_each_shipped_pair_of_networks_and_no_other():
     assert following.go_around_spread == flown.FOLLOWING_GO_AROUND_SPREAD
     assert following.abort_climb_to == following.go_around_height
     assert following.go_around_height == flown.FOLLOWING_GO_AROUND_HEIGHT
+    # Over a deck that heaves little its touchdown is centred closed loop.
+    assert following.centre_seconds == flown.FOLLOWING_CENTRE_SECONDS
+    assert following.centring_rate == flown.FOLLOWING_CENTRING_RATE > flown.CENTRING_RATE
+    assert following.centre_spread == flown.FOLLOWING_CENTRE_SPREAD
     assert make_agent("hierarchy-marine-continuous", CONTINUOUS).follower is None
     with pytest.raises(ValueError, match=f"plays {CONTINUOUS}, not {landing}"):
         make_agent("hierarchy-marine-following", landing)
