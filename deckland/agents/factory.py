@@ -9,9 +9,10 @@
   with ``-continuous`` after that (``hierarchy-marine-continuous``): on the continuous
   landing, its last descent closed loop (``SetPointHierarchy``); with ``-following``
   instead (``hierarchy-marine-following``): on the continuous landing's short steps
-  (``hold_seconds=0.5, settle_seconds=0``), its last descent following the deck's heave
-  down (``DeckFollower``), and an abort climbing to 12 m and, over a deck that heaves
-  little, starting again from detection (at most twice);
+  (``hold_seconds=0.5, settle_seconds=0``), its touchdown centred closed loop over a
+  deck that heaves little, its last descent following the deck's heave down
+  (``DeckFollower``), and an abort climbing to 12 m and, over a deck that heaves little,
+  starting again from detection (at most twice);
 * any agent of the continuous landing with ``-guarded`` after its name
   (``ppo-marine-guarded``): low down, it descends only while the camera sees the pad
   beneath it (``PadGuard``); with ``-guarded-timed`` (``ppo-marine-guarded-timed``): the

@@ -184,6 +184,8 @@ class HierarchicalLandingAgent:
     def abort(self, why: str) -> None:
         """End this try as the hierarchy's own checks would (``why``: the event), for a
         touchdown flown outside it (``SetPointHierarchy(centre_seconds=...)``)."""
+        if self.phase == "abort":
+            raise RuntimeError(f"this try has already aborted; it cannot abort again ({why})")
         self._enter("abort", why)
 
     def observe(self, readings) -> None:
@@ -436,6 +438,8 @@ def _setpoint_of(action: Landing) -> np.ndarray:
     )
 
 
+_MOVES = (Landing.FORWARD, Landing.BACKWARD, Landing.LEFT, Landing.RIGHT)
+
 CLIMB = np.array([0.0, 0.0, 1.0, 0.0], np.float32)
 """The continuous landing's set-point that climbs straight up at full rate."""
 
@@ -574,20 +578,37 @@ class SetPointHierarchy:
         self.centring_rate = checks.positive_number(
             "SetPointHierarchy centring_rate", centring_rate
         )
+        if self.centring_rate * hold > 1.0:
+            raise ValueError(
+                f"SetPointHierarchy centring_rate={centring_rate!r} covers more than the whole"
+                f" offset in one {hold:g}-s set-point and overshoots the pad: give at most"
+                f" {1.0 / hold:g}"
+            )
         self.descent_within = (
             None
             if descent_within is None
             else checks.positive_number("SetPointHierarchy descent_within", descent_within)
         )
+        if self.descent_within is not None and self.descent_within >= hierarchy.land_within:
+            raise ValueError(
+                f"SetPointHierarchy descent_within={descent_within!r} holds nothing: the last"
+                f" descent starts within the hierarchy's land_within={hierarchy.land_within:g}"
+                " m; give less"
+            )
         self.centre_spread = (
             None
             if centre_spread is None
             else checks.number("SetPointHierarchy centre_spread", centre_spread, minimum=0.0)
         )
-        if self.centre_spread is not None and (follower is None or centre_seconds is None):
+        if self.centre_spread is not None and centre_seconds is None:
             raise ValueError(
-                "SetPointHierarchy centre_spread gates the closed-loop centring on the deck's"
-                " heave: give centre_seconds and follower=DeckFollower() too"
+                "SetPointHierarchy centre_spread gates the closed-loop centring: give"
+                " centre_seconds too"
+            )
+        if self.centre_spread is not None and follower is None:
+            raise ValueError(
+                "SetPointHierarchy centre_spread reads the deck's heave from a follower's"
+                " heave timer: give follower=DeckFollower() too"
             )
         self.action_space = TASKS["continuous"].action_space()
         self.setpoints = {a: _setpoint_of(a) for a in _STEPS if _STEPS[a].seconds > 0}
@@ -599,9 +620,9 @@ class SetPointHierarchy:
         self.go_arounds_flown = 0
         self.abort_goes_around: bool | None = None
         """Whether the abort under way goes around (None: no abort under way)."""
-        self.centring = False
+        self.closed_loop = False
         """Whether the closed-loop centring flies the touchdown now."""
-        self.centring_steps = 0
+        self.closed_loop_steps = 0
         """Its short steps in this try."""
         self.queue: list[np.ndarray] = []
         """The rest of a hierarchy's step in the env's shorter steps."""
@@ -619,6 +640,7 @@ class SetPointHierarchy:
         """Start at the last descent, as where the hierarchy would land (for trials of the
         touchdown alone, ``deckland.studies.heave_timing``)."""
         self.queue = []
+        self.closed_loop = False
         self.final = True
 
     @property
@@ -632,8 +654,8 @@ class SetPointHierarchy:
     def act(self, observation: np.ndarray) -> np.ndarray:
         if self.queue:
             return self.queue.pop(0)
-        if self.centring:
-            return self._centre(observation)
+        if self.closed_loop:
+            return self._closed_loop_step(observation)
         if not self.final:
             frames = observation
             if self.repeats > 1:
@@ -655,10 +677,11 @@ class SetPointHierarchy:
                 action = Landing(self.hierarchy.act(self._go_around(frames)))
             elif self.hierarchy.phase == "abort" and self._climbing():
                 return CLIMB.copy()
-            if self._centres(action):
-                # The hierarchy's own touchdown step is not flown: the closed loop takes over.
-                self.centring = True
-                return self._centre(observation)
+            if self._closed_loop_takes_over(action):
+                # Its ~1 m move, a hierarchy step long, would overshoot in a gust; short
+                # steps on each frame's fix do not.
+                self.closed_loop = True
+                return self._closed_loop_step(observation)
             if action != Landing.LAND:
                 setpoint = self.setpoints[action]
                 hover = np.zeros_like(setpoint)
@@ -674,54 +697,60 @@ class SetPointHierarchy:
         step they are the env's own stack, the climb's last frames."""
         self.go_arounds_flown += 1
         self.abort_goes_around = None
-        self.centring_steps = 0
+        self.closed_loop_steps = 0
         self.hierarchy.go_around()
         if self.repeats == 1:
             return frames
-        # The networks' frames start over as at a reset: the climb's were taken a short
-        # step apart, not a hierarchy step.
+        # The climb's frames were taken a short step apart, not a hierarchy step.
+        return self._restart_frames(frames)
+
+    def _restart_frames(self, frames: np.ndarray) -> np.ndarray:
+        """The networks' frames started over from the latest one, as at a reset."""
         self.stack = np.repeat(frames[-1:], len(frames), 0)
         return self.stack
 
-    def _centres(self, action: Landing) -> bool:
-        """Whether the closed loop takes over the hierarchy's touchdown step ``action``: it
-        is on, the step was made on a fix (a move towards it, or the land), and the deck
-        heaves no more than ``centre_spread``."""
+    def _closed_loop_takes_over(self, action: Landing) -> bool:
+        """Whether the closed loop flies the hierarchy's touchdown step ``action``: it is
+        on, the step is a move towards a fix, and the deck heaves no more than
+        ``centre_spread``. The hierarchy counted the move among its corrections, so its
+        ``max_corrections`` also bounds how often the closed loop takes over in a try."""
         hierarchy = self.hierarchy
         return (
             self.centre_seconds is not None
             and hierarchy.phase == "touchdown"
             and hierarchy.fix is not None
-            and action != Landing.STOP
-            and (self.centre_spread is None or self.follower.timer.spread <= self.centre_spread)
+            and action in _MOVES
+            and self._calm(self.centre_spread)
         )
 
-    def _centre(self, observation: np.ndarray) -> np.ndarray:
+    def _closed_loop_step(self, observation: np.ndarray) -> np.ndarray:
         """One short step of the closed-loop centring at the touchdown height."""
         hierarchy = self.hierarchy
         height = hierarchy.height
         fix = hierarchy.touchdown.offset(observation[-1], height)
         hover = np.zeros(4, np.float32)
         if fix is None:
-            # Back to the hierarchy's own step; its networks' frames start over, as after
-            # a go-around, for the stack holds none of the centring's.
-            self.centring = False
-            self.stack = np.repeat(observation[-1:], len(observation), 0)
+            # The hierarchy's own step follows, on frames of its step's spacing: the stack
+            # holds none of the closed loop's.
+            self.closed_loop = False
+            self._restart_frames(observation)
             return hover
         if np.all(np.abs(fix) <= hierarchy.land_within):
-            self.centring = False
+            self.closed_loop = False
             self.final = True
             hierarchy.events.append((hierarchy.steps, "land"))
             return self.final_setpoint(observation)
-        self.centring_steps += 1
-        if self.centring_steps * self.hold_seconds > self.centre_seconds:
-            self.centring = False
+        self.closed_loop_steps += 1
+        if self.closed_loop_steps * self.hold_seconds > self.centre_seconds:
+            self.closed_loop = False
             hierarchy.abort("not centred: centring timed out")
             return hover
         climb = self._keep(height, hierarchy.touchdown_height)
         return np.array([*self._lateral(fix), climb, 0.0], np.float32)
 
     def _lateral(self, fix: np.ndarray) -> np.ndarray:
+        """The lateral set-points towards the pad at ``fix`` (m, body frame) at
+        ``centring_rate``."""
         return lateral_setpoints((fix * (self.centring_rate / CENTRING_RATE))[None])[0]
 
     def _keep(self, height: float, over: float) -> float:
@@ -737,9 +766,12 @@ class SetPointHierarchy:
         of (an abort above the range finder's reach) spreads 0 m."""
         if self.go_arounds_flown >= self.go_arounds:
             return False
-        return self.go_around_spread is None or (
-            self.follower.timer.spread <= self.go_around_spread
-        )
+        return self._calm(self.go_around_spread)
+
+    def _calm(self, spread: float | None) -> bool:
+        """Whether the follower's heave timer measured the deck's heights spreading no more
+        than ``spread`` m (None: no gate)."""
+        return spread is None or self.follower.timer.spread <= spread
 
     def _climbing(self) -> bool:
         return self.abort_climb_to is not None and not self._altimeter_reads(self.abort_climb_to)
@@ -785,12 +817,13 @@ try adds touchdowns that are often hard (docs: benchmark)."""
 
 FOLLOWING_CENTRE_SECONDS = 15.0
 """s: its closed-loop centring at the touchdown height, at most this long in a try."""
-FOLLOWING_CENTRING_RATE = 0.9
-"""1/s: the share of the pad's offset its lateral set-points cover per second, twice the
-expert's (chosen on validation, docs: benchmark)."""
+FOLLOWING_CENTRING_RATE = 2 * CENTRING_RATE
+"""1/s: the share of the pad's offset its lateral set-points cover per second, in the
+closed-loop centring and in every last descent, whatever the sea (chosen on validation,
+docs: benchmark)."""
 FOLLOWING_CENTRE_SPREAD = FOLLOWING_GO_AROUND_SPREAD
 """m: its closed-loop centring only over a deck whose heave spreads no more, the
-go-around's gate; over a rougher deck the hierarchy's own touchdown flies."""
+go-around's gate; over a rougher deck the hierarchy's own touchdown moves fly."""
 
 
 def following_hierarchy(hierarchy: HierarchicalLandingAgent) -> SetPointHierarchy:

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import deckland  # noqa: F401  (registers the envs)
+from deckland.agents.heave import DeckFollower, HeaveTimer
 from deckland.agents.hierarchy import HierarchicalLandingAgent
 from deckland.envs.base import agent_view
 from deckland.envs.tasks import DescentAction as Descent
@@ -465,6 +466,10 @@ def test_an_abort_on_the_continuous_landing_climbs_clear_of_the_deck_then_hovers
     assert all(a[2] == 0.0 for a in actions[1:]) and max(heights) < 3.0
 
 
+class RoughDeck(HeaveTimer):
+    spread = 0.6  # m: what the timer reads over a sea-state-5 deck
+
+
 class _ScriptPerTry:
     """A detection sub-agent that plays one script per try at the pad: a reset after it has
     acted (the hierarchy's return to detection) starts the next script."""
@@ -539,11 +544,7 @@ def test_a_go_around_waits_for_a_deck_that_heaves_no_more_than_its_spread():
     measured the deck's spread no larger when the abort came: over a still pad the same
     flight as without it goes around and lands; where the timer reads a rough deck the abort
     stands, and with ``abort_climb_to`` the drone climbs there and hovers."""
-    from deckland.agents.heave import DeckFollower, HeaveTimer
     from deckland.agents.hierarchy import SetPointHierarchy
-
-    class RoughDeck(HeaveTimer):
-        spread = 0.6  # m: what the timer reads over a sea-state-5 deck
 
     env = gym.make("deckland/LandingContinuous-v0", textures="single", hold_seconds=0.5,
                    settle_seconds=0.0)  # fmt: skip
@@ -610,7 +611,6 @@ def test_a_go_around_is_refused_a_negative_count_and_needs_an_abort():
 
 def _touchdown_agent(**agent_kwargs):
     """A continuous hierarchy on the short step with a follower, and its env."""
-    from deckland.agents.heave import DeckFollower
     from deckland.agents.hierarchy import SetPointHierarchy
 
     env = gym.make("deckland/LandingContinuous-v0", textures="single", hold_seconds=0.5,
@@ -639,7 +639,12 @@ def test_the_closed_loop_centring_steers_onto_the_pad_at_the_touchdown_height():
     centring = [(action, height) for phase, action, height in trace if phase == "touchdown"]
     assert len(centring) >= 2 and all(a[0] > 0 for a, _ in centring)
     assert all(abs(h - 2.4) < 0.2 for _, h in centring)  # it held the touchdown height
-    assert [why for _, why in agent.events][-1] == "land"
+    assert [why for _, why in agent.events].count("land") == 1
+    assert agent.events[-1][1] == "land"
+    # Centred at once, the hierarchy's own land starts the last descent, as without it.
+    centred, *_ = _touchdown_flight(0.2, steps=2, centre_seconds=15.0)
+    assert centred.phase == "final descent" and not centred.closed_loop
+    assert [why for _, why in centred.events].count("land") == 1
     # Twice the centring rate, twice the first lateral set-point (0.45 of 0.8 m per second).
     assert centring[0][0][0] == pytest.approx(0.45 * 0.8, abs=0.05)
     _, faster, *_ = _touchdown_flight(0.8, steps=1, centre_seconds=15.0, centring_rate=0.9)
@@ -678,32 +683,38 @@ def test_the_closed_loop_centring_hands_a_lost_fix_back_and_aborts_past_its_time
     agent.reset()
     agent.observe(agent_view(info, agent))
     first = agent.act(obs)  # the hierarchy's fix, and the closed loop's first set-point
-    assert agent.centring and first[0] > 0
+    assert agent.closed_loop and first[0] > 0
     obs, *_ = env.step(first)
     assert np.array_equal(agent.act(obs), np.zeros(4, np.float32))  # no fix: handed back
-    assert not agent.centring and np.all(agent.stack == obs[-1])
+    assert not agent.closed_loop and np.all(agent.stack == obs[-1])
+    obs, *_ = env.step(np.zeros(4, np.float32))
+    agent.act(obs)  # the hierarchy's own step: its first look without the pad
+    assert agent.hierarchy.unconfirmed == 1 and not agent.closed_loop
     closed, _, _, terminated = _touchdown_flight(0.8, steps=10, centre_seconds=0.5)
     assert not terminated and closed.events[-1][1] == "not centred: centring timed out"
+    # A go-around's try gets the whole centring time again: one closed-loop set-point each.
+    agent, trace, *_ = _touchdown_flight(
+        0.8, steps=160, centre_seconds=0.5, go_arounds=1, go_around_height=5.0
+    )
+    whys = [why for _, why in agent.events]
+    assert whys.count("not centred: centring timed out") == 2 and "go-around" in whys
+    forward = agent.setpoints[Landing.FORWARD]
+    steered = [a for phase, a, _ in trace if phase == "touchdown" and a[0] > 0]
+    assert len([a for a in steered if not np.array_equal(a, forward)]) == 2
 
 
 def test_the_closed_loop_centring_flies_only_over_a_deck_that_heaves_no_more_than_its_spread():
     """With ``centre_spread`` the closed loop takes over only where the follower's heave
     timer reads the deck's spread no larger: over a still pad it centres as without the
     gate; where the timer reads a rough deck the hierarchy's own ~1 m move is flown."""
-    from deckland.agents.heave import DeckFollower, HeaveTimer
-
-    class RoughDeck(HeaveTimer):
-        spread = 0.6  # m: what the timer reads over a sea-state-5 deck
-
     calm, trace, *_ = _touchdown_flight(0.8, steps=1, centre_seconds=15.0, centre_spread=0.3)
-    assert calm.centring and trace[0][1][0] > 0
+    _, ungated, *_ = _touchdown_flight(0.8, steps=1, centre_seconds=15.0)
+    assert calm.closed_loop and np.array_equal(trace[0][1], ungated[0][1])
     rough, trace, *_ = _touchdown_flight(
         0.8, steps=1, centre_seconds=15.0, centre_spread=0.3, follower=DeckFollower(RoughDeck())
     )
-    assert not rough.centring
+    assert not rough.closed_loop
     assert np.array_equal(trace[0][1], rough.setpoints[Landing.FORWARD])
-    with pytest.raises(ValueError, match="centre_spread"):
-        _touchdown_agent(centre_spread=0.3)
 
 
 def test_the_last_descent_holds_its_height_while_the_fix_is_off_by_more_than_descent_within():
@@ -728,3 +739,14 @@ def test_the_closed_loop_touchdown_options_are_checked():
                 {"descent_within": -0.1}):  # fmt: skip
         with pytest.raises(ValueError, match=next(iter(bad))):
             SetPointHierarchy(hierarchy, hold_seconds=0.5, **bad)
+    with pytest.raises(ValueError, match="overshoots the pad: give at most 2"):
+        SetPointHierarchy(hierarchy, hold_seconds=0.5, centring_rate=3.0)
+    with pytest.raises(ValueError, match="land_within=0.5 m; give less"):
+        SetPointHierarchy(hierarchy, hold_seconds=0.5, descent_within=0.5)
+    with pytest.raises(ValueError, match="give centre_seconds too"):
+        SetPointHierarchy(hierarchy, hold_seconds=0.5, centre_spread=0.3)
+    with pytest.raises(ValueError, match="give follower=DeckFollower"):
+        SetPointHierarchy(hierarchy, hold_seconds=0.5, centre_seconds=15.0, centre_spread=0.3)
+    hierarchy.abort("a test")
+    with pytest.raises(RuntimeError, match="already aborted"):
+        hierarchy.abort("a test")
