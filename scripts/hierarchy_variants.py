@@ -280,13 +280,16 @@ def variant(spec: str):
         agent = SetPointHierarchy(agent, **abort_settings)
     elif chosen["form"] == "follow":
         follower = DeckFollower(**gate)
-        agent = SetPointHierarchy(
-            agent,
-            hold_seconds=FOLLOWING_HOLD_SECONDS,
-            follower=follower,
-            **abort_settings,
-            **closed_loop,
-        )
+        try:
+            agent = SetPointHierarchy(
+                agent,
+                hold_seconds=FOLLOWING_HOLD_SECONDS,
+                follower=follower,
+                **abort_settings,
+                **closed_loop,
+            )
+        except ValueError as error:
+            raise SystemExit(str(error)) from None
     elif chosen["form"] == "ppo":
         final = make_agent(chosen["final"], TASKS["continuous"].env_id)
         if held and timed_final:

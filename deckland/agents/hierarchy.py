@@ -482,21 +482,21 @@ class SetPointHierarchy:
     larger: in a rough sea a second try risks a hard touchdown, and the abort stands.
 
     ``centre_seconds`` (s; None: off) flies the touchdown's centring closed loop on the
-    short step wherever the ring detector has a fix, where the hierarchy's own makes ~1 m
-    moves a hierarchy step apart: each frame's fix steers the set-point towards the pad
+    short step: where the hierarchy's touchdown would make its ~1 m move towards a fix, a
+    hierarchy step long, each frame's fix steers the set-point towards the pad instead,
     while the drone keeps the touchdown height over the deck (with the follower; else it
-    holds its height), and once the fix is within the hierarchy's ``land_within`` the last
+    holds its height). Once the fix is within the hierarchy's ``land_within`` the last
     descent starts. A frame without a fix hands the touchdown back to the hierarchy (its
     looks, and the descent net's moves towards the part of the pad in view), and the try
-    aborts once its closed-loop centring has lasted ``centre_seconds``. ``centring_rate`` (1/s) is
-    the share of the fix's offset a lateral set-point covers per second, in the centring
-    and the last descent (the expert's by default). ``descent_within`` (m; None: off) holds
-    the last descent's height, above the hierarchy's ``ring_min_height``, while the fix
-    lies farther off than that on either axis. ``centre_spread`` (m; None: off) flies the
-    closed loop only over a deck whose heave the follower's heave timer measures spreading
-    no more, as ``go_around_spread`` does the go-around: over a rougher one the hierarchy's
-    own touchdown aborts more often, and its aborts keep the drone off a deck that would
-    meet it hard."""
+    aborts once its closed-loop centring has lasted ``centre_seconds``.
+    ``centring_rate`` (1/s) is the share of the fix's offset a lateral set-point covers
+    per second, in the centring and the last descent (the expert's by default).
+    ``descent_within`` (m; None: off) holds the last descent's height, above the
+    hierarchy's ``ring_min_height``, while the fix lies farther off than that on either
+    axis. ``centre_spread`` (m; None: off) flies the closed loop only over a deck whose
+    heave the follower's heave timer measures spreading no more, as ``go_around_spread``
+    does the go-around: over a rougher one the hierarchy's own touchdown aborts more
+    often, and its aborts keep the drone off a deck that would meet it hard."""
 
     def __init__(
         self,
