@@ -65,6 +65,12 @@ def positive_number(name: str, value) -> float:
     return number(name, value, above=0.0)
 
 
+def optional(check: Callable, name: str, value, **limits):
+    """``value`` checked by ``check`` (e.g. :func:`positive_number`), or None where it is
+    None: an option that is off."""
+    return None if value is None else check(name, value, **limits)
+
+
 def output_folder(name: str, path: str | Path) -> Path:
     """A folder that can be written: it exists as a folder or can be made. Checked before
     any work, so a long job does not fail at its end."""

@@ -366,16 +366,12 @@ class DeckFollower:
         )
         self.near = checks.number("DeckFollower near", near, minimum=0.0)
         self.lead = checks.number("DeckFollower lead", lead, minimum=0.0)
-        self.quiet_rise = (
-            None
-            if quiet_rise is None
-            else checks.number("DeckFollower quiet_rise", quiet_rise, minimum=0.0)
+        self.quiet_rise = checks.optional(
+            checks.number, "DeckFollower quiet_rise", quiet_rise, minimum=0.0
         )
         self.standoff = checks.positive_number("DeckFollower standoff", standoff)
-        self.rise_window = (
-            None
-            if rise_window is None
-            else checks.positive_number("DeckFollower rise_window", rise_window)
+        self.rise_window = checks.optional(
+            checks.positive_number, "DeckFollower rise_window", rise_window
         )
         if self.quiet_rise is not None and self.closing_per_metre == 0:
             raise ValueError(

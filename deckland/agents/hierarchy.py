@@ -539,10 +539,8 @@ class SetPointHierarchy:
         self.descent_setpoint = descent_setpoint
         """The final descent's set-point as a share of full descent (1: 0.5 m/s, as
         ``land``; 0.5 was tried on validation and is not the default, docs: benchmark)."""
-        self.abort_climb_to = (
-            None
-            if abort_climb_to is None
-            else checks.positive_number("SetPointHierarchy abort_climb_to", abort_climb_to)
+        self.abort_climb_to = checks.optional(
+            checks.positive_number, "SetPointHierarchy abort_climb_to", abort_climb_to
         )
         """m over what the altimeter sees: an abort climbs at full rate until it reads this
         much, then hovers (a wave-off), where Landing-v0's abort can only hover, low over a
@@ -551,10 +549,8 @@ class SetPointHierarchy:
         self.go_around_height = checks.positive_number(
             "SetPointHierarchy go_around_height", go_around_height
         )
-        self.go_around_spread = (
-            None
-            if go_around_spread is None
-            else checks.number("SetPointHierarchy go_around_spread", go_around_spread, minimum=0.0)
+        self.go_around_spread = checks.optional(
+            checks.number, "SetPointHierarchy go_around_spread", go_around_spread, minimum=0.0
         )
         if self.go_arounds == 0 and go_around_spread is not None:
             raise ValueError(
@@ -570,10 +566,8 @@ class SetPointHierarchy:
                 "SetPointHierarchy centre_seconds flies the centring on a short step: give"
                 f" hold_seconds under {MOVE_SECONDS:g}, e.g. 0.5"
             )
-        self.centre_seconds = (
-            None
-            if centre_seconds is None
-            else checks.positive_number("SetPointHierarchy centre_seconds", centre_seconds)
+        self.centre_seconds = checks.optional(
+            checks.positive_number, "SetPointHierarchy centre_seconds", centre_seconds
         )
         self.centring_rate = checks.positive_number(
             "SetPointHierarchy centring_rate", centring_rate
@@ -584,10 +578,8 @@ class SetPointHierarchy:
                 f" offset in one {hold:g}-s set-point and overshoots the pad: give at most"
                 f" {1.0 / hold:g}"
             )
-        self.descent_within = (
-            None
-            if descent_within is None
-            else checks.positive_number("SetPointHierarchy descent_within", descent_within)
+        self.descent_within = checks.optional(
+            checks.positive_number, "SetPointHierarchy descent_within", descent_within
         )
         if self.descent_within is not None and self.descent_within >= hierarchy.land_within:
             raise ValueError(
@@ -595,10 +587,8 @@ class SetPointHierarchy:
                 f" descent starts within the hierarchy's land_within={hierarchy.land_within:g}"
                 " m; give less"
             )
-        self.centre_spread = (
-            None
-            if centre_spread is None
-            else checks.number("SetPointHierarchy centre_spread", centre_spread, minimum=0.0)
+        self.centre_spread = checks.optional(
+            checks.number, "SetPointHierarchy centre_spread", centre_spread, minimum=0.0
         )
         if self.centre_spread is not None and centre_seconds is None:
             raise ValueError(
