@@ -242,6 +242,9 @@ class PadRingDetector:
     def _ring_templates(self, side: float) -> list[np.ndarray]:
         key = int(round(side * 4))  # quarter-pixel steps of pad size share templates
         if key not in self._templates:
+            # Built at the step's own size, not the first caller's, so that a fix depends
+            # on its frame and height alone, whatever the detector matched before.
+            side = key / 4
             templates = []
             for scale in self.scales:
                 size = side * scale

@@ -11,6 +11,7 @@ from deckland.envs.base import agent_view
 from deckland.envs.tasks import DescentAction as Descent
 from deckland.envs.tasks import DetectionAction as Detection
 from deckland.envs.tasks import LandingAction as Landing
+from deckland.sim.markers import PAD_SIZE
 
 
 class Scripted:
@@ -176,6 +177,22 @@ def test_touchdown_measures_the_pad_offset_and_sees_no_pad_over_bare_ground():
         else:
             true = body_offsets(info["offset"], info["uav_yaw"])[0]
             assert found is not None and np.all(np.abs(found - true) < 0.1), (found, true)
+
+
+def test_a_ring_fix_depends_on_its_frame_and_height_alone():
+    """Templates are shared by quarter-pixel steps of the pad's size; one built at the size
+    of whichever height came first made an episode's fixes depend on the ones before it."""
+    from deckland.classic.detector import PadRingDetector
+
+    env = gym.make("deckland/Landing-v0", textures="test")
+    obs, _ = env.reset(seed=0, options=_above_pad(env, height=2.0))
+    used, fresh = PadRingDetector(), PadRingDetector()
+    step = round(used.f * PAD_SIZE / 2.0 * 4)
+    # The heights at the two ends of one quarter-pixel step of the pad's size.
+    low, high = (used.f * PAD_SIZE / ((step + end) / 4) for end in (0.49, -0.49))
+    used.offset(obs[-1], low)
+    fix = used.offset(obs[-1], high)
+    assert np.array_equal(fix, fresh.offset(obs[-1], high)) and used.score == fresh.score
 
 
 def test_a_wider_ring_search_finds_a_pad_nearer_than_the_altimeter_reads():
