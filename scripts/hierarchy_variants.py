@@ -33,12 +33,16 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   follow: the deck's speed no slower upward than measured over the last that many
   seconds of range readings), around=<k> (the
   continuous forms: the first k aborts climb until the altimeter reads aroundat=<m>, 12 by
-  default, and start again from detection; aroundsea=<m>: only where the deck's heave
-  spread no more when the abort came), closed=<s> (form=follow: the touchdown's centring
+  default, and start again from detection, or with aroundto=descent from the descent;
+  aroundsea=<m>: only where the deck's heave spread no more when the abort came),
+  closed=<s> (form=follow: the touchdown's centring
   flown closed loop on the short step, for at most that long), rate=<1/s> (form=follow: the
   share of the fix's offset a lateral set-point covers per second), within=<m> (form=follow:
   the last descent holds its height while the fix is farther off), closedsea=<m> (closed=
-  only over a deck whose heave spreads no more), hold=1 (the
+  only over a deck whose heave spreads no more), descend=<m> (closed=: the descent flown
+  closed loop too from that height down, where the ring detector has a fix), reckon=<k>
+  (form=follow: the last descent steers on the last fix carried on by the optical flow for
+  up to k frames without a ring), hold=1 (the
   continuous forms: each heave timer, timed=1's and a -timed final's, predicts the
   touchdown of set-points that descend MOVE_SECONDS of every step and hover for the rest,
   not of a descent to contact); e.g.
@@ -65,6 +69,7 @@ from deckland.agents.factory import make_agent
 from deckland.agents.heave import DeckFollower, HeaveTimer
 from deckland.agents.hierarchy import (
     FOLLOWING_HOLD_SECONDS,
+    GO_AROUND_PHASES,
     HierarchicalLandingAgent,
     HierarchySettings,
     SetPointHierarchy,
@@ -158,7 +163,8 @@ def variant(spec: str):
               "centre": None, "final": "ppo-marine", "climb": None,
               "hold": "0", "quiet": None, "standoff": None, "rise": None, "around": "0",
               "aroundat": None, "aroundsea": None, "closed": None, "rate": None,
-              "within": None, "closedsea": None}  # fmt: skip
+              "within": None, "closedsea": None, "descend": None,
+              "reckon": None, "aroundto": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -221,13 +227,20 @@ def variant(spec: str):
                          " or follow")  # fmt: skip
     if around.get("go_arounds", 1) < 1:
         raise SystemExit(f"around={chosen['around']}: give how many go-arounds, 1 or more")
+    if chosen["aroundto"] is not None:
+        if chosen["aroundto"] not in GO_AROUND_PHASES:
+            raise SystemExit(
+                f"aroundto={chosen['aroundto']}: use one of {', '.join(GO_AROUND_PHASES)}"
+            )
+        around["go_around_phase"] = chosen["aroundto"]
     if around and "go_arounds" not in around:
-        raise SystemExit("aroundat= and aroundsea= shape the go-around: add around=<k>")
+        raise SystemExit("aroundat=, aroundsea= and aroundto= shape the go-around: add around=<k>")
     if "go_around_spread" in around and chosen["form"] != "follow":
         raise SystemExit("aroundsea= reads form=follow's heave timer; add form=follow")
     closed_loop = {}
     for key, name in (("closed", "centre_seconds"), ("rate", "centring_rate"),
-                      ("within", "descent_within"), ("closedsea", "centre_spread")):  # fmt: skip
+                      ("within", "descent_within"), ("closedsea", "centre_spread"),
+                      ("descend", "closed_descent_below")):  # fmt: skip
         if chosen[key] is not None:
             if chosen["form"] != "follow":
                 raise SystemExit(f"{key}= shapes form=follow's touchdown; add form=follow")
@@ -235,8 +248,15 @@ def variant(spec: str):
                 closed_loop[name] = float(chosen[key])
             except ValueError:
                 raise SystemExit(f"{key}={chosen[key]}: give a number") from None
-    if "centre_spread" in closed_loop and "centre_seconds" not in closed_loop:
-        raise SystemExit("closedsea= gates closed='s centring: add closed=<s>")
+    if chosen["reckon"] is not None:
+        if chosen["form"] != "follow":
+            raise SystemExit("reckon= steers form=follow's last descent; add form=follow")
+        if not chosen["reckon"].isdigit():
+            raise SystemExit(f"reckon={chosen['reckon']}: give a whole number of frames")
+        closed_loop["reckoned_frames"] = int(chosen["reckon"])
+    for key, name in (("closedsea", "centre_spread"), ("descend", "closed_descent_below")):
+        if name in closed_loop and "centre_seconds" not in closed_loop:
+            raise SystemExit(f"{key}= needs closed='s closed loop: add closed=<s>")
     if chosen["hold"] not in ("0", "1"):
         raise SystemExit(f"hold={chosen['hold']}: use hold=1, or leave it out")
     timed_final = chosen["final"].endswith("-timed")

@@ -427,6 +427,11 @@ class DeckFollower:
         that height at ``closing_per_metre`` per metre, as the standoff does."""
         return self._with_deck(self._fit(), hold, self.closing_per_metre * (height - over))
 
+    def descend(self, hold: float, speed: float) -> float:
+        """The climb set-point (m/s, within the set-point's range) that closes on the deck
+        at ``speed`` m/s, moving with it."""
+        return self._with_deck(self._fit(), hold, speed)
+
     def _with_deck(self, fit, hold: float, closing: float) -> float:
         top = float(SETPOINT_SCALE[2])
         return float(np.clip(self._deck_speed(fit, hold) - closing, -top, top))

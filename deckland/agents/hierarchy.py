@@ -69,6 +69,7 @@ from deckland.agents.base import HeightEstimate
 from deckland.agents.expert import CONTINUOUS_GAIN, lateral_setpoints
 from deckland.agents.heave import DeckFollower, HeaveTimer
 from deckland.classic.detector import PadRingDetector
+from deckland.classic.flow import PadFlowTracker
 from deckland.envs.base import SETTLE_SECONDS, number_argument
 from deckland.envs.continuous import SETPOINT_SCALE
 from deckland.envs.descent import DESCEND_STEP
@@ -78,6 +79,8 @@ from deckland.envs.tasks import TASKS, DescentAction, DetectionAction
 from deckland.envs.tasks import LandingAction as Landing
 
 PHASES = ("detection", "descent", "touchdown", "abort")
+GO_AROUND_PHASES = ("detection", "descent")
+"""Where a go-around's new try may start."""
 TRIGGER = DetectionAction.TRIGGER
 SUB_DESCEND = DescentAction.DESCEND
 """The sub-tasks' own last actions; their moves 0-3 are Landing-v0's moves."""
@@ -173,13 +176,18 @@ class HierarchicalLandingAgent:
         self.last_fix: tuple[np.ndarray, int] | None = None
         self.drift: float | None = None
 
-    def go_around(self) -> None:
-        """Start again from detection after an abort, as a fresh try (the caller has
-        climbed clear first: ``SetPointHierarchy(go_arounds=...)``)."""
+    def go_around(self, phase: str = "detection") -> None:
+        """Start again after an abort, as a fresh try, from ``phase``: detection, or the
+        descent, whose net centres on the pad in view (the caller has climbed clear first:
+        ``SetPointHierarchy(go_arounds=...)``)."""
         if self.phase != "abort":
             raise RuntimeError(f"a go-around follows an abort, not the {self.phase} phase")
+        if phase not in GO_AROUND_PHASES:
+            raise ValueError(
+                f"a go-around starts again from {' or '.join(GO_AROUND_PHASES)}, not {phase!r}"
+            )
         self._new_attempt()
-        self._enter("detection", "go-around")
+        self._enter(phase, "go-around")
 
     def abort(self, why: str) -> None:
         """End this try as the hierarchy's own checks would (``why``: the event), for a
@@ -254,10 +262,11 @@ class HierarchicalLandingAgent:
             return self.heave.height_over_middle
         return self.height
 
-    def enter_touchdown(self) -> None:
-        """Start at the touchdown phase, as at the touchdown height (for trials of the
-        touchdown alone, ``deckland.studies.heave_timing``)."""
-        self._enter("touchdown", "at the touchdown height")
+    def enter_touchdown(self, why: str = "at the touchdown height") -> None:
+        """Start the touchdown phase, as at the touchdown height: for trials of the
+        touchdown alone (``deckland.studies.heave_timing``), or after a descent flown
+        outside the hierarchy (``SetPointHierarchy(closed_descent_below=...)``)."""
+        self._enter("touchdown", why)
 
     def _enter(self, phase: str, why: str) -> None:
         self.events.append((self.steps, why))
@@ -474,7 +483,8 @@ class SetPointHierarchy:
 
     ``go_arounds`` k: the first k aborts are not final. The drone climbs at full rate
     until the altimeter reads ``go_around_height``, and the hierarchy starts again from
-    detection as a fresh try (:meth:`HierarchicalLandingAgent.go_around`), where an abort
+    ``go_around_phase`` (detection, or the descent) as a fresh try
+    (:meth:`HierarchicalLandingAgent.go_around`), where an abort
     would otherwise hover for the rest of the episode. Only a later abort waves off
     (``abort_climb_to``) or hovers. ``go_around_spread`` (m; None: off) allows a go-around
     only where the deck's heave, as the follower's heave timer measured it when the abort
@@ -489,6 +499,19 @@ class SetPointHierarchy:
     descent starts. A frame without a fix hands the touchdown back to the hierarchy (its
     looks, and the descent net's moves towards the part of the pad in view), and the try
     aborts once its closed-loop centring has lasted ``centre_seconds``.
+    ``closed_descent_below`` (m; None: off; with ``centre_seconds``) flies the descent
+    closed loop too, once the altimeter reads that height or less and the ring detector
+    has a fix: each frame's fix steers the set-point towards the pad, and the drone
+    descends at the last descent's rate while the fix is within ``land_within``, else
+    holds its height over the deck to centre (those steps count towards
+    ``centre_seconds``). At the touchdown height the touchdown's closed loop goes on
+    from there. A frame without a fix hands the descent back to the descent net, which
+    in a gust's 1-m moves overshoots the pad near the ground, and dithers there.
+    ``reckoned_frames`` k (None: off) steers the last descent, in frames where the ring
+    detector finds no ring (below about 1 m the pad overfills the frame), on the last fix
+    carried on by the camera's optical flow (:class:`~deckland.classic.flow.PadFlowTracker`),
+    for up to k frames in a row, where it would otherwise steer nowhere while a gust or
+    the deck's sway carries the pad away.
     ``centring_rate`` (1/s) is the share of the fix's offset a lateral set-point covers
     per second, in the centring and the last descent (the expert's by default).
     ``descent_within`` (m; None: off) holds the last descent's height, above the
@@ -508,10 +531,13 @@ class SetPointHierarchy:
         go_arounds: int = 0,
         go_around_height: float = 12.0,
         go_around_spread: float | None = None,
+        go_around_phase: str = "detection",
         centre_seconds: float | None = None,
         centring_rate: float = CENTRING_RATE,
         descent_within: float | None = None,
         centre_spread: float | None = None,
+        closed_descent_below: float | None = None,
+        reckoned_frames: int | None = None,
     ) -> None:
         hold = number_argument("hold_seconds", hold_seconds)
         holds, settles = (MOVE_SECONDS / hold, SETTLE_SECONDS / hold) if hold > 0 else (0, 0)
@@ -552,6 +578,12 @@ class SetPointHierarchy:
         self.go_around_spread = checks.optional(
             checks.number, "SetPointHierarchy go_around_spread", go_around_spread, minimum=0.0
         )
+        if go_around_phase not in GO_AROUND_PHASES:
+            raise ValueError(
+                f"SetPointHierarchy go_around_phase={go_around_phase!r}: use one of"
+                f" {', '.join(GO_AROUND_PHASES)}"
+            )
+        self.go_around_phase = go_around_phase
         if self.go_arounds == 0 and go_around_spread is not None:
             raise ValueError(
                 "SetPointHierarchy go_around_spread gates the go-arounds: give go_arounds=1 or more"
@@ -600,6 +632,35 @@ class SetPointHierarchy:
                 "SetPointHierarchy centre_spread reads the deck's heave from a follower's"
                 " heave timer: give follower=DeckFollower() too"
             )
+        self.closed_descent_below = checks.optional(
+            checks.positive_number, "SetPointHierarchy closed_descent_below", closed_descent_below
+        )
+        if self.closed_descent_below is not None and centre_seconds is None:
+            raise ValueError(
+                "SetPointHierarchy closed_descent_below hands its descent to the touchdown's"
+                " closed loop: give centre_seconds too"
+            )
+        if self.closed_descent_below is not None and (
+            self.closed_descent_below <= hierarchy.touchdown_height
+        ):
+            raise ValueError(
+                f"SetPointHierarchy closed_descent_below={closed_descent_below!r} flies no"
+                f" descent: the touchdown starts at {hierarchy.touchdown_height:g} m; give more"
+            )
+        self.reckoned_frames = checks.optional(
+            checks.integer, "SetPointHierarchy reckoned_frames", reckoned_frames, minimum=1
+        )
+        if self.reckoned_frames is not None and self.repeats == 1:
+            raise ValueError(
+                "SetPointHierarchy reckoned_frames follows the pad from frame to frame: give"
+                f" hold_seconds under {MOVE_SECONDS:g}, e.g. 0.5"
+            )
+        self.tracker = (
+            None
+            if self.reckoned_frames is None
+            else PadFlowTracker(hierarchy.touchdown, max_frames=self.reckoned_frames)
+        )
+        """Follows the pad from frame to frame in the closed loop and the last descent."""
         self.action_space = TASKS["continuous"].action_space()
         self.setpoints = {a: _setpoint_of(a) for a in _STEPS if _STEPS[a].seconds > 0}
         self.reset()
@@ -618,8 +679,12 @@ class SetPointHierarchy:
         """The rest of a hierarchy's step in the env's shorter steps."""
         self.stack: np.ndarray | None = None
         """The frames at the ends of the hierarchy's last steps (its networks' input)."""
+        self.frames = 0
+        """The env's steps so far: the tracker's frame count."""
         if self.follower is not None:
             self.follower.reset()
+        if self.tracker is not None:
+            self.tracker.reset()
 
     def observe(self, readings) -> None:
         self.hierarchy.observe(readings)
@@ -642,6 +707,7 @@ class SetPointHierarchy:
         return self.hierarchy.events
 
     def act(self, observation: np.ndarray) -> np.ndarray:
+        self.frames += 1
         if self.queue:
             return self.queue.pop(0)
         if self.closed_loop:
@@ -656,6 +722,10 @@ class SetPointHierarchy:
                     else np.concatenate([self.stack[1:], latest])
                 )
                 frames = self.stack
+            if self._closed_descent_takes_over(observation):
+                self.closed_loop = True
+                self.hierarchy.events.append((self.hierarchy.steps, "closed-loop descent"))
+                return self._closed_loop_step(observation)
             # An aborted hierarchy only hovers; it is still asked at each of a climb's short
             # steps, and counts them as its own.
             action = Landing(self.hierarchy.act(frames))
@@ -688,7 +758,7 @@ class SetPointHierarchy:
         self.go_arounds_flown += 1
         self.abort_goes_around = None
         self.closed_loop_steps = 0
-        self.hierarchy.go_around()
+        self.hierarchy.go_around(self.go_around_phase)
         if self.repeats == 1:
             return frames
         # The climb's frames were taken a short step apart, not a hierarchy step.
@@ -713,11 +783,26 @@ class SetPointHierarchy:
             and self._calm(self.centre_spread)
         )
 
+    def _closed_descent_takes_over(self, observation: np.ndarray) -> bool:
+        """Whether the closed loop flies the hierarchy's descent from here: it is on, the
+        altimeter reads ``closed_descent_below`` or less, the deck heaves no more than
+        ``centre_spread``, and the ring detector has a fix."""
+        hierarchy = self.hierarchy
+        return (
+            self.closed_descent_below is not None
+            and hierarchy.phase == "descent"
+            and hierarchy.height is not None
+            and hierarchy.height <= self.closed_descent_below
+            and self._calm(self.centre_spread)
+            and hierarchy.touchdown.offset(observation[-1], hierarchy.height) is not None
+        )
+
     def _closed_loop_step(self, observation: np.ndarray) -> np.ndarray:
-        """One short step of the closed-loop centring at the touchdown height."""
+        """One short step of the closed loop: the descent's, or the centring at the
+        touchdown height."""
         hierarchy = self.hierarchy
         height = hierarchy.height
-        fix = hierarchy.touchdown.offset(observation[-1], height)
+        fix = self._fix(observation)
         hover = np.zeros(4, np.float32)
         if fix is None:
             # The hierarchy's own step follows, on frames of its step's spacing: the stack
@@ -725,7 +810,12 @@ class SetPointHierarchy:
             self.closed_loop = False
             self._restart_frames(observation)
             return hover
-        if np.all(np.abs(fix) <= hierarchy.land_within):
+        centred = bool(np.all(np.abs(fix) <= hierarchy.land_within))
+        if hierarchy.phase == "descent" and height <= hierarchy.touchdown_height:
+            hierarchy.enter_touchdown("touchdown height")
+        if hierarchy.phase == "descent" and centred:
+            return np.array([*self._lateral(fix), self._descend(), 0.0], np.float32)
+        if centred:
             self.closed_loop = False
             self.final = True
             hierarchy.events.append((hierarchy.steps, "land"))
@@ -735,8 +825,17 @@ class SetPointHierarchy:
             self.closed_loop = False
             hierarchy.abort("not centred: centring timed out")
             return hover
-        climb = self._keep(height, hierarchy.touchdown_height)
-        return np.array([*self._lateral(fix), climb, 0.0], np.float32)
+        over = height if hierarchy.phase == "descent" else hierarchy.touchdown_height
+        return np.array([*self._lateral(fix), self._keep(height, over), 0.0], np.float32)
+
+    def _fix(self, observation: np.ndarray) -> np.ndarray | None:
+        """The ring detector's fix in the latest frame; with the tracker, through it, so
+        that it sees every frame the closed loop and the last descent fly on."""
+        height = self.hierarchy.height
+        if self.tracker is None:
+            return self.hierarchy.touchdown.offset(observation[-1], height)
+        estimate = self.tracker.offset(observation[-1], height, self.frames)
+        return estimate if self.tracker.fixed else None
 
     def _lateral(self, fix: np.ndarray) -> np.ndarray:
         """The lateral set-points towards the pad at ``fix`` (m, body frame) at
@@ -749,6 +848,14 @@ class SetPointHierarchy:
         if self.follower is None:
             return 0.0
         return self.follower.keep(height, self.hold_seconds, over) / SETPOINT_SCALE[2]
+
+    def _descend(self) -> float:
+        """The vertical set-point that descends at the last descent's rate, with the deck
+        given the follower."""
+        speed = self.descent_setpoint * SETPOINT_SCALE[2]
+        if self.follower is None:
+            return -self.descent_setpoint
+        return self.follower.descend(self.hold_seconds, speed) / SETPOINT_SCALE[2]
 
     def _may_go_around(self) -> bool:
         """Whether the abort just come may go around: a go-around left, and a deck that
@@ -775,7 +882,9 @@ class SetPointHierarchy:
         """The last descent's set-point: down (with the deck, given a follower), steered by
         the ring detector's fix."""
         height = self.hierarchy.height
-        offset = self.hierarchy.touchdown.offset(observation[-1], height)
+        offset = self._fix(observation)
+        if offset is None and self.tracker is not None:
+            offset = self.tracker.estimate  # the last fix, carried on by the flow
         lateral = np.zeros(2) if offset is None else self._lateral(offset)
         climb = -self.descent_setpoint
         if self.follower is not None:

@@ -138,6 +138,8 @@ def test_the_follower_moves_with_the_deck_and_closes_on_it_slowly():
     # Keeping a height over the deck: its speed, less half of each metre too high.
     assert follower.keep(2.0, 0.5, over=2.5) == pytest.approx(deck_speed + 0.25, abs=0.03)
     assert follower.keep(2.5, 0.5, over=2.5) == pytest.approx(deck_speed, abs=0.03)
+    # Descending at a set speed, with the deck.
+    assert follower.descend(0.5, speed=0.2) == pytest.approx(deck_speed - 0.2, abs=0.03)
     for bad in ({"closing_speed": 0.0}, {"near": -1.0}, {"lead": math.nan}):
         with pytest.raises(ValueError, match="DeckFollower"):
             DeckFollower(**bad)

@@ -608,6 +608,12 @@ def test_a_go_around_starts_a_fresh_try_and_a_new_episode_forgets_the_go_arounds
     agent.go_arounds_flown, agent.abort_goes_around = 1, True
     agent.reset()
     assert agent.go_arounds_flown == 0 and agent.abort_goes_around is None
+    # From the descent, the new try's first step is the descent net's, not a detection.
+    hierarchy.phase, hierarchy.height, hierarchy.corrections = "abort", 6.0, 4
+    hierarchy.go_around("descent")
+    assert hierarchy.phase == "descent" and hierarchy.corrections == 0
+    assert hierarchy.act(np.zeros((4, 84, 84), np.uint8)) == Landing.DESCEND
+    assert hierarchy.descent.k == 1 and hierarchy.phase == "descent"
 
 
 def test_a_go_around_is_refused_a_negative_count_and_needs_an_abort():
@@ -624,6 +630,11 @@ def test_a_go_around_is_refused_a_negative_count_and_needs_an_abort():
         SetPointHierarchy(hierarchy, abort_climb_to=float("nan"))
     with pytest.raises(RuntimeError, match="follows an abort"):
         hierarchy.go_around()
+    with pytest.raises(ValueError, match="go_around_phase='touchdown': use one of detection"):
+        SetPointHierarchy(hierarchy, go_arounds=1, go_around_phase="touchdown")
+    hierarchy.phase = "abort"
+    with pytest.raises(ValueError, match="from detection or descent, not 'touchdown'"):
+        hierarchy.go_around("touchdown")
 
 
 def _touchdown_agent(**agent_kwargs):
@@ -734,6 +745,62 @@ def test_the_closed_loop_centring_flies_only_over_a_deck_that_heaves_no_more_tha
     assert np.array_equal(trace[0][1], rough.setpoints[Landing.FORWARD])
 
 
+def test_the_closed_loop_descent_centres_before_it_descends_and_hands_on_to_the_touchdown():
+    """With ``closed_descent_below`` the descent below that height is flown closed loop on
+    the ring detector's fix: 0.8 m behind the pad at 4 m, the drone steers forward at its
+    height, descends once the fix is within ``land_within``, and at the touchdown height
+    goes on to the last descent, landing near the pad's centre. Without it the descent
+    net's steps come down off the pad's centre and the touchdown's centring moves there.
+    Over bare ground it never takes over."""
+    start = {"centre_seconds": 15.0, "closed_descent_below": 5.0}
+    agent, env = _touchdown_agent(**start)
+    trace, info, terminated = _run(agent, env, _above_pad(env, dx=-0.8, height=4.0), 60)
+    assert terminated and info["success"] and abs(info["touchdown_offset"][0]) < 0.3
+    whys = [why for _, why in agent.events]
+    assert whys == ["trigger", "closed-loop descent", "touchdown height", "land"]
+    closed = [(a, h) for phase, a, h in trace if phase == "descent" and a[0] > 0]
+    assert abs(closed[0][0][2]) < 0.1 and closed[0][1] > 2.9  # off the pad: it holds
+    assert any(a[2] < -0.3 for a, _ in closed)  # centred: it descends, still steering
+    plain, env = _touchdown_agent(centre_seconds=15.0)
+    _run(plain, env, _above_pad(env, dx=-0.8, height=4.0), 60)
+    assert "closed-loop descent" not in [why for _, why in plain.events]
+    bare, env = _touchdown_agent(**start)
+    _run(bare, env, _above_pad(env, dx=6.0, height=4.0), 40)
+    assert "closed-loop descent" not in [why for _, why in bare.events]
+
+
+def test_the_reckoned_last_descent_lands_nearer_the_centre_in_gusts():
+    """Below about 1.2 m in a gusty 6 m/s the ring detector loses the pad while a gust
+    carries the drone off; with ``reckoned_frames`` the last descent steers on the last fix
+    carried on by the optical flow, and over a dozen gusts from the pad's centre at 1.6 m
+    it touches down nearer the centre than the last descent that steers nowhere."""
+    from deckland.agents.hierarchy import SetPointHierarchy
+
+    env = gym.make("deckland/LandingContinuous-v0", textures="single", hold_seconds=0.5,
+                   settle_seconds=0.0, wind=6.0, aerodynamics=True, gimbal=True)  # fmt: skip
+    errors = {}
+    for reckoned in (None, 8):
+        hierarchy = HierarchicalLandingAgent(
+            Scripted([Detection.TRIGGER]), Scripted([Descent.DESCEND])
+        )
+        agent = SetPointHierarchy(
+            hierarchy, hold_seconds=0.5, follower=DeckFollower(), reckoned_frames=reckoned
+        )
+        errors[reckoned] = []
+        for seed in range(12):
+            obs, info = env.reset(seed=seed, options=_above_pad(env, height=1.6))
+            agent.reset()
+            agent.observe(agent_view(info, agent))
+            agent.enter_final_descent()
+            for _ in range(30):
+                obs, _, terminated, _, info = env.step(agent.act(obs))
+                agent.observe(agent_view(info, agent))
+                if terminated:
+                    break
+            errors[reckoned].append(np.hypot(*info["touchdown_offset"]))
+    assert np.mean(errors[8]) < np.mean(errors[None]) - 0.08, errors
+
+
 def test_the_last_descent_holds_its_height_while_the_fix_is_off_by_more_than_descent_within():
     """With ``descent_within`` the last descent, entered 0.4 m off the pad (inside
     ``land_within``), first steers there at its height, then descends and lands centred;
@@ -764,6 +831,17 @@ def test_the_closed_loop_touchdown_options_are_checked():
         SetPointHierarchy(hierarchy, hold_seconds=0.5, centre_spread=0.3)
     with pytest.raises(ValueError, match="give follower=DeckFollower"):
         SetPointHierarchy(hierarchy, hold_seconds=0.5, centre_seconds=15.0, centre_spread=0.3)
+    with pytest.raises(ValueError, match="closed_descent_below.*give centre_seconds too"):
+        SetPointHierarchy(hierarchy, hold_seconds=0.5, closed_descent_below=5.0)
+    with pytest.raises(ValueError, match="reckoned_frames follows the pad from frame to frame"):
+        SetPointHierarchy(hierarchy, reckoned_frames=8)
+    with pytest.raises(ValueError, match="reckoned_frames must be >= 1"):
+        SetPointHierarchy(hierarchy, hold_seconds=0.5, reckoned_frames=0)
+    closed = {"hold_seconds": 0.5, "centre_seconds": 15.0}
+    with pytest.raises(ValueError, match="flies no descent: the touchdown starts at 2.5 m"):
+        SetPointHierarchy(hierarchy, closed_descent_below=2.5, **closed)
+    with pytest.raises(ValueError, match="closed_descent_below"):
+        SetPointHierarchy(hierarchy, closed_descent_below=float("nan"), **closed)
     hierarchy.abort("a test")
     with pytest.raises(RuntimeError, match="already aborted"):
         hierarchy.abort("a test")
