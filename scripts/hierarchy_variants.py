@@ -243,7 +243,7 @@ def variant(spec: str):
                       ("descend", "closed_descent_below")):  # fmt: skip
         if chosen[key] is not None:
             if chosen["form"] != "follow":
-                raise SystemExit(f"{key}= shapes form=follow's touchdown; add form=follow")
+                raise SystemExit(f"{key}= shapes form=follow's closed loop; add form=follow")
             try:
                 closed_loop[name] = float(chosen[key])
             except ValueError:

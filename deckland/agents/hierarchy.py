@@ -52,7 +52,7 @@ Failure paths, never an exception, and none of them lands off the pad:
 ``abort``: the drone hovers (``stop``) and never lands, so the episode ends as a timeout,
 not as a landing off the pad; at sea, though, a heaving deck or a wave may rise to meet a
 drone hovering low, and Landing-v0 has no climb to keep it clear. On the continuous
-landing an abort may instead climb clear and start again from detection (a go-around,
+landing an abort may instead climb clear and start again from detection or the descent (a go-around,
 ``SetPointHierarchy(go_arounds=...)``, :meth:`HierarchicalLandingAgent.go_around`).
 The agent reads the drone's range finder (its barometer beyond the range finder's reach)
 through :meth:`observe`; everything else it decides from the camera frames.
@@ -262,11 +262,10 @@ class HierarchicalLandingAgent:
             return self.heave.height_over_middle
         return self.height
 
-    def enter_touchdown(self, why: str = "at the touchdown height") -> None:
-        """Start the touchdown phase, as at the touchdown height: for trials of the
-        touchdown alone (``deckland.studies.heave_timing``), or after a descent flown
-        outside the hierarchy (``SetPointHierarchy(closed_descent_below=...)``)."""
-        self._enter("touchdown", why)
+    def enter_touchdown(self) -> None:
+        """Start at the touchdown phase, as at the touchdown height (for trials of the
+        touchdown alone, ``deckland.studies.heave_timing``)."""
+        self._enter("touchdown", "at the touchdown height")
 
     def _enter(self, phase: str, why: str) -> None:
         self.events.append((self.steps, why))
@@ -501,12 +500,13 @@ class SetPointHierarchy:
     aborts once its closed-loop centring has lasted ``centre_seconds``.
     ``closed_descent_below`` (m; None: off; with ``centre_seconds``) flies the descent
     closed loop too, once the altimeter reads that height or less and the ring detector
-    has a fix: each frame's fix steers the set-point towards the pad, and the drone
-    descends at the last descent's rate while the fix is within ``land_within``, else
-    holds its height over the deck to centre (those steps count towards
-    ``centre_seconds``). At the touchdown height the touchdown's closed loop goes on
-    from there. A frame without a fix hands the descent back to the descent net, which
-    in a gust's 1-m moves overshoots the pad near the ground, and dithers there.
+    has a fix, for the descent net's 1-m moves overshoot the pad in a gust near the
+    ground: each frame's fix steers the set-point towards the pad, and the drone closes
+    on the deck at ``descent_setpoint`` of the full 0.5 m/s while the fix is within
+    ``land_within``, else holds its height over the deck to centre (those steps count
+    towards ``centre_seconds``). Its fixes below the hierarchy's ``confirm_height``
+    confirm the pad. At the touchdown height, or on a frame without a fix, it hands the
+    descent back to the hierarchy.
     ``reckoned_frames`` k (None: off) steers the last descent, in frames where the ring
     detector finds no ring (below about 1 m the pad overfills the frame), on the last fix
     carried on by the camera's optical flow (:class:`~deckland.classic.flow.PadFlowTracker`),
@@ -584,6 +584,10 @@ class SetPointHierarchy:
                 f" {', '.join(GO_AROUND_PHASES)}"
             )
         self.go_around_phase = go_around_phase
+        if self.go_arounds == 0 and go_around_phase != "detection":
+            raise ValueError(
+                "SetPointHierarchy go_around_phase shapes the go-arounds: give go_arounds=1 or more"
+            )
         if self.go_arounds == 0 and go_around_spread is not None:
             raise ValueError(
                 "SetPointHierarchy go_around_spread gates the go-arounds: give go_arounds=1 or more"
@@ -672,14 +676,14 @@ class SetPointHierarchy:
         self.abort_goes_around: bool | None = None
         """Whether the abort under way goes around (None: no abort under way)."""
         self.closed_loop = False
-        """Whether the closed-loop centring flies the touchdown now."""
+        """Whether the closed loop flies the touchdown's centring, or the descent, now."""
         self.closed_loop_steps = 0
         """Its short steps in this try."""
         self.queue: list[np.ndarray] = []
         """The rest of a hierarchy's step in the env's shorter steps."""
         self.stack: np.ndarray | None = None
         """The frames at the ends of the hierarchy's last steps (its networks' input)."""
-        self.frames = 0
+        self.env_steps = 0
         """The env's steps so far: the tracker's frame count."""
         if self.follower is not None:
             self.follower.reset()
@@ -707,7 +711,7 @@ class SetPointHierarchy:
         return self.hierarchy.events
 
     def act(self, observation: np.ndarray) -> np.ndarray:
-        self.frames += 1
+        self.env_steps += 1
         if self.queue:
             return self.queue.pop(0)
         if self.closed_loop:
@@ -773,7 +777,8 @@ class SetPointHierarchy:
         """Whether the closed loop flies the hierarchy's touchdown step ``action``: it is
         on, the step is a move towards a fix, and the deck heaves no more than
         ``centre_spread``. The hierarchy counted the move among its corrections, so its
-        ``max_corrections`` also bounds how often the closed loop takes over in a try."""
+        ``max_corrections`` also bounds how often the closed loop takes over its touchdown
+        in a try (``centre_seconds`` alone bounds the descent's closed loop)."""
         hierarchy = self.hierarchy
         return (
             self.centre_seconds is not None
@@ -785,14 +790,15 @@ class SetPointHierarchy:
 
     def _closed_descent_takes_over(self, observation: np.ndarray) -> bool:
         """Whether the closed loop flies the hierarchy's descent from here: it is on, the
-        altimeter reads ``closed_descent_below`` or less, the deck heaves no more than
-        ``centre_spread``, and the ring detector has a fix."""
+        altimeter reads ``closed_descent_below`` or less but more than the touchdown
+        height, the deck heaves no more than ``centre_spread``, and the ring detector has a
+        fix."""
         hierarchy = self.hierarchy
         return (
             self.closed_descent_below is not None
             and hierarchy.phase == "descent"
             and hierarchy.height is not None
-            and hierarchy.height <= self.closed_descent_below
+            and hierarchy.touchdown_height < hierarchy.height <= self.closed_descent_below
             and self._calm(self.centre_spread)
             and hierarchy.touchdown.offset(observation[-1], hierarchy.height) is not None
         )
@@ -804,16 +810,17 @@ class SetPointHierarchy:
         height = hierarchy.height
         fix = self._fix(observation)
         hover = np.zeros(4, np.float32)
-        if fix is None:
-            # The hierarchy's own step follows, on frames of its step's spacing: the stack
-            # holds none of the closed loop's.
+        descending = hierarchy.phase == "descent"
+        if fix is None or (descending and height <= hierarchy.touchdown_height):
+            # The hierarchy's own step follows (at the touchdown height, its touchdown), on
+            # frames of its step's spacing: the stack holds none of the closed loop's.
             self.closed_loop = False
             self._restart_frames(observation)
             return hover
         centred = bool(np.all(np.abs(fix) <= hierarchy.land_within))
-        if hierarchy.phase == "descent" and height <= hierarchy.touchdown_height:
-            hierarchy.enter_touchdown("touchdown height")
-        if hierarchy.phase == "descent" and centred:
+        if descending and height <= hierarchy.confirm_height:
+            hierarchy.confirmed = True  # as the hierarchy's own look there would
+        if descending and centred:
             return np.array([*self._lateral(fix), self._descend(), 0.0], np.float32)
         if centred:
             self.closed_loop = False
@@ -825,17 +832,18 @@ class SetPointHierarchy:
             self.closed_loop = False
             hierarchy.abort("not centred: centring timed out")
             return hover
-        over = height if hierarchy.phase == "descent" else hierarchy.touchdown_height
+        over = height if descending else hierarchy.touchdown_height
         return np.array([*self._lateral(fix), self._keep(height, over), 0.0], np.float32)
 
-    def _fix(self, observation: np.ndarray) -> np.ndarray | None:
+    def _fix(self, observation: np.ndarray, reckoned: bool = False) -> np.ndarray | None:
         """The ring detector's fix in the latest frame; with the tracker, through it, so
-        that it sees every frame the closed loop and the last descent fly on."""
+        that it sees every frame the closed loop and the last descent fly on, and with
+        ``reckoned`` its flow-carried offset where the ring detector has none."""
         height = self.hierarchy.height
         if self.tracker is None:
             return self.hierarchy.touchdown.offset(observation[-1], height)
-        estimate = self.tracker.offset(observation[-1], height, self.frames)
-        return estimate if self.tracker.fixed else None
+        estimate = self.tracker.offset(observation[-1], height, self.env_steps)
+        return estimate if reckoned or self.tracker.fixed else None
 
     def _lateral(self, fix: np.ndarray) -> np.ndarray:
         """The lateral set-points towards the pad at ``fix`` (m, body frame) at
@@ -850,11 +858,11 @@ class SetPointHierarchy:
         return self.follower.keep(height, self.hold_seconds, over) / SETPOINT_SCALE[2]
 
     def _descend(self) -> float:
-        """The vertical set-point that descends at the last descent's rate, with the deck
-        given the follower."""
-        speed = self.descent_setpoint * SETPOINT_SCALE[2]
+        """The vertical set-point that closes on the deck at ``descent_setpoint`` of the
+        full rate (relative to the deck, given the follower)."""
         if self.follower is None:
             return -self.descent_setpoint
+        speed = self.descent_setpoint * SETPOINT_SCALE[2]
         return self.follower.descend(self.hold_seconds, speed) / SETPOINT_SCALE[2]
 
     def _may_go_around(self) -> bool:
@@ -880,11 +888,10 @@ class SetPointHierarchy:
 
     def final_setpoint(self, observation: np.ndarray) -> np.ndarray:
         """The last descent's set-point: down (with the deck, given a follower), steered by
-        the ring detector's fix."""
+        the ring detector's fix (with ``reckoned_frames``, where it has none, by the last
+        fix carried on by the flow)."""
         height = self.hierarchy.height
-        offset = self._fix(observation)
-        if offset is None and self.tracker is not None:
-            offset = self.tracker.estimate  # the last fix, carried on by the flow
+        offset = self._fix(observation, reckoned=True)
         lateral = np.zeros(2) if offset is None else self._lateral(offset)
         climb = -self.descent_setpoint
         if self.follower is not None:

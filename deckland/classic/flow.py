@@ -23,10 +23,10 @@ class PadFlowTracker:
     detector's fix where it has one; else the last offset moved by the optical flow since
     the last frame it was known in, for at most ``max_frames`` frames in a row; else None.
     A flow counts where the phase correlation's response (its peak's share of the
-    correlation) is at least ``min_response``. One frame with too weak a flow (a gust's
-    jolt, a glint) keeps the last offset, and the next frame's flow is measured from the
-    frame before it; a second, or a gap in the caller's frames (``step`` counts them),
-    ends the reckoning."""
+    correlation) is at least ``min_response``. One frame missed, with too weak a flow (a
+    gust's jolt, a glint) or skipped by the caller (``step`` counts the frames), keeps the
+    last offset, and the next frame's flow is measured from the one before it; a second
+    in a row ends the reckoning."""
 
     def __init__(
         self,
@@ -66,8 +66,14 @@ class PadFlowTracker:
             self.estimate, self.reckoned = fix, 0
             self._known = (image, height, step)
             return self.estimate
-        recent = self._known is not None and self._known[2] >= step - 2
-        if self.estimate is None or not recent or self.reckoned >= self.max_frames:
+        # Frames missed since the offset was last known; past one the flow spans too far.
+        missed = step - self._known[2] - 1 if self._known is not None else None
+        if (
+            self.estimate is None
+            or missed is None
+            or missed > 1
+            or self.reckoned >= self.max_frames
+        ):
             self.estimate, self.reckoned, self._known = None, 0, None
             return None
         flow = self._flow(image, height)
@@ -75,7 +81,7 @@ class PadFlowTracker:
         if flow is not None:
             self.estimate = self.estimate + flow
             self._known = (image, height, step)
-        elif self._known[2] != step - 1:
+        elif missed:
             self.estimate, self.reckoned, self._known = None, 0, None
         return self.estimate
 

@@ -608,12 +608,15 @@ def test_a_go_around_starts_a_fresh_try_and_a_new_episode_forgets_the_go_arounds
     agent.go_arounds_flown, agent.abort_goes_around = 1, True
     agent.reset()
     assert agent.go_arounds_flown == 0 and agent.abort_goes_around is None
-    # From the descent, the new try's first step is the descent net's, not a detection.
+    # From the descent: the descent net starts over and plays the new try's first step.
+    descending = SetPointHierarchy(hierarchy, go_arounds=1, go_around_phase="descent")
     hierarchy.phase, hierarchy.height, hierarchy.corrections = "abort", 6.0, 4
-    hierarchy.go_around("descent")
+    hierarchy.descent.k = hierarchy.detection.k = 5
+    descending._go_around(np.zeros((4, 84, 84), np.uint8))
     assert hierarchy.phase == "descent" and hierarchy.corrections == 0
+    assert hierarchy.events[-1][1] == "go-around" and hierarchy.descent.k == 0
     assert hierarchy.act(np.zeros((4, 84, 84), np.uint8)) == Landing.DESCEND
-    assert hierarchy.descent.k == 1 and hierarchy.phase == "descent"
+    assert hierarchy.descent.k == 1 and hierarchy.detection.k == 5
 
 
 def test_a_go_around_is_refused_a_negative_count_and_needs_an_abort():
@@ -632,9 +635,22 @@ def test_a_go_around_is_refused_a_negative_count_and_needs_an_abort():
         hierarchy.go_around()
     with pytest.raises(ValueError, match="go_around_phase='touchdown': use one of detection"):
         SetPointHierarchy(hierarchy, go_arounds=1, go_around_phase="touchdown")
+    with pytest.raises(ValueError, match="go_around_phase shapes the go-arounds: give go_arounds"):
+        SetPointHierarchy(hierarchy, go_around_phase="descent")
     hierarchy.phase = "abort"
     with pytest.raises(ValueError, match="from detection or descent, not 'touchdown'"):
         hierarchy.go_around("touchdown")
+
+
+class FixesFirst:
+    """The ring detector's fix in its first ``calls`` calls only."""
+
+    def __init__(self, detector, calls):
+        self.detector, self.left = detector, calls
+
+    def offset(self, frame, height):
+        self.left -= 1
+        return self.detector.offset(frame, height) if self.left >= 0 else None
 
 
 def _touchdown_agent(**agent_kwargs):
@@ -695,18 +711,8 @@ def test_the_closed_loop_centring_hands_a_lost_fix_back_and_aborts_past_its_time
     pairs = zip(trace, plain_trace, strict=True)
     assert all(np.array_equal(a, b) for (_, a, _), (_, b, _) in pairs)
 
-    class FixTwice:
-        """The ring detector's fix in its first two frames only."""
-
-        def __init__(self, detector):
-            self.detector, self.calls = detector, 0
-
-        def offset(self, frame, height):
-            self.calls += 1
-            return self.detector.offset(frame, height) if self.calls <= 2 else None
-
     agent, env = _touchdown_agent(centre_seconds=15.0)
-    agent.hierarchy.touchdown = FixTwice(agent.hierarchy.touchdown)
+    agent.hierarchy.touchdown = FixesFirst(agent.hierarchy.touchdown, 2)
     obs, info = env.reset(seed=0, options=_above_pad(env, dx=-0.8, height=2.4))
     agent.reset()
     agent.observe(agent_view(info, agent))
@@ -751,22 +757,34 @@ def test_the_closed_loop_descent_centres_before_it_descends_and_hands_on_to_the_
     height, descends once the fix is within ``land_within``, and at the touchdown height
     goes on to the last descent, landing near the pad's centre. Without it the descent
     net's steps come down off the pad's centre and the touchdown's centring moves there.
-    Over bare ground it never takes over."""
+    Over bare ground it never takes over; a frame without a fix, or the touchdown height,
+    hands the descent back to the hierarchy."""
     start = {"centre_seconds": 15.0, "closed_descent_below": 5.0}
     agent, env = _touchdown_agent(**start)
     trace, info, terminated = _run(agent, env, _above_pad(env, dx=-0.8, height=4.0), 60)
     assert terminated and info["success"] and abs(info["touchdown_offset"][0]) < 0.3
     whys = [why for _, why in agent.events]
     assert whys == ["trigger", "closed-loop descent", "touchdown height", "land"]
+    assert agent.hierarchy.confirmed  # its fixes below 3 m confirmed the pad
     closed = [(a, h) for phase, a, h in trace if phase == "descent" and a[0] > 0]
     assert abs(closed[0][0][2]) < 0.1 and closed[0][1] > 2.9  # off the pad: it holds
     assert any(a[2] < -0.3 for a, _ in closed)  # centred: it descends, still steering
     plain, env = _touchdown_agent(centre_seconds=15.0)
-    _run(plain, env, _above_pad(env, dx=-0.8, height=4.0), 60)
-    assert "closed-loop descent" not in [why for _, why in plain.events]
+    plain_trace, *_ = _run(plain, env, _above_pad(env, dx=-0.8, height=4.0), 60)
+    steered = [h for _, a, h in plain_trace if a[0] > 0]
+    assert steered and max(steered) < 2.6  # only the touchdown's closed loop centred it
     bare, env = _touchdown_agent(**start)
     _run(bare, env, _above_pad(env, dx=6.0, height=4.0), 40)
     assert "closed-loop descent" not in [why for _, why in bare.events]
+    lost, env = _touchdown_agent(**start)
+    lost.hierarchy.touchdown = FixesFirst(lost.hierarchy.touchdown, 3)
+    trace, *_ = _run(lost, env, _above_pad(env, dx=-0.8, height=4.0), 16)
+    actions = [a for _, a, _ in trace]
+    first = next(k for k, a in enumerate(actions) if a[0] > 0)  # the closed loop's
+    descend = lost.setpoints[Landing.DESCEND]
+    assert actions[first + 1][0] > 0 and not actions[first + 2].any()  # fixes, then none
+    assert np.array_equal(actions[first + 3], descend)  # the descent net's step again
+    assert [why for _, why in lost.events].count("closed-loop descent") == 1
 
 
 def test_the_reckoned_last_descent_lands_nearer_the_centre_in_gusts():
