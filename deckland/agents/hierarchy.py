@@ -932,10 +932,16 @@ FOLLOWING_CENTRE_SPREAD = FOLLOWING_GO_AROUND_SPREAD
 go-around's gate; over a rougher deck the hierarchy's own touchdown moves fly."""
 
 
+FOLLOWING_RECKONED_FRAMES = 8
+"""Frames without a ring fix over which its last descent steers on the last fix carried
+on by the optical flow: fewer touchdowns off the pad on validation (docs: benchmark)."""
+
+
 def following_hierarchy(hierarchy: HierarchicalLandingAgent) -> SetPointHierarchy:
     """``hierarchy`` as ``hierarchy-marine-following`` flies it: on the continuous landing's
     0.5-s steps, its touchdown centred closed loop over a calm deck, its last descent
-    following the deck down, and its aborts going around."""
+    following the deck down and steered by the optical flow where the ring is lost, and
+    its aborts going around."""
     return SetPointHierarchy(
         hierarchy,
         hold_seconds=FOLLOWING_HOLD_SECONDS,
@@ -947,6 +953,7 @@ def following_hierarchy(hierarchy: HierarchicalLandingAgent) -> SetPointHierarch
         centre_seconds=FOLLOWING_CENTRE_SECONDS,
         centring_rate=FOLLOWING_CENTRING_RATE,
         centre_spread=FOLLOWING_CENTRE_SPREAD,
+        reckoned_frames=FOLLOWING_RECKONED_FRAMES,
     )
 
 

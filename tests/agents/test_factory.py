@@ -168,6 +168,10 @@ def test_a_hierarchy_flies_over_each_shipped_pair_of_networks_and_no_other():
     assert following.centre_seconds == flown.FOLLOWING_CENTRE_SECONDS
     assert following.centring_rate == flown.FOLLOWING_CENTRING_RATE > flown.CENTRING_RATE
     assert following.centre_spread == flown.FOLLOWING_CENTRE_SPREAD
+    # Where the ring is lost its last descent steers on the flow-carried last fix.
+    assert following.reckoned_frames == flown.FOLLOWING_RECKONED_FRAMES
+    assert following.tracker.detector is following.hierarchy.touchdown
+    assert following.closed_descent_below is None and following.go_around_phase == "detection"
     assert make_agent("hierarchy-marine-continuous", CONTINUOUS).follower is None
     with pytest.raises(ValueError, match=f"plays {CONTINUOUS}, not {landing}"):
         make_agent("hierarchy-marine-following", landing)
