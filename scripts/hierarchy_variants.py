@@ -42,7 +42,8 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   only over a deck whose heave spreads no more), descend=<m> (closed=: the descent flown
   closed loop too from that height down, where the ring detector has a fix), reckon=<k>
   (form=follow: the last descent steers on the last fix carried on by the optical flow for
-  up to k frames without a ring), hold=1 (the
+  up to k frames without a ring), dsettle=<s> (form=follow: the hover after each descend
+  step, 2 s by default), hold=1 (the
   continuous forms: each heave timer, timed=1's and a -timed final's, predicts the
   touchdown of set-points that descend MOVE_SECONDS of every step and hover for the rest,
   not of a descent to contact); e.g.
@@ -164,7 +165,7 @@ def variant(spec: str):
               "hold": "0", "quiet": None, "standoff": None, "rise": None, "around": "0",
               "aroundat": None, "aroundsea": None, "closed": None, "rate": None,
               "within": None, "closedsea": None, "descend": None,
-              "reckon": None, "aroundto": None}  # fmt: skip
+              "reckon": None, "aroundto": None, "dsettle": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -248,6 +249,13 @@ def variant(spec: str):
                 closed_loop[name] = float(chosen[key])
             except ValueError:
                 raise SystemExit(f"{key}={chosen[key]}: give a number") from None
+    if chosen["dsettle"] is not None:
+        if chosen["form"] != "follow":
+            raise SystemExit("dsettle= shapes form=follow's descent; add form=follow")
+        try:
+            closed_loop["descend_settle_seconds"] = float(chosen["dsettle"])
+        except ValueError:
+            raise SystemExit(f"dsettle={chosen['dsettle']}: give seconds") from None
     if chosen["reckon"] is not None:
         if chosen["form"] != "follow":
             raise SystemExit("reckon= steers form=follow's last descent; add form=follow")

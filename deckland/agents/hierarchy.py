@@ -507,6 +507,10 @@ class SetPointHierarchy:
     towards ``centre_seconds``). Its fixes below the hierarchy's ``confirm_height``
     confirm the pad. At the touchdown height, or on a frame without a fix, it hands the
     descent back to the hierarchy.
+    ``descend_settle_seconds`` (s; None: the settle of every step, ``SETTLE_SECONDS``)
+    is the hover after each descend step on the short step: shorter, the descent takes
+    less of the episode's time, at the cost of networks shown frames taken sooner after a
+    descent than the ones they learnt on.
     ``reckoned_frames`` k (None: off) steers the last descent, in frames where the ring
     detector finds no ring (below about 1 m the pad overfills the frame), on the last fix
     carried on by the camera's optical flow (:class:`~deckland.classic.flow.PadFlowTracker`),
@@ -538,6 +542,7 @@ class SetPointHierarchy:
         centre_spread: float | None = None,
         closed_descent_below: float | None = None,
         reckoned_frames: int | None = None,
+        descend_settle_seconds: float | None = None,
     ) -> None:
         hold = number_argument("hold_seconds", hold_seconds)
         holds, settles = (MOVE_SECONDS / hold, SETTLE_SECONDS / hold) if hold > 0 else (0, 0)
@@ -549,6 +554,21 @@ class SetPointHierarchy:
             )
         self.repeats, self.hovers = round(holds), round(settles)
         """Each hierarchy step in the env's steps: held set-points, then hovering ones."""
+        self.descend_hovers = self.hovers
+        """The hovering steps after a descend step."""
+        if descend_settle_seconds is not None:
+            settle = checks.number(
+                "SetPointHierarchy descend_settle_seconds", descend_settle_seconds, minimum=0.0
+            )
+            steps = settle / hold
+            whole = self.repeats > 1 and abs(steps - round(steps)) < 1e-9
+            if not (whole and settle <= SETTLE_SECONDS):
+                raise ValueError(
+                    f"SetPointHierarchy descend_settle_seconds={descend_settle_seconds!r} must"
+                    f" be whole short steps of hold_seconds under {MOVE_SECONDS:g} s, at most"
+                    f" the settle's {SETTLE_SECONDS:g} s, e.g. 0 or 1"
+                )
+            self.descend_hovers = round(steps)
         self.hold_seconds = hold
         self.control = {
             "hold_seconds": hold,
@@ -751,7 +771,8 @@ class SetPointHierarchy:
                 hover = np.zeros_like(setpoint)
                 self.queue = [setpoint.copy() for _ in range(self.repeats - 1)]
                 if self.repeats > 1:
-                    self.queue += [hover.copy() for _ in range(self.hovers)]
+                    hovers = self.descend_hovers if action == Landing.DESCEND else self.hovers
+                    self.queue += [hover.copy() for _ in range(hovers)]
                 return setpoint.copy()
             self.final = True
         return self.final_setpoint(observation)

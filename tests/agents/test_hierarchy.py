@@ -787,6 +787,27 @@ def test_the_closed_loop_descent_centres_before_it_descends_and_hands_on_to_the_
     assert [why for _, why in lost.events].count("closed-loop descent") == 1
 
 
+def test_a_shorter_descend_settle_brings_the_drone_to_the_touchdown_height_sooner():
+    """With ``descend_settle_seconds`` 0 the descent's descend steps are flown back to back,
+    without the settle's hovers between them, and the drone reaches the touchdown height
+    in fewer of the env's steps; the other steps keep their settle."""
+
+    def descent(**kwargs):
+        agent, env = _touchdown_agent(**kwargs)
+        trace, *_ = _run(agent, env, _above_pad(env, height=6.0), 60)
+        reached = next(k for k, (phase, *_) in enumerate(trace) if phase != "descent")
+        return agent, [a for _, a, _ in trace[:reached]]
+
+    settled, slow = descent()
+    brisk, fast = descent(descend_settle_seconds=0.0)
+    descend = brisk.setpoints[Landing.DESCEND]
+    assert len(fast) < len(slow) - 8
+    assert all(np.array_equal(a, descend) for a in fast[1:])  # after the trigger's step
+    assert sum(not a.any() for a in slow) >= 8 and brisk.hovers == settled.hovers == 4
+    with pytest.raises(ValueError, match="descend_settle_seconds=0.7 must be whole short steps"):
+        _touchdown_agent(descend_settle_seconds=0.7)
+
+
 def test_the_reckoned_last_descent_lands_nearer_the_centre_in_gusts():
     """Below about 1.2 m in a gusty 6 m/s the ring detector loses the pad while a gust
     carries the drone off; with ``reckoned_frames`` the last descent steers on the last fix
