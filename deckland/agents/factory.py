@@ -11,7 +11,8 @@
   instead (``hierarchy-marine-following``): on the continuous landing's short steps
   (``hold_seconds=0.5, settle_seconds=0``), its touchdown centred closed loop over a
   deck that heaves little, its last descent following the deck's heave down
-  (``DeckFollower``), and an abort climbing to 12 m and, over a deck that heaves little,
+  (``DeckFollower``) and steered, where the pad's ring is lost, on the optical flow
+  (``PadFlowTracker``), and an abort climbing to 12 m and, over a deck that heaves little,
   starting again from detection (at most twice);
 * any agent of the continuous landing with ``-guarded`` after its name
   (``ppo-marine-guarded``): low down, it descends only while the camera sees the pad
