@@ -241,21 +241,15 @@ def variant(spec: str):
     closed_loop = {}
     for key, name in (("closed", "centre_seconds"), ("rate", "centring_rate"),
                       ("within", "descent_within"), ("closedsea", "centre_spread"),
-                      ("descend", "closed_descent_below")):  # fmt: skip
+                      ("descend", "closed_descent_below"),
+                      ("dsettle", "descend_settle_seconds")):  # fmt: skip
         if chosen[key] is not None:
             if chosen["form"] != "follow":
-                raise SystemExit(f"{key}= shapes form=follow's closed loop; add form=follow")
+                raise SystemExit(f"{key}= is form=follow's alone; add form=follow")
             try:
                 closed_loop[name] = float(chosen[key])
             except ValueError:
                 raise SystemExit(f"{key}={chosen[key]}: give a number") from None
-    if chosen["dsettle"] is not None:
-        if chosen["form"] != "follow":
-            raise SystemExit("dsettle= shapes form=follow's descent; add form=follow")
-        try:
-            closed_loop["descend_settle_seconds"] = float(chosen["dsettle"])
-        except ValueError:
-            raise SystemExit(f"dsettle={chosen['dsettle']}: give seconds") from None
     if chosen["reckon"] is not None:
         if chosen["form"] != "follow":
             raise SystemExit("reckon= steers form=follow's last descent; add form=follow")
