@@ -575,11 +575,8 @@ class SetPointHierarchy:
             "settle_seconds": 0.0 if self.repeats > 1 else SETTLE_SECONDS,
         }
         """The env's step this agent flies (``LandingContinuous-v0``'s arguments)."""
-        if follower is not None and self.repeats == 1:
-            raise ValueError(
-                "a DeckFollower needs a short step to follow the deck: give hold_seconds"
-                f" under {MOVE_SECONDS:g}, e.g. 0.5"
-            )
+        if follower is not None:
+            self._require_short_step("a DeckFollower needs a short step to follow the deck")
         self.follower = follower
         self.hierarchy = hierarchy
         self.descent_setpoint = descent_setpoint
@@ -617,10 +614,9 @@ class SetPointHierarchy:
                 "SetPointHierarchy go_around_spread reads the deck's heave from a follower's"
                 " heave timer: give follower=DeckFollower() too"
             )
-        if centre_seconds is not None and self.repeats == 1:
-            raise ValueError(
-                "SetPointHierarchy centre_seconds flies the centring on a short step: give"
-                f" hold_seconds under {MOVE_SECONDS:g}, e.g. 0.5"
+        if centre_seconds is not None:
+            self._require_short_step(
+                "SetPointHierarchy centre_seconds flies the centring on a short step"
             )
         self.centre_seconds = checks.optional(
             checks.positive_number, "SetPointHierarchy centre_seconds", centre_seconds
@@ -674,10 +670,9 @@ class SetPointHierarchy:
         self.reckoned_frames = checks.optional(
             checks.integer, "SetPointHierarchy reckoned_frames", reckoned_frames, minimum=1
         )
-        if self.reckoned_frames is not None and self.repeats == 1:
-            raise ValueError(
-                "SetPointHierarchy reckoned_frames follows the pad from frame to frame: give"
-                f" hold_seconds under {MOVE_SECONDS:g}, e.g. 0.5"
+        if self.reckoned_frames is not None:
+            self._require_short_step(
+                "SetPointHierarchy reckoned_frames follows the pad from frame to frame"
             )
         self.tracker = (
             None
@@ -688,6 +683,11 @@ class SetPointHierarchy:
         self.action_space = TASKS["continuous"].action_space()
         self.setpoints = {a: _setpoint_of(a) for a in _STEPS if _STEPS[a].seconds > 0}
         self.reset()
+
+    def _require_short_step(self, what: str) -> None:
+        """A ValueError saying ``what`` needs the short step, unless this agent flies one."""
+        if self.repeats == 1:
+            raise ValueError(f"{what}: give hold_seconds under {MOVE_SECONDS:g}, e.g. 0.5")
 
     def reset(self) -> None:
         self.hierarchy.reset()
@@ -746,10 +746,11 @@ class SetPointHierarchy:
                     else np.concatenate([self.stack[1:], latest])
                 )
                 frames = self.stack
-            if self._closed_descent_takes_over(observation):
+            fix = self._closed_descent_fix(observation)
+            if fix is not None:
                 self.closed_loop = True
                 self.hierarchy.events.append((self.hierarchy.steps, "closed-loop descent"))
-                return self._closed_loop_step(observation)
+                return self._closed_loop_step(observation, fix)
             # An aborted hierarchy only hovers; it is still asked at each of a climb's short
             # steps, and counts them as its own.
             action = Landing(self.hierarchy.act(frames))
@@ -809,27 +810,30 @@ class SetPointHierarchy:
             and self._calm(self.centre_spread)
         )
 
-    def _closed_descent_takes_over(self, observation: np.ndarray) -> bool:
-        """Whether the closed loop flies the hierarchy's descent from here: it is on, the
-        altimeter reads ``closed_descent_below`` or less but more than the touchdown
-        height, the deck heaves no more than ``centre_spread``, and the ring detector has a
-        fix."""
+    def _closed_descent_fix(self, observation: np.ndarray) -> np.ndarray | None:
+        """The ring detector's fix on which the closed loop takes over the hierarchy's
+        descent, or None where it does not: it must be on, the altimeter must read
+        ``closed_descent_below`` or less but more than the touchdown height, and the deck
+        heave no more than ``centre_spread``."""
         hierarchy = self.hierarchy
-        return (
+        flies = (
             self.closed_descent_below is not None
             and hierarchy.phase == "descent"
             and hierarchy.height is not None
             and hierarchy.touchdown_height < hierarchy.height <= self.closed_descent_below
             and self._calm(self.centre_spread)
-            and hierarchy.touchdown.offset(observation[-1], hierarchy.height) is not None
         )
+        return self._fix(observation) if flies else None
 
-    def _closed_loop_step(self, observation: np.ndarray) -> np.ndarray:
+    def _closed_loop_step(
+        self, observation: np.ndarray, fix: np.ndarray | None = None
+    ) -> np.ndarray:
         """One short step of the closed loop: the descent's, or the centring at the
-        touchdown height."""
+        touchdown height; ``fix``: the latest frame's, where already found."""
         hierarchy = self.hierarchy
         height = hierarchy.height
-        fix = self._fix(observation)
+        if fix is None:
+            fix = self._fix(observation)
         hover = np.zeros(4, np.float32)
         descending = hierarchy.phase == "descent"
         if fix is None or (descending and height <= hierarchy.touchdown_height):

@@ -777,7 +777,7 @@ def test_the_closed_loop_descent_centres_before_it_descends_and_hands_on_to_the_
     _run(bare, env, _above_pad(env, dx=6.0, height=4.0), 40)
     assert "closed-loop descent" not in [why for _, why in bare.events]
     lost, env = _touchdown_agent(**start)
-    lost.hierarchy.touchdown = FixesFirst(lost.hierarchy.touchdown, 3)
+    lost.hierarchy.touchdown = FixesFirst(lost.hierarchy.touchdown, 2)
     trace, *_ = _run(lost, env, _above_pad(env, dx=-0.8, height=4.0), 16)
     actions = [a for _, a, _ in trace]
     first = next(k for k, a in enumerate(actions) if a[0] > 0)  # the closed loop's
