@@ -43,7 +43,8 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   closed loop too from that height down, where the ring detector has a fix), reckon=<k>
   (form=follow: the last descent steers on the last fix carried on by the optical flow for
   up to k frames without a ring), dsettle=<s> (form=follow: the hover after each descend
-  step, 2 s by default), hold=1 (the
+  step, 2 s by default), dsettleabove=<m> (dsettle='s shorter hover only for descend steps
+  begun with the altimeter reading more than that), hold=1 (the
   continuous forms: each heave timer, timed=1's and a -timed final's, predicts the
   touchdown of set-points that descend MOVE_SECONDS of every step and hover for the rest,
   not of a descent to contact); e.g.
@@ -165,7 +166,8 @@ def variant(spec: str):
               "hold": "0", "quiet": None, "standoff": None, "rise": None, "around": "0",
               "aroundat": None, "aroundsea": None, "closed": None, "rate": None,
               "within": None, "closedsea": None, "descend": None,
-              "reckon": None, "aroundto": None, "dsettle": None}  # fmt: skip
+              "reckon": None, "aroundto": None, "dsettle": None,
+              "dsettleabove": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -242,7 +244,8 @@ def variant(spec: str):
     for key, name in (("closed", "centre_seconds"), ("rate", "centring_rate"),
                       ("within", "descent_within"), ("closedsea", "centre_spread"),
                       ("descend", "closed_descent_below"),
-                      ("dsettle", "descend_settle_seconds")):  # fmt: skip
+                      ("dsettle", "descend_settle_seconds"),
+                      ("dsettleabove", "descend_settle_above")):  # fmt: skip
         if chosen[key] is not None:
             if chosen["form"] != "follow":
                 raise SystemExit(f"{key}= is form=follow's alone; add form=follow")

@@ -461,6 +461,15 @@ settle): a quarter of a 2-s hold, short beside the hulls' heave periods of sever
 seconds."""
 
 
+def _option_needing(name: str, value, does: str, needed: str, needed_value) -> float | None:
+    """``SetPointHierarchy``'s optional positive option ``name`` checked, and refused where
+    the option ``needed`` that it works with is not given (``does``: what it does with it)."""
+    checked = checks.optional(checks.positive_number, f"SetPointHierarchy {name}", value)
+    if checked is not None and needed_value is None:
+        raise ValueError(f"SetPointHierarchy {name} {does}: give {needed} too")
+    return checked
+
+
 class SetPointHierarchy:
     """The hierarchy on ``deckland/LandingContinuous-v0``: each of its steps flown as the
     set-point that goes as far, and its ``land`` replaced by a closed-loop descent.
@@ -510,7 +519,10 @@ class SetPointHierarchy:
     ``descend_settle_seconds`` (s; None: the settle of every step, ``SETTLE_SECONDS``)
     is the hover after each descend step on the short step: shorter, the descent takes
     less of the episode's time, at the cost of networks shown frames taken sooner after a
-    descent than the ones they learnt on.
+    descent than the ones they learnt on. ``descend_settle_above`` (m; None: at every
+    height) keeps that shorter hover to the descend steps begun with the altimeter reading
+    more than that, so that the descent near the deck keeps its settle, and with it the
+    range readings the follower's heave timer fits the deck to.
     ``reckoned_frames`` k (None: off) steers the last descent, in frames where the ring
     detector finds no ring (below about 1 m the pad overfills the frame), on the last fix
     carried on by the camera's optical flow (:class:`~deckland.classic.flow.PadFlowTracker`),
@@ -543,6 +555,7 @@ class SetPointHierarchy:
         closed_descent_below: float | None = None,
         reckoned_frames: int | None = None,
         descend_settle_seconds: float | None = None,
+        descend_settle_above: float | None = None,
     ) -> None:
         hold = number_argument("hold_seconds", hold_seconds)
         holds, settles = (MOVE_SECONDS / hold, SETTLE_SECONDS / hold) if hold > 0 else (0, 0)
@@ -569,6 +582,13 @@ class SetPointHierarchy:
                     f" the settle's {SETTLE_SECONDS:g} s, e.g. 0 or 1"
                 )
             self.descend_hovers = round(steps)
+        self.descend_settle_above = _option_needing(
+            "descend_settle_above",
+            descend_settle_above,
+            "keeps descend_settle_seconds' shorter hover high up",
+            "descend_settle_seconds",
+            descend_settle_seconds,
+        )
         self.hold_seconds = hold
         self.control = {
             "hold_seconds": hold,
@@ -652,14 +672,13 @@ class SetPointHierarchy:
                 "SetPointHierarchy centre_spread reads the deck's heave from a follower's"
                 " heave timer: give follower=DeckFollower() too"
             )
-        self.closed_descent_below = checks.optional(
-            checks.positive_number, "SetPointHierarchy closed_descent_below", closed_descent_below
+        self.closed_descent_below = _option_needing(
+            "closed_descent_below",
+            closed_descent_below,
+            "hands its descent to the touchdown's closed loop",
+            "centre_seconds",
+            centre_seconds,
         )
-        if self.closed_descent_below is not None and centre_seconds is None:
-            raise ValueError(
-                "SetPointHierarchy closed_descent_below hands its descent to the touchdown's"
-                " closed loop: give centre_seconds too"
-            )
         if self.closed_descent_below is not None and (
             self.closed_descent_below <= hierarchy.touchdown_height
         ):
@@ -772,11 +791,22 @@ class SetPointHierarchy:
                 hover = np.zeros_like(setpoint)
                 self.queue = [setpoint.copy() for _ in range(self.repeats - 1)]
                 if self.repeats > 1:
-                    hovers = self.descend_hovers if action == Landing.DESCEND else self.hovers
+                    hovers = self._hovers_after(action)
                     self.queue += [hover.copy() for _ in range(hovers)]
                 return setpoint.copy()
             self.final = True
         return self.final_setpoint(observation)
+
+    def _hovers_after(self, action: Landing) -> int:
+        """The short hovering steps after the hierarchy's step ``action``: a descend step's
+        shorter settle where the altimeter reads above ``descend_settle_above`` (or at any
+        height without it), else the settle of every step."""
+        if action != Landing.DESCEND:
+            return self.hovers
+        above, height = self.descend_settle_above, self.hierarchy.height
+        if above is None or (height is not None and height > above):
+            return self.descend_hovers
+        return self.hovers
 
     def _go_around(self, frames: np.ndarray) -> np.ndarray:
         """Start the hierarchy's new try; the frames its networks see first. On the long

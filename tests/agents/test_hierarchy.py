@@ -808,6 +808,22 @@ def test_a_shorter_descend_settle_brings_the_drone_to_the_touchdown_height_soone
         _touchdown_agent(descend_settle_seconds=0.7)
 
 
+def test_the_shorter_descend_settle_above_a_height_keeps_the_settle_below_it():
+    """With ``descend_settle_above`` the descend steps begun above that height are flown
+    back to back, and the ones begun lower keep the settle's hovers: from 6 m with the
+    cut above 4 m, no hover comes before the altimeter reads 4 m, and the settle's four
+    hovers follow each descend step after it."""
+    agent, env = _touchdown_agent(descend_settle_seconds=0.0, descend_settle_above=4.0)
+    trace, *_ = _run(agent, env, _above_pad(env, height=6.0), 60)
+    descent = [(a, h) for phase, a, h in trace if phase == "descent"][1:]  # after the trigger
+    high = [a for a, h in descent if h > 4.3]
+    low = [a for a, h in descent if h < 3.7]
+    assert high and all(a.any() for a in high)
+    assert low and sum(not a.any() for a in low) >= 4
+    with pytest.raises(ValueError, match="give descend_settle_seconds too"):
+        _touchdown_agent(descend_settle_above=4.0)
+
+
 def test_the_reckoned_last_descent_lands_nearer_the_centre_in_gusts():
     """Below about 1.2 m in a gusty 6 m/s the ring detector loses the pad while a gust
     carries the drone off; with ``reckoned_frames`` the last descent steers on the last fix
