@@ -31,7 +31,8 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   quiet=<m/s> (form=follow: the close only while the deck is predicted to rise no faster,
   else it keeps standoff=<m>, DeckFollower's by default, over the deck), rise=<s> (form=
   follow: the deck's speed no slower upward than measured over the last that many
-  seconds of range readings), around=<k> (the
+  seconds of range readings), closing=<m/s> (form=follow: the follower's closing speed on
+  the deck within 0.6 m of it, 0.3 by default), around=<k> (the
   continuous forms: the first k aborts climb until the altimeter reads aroundat=<m>, 12 by
   default, and start again from detection, or with aroundto=descent from the descent;
   aroundsea=<m>: only where the deck's heave spread no more when the abort came),
@@ -167,7 +168,7 @@ def variant(spec: str):
               "aroundat": None, "aroundsea": None, "closed": None, "rate": None,
               "within": None, "closedsea": None, "descend": None,
               "reckon": None, "aroundto": None, "dsettle": None,
-              "dsettleabove": None}  # fmt: skip
+              "dsettleabove": None, "closing": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -198,10 +199,13 @@ def variant(spec: str):
         raise SystemExit("quiet= gates form=follow's close on a quiet deck; add form=follow")
     if chosen["rise"] is not None and chosen["form"] != "follow":
         raise SystemExit("rise= is form=follow's measured deck speed; add form=follow")
+    if chosen["closing"] is not None and chosen["form"] != "follow":
+        raise SystemExit("closing= is form=follow's closing speed on the deck; add form=follow")
     if chosen["standoff"] is not None and chosen["quiet"] is None:
         raise SystemExit("standoff= is where quiet='s gate waits; add quiet=<m/s>")
     gate = {}
-    for key, name in (("quiet", "quiet_rise"), ("standoff", "standoff"), ("rise", "rise_window")):
+    for key, name in (("quiet", "quiet_rise"), ("standoff", "standoff"), ("rise", "rise_window"),
+                      ("closing", "closing_speed")):  # fmt: skip
         if chosen[key] is not None:
             try:
                 gate[name] = float(chosen[key])
@@ -304,12 +308,11 @@ def variant(spec: str):
     if chosen["form"] == "setpoints":
         agent = SetPointHierarchy(agent, **abort_settings)
     elif chosen["form"] == "follow":
-        follower = DeckFollower(**gate)
         try:
             agent = SetPointHierarchy(
                 agent,
                 hold_seconds=FOLLOWING_HOLD_SECONDS,
-                follower=follower,
+                follower=DeckFollower(**gate),
                 **abort_settings,
                 **closed_loop,
             )
