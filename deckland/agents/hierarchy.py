@@ -990,6 +990,15 @@ go-around's gate; over a rougher deck the hierarchy's own touchdown moves fly.""
 FOLLOWING_RECKONED_FRAMES = 8
 """Frames without a ring fix over which its last descent steers on the last fix carried
 on by the optical flow: fewer touchdowns off the pad on validation (docs: benchmark)."""
+FOLLOWING_CLOSING_SPEED = 0.15
+"""m/s: how fast its last descent closes on the deck within the follower's ``near`` of
+it. Where an upswing outruns the climb cap the closing speed adds to the impact, and half
+the follower's default gave fewer touchdowns too hard on validation (docs: benchmark)."""
+
+
+def following_deck_follower() -> DeckFollower:
+    """The deck follower that ``hierarchy-marine-following``'s last descent flies."""
+    return DeckFollower(closing_speed=FOLLOWING_CLOSING_SPEED)
 
 
 def following_hierarchy(hierarchy: HierarchicalLandingAgent) -> SetPointHierarchy:
@@ -1000,7 +1009,7 @@ def following_hierarchy(hierarchy: HierarchicalLandingAgent) -> SetPointHierarch
     return SetPointHierarchy(
         hierarchy,
         hold_seconds=FOLLOWING_HOLD_SECONDS,
-        follower=DeckFollower(),
+        follower=following_deck_follower(),
         abort_climb_to=FOLLOWING_GO_AROUND_HEIGHT,
         go_arounds=FOLLOWING_GO_AROUNDS,
         go_around_height=FOLLOWING_GO_AROUND_HEIGHT,

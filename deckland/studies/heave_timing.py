@@ -223,8 +223,8 @@ FOLLOWING_CHOICES = {
     "0.5-s steps, following the deck": (FOLLOWING_HOLD_SECONDS, True),
 }
 """The continuous landing's last descent: its step (hold, s) and whether it follows the
-deck (``DeckFollower``); the first is ``hierarchy-marine-continuous``'s, the last
-``hierarchy-marine-following``'s."""
+deck (as ``hierarchy-marine-following``'s follower does); the first is
+``hierarchy-marine-continuous``'s, the last ``hierarchy-marine-following``'s."""
 HOVER_SECONDS = 20.0
 """s over the deck before a trial's touchdown, as after a descent through the range
 finder's reach (the heave fit needs them)."""
@@ -239,12 +239,15 @@ def following_trial(seed: int, hold: float, follow: bool, **env_kwargs) -> dict:
     the range finder's readings (s, m over what it sees) and the pad's height then (m)."""
     import gymnasium as gym
 
-    from deckland.agents.heave import DeckFollower
-    from deckland.agents.hierarchy import HierarchicalLandingAgent, SetPointHierarchy
+    from deckland.agents.hierarchy import (
+        HierarchicalLandingAgent,
+        SetPointHierarchy,
+        following_deck_follower,
+    )
     from deckland.envs.base import SensorReadings
 
     hierarchy = HierarchicalLandingAgent(_Descending(), _Descending())
-    follower = DeckFollower() if follow else None
+    follower = following_deck_follower() if follow else None
     agent = SetPointHierarchy(hierarchy, hold_seconds=hold, follower=follower)
     kwargs = {"range_hz": SEA_RANGE_HZ, **env_kwargs, **agent.control}
     env = gym.make("deckland/LandingContinuous-v0", **kwargs)

@@ -9,6 +9,7 @@ from deckland.agents.ar_tracker import ARTrackerAgent
 from deckland.agents.base import RandomAgent
 from deckland.agents.expert import ExpertAgent
 from deckland.agents.factory import CallableAgent, agent_tasks, hierarchy_sets, make_agent
+from deckland.agents.heave import DeckFollower
 from deckland.agents.sb3 import SB3Agent
 from deckland.envs.tasks import DISCRETE_TASKS, TASKS, DetectionAction
 
@@ -170,6 +171,9 @@ def test_a_hierarchy_flies_over_each_shipped_pair_of_networks_and_no_other():
     assert following.centre_spread == flown.FOLLOWING_CENTRE_SPREAD
     # Where the ring is lost its last descent steers on the flow-carried last fix.
     assert following.reckoned_frames == flown.FOLLOWING_RECKONED_FRAMES
+    # Its last descent closes on the deck more slowly than the follower's default.
+    default_closing = DeckFollower().closing_speed
+    assert following.follower.closing_speed == flown.FOLLOWING_CLOSING_SPEED < default_closing
     assert following.tracker.detector is following.hierarchy.touchdown
     assert following.closed_descent_below is None and following.go_around_phase == "detection"
     assert make_agent("hierarchy-marine-continuous", CONTINUOUS).follower is None
