@@ -25,14 +25,16 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   landing, its last descent closed loop, as hierarchy-marine-continuous; ppo: on the
   continuous landing, its last descent handed to the shipped ppo-marine; follow: on the
   continuous landing's 0.5-s steps, its last descent following the deck down, as
-  hierarchy-marine-following), final=<agent> (form=ppo's
-  continuous agent instead of ppo-marine, e.g. ppo-marine-guarded), climb=<m> (the
-  continuous forms: an abort climbs until the altimeter reads that much, then hovers),
+  hierarchy-marine-following does with its other settings and closing=0.15),
+  final=<agent> (form=ppo's continuous agent instead of ppo-marine, e.g.
+  ppo-marine-guarded), climb=<m> (the continuous forms: an abort climbs until the
+  altimeter reads that much, then hovers),
   quiet=<m/s> (form=follow: the close only while the deck is predicted to rise no faster,
   else it keeps standoff=<m>, DeckFollower's by default, over the deck), rise=<s> (form=
   follow: the deck's speed no slower upward than measured over the last that many
   seconds of range readings), closing=<m/s> (form=follow: the follower's closing speed on
-  the deck within 0.6 m of it, 0.3 by default), around=<k> (the
+  the deck within 0.6 m of it, 0.3 by default; hierarchy-marine-following flies 0.15,
+  FOLLOWING_CLOSING_SPEED), around=<k> (the
   continuous forms: the first k aborts climb until the altimeter reads aroundat=<m>, 12 by
   default, and start again from detection, or with aroundto=descent from the descent;
   aroundsea=<m>: only where the deck's heave spread no more when the abort came),
@@ -266,6 +268,8 @@ def variant(spec: str):
     for key, name in (("closedsea", "centre_spread"), ("descend", "closed_descent_below")):
         if name in closed_loop and "centre_seconds" not in closed_loop:
             raise SystemExit(f"{key}= needs closed='s closed loop: add closed=<s>")
+    if "descend_settle_above" in closed_loop and "descend_settle_seconds" not in closed_loop:
+        raise SystemExit("dsettleabove= keeps dsettle='s shorter hover high up: add dsettle=<s>")
     if chosen["hold"] not in ("0", "1"):
         raise SystemExit(f"hold={chosen['hold']}: use hold=1, or leave it out")
     timed_final = chosen["final"].endswith("-timed")

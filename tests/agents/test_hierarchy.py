@@ -817,9 +817,13 @@ def test_the_shorter_descend_settle_above_a_height_keeps_the_settle_below_it():
     trace, *_ = _run(agent, env, _above_pad(env, height=6.0), 60)
     descent = [(a, h) for phase, a, h in trace if phase == "descent"][1:]  # after the trigger
     high = [a for a, h in descent if h > 4.3]
-    low = [a for a, h in descent if h < 3.7]
     assert high and all(a.any() for a in high)
-    assert low and sum(not a.any() for a in low) >= 4
+    low = [k for k, (a, h) in enumerate(descent) if h < 3.7]
+    steps_low = [k for k in low if descent[k][0].any() and not descent[k + 1][0].any()]
+    assert steps_low  # each descend step down there ends in the settle's hovers
+    for k in steps_low:
+        following = descent[k + 1 : k + 1 + agent.hovers]
+        assert len(following) == agent.hovers and not any(a.any() for a, _ in following)
     with pytest.raises(ValueError, match="give descend_settle_seconds too"):
         _touchdown_agent(descend_settle_above=4.0)
 
