@@ -34,7 +34,8 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   follow: the deck's speed no slower upward than measured over the last that many
   seconds of range readings), closing=<m/s> (form=follow: the follower's closing speed on
   the deck within 0.6 m of it, 0.3 by default; hierarchy-marine-following flies 0.15,
-  FOLLOWING_CLOSING_SPEED), around=<k> (the
+  FOLLOWING_CLOSING_SPEED), calmclosing=<m/s> (form=follow: that closing speed instead
+  over a deck whose heave spreads no more than 0.4 m), around=<k> (the
   continuous forms: the first k aborts climb until the altimeter reads aroundat=<m>, 12 by
   default, and start again from detection, or with aroundto=descent from the descent;
   aroundsea=<m>: only where the deck's heave spread no more when the abort came),
@@ -170,7 +171,8 @@ def variant(spec: str):
               "aroundat": None, "aroundsea": None, "closed": None, "rate": None,
               "within": None, "closedsea": None, "descend": None,
               "reckon": None, "aroundto": None, "dsettle": None,
-              "dsettleabove": None, "closing": None}  # fmt: skip
+              "dsettleabove": None, "closing": None,
+              "calmclosing": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -201,13 +203,15 @@ def variant(spec: str):
         raise SystemExit("quiet= gates form=follow's close on a quiet deck; add form=follow")
     if chosen["rise"] is not None and chosen["form"] != "follow":
         raise SystemExit("rise= is form=follow's measured deck speed; add form=follow")
-    if chosen["closing"] is not None and chosen["form"] != "follow":
-        raise SystemExit("closing= is form=follow's closing speed on the deck; add form=follow")
+    for key in ("closing", "calmclosing"):
+        if chosen[key] is not None and chosen["form"] != "follow":
+            raise SystemExit(f"{key}= is form=follow's closing speed on the deck; add form=follow")
     if chosen["standoff"] is not None and chosen["quiet"] is None:
         raise SystemExit("standoff= is where quiet='s gate waits; add quiet=<m/s>")
     gate = {}
     for key, name in (("quiet", "quiet_rise"), ("standoff", "standoff"), ("rise", "rise_window"),
-                      ("closing", "closing_speed")):  # fmt: skip
+                      ("closing", "closing_speed"),
+                      ("calmclosing", "calm_closing_speed")):  # fmt: skip
         if chosen[key] is not None:
             try:
                 gate[name] = float(chosen[key])

@@ -343,6 +343,12 @@ class DeckFollower:
     moving deck with no fit yet is not quiet. It waits as long as the deck is not quiet:
     only the episode's limit bounds the wait.
 
+    ``calm_closing_speed`` (m/s; None: off) is the closing speed near the deck instead,
+    over a deck whose heave the heave timer measures spreading no more than
+    ``calm_spread`` (m, :attr:`HeaveTimer.spread`): a slow close takes speed off the
+    impact where the deck's upswings outrun the climb cap, and over a calm deck it only
+    leaves the wind more time to drift the drone off the pad.
+
     ``rise_window`` (s; None: off) takes the deck's speed as the faster upward of the fit's
     prediction and its speed measured over the last that many seconds of range readings
     (a straight line through the dead-reckoned deck heights): where an irregular sea's
@@ -359,8 +365,14 @@ class DeckFollower:
         quiet_rise: float | None = None,
         standoff: float = 1.5,
         rise_window: float | None = None,
+        calm_closing_speed: float | None = None,
+        calm_spread: float = 0.4,
     ) -> None:
         self.closing_speed = checks.positive_number("DeckFollower closing_speed", closing_speed)
+        self.calm_closing_speed = checks.optional(
+            checks.positive_number, "DeckFollower calm_closing_speed", calm_closing_speed
+        )
+        self.calm_spread = checks.number("DeckFollower calm_spread", calm_spread, minimum=0.0)
         self.closing_per_metre = checks.number(
             "DeckFollower closing_per_metre", closing_per_metre, minimum=0.0
         )
@@ -416,7 +428,7 @@ class DeckFollower:
         """The climb set-point (m/s, negative down, within the set-point's range) at
         ``height`` m over the deck."""
         fit = self._fit()
-        closing = self.closing_speed + self.closing_per_metre * max(height - self.near, 0.0)
+        closing = self.closing_now() + self.closing_per_metre * max(height - self.near, 0.0)
         if not self._quiet(fit, height, hold):
             closing = self.closing_per_metre * (height - self.standoff)
         return self._with_deck(fit, hold, closing)
@@ -439,12 +451,19 @@ class DeckFollower:
     def close_seconds(self, height: float) -> float:
         """How long the close from ``height`` m over the deck (0 below it) to contact takes,
         at the closing speeds (the deck's own motion left out)."""
-        c, k = self.closing_speed, self.closing_per_metre
+        c, k = self.closing_now(), self.closing_per_metre
         height = max(height, 0.0)
         above = max(height - self.near, 0.0)
         # Above `near` the closing speed grows by k per metre: the time there is a logarithm.
         upper = math.log1p(k * above / c) / k if k > 0 else above / c
         return min(height, self.near) / c + upper
+
+    def closing_now(self) -> float:
+        """The closing speed near the deck (m/s): ``calm_closing_speed`` over a deck that
+        spreads no more than ``calm_spread``, where it is given, else ``closing_speed``."""
+        if self.calm_closing_speed is not None and self.timer.spread <= self.calm_spread:
+            return self.calm_closing_speed
+        return self.closing_speed
 
     def quiet(self, height: float, hold: float) -> bool:
         """Whether the deck is predicted to rise no faster than ``quiet_rise`` over the

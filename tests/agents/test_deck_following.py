@@ -145,6 +145,24 @@ def test_the_follower_moves_with_the_deck_and_closes_on_it_slowly():
             DeckFollower(**bad)
 
 
+def test_a_calm_closing_speed_closes_faster_only_over_a_deck_that_heaves_little():
+    """With ``calm_closing_speed`` the follower closes at that speed near the deck where
+    its heave timer reads the deck's spread no more than ``calm_spread``, and at
+    ``closing_speed`` over a deck that heaves more."""
+    t = np.arange(0.0, 30.0, 0.1)
+    for amplitude, closing in ((0.05, 0.3), (0.8, 0.15)):
+        follower = DeckFollower(closing_speed=0.15, calm_closing_speed=0.3, calm_spread=0.4)
+        plain = DeckFollower(closing_speed=0.15)
+        deck = amplitude * np.sin(2 * math.pi * t / 8.0)
+        for each in (follower, plain):
+            each.observe(_history(t, 2.0 - deck, np.zeros(len(t))))
+        assert follower.closing_now() == closing
+        step = plain.climb(0.5, 0.5) - follower.climb(0.5, 0.5)
+        assert step == pytest.approx(closing - 0.15, abs=1e-6)
+    with pytest.raises(ValueError, match="DeckFollower calm_closing_speed"):
+        DeckFollower(calm_closing_speed=0.0)
+
+
 def _touchdown(seed: int, follower: DeckFollower | None) -> dict:
     """From 2.4 m over the pad of a sea-state-4 hull, after 20 s of hovering (as after a
     descent through the range finder's reach), the hierarchy's last descent on the short
