@@ -46,7 +46,9 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   only over a deck whose heave spreads no more), descend=<m> (closed=: the descent flown
   closed loop too from that height down, where the ring detector has a fix), reckon=<k>
   (form=follow: the last descent steers on the last fix carried on by the optical flow for
-  up to k frames without a ring), dsettle=<s> (form=follow: the hover after each descend
+  up to k frames without a ring), closeup=<m> (reckon=: frames without a ring taken that
+  close to the deck or closer are first matched inside the pad's own image near the last
+  offset, a fresh measurement), dsettle=<s> (form=follow: the hover after each descend
   step, 2 s by default), dsettleabove=<m> (dsettle='s shorter hover only for descend steps
   begun with the altimeter reading more than that), hold=1 (the
   continuous forms: each heave timer, timed=1's and a -timed final's, predicts the
@@ -172,7 +174,7 @@ def variant(spec: str):
               "within": None, "closedsea": None, "descend": None,
               "reckon": None, "aroundto": None, "dsettle": None,
               "dsettleabove": None, "closing": None,
-              "calmclosing": None}  # fmt: skip
+              "calmclosing": None, "closeup": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -255,7 +257,8 @@ def variant(spec: str):
                       ("within", "descent_within"), ("closedsea", "centre_spread"),
                       ("descend", "closed_descent_below"),
                       ("dsettle", "descend_settle_seconds"),
-                      ("dsettleabove", "descend_settle_above")):  # fmt: skip
+                      ("dsettleabove", "descend_settle_above"),
+                      ("closeup", "close_range_below")):  # fmt: skip
         if chosen[key] is not None:
             if chosen["form"] != "follow":
                 raise SystemExit(f"{key}= is form=follow's alone; add form=follow")
@@ -272,6 +275,8 @@ def variant(spec: str):
     for key, name in (("closedsea", "centre_spread"), ("descend", "closed_descent_below")):
         if name in closed_loop and "centre_seconds" not in closed_loop:
             raise SystemExit(f"{key}= needs closed='s closed loop: add closed=<s>")
+    if "close_range_below" in closed_loop and "reckoned_frames" not in closed_loop:
+        raise SystemExit("closeup= measures reckon='s offset afresh: add reckon=<k>")
     if "descend_settle_above" in closed_loop and "descend_settle_seconds" not in closed_loop:
         raise SystemExit("dsettleabove= keeps dsettle='s shorter hover high up: add dsettle=<s>")
     if chosen["hold"] not in ("0", "1"):

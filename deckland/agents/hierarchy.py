@@ -68,7 +68,7 @@ from deckland import checks
 from deckland.agents.base import HeightEstimate
 from deckland.agents.expert import CONTINUOUS_GAIN, lateral_setpoints
 from deckland.agents.heave import DeckFollower, HeaveTimer
-from deckland.classic.detector import PadRingDetector
+from deckland.classic.detector import PadCloseRangeDetector, PadRingDetector
 from deckland.classic.flow import PadFlowTracker
 from deckland.envs.base import SETTLE_SECONDS, number_argument
 from deckland.envs.continuous import SETPOINT_SCALE
@@ -527,7 +527,11 @@ class SetPointHierarchy:
     detector finds no ring (below about 1 m the pad overfills the frame), on the last fix
     carried on by the camera's optical flow (:class:`~deckland.classic.flow.PadFlowTracker`),
     for up to k frames in a row, where it would otherwise steer nowhere while a gust or
-    the deck's sway carries the pad away.
+    the deck's sway carries the pad away. ``close_range_below`` (m; None: off) has that
+    tracker, in frames without a ring taken at most that high over the deck, first match
+    the frame inside the pad's own image near the last offset
+    (:class:`~deckland.classic.detector.PadCloseRangeDetector`): a measurement where the
+    flow's correlation weakens close to the deck, and the reckoning starts again from it.
     ``centring_rate`` (1/s) is the share of the fix's offset a lateral set-point covers
     per second, in the centring and the last descent (the expert's by default).
     ``descent_within`` (m; None: off) holds the last descent's height, above the
@@ -556,6 +560,7 @@ class SetPointHierarchy:
         reckoned_frames: int | None = None,
         descend_settle_seconds: float | None = None,
         descend_settle_above: float | None = None,
+        close_range_below: float | None = None,
     ) -> None:
         hold = number_argument("hold_seconds", hold_seconds)
         holds, settles = (MOVE_SECONDS / hold, SETTLE_SECONDS / hold) if hold > 0 else (0, 0)
@@ -693,11 +698,24 @@ class SetPointHierarchy:
             self._require_short_step(
                 "SetPointHierarchy reckoned_frames follows the pad from frame to frame"
             )
-        self.tracker = (
-            None
-            if self.reckoned_frames is None
-            else PadFlowTracker(hierarchy.touchdown, max_frames=self.reckoned_frames)
+        self.close_range_below = _option_needing(
+            "close_range_below",
+            close_range_below,
+            "measures the reckoned offset afresh",
+            "reckoned_frames",
+            self.reckoned_frames,
         )
+        if self.reckoned_frames is None:
+            self.tracker = None
+        elif self.close_range_below is None:
+            self.tracker = PadFlowTracker(hierarchy.touchdown, max_frames=self.reckoned_frames)
+        else:
+            self.tracker = PadFlowTracker(
+                hierarchy.touchdown,
+                max_frames=self.reckoned_frames,
+                close_range=PadCloseRangeDetector(pad_size=hierarchy.touchdown.pad_size),
+                close_below=self.close_range_below,
+            )
         """Follows the pad from frame to frame in the closed loop and the last descent."""
         self.action_space = TASKS["continuous"].action_space()
         self.setpoints = {a: _setpoint_of(a) for a in _STEPS if _STEPS[a].seconds > 0}

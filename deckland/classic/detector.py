@@ -282,3 +282,102 @@ class PadRingDetector:
         forward = (self.centre - where[1]) * distance / self.f
         left = (self.centre - where[0]) * distance / self.f
         return np.array([forward, left])
+
+
+class PadCloseRangeDetector:
+    """The pad's offset from the drone (forward, left; m) at close range, where the pad
+    overfills the frame and its ring no longer fits in it: the frame itself is the
+    template, matched (normalised cross-correlation) inside the pad's own image drawn at
+    the size the altimeter gives (``mbzirc_pad``, f·S/h px) with a neutral margin, at
+    each of the pad's turns in ``turn_step`` degrees (the pad looks the same every quarter
+    turn, and mirrored). Only positions within ``within`` m of ``near`` (the offset last
+    known) are searched, as a frame of one black bar alone fits anywhere along it. The
+    match runs at ``1 / reduce`` of the frame's resolution, and once found, at the turns
+    either side of the last one only. ``threshold``: the score that means "pad"; how it was
+    set is in the docs (classic pipeline)."""
+
+    def __init__(
+        self,
+        hfov_deg: float = 81.0,
+        image_size: int = 84,
+        pad_size: float = PAD_SIZE,
+        threshold: float = 0.5,
+        turn_step: float = 6.0,
+        reduce: int = 2,
+    ) -> None:
+        if image_size % reduce:
+            raise ValueError(
+                f"PadCloseRangeDetector reduce={reduce!r} must divide image_size={image_size!r}"
+            )
+        if not 0.0 < turn_step <= 45.0:
+            raise ValueError(
+                f"PadCloseRangeDetector turn_step={turn_step!r} must be in (0, 45] degrees"
+            )
+        self.side = image_size // reduce
+        self.f = (image_size / 2) / math.tan(math.radians(hfov_deg) / 2) / reduce
+        self.centre = (self.side - 1) / 2
+        self.pad_size = pad_size
+        self.threshold = threshold
+        self.turn_step = turn_step
+        self.turns = np.arange(0.0, 90.0, turn_step)
+        self._canvases: dict[tuple[int, float], np.ndarray] = {}
+        self.reset()
+
+    def reset(self) -> None:
+        self.turn: float | None = None
+        """The pad's turn in the image at the last match (degrees, mod 90)."""
+        self.score = 0.0
+        """The best match of the last call (for diagnostics)."""
+
+    def _canvas(self, side: int, turn: float) -> np.ndarray:
+        key = (side, round(turn, 3))
+        if key not in self._canvases:
+            if len(self._canvases) > 512:  # a descent's heights and turns, not every one seen
+                self._canvases.clear()
+            margin = self.side // 2 + 1
+            size = side + 2 * margin
+            canvas = np.full((size, size), 128.0, np.float32)
+            canvas[margin : margin + side, margin : margin + side] = mbzirc_pad(side)
+            centre = (size - 1) / 2
+            turned = cv2.getRotationMatrix2D((centre, centre), turn, 1.0)
+            self._canvases[key] = cv2.warpAffine(
+                canvas, turned, (size, size), flags=cv2.INTER_LINEAR, borderValue=128.0
+            )
+        return self._canvases[key]
+
+    def offset(
+        self, frame: np.ndarray, height: float, near: np.ndarray, within: float = 0.3
+    ) -> np.ndarray | None:
+        """The offset in ``frame``, taken ``height`` m over the deck, within ``within`` m
+        of ``near`` (forward, left) on both axes, or None where no match there is good."""
+        small = cv2.resize(
+            frame.astype(np.float32), (self.side, self.side), interpolation=cv2.INTER_AREA
+        )
+        height = max(float(height), 0.05)
+        side = int(round(self.f * self.pad_size / height))
+        if self.turn is None:
+            turns = self.turns
+        else:
+            turns = self.turn + np.array([-1.0, -0.5, 0.0, 0.5, 1.0]) * self.turn_step
+        scale = height / self.f
+        best, where, best_turn = -2.0, None, None
+        for turn in turns % 90.0:
+            canvas = self._canvas(side, float(turn))
+            ncc = cv2.matchTemplate(canvas, small, cv2.TM_CCOEFF_NORMED)
+            # A match's top-left (u, v) puts the pad's centre at (c - u, c - v) in the frame.
+            centre = (canvas.shape[0] - 1) / 2
+            forward = (self.centre - centre + np.arange(ncc.shape[0])) * scale
+            left = (self.centre - centre + np.arange(ncc.shape[1])) * scale
+            rows = np.abs(forward - near[0]) <= within
+            columns = np.abs(left - near[1]) <= within
+            if not rows.any() or not columns.any():
+                continue
+            inside = np.where(rows[:, None] & columns[None, :], ncc, -2.0)
+            _, value, _, (u, v) = cv2.minMaxLoc(inside)
+            if value > best:
+                best, where, best_turn = value, (forward[v], left[u]), float(turn)
+        self.score = float(best)
+        if where is None or best < self.threshold:
+            return None
+        self.turn = best_turn
+        return np.array(where)

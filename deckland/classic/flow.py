@@ -6,7 +6,10 @@ markings still fill the view. The image shift between consecutive frames, found 
 correlation (``cv2.phaseCorrelate``) after the earlier frame is zoomed by the ratio of the
 two heights, is how far the pad moved relative to the drone, as a downward-looking
 optical-flow sensor measures it. Added to the last fix it dead-reckons the offset through
-the frames without one: a gust, or the deck's sway, shows up in it as it happens.
+the frames without one: a gust, or the deck's sway, shows up in it as it happens. Close to
+the deck, where the flow's correlation weakens, a
+:class:`~deckland.classic.detector.PadCloseRangeDetector` can match each frame inside the
+pad's own image near the offset last known, and so measure it afresh.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ import cv2
 import numpy as np
 
 from deckland import checks
-from deckland.classic.detector import PadRingDetector
+from deckland.classic.detector import PadCloseRangeDetector, PadRingDetector
 
 
 class PadFlowTracker:
@@ -26,13 +29,19 @@ class PadFlowTracker:
     correlation) is at least ``min_response``. One frame missed, with too weak a flow (a
     gust's jolt, a glint) or skipped by the caller (``step`` counts the frames), keeps the
     last offset, and the next frame's flow is measured from the one before it; a second
-    in a row ends the reckoning."""
+    in a row ends the reckoning. With ``close_range``, a frame without a ring fix taken at
+    most ``close_below`` m over the deck is first matched inside the pad's image within
+    ``close_within`` m of the last offset; a match is a measurement, so the reckoning
+    starts again from it."""
 
     def __init__(
         self,
         detector: PadRingDetector | None = None,
         max_frames: int = 8,
         min_response: float = 0.5,
+        close_range: PadCloseRangeDetector | None = None,
+        close_below: float = 1.0,
+        close_within: float = 0.3,
     ) -> None:
         self.detector = detector or PadRingDetector()
         self.max_frames = checks.integer("PadFlowTracker max_frames", max_frames, minimum=1)
@@ -42,9 +51,16 @@ class PadFlowTracker:
                 f"PadFlowTracker min_response={min_response!r} is a phase correlation's"
                 " response, at most 1: give a share, e.g. 0.5"
             )
+        self.close_range = close_range
+        self.close_below = checks.positive_number("PadFlowTracker close_below", close_below)
+        self.close_within = checks.positive_number("PadFlowTracker close_within", close_within)
         self.reset()
 
     def reset(self) -> None:
+        if self.close_range is not None:
+            self.close_range.reset()
+        self.matched = False
+        """Whether the last estimate is the close-range match's."""
         self.estimate: np.ndarray | None = None
         self.fixed = False
         """Whether the last estimate is the ring detector's own fix."""
@@ -62,6 +78,11 @@ class PadFlowTracker:
         image = frame.astype(np.float32)
         fix = self.detector.offset(frame, height)
         self.fixed = fix is not None
+        self.matched = False
+        if fix is None and self.close_range is not None and self._follows(step):
+            if height <= self.close_below:
+                fix = self.close_range.offset(frame, height, self.estimate, self.close_within)
+                self.matched = fix is not None
         if fix is not None:
             self.estimate, self.reckoned = fix, 0
             self._known = (image, height, step)
@@ -84,6 +105,10 @@ class PadFlowTracker:
         elif missed:
             self.estimate, self.reckoned, self._known = None, 0, None
         return self.estimate
+
+    def _follows(self, step: int) -> bool:
+        """Whether the last offset was known at most one missed frame before ``step``."""
+        return self.estimate is not None and self._known is not None and step - self._known[2] <= 2
 
     def _flow(self, image: np.ndarray, height: float) -> np.ndarray | None:
         """How far the pad moved relative to the drone (forward, left; m) since the last

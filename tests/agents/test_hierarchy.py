@@ -896,6 +896,12 @@ def test_the_closed_loop_touchdown_options_are_checked():
         SetPointHierarchy(hierarchy, reckoned_frames=8)
     with pytest.raises(ValueError, match="reckoned_frames must be >= 1"):
         SetPointHierarchy(hierarchy, hold_seconds=0.5, reckoned_frames=0)
+    with pytest.raises(ValueError, match="close_range_below measures the reckoned offset afresh"):
+        SetPointHierarchy(hierarchy, hold_seconds=0.5, close_range_below=1.0)
+    closer = SetPointHierarchy(
+        hierarchy, hold_seconds=0.5, reckoned_frames=8, close_range_below=0.8
+    )
+    assert closer.tracker.close_range is not None and closer.tracker.close_below == 0.8
     closed = {"hold_seconds": 0.5, "centre_seconds": 15.0}
     with pytest.raises(ValueError, match="flies no descent: the touchdown starts at 2.5 m"):
         SetPointHierarchy(hierarchy, closed_descent_below=2.5, **closed)

@@ -69,3 +69,66 @@ def test_the_tracker_options_are_checked():
         PadFlowTracker(min_response=1.5)
     with pytest.raises(ValueError, match="min_response"):
         PadFlowTracker(min_response=float("nan"))
+
+
+def test_the_close_range_detector_finds_the_pad_where_it_overfills_the_frame():
+    """From 0.5 m down the pad overfills the frame and the ring detector finds nothing;
+    matched inside the pad's own image near a guess 0.1 m off, the frame gives the pad's
+    offset to within a few centimetres at any turn of the drone. Over the bare plate,
+    and where the pad lies beyond the window around the guess, it gives none."""
+    from deckland.classic.detector import PadCloseRangeDetector
+
+    env = gym.make("deckland/Landing-v0", textures="single")
+    _, info = env.reset(seed=0)
+    pad = info["pad_position"]
+    ring, close = PadRingDetector(), PadCloseRangeDetector()
+    places = [(0.2, -0.15, 0.5, 0.0), (-0.1, 0.25, 0.35, 0.7), (0.05, 0.1, 0.25, 2.0)]
+    for dx, dy, height, yaw in places:
+        options = {"uav_position": (pad[0] - dx, pad[1] - dy, pad[2] + height), "uav_yaw": yaw}
+        obs, info = env.reset(seed=0, options=options)
+        true = body_offsets(info["offset"], info["uav_yaw"])[0][:2]
+        h = info["height_above_deck"]
+        assert ring.offset(obs[-1], h) is None
+        close.reset()
+        found = close.offset(obs[-1], h, near=true + np.array([0.1, -0.1]))
+        assert found is not None and np.all(np.abs(found - true) < 0.04), (found, true)
+        assert close.offset(obs[-1], h, near=true + np.array([0.8, 0.0])) is None
+    options = {"uav_position": (pad[0] - 2.5, pad[1], pad[2] + 0.4), "uav_yaw": 0.0}
+    obs, info = env.reset(seed=0, options=options)
+    close.reset()
+    assert close.offset(obs[-1], info["height_above_deck"], near=np.array([2.5, 0.0])) is None
+
+
+def test_the_tracker_measures_the_offset_afresh_close_to_the_deck():
+    """Down from a ring fix at 1.0 m in big steps to 0.2 m the flow loses the pad; with
+    the close-range detector below ``close_below`` each frame is a fresh measurement, so
+    the estimate follows the pad and the reckoning never starts."""
+    from deckland.classic.detector import PadCloseRangeDetector
+
+    path = [(0.1, 0.05, 1.0), (0.25, -0.1, 0.6), (0.1, 0.2, 0.35), (-0.1, 0.3, 0.2)]
+    frames = list(_frames(path))
+    tracker = PadFlowTracker(FirstFixOnly(), close_range=PadCloseRangeDetector(), close_below=0.7)
+    flow_only = PadFlowTracker(FirstFixOnly())
+    errors = []
+    for step, (frame, height, true) in enumerate(frames):
+        estimate = tracker.offset(frame, height, step)
+        assert tracker.matched == (step > 0) and tracker.reckoned == 0
+        errors.append(np.abs(estimate - true).max())
+        reckoned = flow_only.offset(frame, height, step)
+    assert max(errors) < 0.04, errors
+    assert reckoned is None or np.abs(reckoned - frames[-1][2]).max() > 0.1
+    high = PadFlowTracker(FirstFixOnly(), close_range=PadCloseRangeDetector(), close_below=0.3)
+    for step, (frame, height, _) in enumerate(frames[:3]):
+        high.offset(frame, height, step)
+        assert not high.matched  # 1.0, 0.6 and 0.35 m: above close_below
+
+
+def test_the_close_range_options_are_checked():
+    from deckland.classic.detector import PadCloseRangeDetector
+
+    with pytest.raises(ValueError, match="reduce=5 must divide image_size=84"):
+        PadCloseRangeDetector(reduce=5)
+    with pytest.raises(ValueError, match="turn_step=0 must be in"):
+        PadCloseRangeDetector(turn_step=0)
+    with pytest.raises(ValueError, match="close_below"):
+        PadFlowTracker(close_below=float("nan"))
