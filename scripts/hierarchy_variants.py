@@ -48,7 +48,9 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   (form=follow: the last descent steers on the last fix carried on by the optical flow for
   up to k frames without a ring), closeup=<m> (reckon=: frames without a ring taken that
   close to the deck or closer are first matched inside the pad's own image near the last
-  offset, a fresh measurement), dsettle=<s> (form=follow: the hover after each descend
+  offset, a fresh measurement), cut=<m> (form=follow: a descend step under way is cut
+  once the altimeter reads that much or less, the rest of it keeping that height over the
+  deck), dsettle=<s> (form=follow: the hover after each descend
   step, 2 s by default), dsettleabove=<m> (dsettle='s shorter hover only for descend steps
   begun with the altimeter reading more than that), hold=1 (the
   continuous forms: each heave timer, timed=1's and a -timed final's, predicts the
@@ -174,7 +176,7 @@ def variant(spec: str):
               "within": None, "closedsea": None, "descend": None,
               "reckon": None, "aroundto": None, "dsettle": None,
               "dsettleabove": None, "closing": None,
-              "calmclosing": None, "closeup": None}  # fmt: skip
+              "calmclosing": None, "closeup": None, "cut": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -258,7 +260,7 @@ def variant(spec: str):
                       ("descend", "closed_descent_below"),
                       ("dsettle", "descend_settle_seconds"),
                       ("dsettleabove", "descend_settle_above"),
-                      ("closeup", "close_range_below")):  # fmt: skip
+                      ("closeup", "close_range_below"), ("cut", "descend_floor")):  # fmt: skip
         if chosen[key] is not None:
             if chosen["form"] != "follow":
                 raise SystemExit(f"{key}= is form=follow's alone; add form=follow")

@@ -532,6 +532,9 @@ class SetPointHierarchy:
     the frame inside the pad's own image near the last offset
     (:class:`~deckland.classic.detector.PadCloseRangeDetector`): a measurement where the
     flow's correlation weakens close to the deck, and the reckoning starts again from it.
+    ``descend_floor`` (m; None: off) cuts a descend step under way once the altimeter
+    reads that much or less: the rest of the step keeps that height over the deck (with
+    the follower; else it hovers), and the hierarchy's next step starts from there.
     ``centring_rate`` (1/s) is the share of the fix's offset a lateral set-point covers
     per second, in the centring and the last descent (the expert's by default).
     ``descent_within`` (m; None: off) holds the last descent's height, above the
@@ -561,6 +564,7 @@ class SetPointHierarchy:
         descend_settle_seconds: float | None = None,
         descend_settle_above: float | None = None,
         close_range_below: float | None = None,
+        descend_floor: float | None = None,
     ) -> None:
         hold = number_argument("hold_seconds", hold_seconds)
         holds, settles = (MOVE_SECONDS / hold, SETTLE_SECONDS / hold) if hold > 0 else (0, 0)
@@ -705,6 +709,11 @@ class SetPointHierarchy:
             "reckoned_frames",
             self.reckoned_frames,
         )
+        self.descend_floor = checks.optional(
+            checks.positive_number, "SetPointHierarchy descend_floor", descend_floor
+        )
+        if self.descend_floor is not None:
+            self._require_short_step("SetPointHierarchy descend_floor cuts a step short")
         if self.reckoned_frames is None:
             self.tracker = None
         elif self.close_range_below is None:
@@ -738,6 +747,10 @@ class SetPointHierarchy:
         """Its short steps in this try."""
         self.queue: list[np.ndarray] = []
         """The rest of a hierarchy's step in the env's shorter steps."""
+        self.queue_descends = False
+        """Whether that step is a descend step."""
+        self.keeping = 0
+        """Short steps left of a descend step cut at ``descend_floor``."""
         self.stack: np.ndarray | None = None
         """The frames at the ends of the hierarchy's last steps (its networks' input)."""
         self.env_steps = 0
@@ -755,7 +768,7 @@ class SetPointHierarchy:
     def enter_final_descent(self) -> None:
         """Start at the last descent, as where the hierarchy would land (for trials of the
         touchdown alone, ``deckland.studies.heave_timing``)."""
-        self.queue = []
+        self.queue, self.keeping = [], 0
         self.closed_loop = False
         self.final = True
 
@@ -769,6 +782,13 @@ class SetPointHierarchy:
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         self.env_steps += 1
+        if self.queue and self.queue_descends and self._below_descend_floor():
+            # A step's 1-m descent, flown blind to a deck rising at up to 1 m/s, can meet it.
+            self.keeping, self.queue = len(self.queue), []
+        if self.keeping:
+            self.keeping -= 1
+            height = self.hierarchy.height
+            return np.array([0.0, 0.0, self._keep(height, self.descend_floor), 0.0], np.float32)
         if self.queue:
             return self.queue.pop(0)
         if self.closed_loop:
@@ -808,12 +828,22 @@ class SetPointHierarchy:
                 setpoint = self.setpoints[action]
                 hover = np.zeros_like(setpoint)
                 self.queue = [setpoint.copy() for _ in range(self.repeats - 1)]
+                self.queue_descends = action == Landing.DESCEND
                 if self.repeats > 1:
                     hovers = self._hovers_after(action)
                     self.queue += [hover.copy() for _ in range(hovers)]
                 return setpoint.copy()
             self.final = True
         return self.final_setpoint(observation)
+
+    def _below_descend_floor(self) -> bool:
+        """Whether a descend step under way is cut: the altimeter reads ``descend_floor``
+        or less."""
+        return self.descend_floor is not None and self._altimeter_below(self.descend_floor)
+
+    def _altimeter_below(self, height: float) -> bool:
+        """Whether the altimeter reads ``height`` or less (before any reading it does not)."""
+        return self.hierarchy.height is not None and self.hierarchy.height <= height
 
     def _hovers_after(self, action: Landing) -> int:
         """The short hovering steps after the hierarchy's step ``action``: a descend step's

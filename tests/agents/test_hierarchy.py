@@ -828,6 +828,32 @@ def test_the_shorter_descend_settle_above_a_height_keeps_the_settle_below_it():
         _touchdown_agent(descend_settle_above=4.0)
 
 
+def test_a_descend_step_is_cut_where_the_altimeter_reads_the_descend_floor():
+    """From 2.9 m a descend step's 1 m carries the drone past the touchdown height, blind
+    to the deck below; with ``descend_floor`` 2.5 no descend set-point is flown once the
+    altimeter reads 2.5 m or less, the rest of the step keeps the drone there, and the
+    touchdown starts from about that height."""
+    for floor in (None, 2.5):
+        agent, env = _touchdown_agent(descend_floor=floor)
+        trace, *_ = _run(agent, env, _above_pad(env, height=2.9), 12)
+        descent = [(a, agent_height) for phase, a, agent_height in trace if phase == "descent"]
+        low = [a[2] for a, h in descent if h <= 2.5]
+        assert low  # the step reaches 2.5 m before it ends
+        if floor is None:
+            assert min(low) == -1.0
+        else:
+            assert min(low) > -0.2 and min(h for _, h in descent) > 2.2, descent
+    with pytest.raises(ValueError, match="descend_floor must be"):
+        _touchdown_agent(descend_floor=0.0)
+    with pytest.raises(ValueError, match="descend_floor cuts a step short"):
+        from deckland.agents.hierarchy import SetPointHierarchy
+
+        SetPointHierarchy(
+            HierarchicalLandingAgent(Scripted([Detection.TRIGGER]), Scripted([Descent.DESCEND])),
+            descend_floor=2.5,
+        )
+
+
 def test_the_reckoned_last_descent_lands_nearer_the_centre_in_gusts():
     """Below about 1.2 m in a gusty 6 m/s the ring detector loses the pad while a gust
     carries the drone off; with ``reckoned_frames`` the last descent steers on the last fix
