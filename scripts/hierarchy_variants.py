@@ -48,11 +48,12 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   (form=follow: the last descent steers on the last fix carried on by the optical flow for
   up to k frames without a ring), closeup=<m> (reckon=: frames without a ring taken that
   close to the deck or closer are first matched inside the pad's own image near the last
-  offset, a fresh measurement), cut=<m> (form=follow: a descend step under way is cut
-  once the altimeter reads that much or less, the rest of it keeping that height over the
-  deck), dsettle=<s> (form=follow: the hover after each descend
-  step, 2 s by default), dsettleabove=<m> (dsettle='s shorter hover only for descend steps
-  begun with the altimeter reading more than that), hold=1 (the
+  offset, a fresh measurement), cut=<m> (form=follow: the descent's descend step under way,
+  its settle's hovers included, is cut once the altimeter reads that much or less, at most
+  the touchdown height, the rest of it keeping that height over the deck), dsettle=<s>
+  (form=follow: the hover after each descend step, 2 s by default), dsettleabove=<m>
+  (dsettle='s shorter hover only for descend steps begun with the altimeter reading more
+  than that), hold=1 (the
   continuous forms: each heave timer, timed=1's and a -timed final's, predicts the
   touchdown of set-points that descend MOVE_SECONDS of every step and hover for the rest,
   not of a descent to contact); e.g.

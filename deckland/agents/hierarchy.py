@@ -532,9 +532,10 @@ class SetPointHierarchy:
     the frame inside the pad's own image near the last offset
     (:class:`~deckland.classic.detector.PadCloseRangeDetector`): a measurement where the
     flow's correlation weakens close to the deck, and the reckoning starts again from it.
-    ``descend_floor`` (m; None: off) cuts a descend step under way once the altimeter
-    reads that much or less: the rest of the step keeps that height over the deck (with
-    the follower; else it hovers), and the hierarchy's next step starts from there.
+    ``descend_floor`` (m; None: off; at most the touchdown height) cuts the descent's
+    descend step under way, its settle's hovers included, once the altimeter reads that
+    much or less: the rest of the step keeps that height over the deck (with the
+    follower; else it hovers), and the hierarchy's next step starts from there.
     ``centring_rate`` (1/s) is the share of the fix's offset a lateral set-point covers
     per second, in the centring and the last descent (the expert's by default).
     ``descent_within`` (m; None: off) holds the last descent's height, above the
@@ -714,6 +715,12 @@ class SetPointHierarchy:
         )
         if self.descend_floor is not None:
             self._require_short_step("SetPointHierarchy descend_floor cuts a step short")
+            if self.descend_floor > hierarchy.touchdown_height:
+                raise ValueError(
+                    f"SetPointHierarchy descend_floor={descend_floor!r} would keep the descent"
+                    f" above the touchdown height {hierarchy.touchdown_height:g} m, which it"
+                    f" then never reaches: give at most {hierarchy.touchdown_height:g}"
+                )
         if self.reckoned_frames is None:
             self.tracker = None
         elif self.close_range_below is None:
@@ -722,7 +729,7 @@ class SetPointHierarchy:
             self.tracker = PadFlowTracker(
                 hierarchy.touchdown,
                 max_frames=self.reckoned_frames,
-                close_range=PadCloseRangeDetector(pad_size=hierarchy.touchdown.pad_size),
+                close_range=PadCloseRangeDetector.like(hierarchy.touchdown),
                 close_below=self.close_range_below,
             )
         """Follows the pad from frame to frame in the closed loop and the last descent."""
@@ -783,7 +790,7 @@ class SetPointHierarchy:
     def act(self, observation: np.ndarray) -> np.ndarray:
         self.env_steps += 1
         if self.queue and self.queue_descends and self._below_descend_floor():
-            # A step's 1-m descent, flown blind to a deck rising at up to 1 m/s, can meet it.
+            # A step's 1-m descent, flown blind to a rising deck, can meet it.
             self.keeping, self.queue = len(self.queue), []
         if self.keeping:
             self.keeping -= 1
@@ -828,7 +835,10 @@ class SetPointHierarchy:
                 setpoint = self.setpoints[action]
                 hover = np.zeros_like(setpoint)
                 self.queue = [setpoint.copy() for _ in range(self.repeats - 1)]
-                self.queue_descends = action == Landing.DESCEND
+                # The touchdown's own step down is meant to go below the touchdown height.
+                self.queue_descends = (
+                    action == Landing.DESCEND and self.hierarchy.phase == "descent"
+                )
                 if self.repeats > 1:
                     hovers = self._hovers_after(action)
                     self.queue += [hover.copy() for _ in range(hovers)]
@@ -837,8 +847,7 @@ class SetPointHierarchy:
         return self.final_setpoint(observation)
 
     def _below_descend_floor(self) -> bool:
-        """Whether a descend step under way is cut: the altimeter reads ``descend_floor``
-        or less."""
+        """Whether ``descend_floor`` is set and the altimeter reads it or less."""
         return self.descend_floor is not None and self._altimeter_below(self.descend_floor)
 
     def _altimeter_below(self, height: float) -> bool:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from deckland import checks
 from deckland.sim.camera import CameraConfig
 from deckland.sim.markers import (
     APRILTAG_DICTIONARY,
@@ -289,12 +290,18 @@ class PadCloseRangeDetector:
     overfills the frame and its ring no longer fits in it: the frame itself is the
     template, matched (normalised cross-correlation) inside the pad's own image drawn at
     the size the altimeter gives (``mbzirc_pad``, f·S/h px) with a neutral margin, at
-    each of the pad's turns in ``turn_step`` degrees (the pad looks the same every quarter
-    turn, and mirrored). Only positions within ``within`` m of ``near`` (the offset last
-    known) are searched, as a frame of one black bar alone fits anywhere along it. The
-    match runs at ``1 / reduce`` of the frame's resolution, and once found, at the turns
-    either side of the last one only. ``threshold``: the score that means "pad"; how it was
-    set is in the docs (classic pipeline)."""
+    each of the pad's turns in ``turn_step`` degrees over a quarter turn (the pad looks
+    the same every quarter turn). Only positions within ``within`` m of ``near`` (the
+    offset last known) are searched, as a frame of one black bar alone fits anywhere
+    along it. The match runs at ``1 / reduce`` of the frame's resolution, and once found,
+    at the turns either side of the last one only, until a match fails. The frame is
+    matched with its centre over the pad, so an offset reaches about half the pad's side.
+    Heights under ``MIN_HEIGHT`` are taken as that, as the image drawn grows as 1/h.
+    ``threshold``: the score that means "pad"; how it was set is in the docs (classic
+    pipeline)."""
+
+    MIN_HEIGHT = 0.15
+    """m: the lowest height the pad's image is drawn for."""
 
     def __init__(
         self,
@@ -305,13 +312,19 @@ class PadCloseRangeDetector:
         turn_step: float = 6.0,
         reduce: int = 2,
     ) -> None:
+        reduce = checks.integer("PadCloseRangeDetector reduce", reduce, minimum=1)
         if image_size % reduce:
             raise ValueError(
                 f"PadCloseRangeDetector reduce={reduce!r} must divide image_size={image_size!r}"
             )
         if not 0.0 < turn_step <= 45.0:
             raise ValueError(
-                f"PadCloseRangeDetector turn_step={turn_step!r} must be in (0, 45] degrees"
+                f"PadCloseRangeDetector turn_step={turn_step!r} must be in (0, 45] degrees, e.g. 6"
+            )
+        if not -1.0 <= threshold <= 1.0:
+            raise ValueError(
+                f"PadCloseRangeDetector threshold={threshold!r} is a correlation score in"
+                " [-1, 1]: give e.g. 0.5"
             )
         self.side = image_size // reduce
         self.f = (image_size / 2) / math.tan(math.radians(hfov_deg) / 2) / reduce
@@ -321,7 +334,15 @@ class PadCloseRangeDetector:
         self.turn_step = turn_step
         self.turns = np.arange(0.0, 90.0, turn_step)
         self._canvases: dict[tuple[int, float], np.ndarray] = {}
+        self._pads: dict[int, np.ndarray] = {}
         self.reset()
+
+    @classmethod
+    def like(cls, ring: PadRingDetector, **options) -> PadCloseRangeDetector:
+        """A detector for the camera and pad of ring detector ``ring``."""
+        image_size = int(round(2 * ring.centre + 1))
+        hfov = 2 * math.degrees(math.atan((image_size / 2) / ring.f))
+        return cls(hfov_deg=hfov, image_size=image_size, pad_size=ring.pad_size, **options)
 
     def reset(self) -> None:
         self.turn: float | None = None
@@ -332,12 +353,15 @@ class PadCloseRangeDetector:
     def _canvas(self, side: int, turn: float) -> np.ndarray:
         key = (side, round(turn, 3))
         if key not in self._canvases:
-            if len(self._canvases) > 512:  # a descent's heights and turns, not every one seen
+            if len(self._canvases) > 256:  # bounded: each height and turn makes a canvas
                 self._canvases.clear()
+                self._pads.clear()
+            if side not in self._pads:
+                self._pads[side] = mbzirc_pad(side)
             margin = self.side // 2 + 1
             size = side + 2 * margin
             canvas = np.full((size, size), 128.0, np.float32)
-            canvas[margin : margin + side, margin : margin + side] = mbzirc_pad(side)
+            canvas[margin : margin + side, margin : margin + side] = self._pads[side]
             centre = (size - 1) / 2
             turned = cv2.getRotationMatrix2D((centre, centre), turn, 1.0)
             self._canvases[key] = cv2.warpAffine(
@@ -353,7 +377,7 @@ class PadCloseRangeDetector:
         small = cv2.resize(
             frame.astype(np.float32), (self.side, self.side), interpolation=cv2.INTER_AREA
         )
-        height = max(float(height), 0.05)
+        height = max(float(height), self.MIN_HEIGHT)
         side = int(round(self.f * self.pad_size / height))
         if self.turn is None:
             turns = self.turns
@@ -378,6 +402,7 @@ class PadCloseRangeDetector:
                 best, where, best_turn = value, (forward[v], left[u]), float(turn)
         self.score = float(best)
         if where is None or best < self.threshold:
+            self.turn = None  # the pad may have turned on: search every turn again
             return None
         self.turn = best_turn
         return np.array(where)

@@ -30,9 +30,9 @@ class PadFlowTracker:
     gust's jolt, a glint) or skipped by the caller (``step`` counts the frames), keeps the
     last offset, and the next frame's flow is measured from the one before it; a second
     in a row ends the reckoning. With ``close_range``, a frame without a ring fix taken at
-    most ``close_below`` m over the deck is first matched inside the pad's image within
-    ``close_within`` m of the last offset; a match is a measurement, so the reckoning
-    starts again from it."""
+    most ``close_below`` m (1 by default) over the deck, while the offset is still followed,
+    is first matched inside the pad's image within ``close_within`` m (0.3 by default) of
+    the last offset; a match is a measurement, so the reckoning starts again from it."""
 
     def __init__(
         self,
@@ -40,8 +40,8 @@ class PadFlowTracker:
         max_frames: int = 8,
         min_response: float = 0.5,
         close_range: PadCloseRangeDetector | None = None,
-        close_below: float = 1.0,
-        close_within: float = 0.3,
+        close_below: float | None = None,
+        close_within: float | None = None,
     ) -> None:
         self.detector = detector or PadRingDetector()
         self.max_frames = checks.integer("PadFlowTracker max_frames", max_frames, minimum=1)
@@ -52,8 +52,18 @@ class PadFlowTracker:
                 " response, at most 1: give a share, e.g. 0.5"
             )
         self.close_range = close_range
-        self.close_below = checks.positive_number("PadFlowTracker close_below", close_below)
-        self.close_within = checks.positive_number("PadFlowTracker close_within", close_within)
+        for name, value in (("close_below", close_below), ("close_within", close_within)):
+            if value is not None and close_range is None:
+                raise ValueError(
+                    f"PadFlowTracker {name} shapes the close-range match: give close_range"
+                    " (a PadCloseRangeDetector) too"
+                )
+        self.close_below = checks.positive_number(
+            "PadFlowTracker close_below", 1.0 if close_below is None else close_below
+        )
+        self.close_within = checks.positive_number(
+            "PadFlowTracker close_within", 0.3 if close_within is None else close_within
+        )
         self.reset()
 
     def reset(self) -> None:
@@ -95,7 +105,7 @@ class PadFlowTracker:
             or missed > 1
             or self.reckoned >= self.max_frames
         ):
-            self.estimate, self.reckoned, self._known = None, 0, None
+            self._lose()
             return None
         flow = self._flow(image, height)
         self.reckoned += 1
@@ -103,8 +113,14 @@ class PadFlowTracker:
             self.estimate = self.estimate + flow
             self._known = (image, height, step)
         elif missed:
-            self.estimate, self.reckoned, self._known = None, 0, None
+            self._lose()
         return self.estimate
+
+    def _lose(self) -> None:
+        """The offset is no longer followed; a later close-range match searches every turn."""
+        self.estimate, self.reckoned, self._known = None, 0, None
+        if self.close_range is not None:
+            self.close_range.reset()
 
     def _follows(self, step: int) -> bool:
         """Whether the last offset was known at most one missed frame before ``step``."""

@@ -839,19 +839,21 @@ def test_a_descend_step_is_cut_where_the_altimeter_reads_the_descend_floor():
         descent = [(a, agent_height) for phase, a, agent_height in trace if phase == "descent"]
         low = [a[2] for a, h in descent if h <= 2.5]
         assert low  # the step reaches 2.5 m before it ends
+        touchdown = [h for phase, _, h in trace if phase not in ("detection", "descent")]
         if floor is None:
             assert min(low) == -1.0
         else:
             assert min(low) > -0.2 and min(h for _, h in descent) > 2.2, descent
+            assert abs(touchdown[0] - floor) < 0.15, touchdown[:3]
+    from deckland.agents.hierarchy import SetPointHierarchy
+
     with pytest.raises(ValueError, match="descend_floor must be"):
         _touchdown_agent(descend_floor=0.0)
+    with pytest.raises(ValueError, match="never reaches: give at most 2.5"):
+        _touchdown_agent(descend_floor=3.0)
+    hierarchy = HierarchicalLandingAgent(Scripted([Detection.TRIGGER]), Scripted([Descent.DESCEND]))
     with pytest.raises(ValueError, match="descend_floor cuts a step short"):
-        from deckland.agents.hierarchy import SetPointHierarchy
-
-        SetPointHierarchy(
-            HierarchicalLandingAgent(Scripted([Detection.TRIGGER]), Scripted([Descent.DESCEND])),
-            descend_floor=2.5,
-        )
+        SetPointHierarchy(hierarchy, descend_floor=2.5)
 
 
 def test_the_reckoned_last_descent_lands_nearer_the_centre_in_gusts():

@@ -74,8 +74,8 @@ def test_the_tracker_options_are_checked():
 def test_the_close_range_detector_finds_the_pad_where_it_overfills_the_frame():
     """From 0.5 m down the pad overfills the frame and the ring detector finds nothing;
     matched inside the pad's own image near a guess 0.1 m off, the frame gives the pad's
-    offset to within a few centimetres at any turn of the drone. Over the bare plate,
-    and where the pad lies beyond the window around the guess, it gives none."""
+    offset to within a few centimetres at each of three turns of the drone. Over the bare
+    plate, and where the pad lies beyond the window around the guess, it gives none."""
     from deckland.classic.detector import PadCloseRangeDetector
 
     env = gym.make("deckland/Landing-v0", textures="single")
@@ -96,7 +96,8 @@ def test_the_close_range_detector_finds_the_pad_where_it_overfills_the_frame():
     options = {"uav_position": (pad[0] - 2.5, pad[1], pad[2] + 0.4), "uav_yaw": 0.0}
     obs, info = env.reset(seed=0, options=options)
     close.reset()
-    assert close.offset(obs[-1], info["height_above_deck"], near=np.array([2.5, 0.0])) is None
+    assert close.offset(obs[-1], info["height_above_deck"], near=np.array([0.0, 0.0])) is None
+    assert close.score < close.threshold  # searched over the pad, and no match there
 
 
 def test_the_tracker_measures_the_offset_afresh_close_to_the_deck():
@@ -105,7 +106,7 @@ def test_the_tracker_measures_the_offset_afresh_close_to_the_deck():
     the estimate follows the pad and the reckoning never starts."""
     from deckland.classic.detector import PadCloseRangeDetector
 
-    path = [(0.1, 0.05, 1.0), (0.25, -0.1, 0.6), (0.1, 0.2, 0.35), (-0.1, 0.3, 0.2)]
+    path = [(0.1, 0.05, 1.0), (0.25, -0.1, 0.6), (0.1, 0.05, 0.35), (-0.05, 0.2, 0.2)]
     frames = list(_frames(path))
     tracker = PadFlowTracker(FirstFixOnly(), close_range=PadCloseRangeDetector(), close_below=0.7)
     flow_only = PadFlowTracker(FirstFixOnly())
@@ -121,6 +122,10 @@ def test_the_tracker_measures_the_offset_afresh_close_to_the_deck():
     for step, (frame, height, _) in enumerate(frames[:3]):
         high.offset(frame, height, step)
         assert not high.matched  # 1.0, 0.6 and 0.35 m: above close_below
+    gap = PadFlowTracker(FirstFixOnly(), close_range=PadCloseRangeDetector(), close_below=0.7)
+    gap.offset(*frames[0][:2], 0)
+    assert gap.offset(*frames[1][:2], 3) is None and not gap.matched  # two frames missed
+    assert gap.close_range.turn is None  # the next match searches every turn
 
 
 def test_the_close_range_options_are_checked():
@@ -130,5 +135,11 @@ def test_the_close_range_options_are_checked():
         PadCloseRangeDetector(reduce=5)
     with pytest.raises(ValueError, match="turn_step=0 must be in"):
         PadCloseRangeDetector(turn_step=0)
+    with pytest.raises(ValueError, match="threshold=2 is a correlation score"):
+        PadCloseRangeDetector(threshold=2)
+    with pytest.raises(ValueError, match="reduce must be >= 1"):
+        PadCloseRangeDetector(reduce=0)
+    with pytest.raises(ValueError, match="close_below shapes the close-range match"):
+        PadFlowTracker(close_below=0.8)
     with pytest.raises(ValueError, match="close_below"):
-        PadFlowTracker(close_below=float("nan"))
+        PadFlowTracker(close_range=PadCloseRangeDetector(), close_below=float("nan"))
