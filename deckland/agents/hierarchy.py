@@ -847,12 +847,10 @@ class SetPointHierarchy:
         return self.final_setpoint(observation)
 
     def _below_descend_floor(self) -> bool:
-        """Whether ``descend_floor`` is set and the altimeter reads it or less."""
-        return self.descend_floor is not None and self._altimeter_below(self.descend_floor)
-
-    def _altimeter_below(self, height: float) -> bool:
-        """Whether the altimeter reads ``height`` or less (before any reading it does not)."""
-        return self.hierarchy.height is not None and self.hierarchy.height <= height
+        """Whether ``descend_floor`` is set and the altimeter reads it or less (before any
+        reading it does not)."""
+        height = self.hierarchy.height
+        return None not in (self.descend_floor, height) and height <= self.descend_floor
 
     def _hovers_after(self, action: Landing) -> int:
         """The short hovering steps after the hierarchy's step ``action``: a descend step's

@@ -383,23 +383,25 @@ class PadCloseRangeDetector:
             turns = self.turns
         else:
             turns = self.turn + np.array([-1.0, -0.5, 0.0, 0.5, 1.0]) * self.turn_step
-        scale = height / self.f
+        # Every turn's canvas has one size, so the matches' places have one set of offsets:
+        # a top-left (u, v) puts the pad's centre at (c - u, c - v) in the frame.
+        size = side + 2 * (self.side // 2 + 1)
+        offsets = (self.centre - (size - 1) / 2 + np.arange(size - self.side + 1)) * (
+            height / self.f
+        )
+        rows = np.abs(offsets - near[0]) <= within
+        columns = np.abs(offsets - near[1]) <= within
+        if not rows.any() or not columns.any():
+            self.score, self.turn = -2.0, None
+            return None
+        outside = ~(rows[:, None] & columns[None, :])
         best, where, best_turn = -2.0, None, None
         for turn in turns % 90.0:
-            canvas = self._canvas(side, float(turn))
-            ncc = cv2.matchTemplate(canvas, small, cv2.TM_CCOEFF_NORMED)
-            # A match's top-left (u, v) puts the pad's centre at (c - u, c - v) in the frame.
-            centre = (canvas.shape[0] - 1) / 2
-            forward = (self.centre - centre + np.arange(ncc.shape[0])) * scale
-            left = (self.centre - centre + np.arange(ncc.shape[1])) * scale
-            rows = np.abs(forward - near[0]) <= within
-            columns = np.abs(left - near[1]) <= within
-            if not rows.any() or not columns.any():
-                continue
-            inside = np.where(rows[:, None] & columns[None, :], ncc, -2.0)
-            _, value, _, (u, v) = cv2.minMaxLoc(inside)
+            ncc = cv2.matchTemplate(self._canvas(side, float(turn)), small, cv2.TM_CCOEFF_NORMED)
+            ncc[outside] = -2.0
+            _, value, _, (u, v) = cv2.minMaxLoc(ncc)
             if value > best:
-                best, where, best_turn = value, (forward[v], left[u]), float(turn)
+                best, where, best_turn = value, (offsets[v], offsets[u]), float(turn)
         self.score = float(best)
         if where is None or best < self.threshold:
             self.turn = None  # the pad may have turned on: search every turn again

@@ -88,8 +88,11 @@ class PadFlowTracker:
         image = frame.astype(np.float32)
         fix = self.detector.offset(frame, height)
         self.fixed = fix is not None
+        # Frames missed since the offset was last known; past one the flow spans too far.
+        missed = step - self._known[2] - 1 if self._known is not None else None
+        followed = self.estimate is not None and missed is not None and missed <= 1
         self.matched = False
-        if fix is None and self.close_range is not None and self._follows(step):
+        if fix is None and self.close_range is not None and followed:
             if height <= self.close_below:
                 fix = self.close_range.offset(frame, height, self.estimate, self.close_within)
                 self.matched = fix is not None
@@ -97,14 +100,7 @@ class PadFlowTracker:
             self.estimate, self.reckoned = fix, 0
             self._known = (image, height, step)
             return self.estimate
-        # Frames missed since the offset was last known; past one the flow spans too far.
-        missed = step - self._known[2] - 1 if self._known is not None else None
-        if (
-            self.estimate is None
-            or missed is None
-            or missed > 1
-            or self.reckoned >= self.max_frames
-        ):
+        if not followed or self.reckoned >= self.max_frames:
             self._lose()
             return None
         flow = self._flow(image, height)
@@ -121,10 +117,6 @@ class PadFlowTracker:
         self.estimate, self.reckoned, self._known = None, 0, None
         if self.close_range is not None:
             self.close_range.reset()
-
-    def _follows(self, step: int) -> bool:
-        """Whether the last offset was known at most one missed frame before ``step``."""
-        return self.estimate is not None and self._known is not None and step - self._known[2] <= 2
 
     def _flow(self, image: np.ndarray, height: float) -> np.ndarray | None:
         """How far the pad moved relative to the drone (forward, left; m) since the last
