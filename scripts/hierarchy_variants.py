@@ -35,7 +35,11 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   seconds of range readings), closing=<m/s> (form=follow: the follower's closing speed on
   the deck within 0.6 m of it, 0.3 by default; hierarchy-marine-following flies 0.15,
   FOLLOWING_CLOSING_SPEED), calmclosing=<m/s> (form=follow: that closing speed instead
-  over a deck whose heave spreads no more than 0.4 m), around=<k> (the
+  over a deck whose heave spreads no more than 0.4 m), crest=<m> (form=follow: over a
+  deck whose heave spreads more, the close holds the highest deck height of the last 20 s,
+  lowered by crestsink=<m/s>, 0.05 by default, while it waits, and rises with the deck:
+  it meets the deck near a crest),
+  around=<k> (the
   continuous forms: the first k aborts climb until the altimeter reads aroundat=<m>, 12 by
   default, and start again from detection, or with aroundto=descent from the descent;
   aroundsea=<m>: only where the deck's heave spread no more when the abort came),
@@ -177,7 +181,8 @@ def variant(spec: str):
               "within": None, "closedsea": None, "descend": None,
               "reckon": None, "aroundto": None, "dsettle": None,
               "dsettleabove": None, "closing": None,
-              "calmclosing": None, "closeup": None, "cut": None}  # fmt: skip
+              "calmclosing": None, "closeup": None, "cut": None, "crest": None,
+              "crestsink": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -208,15 +213,19 @@ def variant(spec: str):
         raise SystemExit("quiet= gates form=follow's close on a quiet deck; add form=follow")
     if chosen["rise"] is not None and chosen["form"] != "follow":
         raise SystemExit("rise= is form=follow's measured deck speed; add form=follow")
-    for key in ("closing", "calmclosing"):
+    for key in ("closing", "calmclosing", "crest", "crestsink"):
         if chosen[key] is not None and chosen["form"] != "follow":
-            raise SystemExit(f"{key}= is form=follow's closing speed on the deck; add form=follow")
+            raise SystemExit(f"{key}= shapes form=follow's close on the deck; add form=follow")
+    for key in ("crestsink",):
+        if chosen[key] is not None and chosen["crest"] is None:
+            raise SystemExit(f"{key}= shapes crest='s close at the crests; add crest=<m>")
     if chosen["standoff"] is not None and chosen["quiet"] is None:
         raise SystemExit("standoff= is where quiet='s gate waits; add quiet=<m/s>")
     gate = {}
     for key, name in (("quiet", "quiet_rise"), ("standoff", "standoff"), ("rise", "rise_window"),
                       ("closing", "closing_speed"),
-                      ("calmclosing", "calm_closing_speed")):  # fmt: skip
+                      ("calmclosing", "calm_closing_speed"), ("crest", "crest_spread"),
+                      ("crestsink", "crest_sink")):  # fmt: skip
         if chosen[key] is not None:
             try:
                 gate[name] = float(chosen[key])

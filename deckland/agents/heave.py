@@ -319,6 +319,12 @@ class HeaveTimer:
         )
 
 
+CREST_MIN_SPAN = 19.0
+"""s: the readings the close at the crests needs before it sets its level, about three
+heave periods of the sea hulls (chosen on validation over 8 s): fewer say too little of
+how high the crests come, and it holds its height until then."""
+
+
 class DeckFollower:
     """The vertical set-point of a touchdown that follows the deck down: the deck's own
     vertical speed, predicted ``lead`` seconds past the middle of the next held set-point,
@@ -353,7 +359,18 @@ class DeckFollower:
     prediction and its speed measured over the last that many seconds of range readings
     (a straight line through the dead-reckoned deck heights): where an irregular sea's
     upswing comes sooner than the fit predicts, the drone reacts to the deck already
-    rising under it."""
+    rising under it.
+
+    ``crest_spread`` (m; None: off) meets a rough deck near its crests: over a deck whose
+    heave the timer measures spreading more than that, the close no longer follows the
+    deck down into a trough, from which the next upswing outruns the climb cap and meets
+    the drone hard. It holds the drone at the highest deck height of the timer's recent
+    readings (:attr:`HeaveTimer.recent`), a level lowered by ``crest_sink`` m/s for as long
+    as the close waits, going to it at ``closing_per_metre`` per metre; and at any height
+    it rises with a deck that comes up faster than the closing speed, less that speed. So
+    only a crest higher than the level meets the drone, near its top where the deck slows,
+    and the drone is rising with it. Until the readings span :data:`CREST_MIN_SPAN` the
+    level is the drone's own height."""
 
     def __init__(
         self,
@@ -367,6 +384,8 @@ class DeckFollower:
         rise_window: float | None = None,
         calm_closing_speed: float | None = None,
         calm_spread: float = 0.4,
+        crest_spread: float | None = None,
+        crest_sink: float = 0.05,
     ) -> None:
         self.closing_speed = checks.positive_number("DeckFollower closing_speed", closing_speed)
         self.calm_closing_speed = checks.optional(
@@ -385,6 +404,15 @@ class DeckFollower:
         self.rise_window = checks.optional(
             checks.positive_number, "DeckFollower rise_window", rise_window
         )
+        self.crest_spread = checks.optional(
+            checks.number, "DeckFollower crest_spread", crest_spread, minimum=0.0
+        )
+        self.crest_sink = checks.number("DeckFollower crest_sink", crest_sink, minimum=0.0)
+        if self.crest_spread is not None and self.closing_per_metre == 0:
+            raise ValueError(
+                "DeckFollower crest_spread needs closing_per_metre > 0: it is how fast the"
+                " drone goes to the crests' level"
+            )
         if self.quiet_rise is not None and self.closing_per_metre == 0:
             raise ValueError(
                 "DeckFollower quiet_rise needs closing_per_metre > 0: it is how fast the"
@@ -395,6 +423,10 @@ class DeckFollower:
 
     def reset(self) -> None:
         self.timer.reset()
+        self.crest_since: float | None = None
+        """The timer's clock when the close at the crests began (None: not under way)."""
+        self.crest_asked: float | None = None
+        """Its clock at the close's last set-point there: a later close starts afresh."""
 
     def observe(self, readings) -> None:
         self.timer.observe(readings)
@@ -428,10 +460,39 @@ class DeckFollower:
         """The climb set-point (m/s, negative down, within the set-point's range) at
         ``height`` m over the deck."""
         fit = self._fit()
+        if self.at_crests():
+            return self._crest_climb(fit, hold)
         closing = self.closing_now() + self.closing_per_metre * max(height - self.near, 0.0)
         if not self._quiet(fit, height, hold):
             closing = self.closing_per_metre * (height - self.standoff)
         return self._with_deck(fit, hold, closing)
+
+    def at_crests(self) -> bool:
+        """Whether the close meets the deck at its crests: ``crest_spread`` is given and the
+        timer measures the deck's heave spreading more."""
+        return self.crest_spread is not None and self.timer.spread > self.crest_spread
+
+    def crest_level(self) -> float:
+        """The level (m, in the timer's dead-reckoned frame) the close at the crests holds
+        now: the highest deck height of the timer's recent readings, lowered by
+        ``crest_sink`` per second of the close so far; the drone's own height while the
+        readings span less than :data:`CREST_MIN_SPAN`."""
+        times, heights = self.timer.readings_since(self.timer.recent)
+        if not len(times) or times[-1] - times[0] < CREST_MIN_SPAN:
+            return self.timer.drone_height
+        waited = 0.0 if self.crest_since is None else self.timer.last_time - self.crest_since
+        return float(np.max(heights)) - self.crest_sink * waited
+
+    def _crest_climb(self, fit, hold: float) -> float:
+        now = self.timer.last_time
+        # A gap of more than a step between set-points is a new close (after a go-around).
+        if self.crest_asked is None or now - self.crest_asked > 2 * hold:
+            self.crest_since = now
+        self.crest_asked = now
+        towards = self.closing_per_metre * (self.crest_level() - self.timer.drone_height)
+        with_deck = self._deck_speed(fit, hold) - self.closing_now()
+        top = float(SETPOINT_SCALE[2])
+        return float(np.clip(max(towards, with_deck), -top, top))
 
     def keep(self, height: float, hold: float, over: float) -> float:
         """The climb set-point (m/s, within the set-point's range) that keeps the drone

@@ -284,3 +284,61 @@ def test_with_a_rise_window_the_follower_reacts_to_a_deck_already_rising_under_i
     assert falling.deck_speed(0.5) == unwindowed.deck_speed(0.5)
     with pytest.raises(ValueError, match="DeckFollower rise_window"):
         DeckFollower(rise_window=0.0)
+
+
+def _rough_deck(shift: float, t: np.ndarray) -> np.ndarray:
+    """A deck heaving 1 m in 8 s, ``shift`` seconds on in its phase (at the end of 30 s of
+    readings falling fastest with 6.1, rising fastest with 2.1)."""
+    return np.sin(2 * math.pi * (t + shift) / 8.0)
+
+
+def test_over_a_rough_deck_the_close_at_the_crests_holds_their_level_and_rises_with_the_deck():
+    """With ``crest_spread`` the close over a deck heaving 1 m does not follow it down: at
+    the highest deck height of the last 20 s it hovers over a falling deck, where the plain
+    follower descends, and above it goes down to it; it rises with a deck that comes up
+    fast, at any height; its level sinks by ``crest_sink`` per second of the close, and a
+    later close starts afresh; over a deck heaving 5 cm it is the plain close, and before
+    the readings span 19 s its level is the drone's own height."""
+    t = np.arange(0.0, 30.0, 0.1)
+    for shift in (6.1, 2.1):
+        crest = DeckFollower(crest_spread=0.4)
+        plain = DeckFollower(crest.timer)  # the same deck seen (made first: it resets it)
+        crest.observe(_history(t, 1.0 - _rough_deck(shift, t), 0 * t))  # drone at the crests
+        assert crest.at_crests() and crest.crest_level() == pytest.approx(0.0, abs=0.01)
+        if shift == 6.1:
+            assert plain.climb(1.2, 0.5) == -0.5
+            assert crest.climb(1.2, 0.5) == pytest.approx(0.0, abs=0.01)
+            high = DeckFollower(crest_spread=0.4)  # 0.6 m over the crests: down at 0.5 per m
+            high.observe(_history(t, 1.6 - _rough_deck(shift, t), 0 * t))
+            assert high.climb(1.8, 0.5) == pytest.approx(-0.3, abs=0.01)
+        else:
+            speed = crest.deck_speed(0.5)
+            assert speed > 0.6
+            assert crest.climb(0.8, 0.5) == pytest.approx(min(speed - 0.3, 0.5))
+            assert plain.climb(0.8, 0.5) < crest.climb(0.8, 0.5)  # the plain one closes
+            assert crest.climb(3.0, 0.5) == crest.climb(0.8, 0.5)  # at any height
+    waiting = DeckFollower(crest_spread=0.4, crest_sink=0.1)
+    waiting.observe(_history(t, 1.0 - _rough_deck(6.1, t), 0 * t))
+    assert waiting.climb(1.2, 0.5) == pytest.approx(0.0, abs=0.01)
+    later = t[-1] + np.arange(0.1, 3.55, 0.1)
+    ranges = 1.0 - _rough_deck(6.1, later)
+    for k in range(4):  # 2 s of set-points every 0.5 s, the deck falling to its trough
+        waiting.observe(_history(later[5 * k : 5 * k + 5], ranges[5 * k : 5 * k + 5], 0 * t[:5]))
+        waiting.climb(1.2, 0.5)
+    assert waiting.crest_level() == pytest.approx(-0.2, abs=0.01)
+    waiting.observe(_history(later[20:], ranges[20:], 0 * later[20:]))  # 1.5 s, no set-point
+    waiting.climb(1.2, 0.5)
+    assert waiting.crest_level() == pytest.approx(0.0, abs=0.01)  # a new close
+    calm, plain = DeckFollower(crest_spread=0.4), DeckFollower()
+    for each in (calm, plain):
+        each.observe(_history(t, 2.0 - 0.05 * _rough_deck(0.0, t), 0 * t))
+    assert not calm.at_crests() and calm.climb(1.0, 0.5) == plain.climb(1.0, 0.5)
+    short = DeckFollower(crest_spread=0.4)
+    short.timer.drone_height = 0.7
+    short.observe(_history(t[:100], 2.0 - _rough_deck(0.0, t[:100]), 0 * t[:100]))  # 10 s
+    assert short.at_crests() and short.crest_level() == 0.7
+    for bad in ({"crest_spread": -1.0}, {"crest_sink": math.nan}):
+        with pytest.raises(ValueError, match="DeckFollower crest"):
+            DeckFollower(**bad)
+    with pytest.raises(ValueError, match="crest_spread needs closing_per_metre > 0"):
+        DeckFollower(crest_spread=0.4, closing_per_metre=0.0)
