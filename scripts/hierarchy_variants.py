@@ -36,10 +36,10 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   the deck within 0.6 m of it, 0.3 by default; hierarchy-marine-following flies 0.15,
   FOLLOWING_CLOSING_SPEED), calmclosing=<m/s> (form=follow: that closing speed instead
   over a deck whose heave spreads no more than 0.4 m), crest=<m> (form=follow: over a
-  deck whose heave spreads more, the close holds the highest deck height of the last 20 s,
-  lowered by crestsink=<m/s>, 0.05 by default, while it waits, and rises with the deck:
-  it meets the deck near a crest),
-  around=<k> (the
+  deck whose heave spreads more than that, the close holds the highest deck height of the
+  last 20 s, once the readings span 19 s, lowered by crestsink=<m/s>, 0.05 by default,
+  while it waits, and rises with a deck that comes up faster than the closing speed: it
+  meets the deck near a crest), around=<k> (the
   continuous forms: the first k aborts climb until the altimeter reads aroundat=<m>, 12 by
   default, and start again from detection, or with aroundto=descent from the descent;
   aroundsea=<m>: only where the deck's heave spread no more when the abort came),
@@ -216,9 +216,8 @@ def variant(spec: str):
     for key in ("closing", "calmclosing", "crest", "crestsink"):
         if chosen[key] is not None and chosen["form"] != "follow":
             raise SystemExit(f"{key}= shapes form=follow's close on the deck; add form=follow")
-    for key in ("crestsink",):
-        if chosen[key] is not None and chosen["crest"] is None:
-            raise SystemExit(f"{key}= shapes crest='s close at the crests; add crest=<m>")
+    if chosen["crestsink"] is not None and chosen["crest"] is None:
+        raise SystemExit("crestsink= is how fast the crest= close's level sinks; add crest=<m>")
     if chosen["standoff"] is not None and chosen["quiet"] is None:
         raise SystemExit("standoff= is where quiet='s gate waits; add quiet=<m/s>")
     gate = {}

@@ -321,8 +321,8 @@ class HeaveTimer:
 
 CREST_MIN_SPAN = 19.0
 """s: the readings the close at the crests needs before it sets its level, about three
-heave periods of the sea hulls (chosen on validation over 8 s): fewer say too little of
-how high the crests come, and it holds its height until then."""
+heave periods of the sea hulls (chosen on validation, docs: benchmark): fewer say too
+little of how high the crests come."""
 
 
 class DeckFollower:
@@ -364,13 +364,16 @@ class DeckFollower:
     ``crest_spread`` (m; None: off) meets a rough deck near its crests: over a deck whose
     heave the timer measures spreading more than that, the close no longer follows the
     deck down into a trough, from which the next upswing outruns the climb cap and meets
-    the drone hard. It holds the drone at the highest deck height of the timer's recent
-    readings (:attr:`HeaveTimer.recent`), a level lowered by ``crest_sink`` m/s for as long
-    as the close waits, going to it at ``closing_per_metre`` per metre; and at any height
-    it rises with a deck that comes up faster than the closing speed, less that speed. So
-    only a crest higher than the level meets the drone, near its top where the deck slows,
-    and the drone is rising with it. Until the readings span :data:`CREST_MIN_SPAN` the
-    level is the drone's own height."""
+    the drone hard. Its level is the highest deck height of the timer's recent readings
+    (:attr:`HeaveTimer.recent`), lowered by ``crest_sink`` m/s for as long as the close
+    waits. Its climb set-point is the larger of the one that goes to the level at
+    ``closing_per_metre`` per metre and the deck's speed less the closing speed, at any
+    height. So the drone closes on the deck no faster than the closing speed, it rises with
+    a deck that comes up faster, and only a crest higher than the level meets it, near its
+    top where the deck slows. Until the readings span :data:`CREST_MIN_SPAN` the level is
+    the drone's own height (and before the heave fit is ready, the deck counts as still, so
+    the drone hovers). ``quiet_rise`` does not gate this close, so the two are refused
+    together."""
 
     def __init__(
         self,
@@ -413,19 +416,30 @@ class DeckFollower:
                 "DeckFollower crest_spread needs closing_per_metre > 0: it is how fast the"
                 " drone goes to the crests' level"
             )
+        if self.crest_spread is not None and quiet_rise is not None:
+            raise ValueError(
+                "DeckFollower crest_spread and quiet_rise are two closes over a rough deck:"
+                " give one of them"
+            )
         if self.quiet_rise is not None and self.closing_per_metre == 0:
             raise ValueError(
                 "DeckFollower quiet_rise needs closing_per_metre > 0: it is how fast the"
                 " drone goes back to its standoff while the deck is not quiet"
             )
         self.timer = timer or HeaveTimer()
+        if self.crest_spread is not None and self.timer.recent < CREST_MIN_SPAN:
+            raise ValueError(
+                f"DeckFollower crest_spread reads the crests over the heave timer's recent"
+                f" {self.timer.recent:g} s, under the {CREST_MIN_SPAN:g} s its level needs:"
+                f" give the timer recent >= {CREST_MIN_SPAN:g}"
+            )
         self.reset()
 
     def reset(self) -> None:
         self.timer.reset()
-        self.crest_since: float | None = None
+        self.crest_close_start: float | None = None
         """The timer's clock when the close at the crests began (None: not under way)."""
-        self.crest_asked: float | None = None
+        self.crest_last_setpoint: float | None = None
         """Its clock at the close's last set-point there: a later close starts afresh."""
 
     def observe(self, readings) -> None:
@@ -460,14 +474,14 @@ class DeckFollower:
         """The climb set-point (m/s, negative down, within the set-point's range) at
         ``height`` m over the deck."""
         fit = self._fit()
-        if self.at_crests():
+        if self.closes_at_crests():
             return self._crest_climb(fit, hold)
         closing = self.closing_now() + self.closing_per_metre * max(height - self.near, 0.0)
         if not self._quiet(fit, height, hold):
             closing = self.closing_per_metre * (height - self.standoff)
         return self._with_deck(fit, hold, closing)
 
-    def at_crests(self) -> bool:
+    def closes_at_crests(self) -> bool:
         """Whether the close meets the deck at its crests: ``crest_spread`` is given and the
         timer measures the deck's heave spreading more."""
         return self.crest_spread is not None and self.timer.spread > self.crest_spread
@@ -480,15 +494,17 @@ class DeckFollower:
         times, heights = self.timer.readings_since(self.timer.recent)
         if not len(times) or times[-1] - times[0] < CREST_MIN_SPAN:
             return self.timer.drone_height
-        waited = 0.0 if self.crest_since is None else self.timer.last_time - self.crest_since
+        start = self.crest_close_start
+        waited = 0.0 if start is None else self.timer.last_time - start
         return float(np.max(heights)) - self.crest_sink * waited
 
     def _crest_climb(self, fit, hold: float) -> float:
         now = self.timer.last_time
-        # A gap of more than a step between set-points is a new close (after a go-around).
-        if self.crest_asked is None or now - self.crest_asked > 2 * hold:
-            self.crest_since = now
-        self.crest_asked = now
+        # More than two steps without a set-point here (a go-around, or a deck that read calm
+        # for a while) start a new close.
+        if self.crest_last_setpoint is None or now - self.crest_last_setpoint > 2 * hold:
+            self.crest_close_start = now
+        self.crest_last_setpoint = now
         towards = self.closing_per_metre * (self.crest_level() - self.timer.drone_height)
         with_deck = self._deck_speed(fit, hold) - self.closing_now()
         top = float(SETPOINT_SCALE[2])

@@ -295,22 +295,30 @@ def _rough_deck(shift: float, t: np.ndarray) -> np.ndarray:
 def test_over_a_rough_deck_the_close_at_the_crests_holds_their_level_and_rises_with_the_deck():
     """With ``crest_spread`` the close over a deck heaving 1 m does not follow it down: at
     the highest deck height of the last 20 s it hovers over a falling deck, where the plain
-    follower descends, and above it goes down to it; it rises with a deck that comes up
-    fast, at any height; its level sinks by ``crest_sink`` per second of the close, and a
-    later close starts afresh; over a deck heaving 5 cm it is the plain close, and before
-    the readings span 19 s its level is the drone's own height."""
+    follower descends, and from above or below it goes to it (within the set-point's
+    range); it rises with a deck that comes up fast, at any height; its level sinks by
+    ``crest_sink`` per second of the close, a later close starts afresh, and a reset clears
+    both; over a deck heaving 5 cm it is the plain close; before the readings span 19 s its
+    level is the drone's own height, and with no heave fit it hovers."""
     t = np.arange(0.0, 30.0, 0.1)
     for shift in (6.1, 2.1):
         crest = DeckFollower(crest_spread=0.4)
         plain = DeckFollower(crest.timer)  # the same deck seen (made first: it resets it)
         crest.observe(_history(t, 1.0 - _rough_deck(shift, t), 0 * t))  # drone at the crests
-        assert crest.at_crests() and crest.crest_level() == pytest.approx(0.0, abs=0.01)
+        assert crest.closes_at_crests() and crest.crest_level() == pytest.approx(0.0, abs=0.01)
         if shift == 6.1:
             assert plain.climb(1.2, 0.5) == -0.5
             assert crest.climb(1.2, 0.5) == pytest.approx(0.0, abs=0.01)
             high = DeckFollower(crest_spread=0.4)  # 0.6 m over the crests: down at 0.5 per m
             high.observe(_history(t, 1.6 - _rough_deck(shift, t), 0 * t))
+            assert high.crest_level() == pytest.approx(-0.6, abs=0.01)
             assert high.climb(1.8, 0.5) == pytest.approx(-0.3, abs=0.01)
+            higher = DeckFollower(crest_spread=0.4)  # 3 m over: the set-point's range caps it
+            higher.observe(_history(t, 4.0 - _rough_deck(shift, t), 0 * t))
+            assert higher.climb(4.2, 0.5) == -0.5
+            low = DeckFollower(crest_spread=0.4)  # 0.4 m under the crests: up to them
+            low.observe(_history(t, 0.6 - _rough_deck(shift, t), 0 * t))
+            assert low.climb(0.8, 0.5) == pytest.approx(0.2, abs=0.01)
         else:
             speed = crest.deck_speed(0.5)
             assert speed > 0.6
@@ -329,16 +337,24 @@ def test_over_a_rough_deck_the_close_at_the_crests_holds_their_level_and_rises_w
     waiting.observe(_history(later[20:], ranges[20:], 0 * later[20:]))  # 1.5 s, no set-point
     waiting.climb(1.2, 0.5)
     assert waiting.crest_level() == pytest.approx(0.0, abs=0.01)  # a new close
+    waiting.climb(1.2, 0.5)
+    waiting.reset()
+    assert waiting.crest_close_start is None and waiting.crest_last_setpoint is None
     calm, plain = DeckFollower(crest_spread=0.4), DeckFollower()
     for each in (calm, plain):
         each.observe(_history(t, 2.0 - 0.05 * _rough_deck(0.0, t), 0 * t))
-    assert not calm.at_crests() and calm.climb(1.0, 0.5) == plain.climb(1.0, 0.5)
+    assert not calm.closes_at_crests() and calm.climb(1.0, 0.5) == plain.climb(1.0, 0.5)
     short = DeckFollower(crest_spread=0.4)
     short.timer.drone_height = 0.7
     short.observe(_history(t[:100], 2.0 - _rough_deck(0.0, t[:100]), 0 * t[:100]))  # 10 s
-    assert short.at_crests() and short.crest_level() == 0.7
+    assert short.closes_at_crests() and short.crest_level() == 0.7
+    assert short.climb(2.5, 0.5) == 0.0  # no heave fit yet either: the deck counts as still
     for bad in ({"crest_spread": -1.0}, {"crest_sink": math.nan}):
         with pytest.raises(ValueError, match="DeckFollower crest"):
             DeckFollower(**bad)
     with pytest.raises(ValueError, match="crest_spread needs closing_per_metre > 0"):
         DeckFollower(crest_spread=0.4, closing_per_metre=0.0)
+    with pytest.raises(ValueError, match="crest_spread and quiet_rise .* give one of them"):
+        DeckFollower(crest_spread=0.4, quiet_rise=1.0)
+    with pytest.raises(ValueError, match="recent 15 s, under the 19 s its level needs"):
+        DeckFollower(HeaveTimer(recent=15.0), crest_spread=0.4)
