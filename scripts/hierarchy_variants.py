@@ -39,7 +39,8 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   deck whose heave spreads more than that, the close holds the highest deck height of the
   last 20 s, once the readings span 19 s, lowered by crestsink=<m/s>, 0.05 by default,
   while it waits, and rises with a deck that comes up faster than the closing speed: it
-  meets the deck near a crest), around=<k> (the
+  meets the deck near a crest), relocate=1 (crest=: a last-descent frame with no fix
+  climbs back to the touchdown height over the deck), around=<k> (the
   continuous forms: the first k aborts climb until the altimeter reads aroundat=<m>, 12 by
   default, and start again from detection, or with aroundto=descent from the descent;
   aroundsea=<m>: only where the deck's heave spread no more when the abort came),
@@ -182,7 +183,7 @@ def variant(spec: str):
               "reckon": None, "aroundto": None, "dsettle": None,
               "dsettleabove": None, "closing": None,
               "calmclosing": None, "closeup": None, "cut": None, "crest": None,
-              "crestsink": None}  # fmt: skip
+              "crestsink": None, "relocate": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -286,6 +287,11 @@ def variant(spec: str):
     for key, name in (("closedsea", "centre_spread"), ("descend", "closed_descent_below")):
         if name in closed_loop and "centre_seconds" not in closed_loop:
             raise SystemExit(f"{key}= needs closed='s closed loop: add closed=<s>")
+    if chosen["relocate"] is not None:
+        if chosen["relocate"] != "1" or chosen["crest"] is None:
+            raise SystemExit("relocate=1 climbs back from crest='s close without a fix: give"
+                             " relocate=1 with crest=<m>")  # fmt: skip
+        closed_loop["relocate_lost"] = True
     if "close_range_below" in closed_loop and "reckoned_frames" not in closed_loop:
         raise SystemExit("closeup= measures reckon='s offset afresh: add reckon=<k>")
     if "descend_settle_above" in closed_loop and "descend_settle_seconds" not in closed_loop:

@@ -532,10 +532,14 @@ class SetPointHierarchy:
     the frame inside the pad's own image near the last offset
     (:class:`~deckland.classic.detector.PadCloseRangeDetector`): a measurement where the
     flow's correlation weakens close to the deck, and the reckoning starts again from it.
-    ``descend_floor`` (m; None: off; at most the touchdown height) cuts the descent's
-    descend step under way, its settle's hovers included, once the altimeter reads that
-    much or less: the rest of the step keeps that height over the deck (with the
-    follower; else it hovers), and the hierarchy's next step starts from there.
+    ``relocate_lost`` (with a follower) has a last descent over a deck the follower closes
+    on at its crests climb back to the touchdown height over the deck on a frame with no
+    fix, the ring detector's nor the flow's, where the ring is whole again; the close goes
+    on from the next fix. ``descend_floor`` (m; None: off; at most the touchdown height)
+    cuts the descent's descend step under way, its settle's hovers included, once the
+    altimeter reads that much or less: the rest of the step keeps that height over the
+    deck (with the follower; else it hovers), and the hierarchy's next step starts from
+    there.
     ``centring_rate`` (1/s) is the share of the fix's offset a lateral set-point covers
     per second, in the centring and the last descent (the expert's by default).
     ``descent_within`` (m; None: off) holds the last descent's height, above the
@@ -566,6 +570,7 @@ class SetPointHierarchy:
         descend_settle_above: float | None = None,
         close_range_below: float | None = None,
         descend_floor: float | None = None,
+        relocate_lost: bool = False,
     ) -> None:
         hold = number_argument("hold_seconds", hold_seconds)
         holds, settles = (MOVE_SECONDS / hold, SETTLE_SECONDS / hold) if hold > 0 else (0, 0)
@@ -721,6 +726,12 @@ class SetPointHierarchy:
                     f" above the touchdown height {hierarchy.touchdown_height:g} m, which it"
                     f" then never reaches: give at most {hierarchy.touchdown_height:g}"
                 )
+        self.relocate_lost = bool(relocate_lost)
+        if self.relocate_lost and follower is None:
+            raise ValueError(
+                "SetPointHierarchy relocate_lost climbs back over a deck the follower closes"
+                " on at its crests: give follower=DeckFollower(crest_spread=...) too"
+            )
         if self.reckoned_frames is None:
             self.tracker = None
         elif self.close_range_below is None:
@@ -1006,9 +1017,22 @@ class SetPointHierarchy:
         climb = -self.descent_setpoint
         if self.follower is not None:
             climb = self.follower.climb(height, self.hold_seconds) / SETPOINT_SCALE[2]
+        if offset is None and self._relocates(height):
+            climb = self._keep(height, self.hierarchy.touchdown_height)
         if self._off_course(offset, height):
             climb = self._keep(height, height)
         return np.array([*lateral, climb, 0.0], np.float32)
+
+    def _relocates(self, height: float) -> bool:
+        """Whether a last-descent frame with no fix climbs back to the touchdown height:
+        ``relocate_lost`` is on, the follower closes at the crests, and the altimeter reads
+        less. A close there waits low over the deck, where the pad overfills the frame and a
+        drone with no fix drifts off it in wind."""
+        return (
+            self.relocate_lost
+            and self.follower.closes_at_crests()
+            and height < self.hierarchy.touchdown_height
+        )
 
     def _off_course(self, offset: np.ndarray | None, height: float) -> bool:
         """Whether the last descent holds its height: its fix lies off by more than

@@ -358,3 +358,42 @@ def test_over_a_rough_deck_the_close_at_the_crests_holds_their_level_and_rises_w
         DeckFollower(crest_spread=0.4, quiet_rise=1.0)
     with pytest.raises(ValueError, match="recent 15 s, under the 19 s its level needs"):
         DeckFollower(HeaveTimer(recent=15.0), crest_spread=0.4)
+
+
+def test_relocating_climbs_back_to_the_touchdown_height_on_a_frame_with_no_fix():
+    """With ``relocate_lost``, a last descent 1.2 m over a deck heaving 1 m, at its crest,
+    climbs back to the touchdown height over the deck on a frame where the ring detector
+    finds no pad, where without it the close goes down to its level; with a fix, or over
+    a deck heaving 5 cm, it is the close as before. It needs a follower."""
+    t = np.arange(0.0, 30.0, 0.1)
+    blank = np.zeros((4, 84, 84), np.uint8)  # no pad in view: no fix
+    setpoints = {}
+    for amplitude in (1.0, 0.05):
+        for relocate in (True, False):
+            hierarchy = HierarchicalLandingAgent(
+                Recording([Detection.TRIGGER]), Recording([Descent.DESCEND])
+            )
+            agent = SetPointHierarchy(
+                hierarchy,
+                hold_seconds=0.5,
+                follower=DeckFollower(crest_spread=0.4),
+                relocate_lost=relocate,
+            )
+            history = _history(t, 1.2 - amplitude * _rough_deck(4.0, t), 0 * t)  # at a crest
+            agent.observe({"range": 1.2, "baro_altitude": 5.0, **history})
+            agent.enter_final_descent()
+            setpoints[amplitude, relocate] = agent.act(blank)[2]
+            keep = agent._keep(1.2, hierarchy.touchdown_height)
+            if amplitude == 1.0 and relocate:
+                assert setpoints[amplitude, relocate] == pytest.approx(keep)
+                agent._fix = lambda observation, reckoned=False: np.zeros(2)  # a fix
+                follower_climb = agent.follower.climb(1.2, 0.5) / 0.5
+                assert agent.act(blank)[2] == pytest.approx(follower_climb)
+    assert setpoints[1.0, True] > 0 > setpoints[1.0, False]  # up, where it would go down
+    assert setpoints[0.05, True] == setpoints[0.05, False]  # a calm deck: no crest close
+    with pytest.raises(ValueError, match="relocate_lost climbs back"):
+        SetPointHierarchy(
+            HierarchicalLandingAgent(Recording([Detection.TRIGGER]), Recording([Descent.DESCEND])),
+            hold_seconds=0.5,
+            relocate_lost=True,
+        )
