@@ -505,10 +505,11 @@ class DeckFollower:
         if self.crest_last_setpoint is None or now - self.crest_last_setpoint > 2 * hold:
             self.crest_close_start = now
         self.crest_last_setpoint = now
-        towards = self.closing_per_metre * (self.crest_level() - self.timer.drone_height)
-        with_deck = self._deck_speed(fit, hold) - self.closing_now()
         top = float(SETPOINT_SCALE[2])
-        return float(np.clip(max(towards, with_deck), -top, top))
+        to_level = self.closing_per_metre * (self.crest_level() - self.timer.drone_height)
+        return max(
+            float(np.clip(to_level, -top, top)), self._with_deck(fit, hold, self.closing_now())
+        )
 
     def keep(self, height: float, hold: float, over: float) -> float:
         """The climb set-point (m/s, within the set-point's range) that keeps the drone
