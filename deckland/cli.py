@@ -717,7 +717,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = _command(sub, "recipes", "the recipes' runs: minutes, rates and validation curves")
     p.add_argument(
-        "models", nargs="*", help="recipe names (default: the six of scripts/train_models.sh)"
+        "models", nargs="*", help="recipe names (default: the seven of scripts/train_models.sh)"
     )
     p.add_argument("--runs", default="runs", help="the folder holding runs/<model>/")
     _count(p, "--seeds", 1, "training seeds per recipe (SEEDS of train_models.sh)")

@@ -18,14 +18,16 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   between them), oracle=<descent|detection|both|trigger|centring> (for a diagnosis only:
   that network replaced by the privileged expert, which reads the true pad offset;
   trigger: the expert in the detection phase only; centring: the expert only where a
-  centring net centres the descent above above=), centre=<model file> (that centring
-  flown by another net than the detection's, with its averaging: a detection-task net, or
-  a descent-task one that ends at the hand-over, e.g. trained with end_height = 12) and
+  centring net centres the descent above above=), centre=<model> (that centring
+  flown by another net than the detection's, a shipped name or a file, averaged as
+  detsym= says, over the eight views by default: a detection-task net, or a descent-task
+  one that ends at the hand-over, e.g. trained with end_height = 12) and
   form=<land|setpoints|ppo|follow> (land: Landing-v0's own; setpoints: on the continuous
   landing, its last descent closed loop, as hierarchy-marine-continuous; ppo: on the
   continuous landing, its last descent handed to the shipped ppo-marine; follow: on the
   continuous landing's 0.5-s steps, its last descent following the deck down, as
-  hierarchy-marine-following does with its other settings and closing=0.15),
+  hierarchy-marine-following does with its other settings, closing=0.15,
+  centre=centring-marine, ring=1.4 (sizes up to 1.12**2), crest=0.4 and relocate=1),
   final=<agent> (form=ppo's continuous agent instead of ppo-marine, e.g.
   ppo-marine-guarded), climb=<m> (the continuous forms: an abort climbs until the
   altimeter reads that much, then hovers),
@@ -35,33 +37,34 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   seconds of range readings), closing=<m/s> (form=follow: the follower's closing speed on
   the deck within 0.6 m of it, 0.3 by default; hierarchy-marine-following flies 0.15,
   FOLLOWING_CLOSING_SPEED), calmclosing=<m/s> (form=follow: that closing speed instead
-  over a deck whose heave spreads no more than 0.4 m), crest=<m> (form=follow: over a
-  deck whose heave spreads more than that, the close holds the highest deck height of the
-  last 20 s, once the readings span 19 s, lowered by crestsink=<m/s>, 0.05 by default,
-  while it waits, and rises with a deck that comes up faster than the closing speed: it
-  meets the deck near a crest), relocate=1 (crest=: a last-descent frame with no fix
-  climbs back to the touchdown height over the deck), around=<k> (the
-  continuous forms: the first k aborts climb until the altimeter reads aroundat=<m>, 12 by
-  default, and start again from detection, or with aroundto=descent from the descent;
-  aroundsea=<m>: only where the deck's heave spread no more when the abort came),
-  closed=<s> (form=follow: the touchdown's centring
-  flown closed loop on the short step, for at most that long), rate=<1/s> (form=follow: the
-  share of the fix's offset a lateral set-point covers per second), within=<m> (form=follow:
-  the last descent holds its height while the fix is farther off), closedsea=<m> (closed=
-  only over a deck whose heave spreads no more), descend=<m> (closed=: the descent flown
-  closed loop too from that height down, where the ring detector has a fix), reckon=<k>
-  (form=follow: the last descent steers on the last fix carried on by the optical flow for
-  up to k frames without a ring), closeup=<m> (reckon=: frames without a ring taken that
-  close to the deck or closer are first matched inside the pad's own image near the last
-  offset, a fresh measurement), cut=<m> (form=follow: the descent's descend step under way,
-  its settle's hovers included, is cut once the altimeter reads that much or less, at most
-  the touchdown height, the rest of it keeping that height over the deck), dsettle=<s>
-  (form=follow: the hover after each descend step, 2 s by default), dsettleabove=<m>
-  (dsettle='s shorter hover only for descend steps begun with the altimeter reading more
-  than that), hold=1 (the
-  continuous forms: each heave timer, timed=1's and a -timed final's, predicts the
-  touchdown of set-points that descend MOVE_SECONDS of every step and hover for the rest,
-  not of a descent to contact); e.g.
+  over a deck whose heave spreads no more than calmspread=<m>, 0.4 by default), crest=<m>
+  (form=follow: over a deck whose heave spreads more than that, the close holds the
+  highest deck height of the last 20 s, once the readings span 19 s, lowered by
+  crestsink=<m/s>, 0.05 by default, while it waits, and rises with a deck that comes up
+  faster than the closing speed: it meets the deck near a crest), relocate=1 (crest=: a
+  last-descent frame with no fix climbs back to the touchdown height over the deck),
+  lowmiddle=1 (form=follow: the hierarchy's check for a drone hovering below 1 m over the
+  deck, and floor='s step down, measure over the deck's middle height, from the follower's
+  heave timer, where it sees the deck move), around=<k> (the continuous forms: the first k
+  aborts climb until the altimeter reads aroundat=<m>, 12 by default, and start again from
+  detection, or with aroundto=descent from the descent; aroundsea=<m>: only where the deck's
+  heave spread no more when the abort came), closed=<s> (form=follow: the touchdown's
+  centring flown closed loop on the short step, for at most that long), rate=<1/s>
+  (form=follow: the share of the fix's offset a lateral set-point covers per second),
+  within=<m> (form=follow: the last descent holds its height while the fix is farther off),
+  closedsea=<m> (closed= only over a deck whose heave spreads no more), descend=<m>
+  (closed=: the descent flown closed loop too from that height down, where the ring detector
+  has a fix), reckon=<k> (form=follow: the last descent steers on the last fix carried on by
+  the optical flow for up to k frames without a ring), closeup=<m> (reckon=: frames without
+  a ring taken that close to the deck or closer are first matched inside the pad's own image
+  near the last offset, a fresh measurement), cut=<m> (form=follow: the descent's descend
+  step under way, its settle's hovers included, is cut once the altimeter reads that much or
+  less, at most the touchdown height, the rest of it keeping that height over the deck),
+  dsettle=<s> (form=follow: the hover after each descend step, 2 s by default),
+  dsettleabove=<m> (dsettle='s shorter hover only for descend steps begun with the altimeter
+  reading more than that), hold=1 (the continuous forms: each heave timer, timed=1's and a
+  -timed final's, predicts the touchdown of set-points that descend MOVE_SECONDS of every
+  step and hover for the rest, not of a descent to contact); e.g.
   python scripts/hierarchy_variants.py out.json 20 base,sym=rotations+above=12+lost=14 1,3,5
 STATES: comma-separated sea states; WINDS (optional, default 0,6): the winds in m/s;
 FIRST (optional, default 0): the first episode's place in the validation split's seeds, so
@@ -182,8 +185,8 @@ def variant(spec: str):
               "within": None, "closedsea": None, "descend": None,
               "reckon": None, "aroundto": None, "dsettle": None,
               "dsettleabove": None, "closing": None,
-              "calmclosing": None, "closeup": None, "cut": None, "crest": None,
-              "crestsink": None, "relocate": None}  # fmt: skip
+              "calmclosing": None, "calmspread": None, "closeup": None, "cut": None, "crest": None,
+              "crestsink": None, "relocate": None, "lowmiddle": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -214,9 +217,11 @@ def variant(spec: str):
         raise SystemExit("quiet= gates form=follow's close on a quiet deck; add form=follow")
     if chosen["rise"] is not None and chosen["form"] != "follow":
         raise SystemExit("rise= is form=follow's measured deck speed; add form=follow")
-    for key in ("closing", "calmclosing", "crest", "crestsink"):
+    for key in ("closing", "calmclosing", "calmspread", "crest", "crestsink"):
         if chosen[key] is not None and chosen["form"] != "follow":
             raise SystemExit(f"{key}= shapes form=follow's close on the deck; add form=follow")
+    if chosen["calmspread"] is not None and chosen["calmclosing"] is None:
+        raise SystemExit("calmspread= is where calmclosing='s speed applies; add calmclosing=<m/s>")
     if chosen["crestsink"] is not None and chosen["crest"] is None:
         raise SystemExit("crestsink= is how fast the crest= close's level sinks; add crest=<m>")
     if chosen["standoff"] is not None and chosen["quiet"] is None:
@@ -224,7 +229,8 @@ def variant(spec: str):
     gate = {}
     for key, name in (("quiet", "quiet_rise"), ("standoff", "standoff"), ("rise", "rise_window"),
                       ("closing", "closing_speed"),
-                      ("calmclosing", "calm_closing_speed"), ("crest", "crest_spread"),
+                      ("calmclosing", "calm_closing_speed"), ("calmspread", "calm_spread"),
+                      ("crest", "crest_spread"),
                       ("crestsink", "crest_sink")):  # fmt: skip
         if chosen[key] is not None:
             try:
@@ -292,6 +298,11 @@ def variant(spec: str):
             raise SystemExit("relocate=1 climbs back from crest='s close without a fix: give"
                              " relocate=1 with crest=<m>")  # fmt: skip
         closed_loop["relocate_lost"] = True
+    if chosen["lowmiddle"] is not None:
+        if chosen["lowmiddle"] != "1" or chosen["form"] != "follow":
+            raise SystemExit("lowmiddle=1 measures over the follower's deck middle: give"
+                             " lowmiddle=1 with form=follow")  # fmt: skip
+        closed_loop["low_over_middle"] = True
     if "close_range_below" in closed_loop and "reckoned_frames" not in closed_loop:
         raise SystemExit("closeup= measures reckon='s offset afresh: add reckon=<k>")
     if "descend_settle_above" in closed_loop and "descend_settle_seconds" not in closed_loop:

@@ -24,7 +24,7 @@ splits, count too.
 Usage: python scripts/prune_dense.py MODEL RECIPE.toml OUT.safetensors EPISODES [HIERARCHY]
   MODEL: a model file, or a shipped name (played with its MODELS.json symmetry and margin)
   e.g. python scripts/prune_dense.py runs/s18/centring-J/model.safetensors
-         configs/experiments/centring-marine.toml runs/s19/J-pruned.safetensors 1500
+         configs/centring-marine/recipe.toml runs/s19/J-pruned.safetensors 1500
 """
 
 import sys

@@ -5,7 +5,7 @@
 #   validation curves (deckland recipes).
 #   ppo-marine, named only, is trained by deckland train-sb3 from its recipe
 #   configs/sb3-ppo-sea/recipe.toml into runs/sb3-ppo-sea/run (seed K: runs/sb3-ppo-sea/seedK).
-# Usage: bash scripts/train_models.sh [MODEL ...]   (default: the six DQNs, as listed below)
+# Usage: bash scripts/train_models.sh [MODEL ...]   (default: the seven DQNs, as listed below)
 #        SEEDS=3 bash scripts/train_models.sh detection-multi   (seeds 1, 2 in runs/<model>/seedK)
 # Each DQN run's seconds go to minutes.txt in its folder (a PPO run's to its summary.json).
 # A killed run resumes from its checkpoint: rerun the script. Shipping a run is a separate
@@ -14,7 +14,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 models=("$@")
 if [ ${#models[@]} -eq 0 ]; then
-  models=(detection-multi descent-multi detection-marine descent-marine detection-single descent-single)
+  models=(detection-multi descent-multi detection-marine descent-marine centring-marine detection-single descent-single)
 fi
 SB3_RECIPE=configs/sb3-ppo-sea/recipe.toml
 for model in "${models[@]}"; do

@@ -13,7 +13,10 @@
   deck that heaves little, its last descent following the deck's heave down
   (``DeckFollower``) and steered, where the pad's ring is lost, on the optical flow
   (``PadFlowTracker``), and an abort climbing to 12 m and, over a deck that heaves little,
-  starting again from detection (at most twice);
+  starting again from detection (at most twice); over a rougher deck its last descent
+  closes at the crests and climbs back where it has no fix; for the marine set, above
+  12 m the ``centring-marine`` net centres the descent, and the ring search reaches
+  larger pads (``HierarchySettings``);
 * any agent of the continuous landing with ``-guarded`` after its name
   (``ppo-marine-guarded``): low down, it descends only while the camera sees the pad
   beneath it (``PadGuard``); with ``-guarded-timed`` (``ppo-marine-guarded-timed``): the
@@ -256,7 +259,7 @@ def _build(name: str, task: Task, seed: int):
                 f" to fly it; valid: hierarchy, {valid}, each also with -timed (and then"
                 f" {CONTINUOUS_SUFFIX}) or {FOLLOWING_SUFFIX}"
             )
-        hierarchy = shipped_hierarchy(models, seed, heave_timed=timed)
+        hierarchy = shipped_hierarchy(models, seed, heave_timed=timed, following=following)
         if following:
             return following_hierarchy(hierarchy)
         return SetPointHierarchy(hierarchy) if continuous else hierarchy

@@ -28,7 +28,8 @@ lower than that; ``steady_drift``, that step (and the heave timer's waits) only 
 camera's last two fixes of the pad show the drone drifting no faster (m/s) than that;
 ``land_on_agreement``, land only when the ring detector's pad has the size the range
 finder's height gives (a larger pad means the tilted beam reads the water past the deck),
-with a ring detector that searches larger sizes (``PadRingDetector(scales=...)``);
+with a ring detector that searches larger sizes (``PadRingDetector(scales=...)``; the
+``-following`` form ships the wider search alone, ``HierarchySettings``);
 ``trigger_looks`` k, the detection net's trigger taken only after k + 1 triggers in a
 row, the drone hovering after each but the last (a move starts the count over; the
 hovers count against ``max_detection_steps``).
@@ -68,7 +69,7 @@ from deckland import checks
 from deckland.agents.base import HeightEstimate
 from deckland.agents.expert import CONTINUOUS_GAIN, lateral_setpoints
 from deckland.agents.heave import DeckFollower, HeaveTimer
-from deckland.classic.detector import PadCloseRangeDetector, PadRingDetector
+from deckland.classic.detector import ALTIMETER_BAND, PadCloseRangeDetector, PadRingDetector
 from deckland.classic.flow import PadFlowTracker
 from deckland.envs.base import SETTLE_SECONDS, number_argument
 from deckland.envs.continuous import SETPOINT_SCALE
@@ -136,6 +137,10 @@ class HierarchicalLandingAgent:
         self.touchdown = touchdown or PadRingDetector()
         self.detection_centres_above = detection_centres_above
         self.heave = heave
+        self.deck_timer: HeaveTimer | None = None
+        """A heave timer fed outside the hierarchy (``SetPointHierarchy(low_over_middle=
+        True)`` sets its follower's), over whose deck middle the drone's height over the
+        deck is measured where the hierarchy has no heave timer of its own."""
         self.max_waits = max_waits
         self.step_down = step_down
         self.min_wait_height = min_wait_height
@@ -257,9 +262,11 @@ class HierarchicalLandingAgent:
 
     def _height_over_deck(self) -> float:
         """The drone's height over the deck: over its middle height when a heave timer
-        sees it move (a rising deck is no drifting hover), else the range finder's."""
-        if self.heave is not None and self.heave.moving:
-            return self.heave.height_over_middle
+        (its own, else ``deck_timer``) sees it move (a rising deck is no drifting hover),
+        else the range finder's."""
+        timer = self.heave if self.heave is not None else self.deck_timer
+        if timer is not None and timer.moving:
+            return timer.height_over_middle
         return self.height
 
     def enter_touchdown(self) -> None:
@@ -366,8 +373,9 @@ class HierarchicalLandingAgent:
             return self._timed_touchdown(observation)  # may enter "abort"
         if self.phase == "touchdown":
             if self._height_over_deck() < self.ring_min_height:
-                # Only a drifting hover gets this low; the pad overfills the frame and its
-                # ring is not whole, and landing unseen is what must never happen.
+                # Only a drifting hover gets this low over the deck's middle (or, with no
+                # heave timer, over what the range finder sees); the pad overfills the frame
+                # and its ring is not whole, and landing unseen is what must never happen.
                 self._enter("abort", "too low to see the pad whole")
                 return Landing.STOP
             offset = self._locate(observation)
@@ -547,7 +555,14 @@ class SetPointHierarchy:
     axis. ``centre_spread`` (m; None: off) flies the closed loop only over a deck whose
     heave the follower's heave timer measures spreading no more, as ``go_around_spread``
     does the go-around: over a rougher one the hierarchy's own touchdown aborts more
-    often, and its aborts keep the drone off a deck that would meet it hard."""
+    often, and its aborts keep the drone off a deck that would meet it hard.
+    ``low_over_middle`` (with a follower) has the hierarchy measure the drone's height
+    over the deck, for its check that a drifting hover has not taken it below
+    ``ring_min_height``, over the deck's middle height from the follower's heave timer
+    where that timer sees the deck move: at the touchdown height over a rough deck a
+    passing crest comes within that of the drone, and the range reading alone aborts
+    the try. The hierarchy's last step down (``last_step_floor``) is then measured over
+    that middle height too."""
 
     def __init__(
         self,
@@ -571,6 +586,7 @@ class SetPointHierarchy:
         close_range_below: float | None = None,
         descend_floor: float | None = None,
         relocate_lost: bool = False,
+        low_over_middle: bool = False,
     ) -> None:
         hold = number_argument("hold_seconds", hold_seconds)
         holds, settles = (MOVE_SECONDS / hold, SETTLE_SECONDS / hold) if hold > 0 else (0, 0)
@@ -732,6 +748,19 @@ class SetPointHierarchy:
                 "SetPointHierarchy relocate_lost climbs back over a deck the follower closes"
                 " on at its crests: give follower=DeckFollower(crest_spread=...) too"
             )
+        self.low_over_middle = bool(low_over_middle)
+        if self.low_over_middle and follower is None:
+            raise ValueError(
+                "SetPointHierarchy low_over_middle measures over the deck's middle from a"
+                " follower's heave timer: give follower=DeckFollower() too"
+            )
+        if self.low_over_middle and hierarchy.heave is not None:
+            raise ValueError(
+                "SetPointHierarchy low_over_middle measures over the deck's middle as the"
+                " hierarchy's own heave timer already does: drop one of them"
+            )
+        # Cleared as well as set, so that a hierarchy wrapped again reads no stale timer.
+        hierarchy.deck_timer = follower.timer if self.low_over_middle else None
         if self.reckoned_frames is None:
             self.tracker = None
         elif self.close_range_below is None:
@@ -1073,18 +1102,24 @@ FOLLOWING_CLOSING_SPEED = 0.15
 """m/s: how fast its last descent closes on the deck within the follower's ``near`` of
 it. Where an upswing outruns the climb cap the closing speed adds to the impact, and half
 the follower's default gave fewer touchdowns too hard on validation (docs: benchmark)."""
+FOLLOWING_CREST_SPREAD = FOLLOWING_GO_AROUND_SPREAD
+"""m: over a deck whose heave spreads more, its last descent closes at the crests (and a
+frame with no fix there climbs back to the touchdown height). The go-around's gate, fixed
+before any run: fewer touchdowns too hard and none more off the pad on validation (docs:
+benchmark)."""
 
 
 def following_deck_follower() -> DeckFollower:
     """The deck follower that ``hierarchy-marine-following``'s last descent flies."""
-    return DeckFollower(closing_speed=FOLLOWING_CLOSING_SPEED)
+    return DeckFollower(closing_speed=FOLLOWING_CLOSING_SPEED, crest_spread=FOLLOWING_CREST_SPREAD)
 
 
 def following_hierarchy(hierarchy: HierarchicalLandingAgent) -> SetPointHierarchy:
     """``hierarchy`` as ``hierarchy-marine-following`` flies it: on the continuous landing's
     0.5-s steps, its touchdown centred closed loop over a calm deck, its last descent
-    following the deck down and steered by the optical flow where the ring is lost, and
-    its aborts going around."""
+    following the deck down (at the crests over a rough one, climbing back where it has no
+    fix there) and steered by the optical flow where the ring is lost, and its aborts going
+    around."""
     return SetPointHierarchy(
         hierarchy,
         hold_seconds=FOLLOWING_HOLD_SECONDS,
@@ -1097,6 +1132,7 @@ def following_hierarchy(hierarchy: HierarchicalLandingAgent) -> SetPointHierarch
         centring_rate=FOLLOWING_CENTRING_RATE,
         centre_spread=FOLLOWING_CENTRE_SPREAD,
         reckoned_frames=FOLLOWING_RECKONED_FRAMES,
+        relocate_lost=True,
     )
 
 
@@ -1112,6 +1148,12 @@ class HierarchySettings:
     in the descent (None: the descent net all the way)."""
     lost_after: int = 6
     """Lateral moves in a row, above the confirmation height, that read as a lost marker."""
+    following_centring: str | None = None
+    """The shipped centring net that centres the descent above ``detection_centres_above``
+    in the detection net's place, in the ``-following`` hierarchy (None: the detection net)."""
+    following_ring_scales: tuple[float, ...] | None = None
+    """The ``-following`` hierarchy's ring detector's pad sizes, in shares of the size the
+    altimeter gives (None: the detector's own)."""
 
 
 HIERARCHY_SETTINGS = {
@@ -1120,8 +1162,16 @@ HIERARCHY_SETTINGS = {
     # over a few grounds, where the land detection, which learnt 10-20 m, centres it.
     "multi": HierarchySettings("none", 12.0, 6),
     # At sea the marine descent needs its averaging and more patience: the wind and the
-    # deck's sway take more lateral moves to centre on than a still pad does.
-    "marine": HierarchySettings("rotations", 12.0, 14),
+    # deck's sway take more lateral moves to centre on than a still pad does. Following the
+    # deck down, a net trained for the 20-12 m stage centres there, and the ring search
+    # reaches pads 1.25 times larger, where the altimeter reads past the deck's edge.
+    "marine": HierarchySettings(
+        "rotations",
+        12.0,
+        14,
+        following_centring="centring-marine",
+        following_ring_scales=(0.88, 1.0, ALTIMETER_BAND, ALTIMETER_BAND**2),
+    ),
 }
 """Per model set, chosen on validation landings (the figures are in the docs: benchmark
 page); any other set flies with the defaults."""
@@ -1136,17 +1186,25 @@ The ``-timed`` agents (``hierarchy-marine-timed``) play it."""
 
 
 def shipped_hierarchy(
-    models: str = "multi", seed: int = 0, heave_timed: bool = TIMED_TOUCHDOWN
+    models: str = "multi",
+    seed: int = 0,
+    heave_timed: bool = TIMED_TOUCHDOWN,
+    following: bool = False,
 ) -> HierarchicalLandingAgent:
     """The hierarchy over the shipped ``detection-<models>`` and ``descent-<models>``;
-    ``heave_timed``: with its touchdown timed to the deck's heave."""
+    ``heave_timed``: with its touchdown timed to the deck's heave; ``following``: with the
+    centring net and ring search its ``-following`` form flies (``HierarchySettings``)."""
     from deckland.agents.zoo import load_model
 
     settings = HIERARCHY_SETTINGS.get(models, HierarchySettings())
+    centring = settings.following_centring if following else None
+    scales = settings.following_ring_scales if following else None
     return HierarchicalLandingAgent(
         load_model(f"detection-{models}", seed=seed),
         load_model(f"descent-{models}", seed=seed, symmetry=settings.descent_symmetry),
         detection_centres_above=settings.detection_centres_above,
         lost_after=settings.lost_after,
         heave=HeaveTimer() if heave_timed else None,
+        touchdown=None if scales is None else PadRingDetector(scales=scales),
+        centring=None if centring is None else load_model(centring, seed=seed),
     )

@@ -20,6 +20,7 @@ RECIPE_MODELS = (
     "descent-multi",
     "detection-marine",
     "descent-marine",
+    "centring-marine",
     "detection-single",
     "descent-single",
 )

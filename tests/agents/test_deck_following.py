@@ -397,3 +397,55 @@ def test_relocating_climbs_back_to_the_touchdown_height_on_a_frame_with_no_fix()
             hold_seconds=0.5,
             relocate_lost=True,
         )
+
+
+def test_over_the_decks_middle_a_passing_crest_is_no_drifting_hover():
+    """With ``low_over_middle``, a drone at the touchdown phase 2 m over the middle of a
+    deck heaving 1.2 m, with a crest 0.8 m under it, goes on with its touchdown, where the
+    range reading alone aborts the try as too low to see the pad whole; 0.8 m over a
+    still deck, both abort; a reset keeps it, and a hierarchy wrapped again without it
+    reads the range alone. It needs a follower, and refuses the hierarchy's own heave
+    timer."""
+    t = np.arange(0.0, 30.0, 0.1)
+    blank = np.zeros((4, 84, 84), np.uint8)
+    for amplitude in (1.2, 0.0):
+        ranges = 2.0 - amplitude * _rough_deck(4.0, t) if amplitude else 0.8 + 0 * t
+        for over_middle in (True, False):
+            hierarchy = HierarchicalLandingAgent(
+                Recording([Detection.TRIGGER]), Recording([Descent.DESCEND])
+            )
+            agent = SetPointHierarchy(
+                hierarchy, hold_seconds=0.5, follower=DeckFollower(), low_over_middle=over_middle
+            )
+            readings = {"range": float(ranges[-1]), "baro_altitude": 5.0}
+            agent.observe({**readings, **_history(t, ranges, 0 * t)})
+            assert hierarchy.height == pytest.approx(0.8, abs=0.01)
+            hierarchy.enter_touchdown()
+            hierarchy.act(blank)
+            too_low = hierarchy.events[-1] == (hierarchy.steps, "too low to see the pad whole")
+            assert too_low == (not (amplitude and over_middle)), (amplitude, over_middle)
+            assert (hierarchy.phase == "abort") == too_low
+            # After a reset the hierarchy still reads the follower's timer, fed afresh.
+            agent.reset()
+            agent.observe({**readings, **_history(t, ranges, 0 * t)})
+            hierarchy.enter_touchdown()
+            hierarchy.act(blank)
+            assert (hierarchy.phase == "abort") == too_low
+            # Wrapped again without the option, it reads the range alone.
+            SetPointHierarchy(hierarchy, hold_seconds=0.5, follower=DeckFollower())
+            assert hierarchy.deck_timer is None
+    with pytest.raises(ValueError, match="low_over_middle measures over the deck's middle"):
+        SetPointHierarchy(
+            HierarchicalLandingAgent(Recording([Detection.TRIGGER]), Recording([Descent.DESCEND])),
+            hold_seconds=0.5,
+            low_over_middle=True,
+        )
+    with pytest.raises(ValueError, match="own heave timer already does"):
+        SetPointHierarchy(
+            HierarchicalLandingAgent(
+                Recording([Detection.TRIGGER]), Recording([Descent.DESCEND]), heave=HeaveTimer()
+            ),
+            hold_seconds=0.5,
+            follower=DeckFollower(),
+            low_over_middle=True,
+        )

@@ -11,6 +11,7 @@ from deckland.agents.expert import ExpertAgent
 from deckland.agents.factory import CallableAgent, agent_tasks, hierarchy_sets, make_agent
 from deckland.agents.heave import DeckFollower
 from deckland.agents.sb3 import SB3Agent
+from deckland.classic.detector import PadRingDetector
 from deckland.envs.tasks import DISCRETE_TASKS, TASKS, DetectionAction
 
 DETECTION = TASKS["detection"].env_id
@@ -176,7 +177,21 @@ def test_a_hierarchy_flies_over_each_shipped_pair_of_networks_and_no_other():
     assert following.follower.closing_speed == flown.FOLLOWING_CLOSING_SPEED < default_closing
     assert following.tracker.detector is following.hierarchy.touchdown
     assert following.closed_descent_below is None and following.go_around_phase == "detection"
-    assert make_agent("hierarchy-marine-continuous", CONTINUOUS).follower is None
+    # Over a rough deck it closes at the crests, and climbs back where it has no fix there.
+    assert following.follower.crest_spread == flown.FOLLOWING_CREST_SPREAD
+    assert following.relocate_lost
+    # Above 12 m the shipped centring net centres it, in the detection net's place, and its
+    # ring search reaches larger pads; the other hierarchies keep the detection net.
+    settings = HIERARCHY_SETTINGS["marine"]
+    centring = following.hierarchy.centring
+    assert centring is not None and centring is not following.hierarchy.detection
+    assert settings.following_centring == "centring-marine" and centring.task == "descent"
+    assert centring.symmetry == "dihedral"
+    assert following.hierarchy.touchdown.scales == settings.following_ring_scales
+    assert max(settings.following_ring_scales) > max(PadRingDetector().scales)
+    continuous = make_agent("hierarchy-marine-continuous", CONTINUOUS)
+    assert continuous.follower is None and continuous.hierarchy.centring is None
+    assert continuous.hierarchy.touchdown.scales == PadRingDetector().scales
     with pytest.raises(ValueError, match=f"plays {CONTINUOUS}, not {landing}"):
         make_agent("hierarchy-marine-following", landing)
 

@@ -300,6 +300,16 @@ def test_shipped_hierarchy_flies_each_set_with_its_own_settings(monkeypatch, mod
     assert agent.descent.symmetry == settings.descent_symmetry
     assert agent.detection_centres_above == settings.detection_centres_above
     assert agent.lost_after == settings.lost_after
+    assert agent.centring is None  # the centring net is the -following form's alone
+    # Its -following form asks for the set's centring net as well, played as shipped, and
+    # searches the set's ring sizes.
+    asked.clear()
+    following = shipped_hierarchy(models, following=True)
+    centring = [] if settings.following_centring is None else [(settings.following_centring, None)]
+    assert asked[2:] == centring
+    assert (following.centring is None) == (settings.following_centring is None)
+    scales = settings.following_ring_scales or agent.touchdown.scales
+    assert following.touchdown.scales == scales
     # The land set as chosen on its validation landings: the descent net alone.
     assert HIERARCHY_SETTINGS["multi"].descent_symmetry == "none"
 

@@ -25,7 +25,14 @@ def test_each_recipe_is_a_valid_config_from_its_own_trunk(model):
     config = config_from("cpu", str(ROOT / "configs" / model / "recipe.toml"))
     assert config.init_trunk_from == f"runs/{model}/trunk.safetensors"
     assert config.init_from is None  # from nothing: no chain through another network
-    assert config.task == model.split("-")[0]
+    # A centring net is a descent that ends at the hierarchy's centring height.
+    assert config.task == ("descent" if model.startswith("centring-") else model.split("-")[0])
+    if model.startswith("centring-"):
+        from deckland.agents.hierarchy import HIERARCHY_SETTINGS
+
+        # It ends where the hierarchy hands the descent over to the descent net.
+        models = model.removeprefix("centring-")
+        assert config.end_height == HIERARCHY_SETTINGS[models].detection_centres_above
 
 
 EXPERIMENTS = sorted((ROOT / "configs" / "experiments").glob("*.toml"))
