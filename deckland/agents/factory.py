@@ -13,10 +13,11 @@
   deck that heaves little, its last descent following the deck's heave down
   (``DeckFollower``) and steered, where the pad's ring is lost, on the optical flow
   (``PadFlowTracker``), and an abort climbing to 12 m and, over a deck that heaves little,
-  starting again from detection (at most twice); over a rougher deck its last descent
-  closes at the crests and climbs back where it has no fix; for the marine set, above
-  12 m the ``centring-marine`` net centres the descent, and the ring search reaches
-  larger pads (``HierarchySettings``);
+  starting again from detection (at most twice); over a calm deck its last descent closes
+  fast, over a rougher one at the crests, climbing back where it has no fix; its too-low
+  check is measured over the deck's middle; for the marine set, above 5 m the
+  ``centring-marine`` net centres the descent, and the ring search reaches larger pads
+  (``HierarchySettings``);
 * any agent of the continuous landing with ``-guarded`` after its name
   (``ppo-marine-guarded``): low down, it descends only while the camera sees the pad
   beneath it (``PadGuard``); with ``-guarded-timed`` (``ppo-marine-guarded-timed``): the

@@ -1107,19 +1107,31 @@ FOLLOWING_CREST_SPREAD = FOLLOWING_GO_AROUND_SPREAD
 frame with no fix there climbs back to the touchdown height). The go-around's gate, fixed
 before any run: fewer touchdowns too hard and none more off the pad on validation (docs:
 benchmark)."""
+FOLLOWING_CALM_CLOSING_SPEED = 0.5
+"""m/s: its last descent's closing speed instead, over a deck whose heave spreads no more
+than ``FOLLOWING_CALM_SPREAD``: over so calm a deck the slow close only spends the time a
+drifting drone has to stay over the pad (docs: benchmark)."""
+FOLLOWING_CALM_SPREAD = 0.2
+"""m: the spread up to which the fast close flies; up to the go-around's 0.4 m it added
+touchdowns too hard on validation (docs: benchmark)."""
 
 
 def following_deck_follower() -> DeckFollower:
     """The deck follower that ``hierarchy-marine-following``'s last descent flies."""
-    return DeckFollower(closing_speed=FOLLOWING_CLOSING_SPEED, crest_spread=FOLLOWING_CREST_SPREAD)
+    return DeckFollower(
+        closing_speed=FOLLOWING_CLOSING_SPEED,
+        crest_spread=FOLLOWING_CREST_SPREAD,
+        calm_closing_speed=FOLLOWING_CALM_CLOSING_SPEED,
+        calm_spread=FOLLOWING_CALM_SPREAD,
+    )
 
 
 def following_hierarchy(hierarchy: HierarchicalLandingAgent) -> SetPointHierarchy:
     """``hierarchy`` as ``hierarchy-marine-following`` flies it: on the continuous landing's
     0.5-s steps, its touchdown centred closed loop over a calm deck, its last descent
-    following the deck down (at the crests over a rough one, climbing back where it has no
-    fix there) and steered by the optical flow where the ring is lost, and its aborts going
-    around."""
+    following the deck down (fast over a calm one, at the crests over a rough one, climbing
+    back where it has no fix there) and steered by the optical flow where the ring is lost,
+    its too-low check measured over the deck's middle, and its aborts going around."""
     return SetPointHierarchy(
         hierarchy,
         hold_seconds=FOLLOWING_HOLD_SECONDS,
@@ -1133,6 +1145,7 @@ def following_hierarchy(hierarchy: HierarchicalLandingAgent) -> SetPointHierarch
         centre_spread=FOLLOWING_CENTRE_SPREAD,
         reckoned_frames=FOLLOWING_RECKONED_FRAMES,
         relocate_lost=True,
+        low_over_middle=True,
     )
 
 
@@ -1154,6 +1167,10 @@ class HierarchySettings:
     following_ring_scales: tuple[float, ...] | None = None
     """The ``-following`` hierarchy's ring detector's pad sizes, in shares of the size the
     altimeter gives (None: the detector's own)."""
+    following_centres_above: float | None = None
+    """The ``-following`` hierarchy's ``detection_centres_above``: the height above which
+    its centring net (else the detection net) centres the descent (None: the same as the
+    other forms')."""
 
 
 HIERARCHY_SETTINGS = {
@@ -1163,14 +1180,16 @@ HIERARCHY_SETTINGS = {
     "multi": HierarchySettings("none", 12.0, 6),
     # At sea the marine descent needs its averaging and more patience: the wind and the
     # deck's sway take more lateral moves to centre on than a still pad does. Following the
-    # deck down, a net trained for the 20-12 m stage centres there, and the ring search
-    # reaches pads 1.25 times larger, where the altimeter reads past the deck's edge.
+    # deck down, a net trained for the 20-12 m stage centres down to 5 m (below, the descent
+    # net), and the ring search reaches pads 1.25 times larger, where the altimeter reads
+    # past the deck's edge.
     "marine": HierarchySettings(
         "rotations",
         12.0,
         14,
         following_centring="centring-marine",
         following_ring_scales=(0.88, 1.0, ALTIMETER_BAND, ALTIMETER_BAND**2),
+        following_centres_above=5.0,
     ),
 }
 """Per model set, chosen on validation landings (the figures are in the docs: benchmark
@@ -1193,16 +1212,20 @@ def shipped_hierarchy(
 ) -> HierarchicalLandingAgent:
     """The hierarchy over the shipped ``detection-<models>`` and ``descent-<models>``;
     ``heave_timed``: with its touchdown timed to the deck's heave; ``following``: with the
-    centring net and ring search its ``-following`` form flies (``HierarchySettings``)."""
+    centring net, its height and the ring search its ``-following`` form flies
+    (``HierarchySettings``)."""
     from deckland.agents.zoo import load_model
 
     settings = HIERARCHY_SETTINGS.get(models, HierarchySettings())
     centring = settings.following_centring if following else None
     scales = settings.following_ring_scales if following else None
+    centres_above = settings.detection_centres_above
+    if following and settings.following_centres_above is not None:
+        centres_above = settings.following_centres_above
     return HierarchicalLandingAgent(
         load_model(f"detection-{models}", seed=seed),
         load_model(f"descent-{models}", seed=seed, symmetry=settings.descent_symmetry),
-        detection_centres_above=settings.detection_centres_above,
+        detection_centres_above=centres_above,
         lost_after=settings.lost_after,
         heave=HeaveTimer() if heave_timed else None,
         touchdown=None if scales is None else PadRingDetector(scales=scales),

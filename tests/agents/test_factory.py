@@ -180,9 +180,16 @@ def test_a_hierarchy_flies_over_each_shipped_pair_of_networks_and_no_other():
     # Over a rough deck it closes at the crests, and climbs back where it has no fix there.
     assert following.follower.crest_spread == flown.FOLLOWING_CREST_SPREAD
     assert following.relocate_lost
-    # Above 12 m the shipped centring net centres it, in the detection net's place, and its
-    # ring search reaches larger pads; the other hierarchies keep the detection net.
+    # Over a calm deck it closes fast, and only over one calmer than the go-around's gate.
+    assert following.follower.calm_closing_speed == flown.FOLLOWING_CALM_CLOSING_SPEED == 0.5
+    assert following.follower.calm_spread == flown.FOLLOWING_CALM_SPREAD == 0.2
+    assert flown.FOLLOWING_CALM_SPREAD < flown.FOLLOWING_GO_AROUND_SPREAD
+    # Its too-low check reads the follower's deck middle; the closed-loop form has none.
+    assert following.low_over_middle and following.hierarchy.deck_timer is following.follower.timer
+    # Above 5 m the shipped centring net centres it, in the detection net's place, and its
+    # ring search reaches larger pads; the other hierarchies keep the detection net from 12 m.
     settings = HIERARCHY_SETTINGS["marine"]
+    assert following.hierarchy.detection_centres_above == settings.following_centres_above == 5.0
     centring = following.hierarchy.centring
     assert centring is not None and centring is not following.hierarchy.detection
     assert settings.following_centring == "centring-marine" and centring.task == "descent"
@@ -191,6 +198,8 @@ def test_a_hierarchy_flies_over_each_shipped_pair_of_networks_and_no_other():
     assert max(settings.following_ring_scales) > max(PadRingDetector().scales)
     continuous = make_agent("hierarchy-marine-continuous", CONTINUOUS)
     assert continuous.follower is None and continuous.hierarchy.centring is None
+    assert continuous.hierarchy.detection_centres_above == settings.detection_centres_above == 12
+    assert continuous.hierarchy.deck_timer is None
     assert continuous.hierarchy.touchdown.scales == PadRingDetector().scales
     with pytest.raises(ValueError, match=f"plays {CONTINUOUS}, not {landing}"):
         make_agent("hierarchy-marine-following", landing)
