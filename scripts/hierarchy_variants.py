@@ -46,7 +46,9 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   last-descent frame with no fix climbs back to the touchdown height over the deck),
   lowmiddle=1 (form=follow: the hierarchy's check for a drone hovering below 1 m over the
   deck, and floor='s step down, measure over the deck's middle height, from the follower's
-  heave timer, where it sees the deck move), around=<k> (the continuous forms: the first k
+  heave timer, where it sees the deck move), blind=<m> (under that height the descent's
+  descend steps wait, hovering, for the range finder to echo in half its readings of the
+  last 2 s), around=<k> (the continuous forms: the first k
   aborts climb until the altimeter reads aroundat=<m>, 12 by default, and start again from
   detection, or with aroundto=descent from the descent; aroundsea=<m>: only where the deck's
   heave spread no more when the abort came), closed=<s> (form=follow: the touchdown's
@@ -187,7 +189,7 @@ def variant(spec: str):
               "reckon": None, "aroundto": None, "dsettle": None,
               "dsettleabove": None, "closing": None,
               "calmclosing": None, "calmspread": None, "closeup": None, "cut": None, "crest": None,
-              "crestsink": None, "relocate": None, "lowmiddle": None}  # fmt: skip
+              "crestsink": None, "relocate": None, "lowmiddle": None, "blind": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -343,6 +345,7 @@ def variant(spec: str):
         land_on_agreement=chosen["agree"] == "1",
         trigger_looks=int(chosen["looks"]),
         centring=centring,
+        blind_below=None if chosen["blind"] is None else float(chosen["blind"]),
     )
     for part in (*told.values(), *switches):
         part.hierarchy = agent

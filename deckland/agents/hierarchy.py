@@ -32,7 +32,11 @@ with a ring detector that searches larger sizes (``PadRingDetector(scales=...)``
 ``-following`` form ships the wider search alone, ``HierarchySettings``);
 ``trigger_looks`` k, the detection net's trigger taken only after k + 1 triggers in a
 row, the drone hovering after each but the last (a move starts the count over; the
-hovers count against ``max_detection_steps``).
+hovers count against ``max_detection_steps``); ``blind_below`` (m), under that height the
+descent's descend steps wait, hovering, until the range finder echoes in at least
+``ECHO_SHARE`` of its last ``ECHO_WINDOW_SECONDS`` of readings: a drone tilted hard into
+a wind it cannot hold against has no echo from the water, its height is then the
+barometer's over the sea's mean level, and it descended into the waves.
 
 Failure paths, never an exception, and none of them lands off the pad:
 
@@ -91,6 +95,13 @@ STEP_MOVE = {k: np.array(a.command[:2]) * a.seconds for k, a in _STEPS.items() i
 STEP_SECONDS = {k: a.seconds for k, a in _STEPS.items() if a.seconds > 0}
 
 
+ECHO_WINDOW_SECONDS = 2.0
+"""s: the range finder's recent readings that ``blind_below`` counts echoes in."""
+ECHO_SHARE = 0.5
+"""The share of those readings with an echo that lets a descent below ``blind_below`` go on:
+one echo now and then, as a drone tilted hard into the wind gets, is not enough."""
+
+
 class HierarchicalLandingAgent:
     """detection DQN → (trigger) → descent DQN → (2.5 m) → touchdown; see the module."""
 
@@ -118,6 +129,7 @@ class HierarchicalLandingAgent:
         land_on_agreement: bool = False,
         trigger_looks: int = 0,
         centring=None,
+        blind_below: float | None = None,
     ) -> None:
         if centring is not None and detection_centres_above is None:
             raise ValueError(
@@ -149,10 +161,14 @@ class HierarchicalLandingAgent:
         self.steady_drift = steady_drift
         self.land_on_agreement = land_on_agreement
         self.trigger_looks = trigger_looks
+        self.blind_below = checks.optional(
+            checks.positive_number, "HierarchicalLandingAgent blind_below", blind_below
+        )
         self.reset()
 
     def reset(self) -> None:
         self.height: float | None = None
+        self.echo_share = 0.0
         self.steps = 0
         self.events: list[tuple[int, str]] = []
         self.height_estimate = HeightEstimate()
@@ -205,6 +221,10 @@ class HierarchicalLandingAgent:
         """The drone's height above what is below it, from its range finder (its barometer
         beyond the range finder's reach), and the deck's motion for the heave timer."""
         self.height = self.height_estimate.update(readings)
+        if self.blind_below is not None:
+            history = np.asarray(readings["range_history"], dtype=float)
+            recent = history[history[:, 0] >= history[:, 0].max() - ECHO_WINDOW_SECONDS]
+            self.echo_share = float(np.mean(np.isfinite(recent[:, 1])))
         if self.heave is not None:
             self.heave.observe(readings)
 
@@ -309,6 +329,13 @@ class HierarchicalLandingAgent:
             self.drift = float(np.hypot(*unexplained)) / STEP_SECONDS[step]
         return self.fix
 
+    def _blind(self) -> bool:
+        """Whether the descent is below ``blind_below`` with the range finder echoing in
+        fewer than ``ECHO_SHARE`` of its readings of the last ``ECHO_WINDOW_SECONDS``."""
+        if self.blind_below is None or self.height is None or self.height > self.blind_below:
+            return False
+        return self.echo_share < ECHO_SHARE
+
     def _steady(self) -> bool:
         """Whether the camera saw the drone hold still enough for a last step down: the
         step takes seconds, and in a gusty wind they are what drifts a touchdown off."""
@@ -367,6 +394,10 @@ class HierarchicalLandingAgent:
                         return Landing.STOP
                     self.reacquisitions += 1
                     self._enter("detection", "marker lost")
+                    return Landing.STOP
+                if action == SUB_DESCEND and self._blind():
+                    # With no echo beneath it the height is the barometer's, over the sea's
+                    # mean level: a crest or the deck can meet a drone that reads higher.
                     return Landing.STOP
                 return Landing.DESCEND if action == SUB_DESCEND else action
         if self.phase == "touchdown" and self.lowered:

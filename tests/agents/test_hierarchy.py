@@ -948,3 +948,37 @@ def test_the_closed_loop_touchdown_options_are_checked():
     hierarchy.abort("a test")
     with pytest.raises(RuntimeError, match="already aborted"):
         hierarchy.abort("a test")
+
+
+def _readings(height: float, echoes: int, rows: int = 80) -> dict:
+    """Sensor readings at ``height`` with the range finder's last ``echoes`` of ``rows``
+    10-Hz readings echoing and the rest without an echo."""
+    ranges = np.full(rows, np.inf)
+    ranges[rows - echoes :] = height
+    history = np.column_stack([np.arange(rows) * 0.1, ranges, np.zeros(rows)])
+    return {"range": ranges[-1], "baro_altitude": height, "range_history": history}
+
+
+def _first_descent_action(height: float, echoes: int, descent=Descent.DESCEND, **kwargs):
+    agent = HierarchicalLandingAgent(Scripted([Detection.TRIGGER]), Scripted([descent]), **kwargs)
+    agent.reset()
+    agent.observe(_readings(height, echoes))
+    action = agent.act(np.zeros((4, 8, 8), dtype=np.uint8))
+    assert agent.phase == "descent"
+    return action
+
+
+def test_below_blind_below_a_descent_with_no_echo_beneath_it_hovers_instead():
+    # 4 m by the barometer with no echo: a drone tilted hard into the wind over the waves.
+    assert _first_descent_action(4.0, 0, blind_below=5.0) == Landing.STOP
+    # An echo now and then (3 of the last 2 s's 21 readings) is not enough ...
+    assert _first_descent_action(4.0, 3, blind_below=5.0) == Landing.STOP
+    # ... a range finder that echoes in most of them is, and the descent goes on.
+    assert _first_descent_action(4.0, 15, blind_below=5.0) == Landing.DESCEND
+    # Above the guard's height no echo is the range finder's reach, not a blind descent.
+    assert _first_descent_action(7.0, 0, blind_below=5.0) == Landing.DESCEND
+    # The guard holds descend steps only: the descent net still centres, and off it descends.
+    assert _first_descent_action(4.0, 0, descent=Descent.LEFT, blind_below=5.0) == Landing.LEFT
+    assert _first_descent_action(4.0, 0) == Landing.DESCEND
+    with pytest.raises(ValueError, match="blind_below"):
+        HierarchicalLandingAgent(Scripted([0]), Scripted([0]), blind_below=float("nan"))
