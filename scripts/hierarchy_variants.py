@@ -37,8 +37,9 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   follow: the deck's speed no slower upward than measured over the last that many
   seconds of range readings), closing=<m/s> (form=follow: the follower's closing speed on
   the deck within 0.6 m of it, 0.3 by default; hierarchy-marine-following flies 0.15,
-  FOLLOWING_CLOSING_SPEED), calmclosing=<m/s> (form=follow: that closing speed instead
-  over a deck whose heave spreads no more than calmspread=<m>, 0.4 by default), crest=<m>
+  FOLLOWING_CLOSING_SPEED, and calmclosing=0.5 up to calmspread=0.2),
+  calmclosing=<m/s> (form=follow: that closing speed instead over a deck whose heave
+  spreads no more than calmspread=<m>, 0.4 by default), crest=<m>
   (form=follow: over a deck whose heave spreads more than that, the close holds the
   highest deck height of the last 20 s, once the readings span 19 s, lowered by
   crestsink=<m/s>, 0.05 by default, while it waits, and rises with a deck that comes up
@@ -47,8 +48,8 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   lowmiddle=1 (form=follow: the hierarchy's check for a drone hovering below 1 m over the
   deck, and floor='s step down, measure over the deck's middle height, from the follower's
   heave timer, where it sees the deck move), blind=<m> (under that height the descent's
-  descend steps wait, hovering, for the range finder to echo in half its readings of the
-  last 2 s), around=<k> (the continuous forms: the first k
+  descend steps wait, hovering, for the range finder to echo in ECHO_SHARE of its
+  readings of the last ECHO_WINDOW_SECONDS), around=<k> (the continuous forms: the first k
   aborts climb until the altimeter reads aroundat=<m>, 12 by default, and start again from
   detection, or with aroundto=descent from the descent; aroundsea=<m>: only where the deck's
   heave spread no more when the abort came), closed=<s> (form=follow: the touchdown's

@@ -14,7 +14,8 @@
   (``DeckFollower``) and steered, where the pad's ring is lost, on the optical flow
   (``PadFlowTracker``), and an abort climbing to 12 m and, over a deck that heaves little,
   starting again from detection (at most twice); over a calm deck its last descent closes
-  fast, over a rougher one at the crests, climbing back where it has no fix; its too-low
+  fast, over a rougher one slowly, and over a rough one at the crests, climbing back where
+  it has no fix; its too-low
   check is measured over the deck's middle; for the marine set, above 5 m the
   ``centring-marine`` net centres the descent, and the ring search reaches larger pads
   (``HierarchySettings``);

@@ -32,11 +32,16 @@ with a ring detector that searches larger sizes (``PadRingDetector(scales=...)``
 ``-following`` form ships the wider search alone, ``HierarchySettings``);
 ``trigger_looks`` k, the detection net's trigger taken only after k + 1 triggers in a
 row, the drone hovering after each but the last (a move starts the count over; the
-hovers count against ``max_detection_steps``); ``blind_below`` (m), under that height the
-descent's descend steps wait, hovering, until the range finder echoes in at least
-``ECHO_SHARE`` of its last ``ECHO_WINDOW_SECONDS`` of readings: a drone tilted hard into
-a wind it cannot hold against has no echo from the water, its height is then the
-barometer's over the sea's mean level, and it descended into the waves.
+hovers count against ``max_detection_steps``).
+
+``blind_below`` (m; None: off; above ``touchdown_height`` and under the range finder's
+reach, or no descent below it would ever have an echo): under that height the descent's
+descend steps wait, hovering, until the range finder echoes in at least ``ECHO_SHARE`` of
+its last ``ECHO_WINDOW_SECONDS`` of readings. A drone tilted hard into a wind it cannot
+hold against has no echo from the water; its height is then the last echo carried on by
+the barometer (before any echo, the barometer's alone), and it descended into the waves.
+On Landing-v0's long steps the window holds one reading unless the env keeps a faster
+range history (``range_hz``).
 
 Failure paths, never an exception, and none of them lands off the pad:
 
@@ -164,11 +169,18 @@ class HierarchicalLandingAgent:
         self.blind_below = checks.optional(
             checks.positive_number, "HierarchicalLandingAgent blind_below", blind_below
         )
+        if self.blind_below is not None and self.blind_below <= touchdown_height:
+            raise ValueError(
+                f"HierarchicalLandingAgent blind_below={self.blind_below} guards the descent,"
+                f" which ends at touchdown_height={touchdown_height}: set it higher"
+            )
         self.reset()
 
     def reset(self) -> None:
         self.height: float | None = None
         self.echo_share = 0.0
+        """The share of the range finder's readings of the last ``ECHO_WINDOW_SECONDS``
+        with an echo (kept only with ``blind_below``)."""
         self.steps = 0
         self.events: list[tuple[int, str]] = []
         self.height_estimate = HeightEstimate()
@@ -222,9 +234,13 @@ class HierarchicalLandingAgent:
         beyond the range finder's reach), and the deck's motion for the heave timer."""
         self.height = self.height_estimate.update(readings)
         if self.blind_below is not None:
-            history = np.asarray(readings["range_history"], dtype=float)
-            recent = history[history[:, 0] >= history[:, 0].max() - ECHO_WINDOW_SECONDS]
-            self.echo_share = float(np.mean(np.isfinite(recent[:, 1])))
+            history = np.asarray(readings["range_history"], dtype=float).reshape(-1, 3)
+            if len(history) == 0:
+                self.echo_share = 0.0
+            else:
+                latest = history[:, 0].max()
+                recent = history[history[:, 0] >= latest - ECHO_WINDOW_SECONDS]
+                self.echo_share = float(np.mean(np.isfinite(recent[:, 1])))
         if self.heave is not None:
             self.heave.observe(readings)
 
@@ -396,8 +412,8 @@ class HierarchicalLandingAgent:
                     self._enter("detection", "marker lost")
                     return Landing.STOP
                 if action == SUB_DESCEND and self._blind():
-                    # With no echo beneath it the height is the barometer's, over the sea's
-                    # mean level: a crest or the deck can meet a drone that reads higher.
+                    # With no echo beneath it the height is carried on by the barometer from
+                    # the last echo: a crest or the deck can meet a drone that reads higher.
                     return Landing.STOP
                 return Landing.DESCEND if action == SUB_DESCEND else action
         if self.phase == "touchdown" and self.lowered:
@@ -1130,9 +1146,10 @@ FOLLOWING_RECKONED_FRAMES = 8
 """Frames without a ring fix over which its last descent steers on the last fix carried
 on by the optical flow: fewer touchdowns off the pad on validation (docs: benchmark)."""
 FOLLOWING_CLOSING_SPEED = 0.15
-"""m/s: how fast its last descent closes on the deck within the follower's ``near`` of
-it. Where an upswing outruns the climb cap the closing speed adds to the impact, and half
-the follower's default gave fewer touchdowns too hard on validation (docs: benchmark)."""
+"""m/s: how fast its last descent closes on the deck within the follower's ``near`` of it,
+over a deck spreading more than ``FOLLOWING_CALM_SPREAD``. Where an upswing outruns the
+climb cap the closing speed adds to the impact, and half the follower's default gave
+fewer touchdowns too hard on validation (docs: benchmark)."""
 FOLLOWING_CREST_SPREAD = FOLLOWING_GO_AROUND_SPREAD
 """m: over a deck whose heave spreads more, its last descent closes at the crests (and a
 frame with no fix there climbs back to the touchdown height). The go-around's gate, fixed
@@ -1193,8 +1210,9 @@ class HierarchySettings:
     lost_after: int = 6
     """Lateral moves in a row, above the confirmation height, that read as a lost marker."""
     following_centring: str | None = None
-    """The shipped centring net that centres the descent above ``detection_centres_above``
-    in the detection net's place, in the ``-following`` hierarchy (None: the detection net)."""
+    """The shipped centring net that centres the descent above ``following_centres_above``
+    (else ``detection_centres_above``) in the detection net's place, in the ``-following``
+    hierarchy (None: the detection net)."""
     following_ring_scales: tuple[float, ...] | None = None
     """The ``-following`` hierarchy's ring detector's pad sizes, in shares of the size the
     altimeter gives (None: the detector's own)."""

@@ -982,3 +982,22 @@ def test_below_blind_below_a_descent_with_no_echo_beneath_it_hovers_instead():
     assert _first_descent_action(4.0, 0) == Landing.DESCEND
     with pytest.raises(ValueError, match="blind_below"):
         HierarchicalLandingAgent(Scripted([0]), Scripted([0]), blind_below=float("nan"))
+    # Under the touchdown height the descent is over: a guard there would guard nothing.
+    with pytest.raises(ValueError, match="blind_below=2.0 guards the descent.*set it higher"):
+        HierarchicalLandingAgent(Scripted([0]), Scripted([0]), blind_below=2.0)
+
+
+def test_the_blind_descent_guard_counts_no_reading_yet_as_no_echo_and_lets_go_on_an_echo():
+    agent = HierarchicalLandingAgent(
+        Scripted([Detection.TRIGGER]), Scripted([Descent.DESCEND]), blind_below=5.0
+    )
+    agent.reset()
+    readings = _readings(4.0, 0)
+    readings["range_history"][:] = (-np.inf, np.inf, 0.0)  # rows before any reading
+    agent.observe(readings)
+    assert agent.echo_share == 0.0
+    frame = np.zeros((4, 8, 8), dtype=np.uint8)
+    assert agent.act(frame) == Landing.STOP
+    # The hover is no latch: with the echoes back the same descent descends.
+    agent.observe(_readings(4.0, 80))
+    assert agent.echo_share == 1.0 and agent.act(frame) == Landing.DESCEND
