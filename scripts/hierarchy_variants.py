@@ -48,11 +48,13 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   lowmiddle=1 (form=follow: the hierarchy's check for a drone hovering below 1 m over the
   deck, and floor='s step down, measure over the deck's middle height, from the follower's
   heave timer, where it sees the deck move), blind=<m> (under that height the descent's
-  descend steps wait, hovering, for the range finder to echo in ECHO_SHARE of its
-  readings of the last ECHO_WINDOW_SECONDS), around=<k> (the continuous forms: the first k
-  aborts climb until the altimeter reads aroundat=<m>, 12 by default, and start again from
-  detection, or with aroundto=descent from the descent; aroundsea=<m>: only where the deck's
-  heave spread no more when the abort came), closed=<s> (form=follow: the touchdown's
+  descend steps wait, hovering, for the range finder to echo in ECHO_SHARE of its readings
+  of the last ECHO_WINDOW_SECONDS), blindholds=<k> (blind=: after k such holds in a row the
+  try aborts, "range finder blind", and the continuous forms climb clear), around=<k> (the
+  continuous forms: the first k aborts climb until the altimeter reads aroundat=<m>, 12 by
+  default, and start again from detection, or with aroundto=descent from the descent;
+  aroundsea=<m>: only where the deck's heave spread no more when the abort came), closed=<s>
+  (form=follow: the touchdown's
   centring flown closed loop on the short step, for at most that long), rate=<1/s>
   (form=follow: the share of the fix's offset a lateral set-point covers per second),
   within=<m> (form=follow: the last descent holds its height while the fix is farther off),
@@ -190,7 +192,8 @@ def variant(spec: str):
               "reckon": None, "aroundto": None, "dsettle": None,
               "dsettleabove": None, "closing": None,
               "calmclosing": None, "calmspread": None, "closeup": None, "cut": None, "crest": None,
-              "crestsink": None, "relocate": None, "lowmiddle": None, "blind": None}  # fmt: skip
+              "crestsink": None, "relocate": None, "lowmiddle": None, "blind": None,
+              "blindholds": None}  # fmt: skip
     for part in spec.split("+"):
         key, _, value = part.partition("=")
         if key in chosen:
@@ -347,6 +350,7 @@ def variant(spec: str):
         trigger_looks=int(chosen["looks"]),
         centring=centring,
         blind_below=None if chosen["blind"] is None else float(chosen["blind"]),
+        max_blind_holds=None if chosen["blindholds"] is None else int(chosen["blindholds"]),
     )
     for part in (*told.values(), *switches):
         part.hierarchy = agent

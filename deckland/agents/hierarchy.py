@@ -41,7 +41,9 @@ its last ``ECHO_WINDOW_SECONDS`` of readings. A drone tilted hard into a wind it
 hold against has no echo from the water; its height is then the last echo carried on by
 the barometer (before any echo, the barometer's alone), and it descended into the waves.
 On Landing-v0's long steps the window holds one reading unless the env keeps a faster
-range history (``range_hz``).
+range history (``range_hz``). ``max_blind_holds`` (None: none) aborts the try ("range
+finder blind") after that many such holds in a row, for a drone hovering low and blind
+can still be met by a crest; on the continuous landing the abort climbs clear.
 
 Failure paths, never an exception, and none of them lands off the pad:
 
@@ -135,6 +137,7 @@ class HierarchicalLandingAgent:
         trigger_looks: int = 0,
         centring=None,
         blind_below: float | None = None,
+        max_blind_holds: int | None = None,
     ) -> None:
         if centring is not None and detection_centres_above is None:
             raise ValueError(
@@ -169,6 +172,14 @@ class HierarchicalLandingAgent:
         self.blind_below = checks.optional(
             checks.positive_number, "HierarchicalLandingAgent blind_below", blind_below
         )
+        self.max_blind_holds = checks.optional(
+            checks.positive_int, "HierarchicalLandingAgent max_blind_holds", max_blind_holds
+        )
+        if self.max_blind_holds is not None and self.blind_below is None:
+            raise ValueError(
+                "HierarchicalLandingAgent max_blind_holds counts blind_below's holds: set"
+                " blind_below too"
+            )
         if self.blind_below is not None and self.blind_below <= touchdown_height:
             raise ValueError(
                 f"HierarchicalLandingAgent blind_below={self.blind_below} guards the descent,"
@@ -203,6 +214,7 @@ class HierarchicalLandingAgent:
         self.corrections = 0
         self.unconfirmed = 0
         self.confirmed = False
+        self.blind_holds = 0
         self.waits = 0
         self.lowered = False
         self.fix: np.ndarray | None = None
@@ -414,7 +426,13 @@ class HierarchicalLandingAgent:
                 if action == SUB_DESCEND and self._blind():
                     # With no echo beneath it the height is carried on by the barometer from
                     # the last echo: a crest or the deck can meet a drone that reads higher.
+                    self.blind_holds += 1
+                    if self.max_blind_holds is not None:
+                        if self.blind_holds >= self.max_blind_holds:
+                            # Hovering low and blind, a crest still reaches it: climb clear.
+                            self._enter("abort", "range finder blind")
                     return Landing.STOP
+                self.blind_holds = 0
                 return Landing.DESCEND if action == SUB_DESCEND else action
         if self.phase == "touchdown" and self.lowered:
             return self._timed_touchdown(observation)  # may enter "abort"

@@ -1001,3 +1001,26 @@ def test_the_blind_descent_guard_counts_no_reading_yet_as_no_echo_and_lets_go_on
     # The hover is no latch: with the echoes back the same descent descends.
     agent.observe(_readings(4.0, 80))
     assert agent.echo_share == 1.0 and agent.act(frame) == Landing.DESCEND
+
+
+def test_after_max_blind_holds_in_a_row_the_blind_descent_aborts_to_climb_clear():
+    agent = HierarchicalLandingAgent(
+        Scripted([Detection.TRIGGER]),
+        Scripted([Descent.DESCEND]),
+        blind_below=5.0,
+        max_blind_holds=3,
+    )
+    agent.reset()
+    frame = np.zeros((4, 8, 8), dtype=np.uint8)
+    agent.observe(_readings(4.0, 0))
+    assert [agent.act(frame) for _ in range(2)] == [Landing.STOP] * 2
+    # An echoed step between starts the count over: holds in a row, not in all.
+    agent.observe(_readings(4.0, 80))
+    assert agent.act(frame) == Landing.DESCEND
+    agent.observe(_readings(4.0, 0))
+    assert [agent.act(frame) for _ in range(2)] == [Landing.STOP] * 2
+    assert agent.phase == "descent"
+    assert agent.act(frame) == Landing.STOP and agent.phase == "abort"
+    assert agent.events[-1][1] == "range finder blind"
+    with pytest.raises(ValueError, match="max_blind_holds counts blind_below's holds"):
+        HierarchicalLandingAgent(Scripted([0]), Scripted([0]), max_blind_holds=3)
