@@ -49,8 +49,8 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   deck, and floor='s step down, measure over the deck's middle height, from the follower's
   heave timer, where it sees the deck move), blind=<m> (under that height the descent's
   descend steps wait, hovering, for the range finder to echo in ECHO_SHARE of its readings
-  of the last ECHO_WINDOW_SECONDS), blindholds=<k> (blind=: after k such holds in a row the
-  try aborts, "range finder blind", and the continuous forms climb clear), around=<k> (the
+  of the last ECHO_WINDOW_SECONDS), blindholds=<k> (blind=: after k blind descent steps in a
+  row the try aborts, "range finder blind", and the continuous forms climb clear), around=<k> (the
   continuous forms: the first k aborts climb until the altimeter reads aroundat=<m>, 12 by
   default, and start again from detection, or with aroundto=descent from the descent;
   aroundsea=<m>: only where the deck's heave spread no more when the abort came), closed=<s>

@@ -42,8 +42,9 @@ hold against has no echo from the water; its height is then the last echo carrie
 the barometer (before any echo, the barometer's alone), and it descended into the waves.
 On Landing-v0's long steps the window holds one reading unless the env keeps a faster
 range history (``range_hz``). ``max_blind_holds`` (None: none) aborts the try ("range
-finder blind") after that many such holds in a row, for a drone hovering low and blind
-can still be met by a crest; on the continuous landing the abort climbs clear.
+finder blind") after that many descent steps in a row under ``blind_below`` with too few
+echoes, its moves included, for a drone kept low and blind can still be met by a crest;
+on the continuous landing the abort climbs clear.
 
 Failure paths, never an exception, and none of them lands off the pad:
 
@@ -423,16 +424,18 @@ class HierarchicalLandingAgent:
                     self.reacquisitions += 1
                     self._enter("detection", "marker lost")
                     return Landing.STOP
-                if action == SUB_DESCEND and self._blind():
+                blind = self._blind()
+                self.blind_holds = self.blind_holds + 1 if blind else 0
+                limit = self.max_blind_holds
+                if limit is not None and self.blind_holds >= limit:
+                    # Low and blind, the descent net's moves between its held descends keep
+                    # it there, where a crest still reaches it: climb clear.
+                    self._enter("abort", "range finder blind")
+                    return Landing.STOP
+                if action == SUB_DESCEND and blind:
                     # With no echo beneath it the height is carried on by the barometer from
                     # the last echo: a crest or the deck can meet a drone that reads higher.
-                    self.blind_holds += 1
-                    if self.max_blind_holds is not None:
-                        if self.blind_holds >= self.max_blind_holds:
-                            # Hovering low and blind, a crest still reaches it: climb clear.
-                            self._enter("abort", "range finder blind")
                     return Landing.STOP
-                self.blind_holds = 0
                 return Landing.DESCEND if action == SUB_DESCEND else action
         if self.phase == "touchdown" and self.lowered:
             return self._timed_touchdown(observation)  # may enter "abort"

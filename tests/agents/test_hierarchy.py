@@ -1003,7 +1003,7 @@ def test_the_blind_descent_guard_counts_no_reading_yet_as_no_echo_and_lets_go_on
     assert agent.echo_share == 1.0 and agent.act(frame) == Landing.DESCEND
 
 
-def test_after_max_blind_holds_in_a_row_the_blind_descent_aborts_to_climb_clear():
+def test_after_max_blind_holds_blind_steps_in_a_row_the_descent_aborts_to_climb_clear():
     agent = HierarchicalLandingAgent(
         Scripted([Detection.TRIGGER]),
         Scripted([Descent.DESCEND]),
@@ -1021,6 +1021,17 @@ def test_after_max_blind_holds_in_a_row_the_blind_descent_aborts_to_climb_clear(
     assert [agent.act(frame) for _ in range(2)] == [Landing.STOP] * 2
     assert agent.phase == "descent"
     assert agent.act(frame) == Landing.STOP and agent.phase == "abort"
+    # The descent net's moves between held descends count too: blind steps, not holds.
+    moving = HierarchicalLandingAgent(
+        Scripted([Detection.TRIGGER]),
+        Scripted([Descent.LEFT, Descent.DESCEND] * 3),
+        blind_below=5.0,
+        max_blind_holds=3,
+    )
+    moving.reset()
+    moving.observe(_readings(4.0, 0))
+    assert [moving.act(frame) for _ in range(3)] == [Landing.LEFT, Landing.STOP, Landing.STOP]
+    assert moving.phase == "abort"
     assert agent.events[-1][1] == "range finder blind"
     with pytest.raises(ValueError, match="max_blind_holds counts blind_below's holds"):
         HierarchicalLandingAgent(Scripted([0]), Scripted([0]), max_blind_holds=3)
