@@ -28,7 +28,7 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   continuous landing's 0.5-s steps, its last descent following the deck down, as
   hierarchy-marine-following does with its other settings, closing=0.15,
   centre=centring-marine, above=5, ring=1.4 (sizes up to 1.12**2), crest=0.4,
-  relocate=1, calmclosing=0.5, calmspread=0.2 and lowmiddle=1),
+  relocate=1, calmclosing=0.5, calmspread=0.2, lowmiddle=1, blind=5 and blindholds=5),
   final=<agent> (form=ppo's continuous agent instead of ppo-marine, e.g.
   ppo-marine-guarded), climb=<m> (the continuous forms: an abort climbs until the
   altimeter reads that much, then hovers),

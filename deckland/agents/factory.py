@@ -17,8 +17,9 @@
   fast, over a rougher one slowly, and over a rough one at the crests, climbing back where
   it has no fix; its too-low
   check is measured over the deck's middle; for the marine set, above 5 m the
-  ``centring-marine`` net centres the descent, and the ring search reaches larger pads
-  (``HierarchySettings``);
+  ``centring-marine`` net centres the descent, the ring search reaches larger pads, and
+  under 5 m the descent descends only with the range finder echoing beneath it, and
+  aborts to climb clear after 5 blind steps (``HierarchySettings``);
 * any agent of the continuous landing with ``-guarded`` after its name
   (``ppo-marine-guarded``): low down, it descends only while the camera sees the pad
   beneath it (``PadGuard``); with ``-guarded-timed`` (``ppo-marine-guarded-timed``): the

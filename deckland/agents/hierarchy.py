@@ -1241,6 +1241,12 @@ class HierarchySettings:
     """The ``-following`` hierarchy's ``detection_centres_above``: the height above which
     its centring net (else the detection net) centres the descent (None: the same as the
     other forms')."""
+    following_blind_below: float | None = None
+    """The ``-following`` hierarchy's ``blind_below``: under that height its descent
+    descends only with the range finder echoing beneath it (None: unguarded)."""
+    following_max_blind_holds: int | None = None
+    """The ``-following`` hierarchy's ``max_blind_holds``: after that many blind descent
+    steps in a row its try aborts and climbs clear (None: it waits on)."""
 
 
 HIERARCHY_SETTINGS = {
@@ -1252,7 +1258,9 @@ HIERARCHY_SETTINGS = {
     # deck's sway take more lateral moves to centre on than a still pad does. Following the
     # deck down, a net trained for the 20-12 m stage centres down to 5 m (below, the descent
     # net), and the ring search reaches pads 1.25 times larger, where the altimeter reads
-    # past the deck's edge.
+    # past the deck's edge. Under 5 m it descends only over a range finder echo and climbs
+    # clear after 5 blind steps, for tilted far in strong wind the drone otherwise descends
+    # on the barometer into the waves.
     "marine": HierarchySettings(
         "rotations",
         12.0,
@@ -1260,6 +1268,8 @@ HIERARCHY_SETTINGS = {
         following_centring="centring-marine",
         following_ring_scales=(0.88, 1.0, ALTIMETER_BAND, ALTIMETER_BAND**2),
         following_centres_above=5.0,
+        following_blind_below=5.0,
+        following_max_blind_holds=5,
     ),
 }
 """Per model set, chosen on validation landings (the figures are in the docs: benchmark
@@ -1282,8 +1292,8 @@ def shipped_hierarchy(
 ) -> HierarchicalLandingAgent:
     """The hierarchy over the shipped ``detection-<models>`` and ``descent-<models>``;
     ``heave_timed``: with its touchdown timed to the deck's heave; ``following``: with the
-    centring net, its height and the ring search its ``-following`` form flies
-    (``HierarchySettings``)."""
+    centring net, its height, the ring search and the blind-descent guard its
+    ``-following`` form flies (``HierarchySettings``)."""
     from deckland.agents.zoo import load_model
 
     settings = HIERARCHY_SETTINGS.get(models, HierarchySettings())
@@ -1300,4 +1310,6 @@ def shipped_hierarchy(
         heave=HeaveTimer() if heave_timed else None,
         touchdown=None if scales is None else PadRingDetector(scales=scales),
         centring=None if centring is None else load_model(centring, seed=seed),
+        blind_below=settings.following_blind_below if following else None,
+        max_blind_holds=settings.following_max_blind_holds if following else None,
     )

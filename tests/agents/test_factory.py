@@ -190,6 +190,9 @@ def test_a_hierarchy_flies_over_each_shipped_pair_of_networks_and_no_other():
     # ring search reaches larger pads; the other hierarchies keep the detection net from 12 m.
     settings = HIERARCHY_SETTINGS["marine"]
     assert following.hierarchy.detection_centres_above == settings.following_centres_above == 5.0
+    # Under 5 m it descends only over a range finder echo, and climbs clear after 5 blind steps.
+    assert following.hierarchy.blind_below == settings.following_blind_below == 5.0
+    assert following.hierarchy.max_blind_holds == settings.following_max_blind_holds == 5
     centring = following.hierarchy.centring
     assert centring is not None and centring is not following.hierarchy.detection
     assert settings.following_centring == "centring-marine" and centring.task == "descent"
@@ -200,6 +203,7 @@ def test_a_hierarchy_flies_over_each_shipped_pair_of_networks_and_no_other():
     assert continuous.follower is None and continuous.hierarchy.centring is None
     assert continuous.hierarchy.detection_centres_above == settings.detection_centres_above == 12
     assert continuous.hierarchy.deck_timer is None
+    assert continuous.hierarchy.blind_below is None and continuous.hierarchy.max_blind_holds is None
     assert continuous.hierarchy.touchdown.scales == PadRingDetector().scales
     with pytest.raises(ValueError, match=f"plays {CONTINUOUS}, not {landing}"):
         make_agent("hierarchy-marine-following", landing)
