@@ -19,7 +19,7 @@
   check is measured over the deck's middle; for the marine set, above 5 m the
   ``centring-marine`` net centres the descent, the ring search reaches larger pads, and
   under 5 m the descent descends only with the range finder echoing beneath it, and
-  aborts to climb clear after 5 blind steps (``HierarchySettings``);
+  aborts to climb clear after 5 blind steps in a row (``HierarchySettings``);
 * any agent of the continuous landing with ``-guarded`` after its name
   (``ppo-marine-guarded``): low down, it descends only while the camera sees the pad
   beneath it (``PadGuard``); with ``-guarded-timed`` (``ppo-marine-guarded-timed``): the

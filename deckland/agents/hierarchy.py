@@ -1258,9 +1258,10 @@ HIERARCHY_SETTINGS = {
     # deck's sway take more lateral moves to centre on than a still pad does. Following the
     # deck down, a net trained for the 20-12 m stage centres down to 5 m (below, the descent
     # net), and the ring search reaches pads 1.25 times larger, where the altimeter reads
-    # past the deck's edge. Under 5 m it descends only over a range finder echo and climbs
-    # clear after 5 blind steps, for tilted far in strong wind the drone otherwise descends
-    # on the barometer into the waves.
+    # past the deck's edge. Under 5 m it descends only over a range finder echo, for tilted
+    # far in strong wind the drone otherwise descends on the barometer into the waves, and
+    # it climbs clear after 5 blind steps in a row, for hovering low and blind a crest can
+    # still meet it.
     "marine": HierarchySettings(
         "rotations",
         12.0,

@@ -301,6 +301,7 @@ def test_shipped_hierarchy_flies_each_set_with_its_own_settings(monkeypatch, mod
     assert agent.detection_centres_above == settings.detection_centres_above
     assert agent.lost_after == settings.lost_after
     assert agent.centring is None  # the centring net is the -following form's alone
+    assert agent.blind_below is None and agent.max_blind_holds is None  # so is the guard
     # Its -following form asks for the set's centring net as well, played as shipped, and
     # searches the set's ring sizes.
     asked.clear()
@@ -310,6 +311,9 @@ def test_shipped_hierarchy_flies_each_set_with_its_own_settings(monkeypatch, mod
     assert (following.centring is None) == (settings.following_centring is None)
     scales = settings.following_ring_scales or agent.touchdown.scales
     assert following.touchdown.scales == scales
+    # Its blind-descent guard is the set's own.
+    assert following.blind_below == settings.following_blind_below
+    assert following.max_blind_holds == settings.following_max_blind_holds
     # The land set as chosen on its validation landings: the descent net alone.
     assert HIERARCHY_SETTINGS["multi"].descent_symmetry == "none"
 
