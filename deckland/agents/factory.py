@@ -2,24 +2,22 @@
 
 * ``random``, ``ar-tracker``, ``expert`` (the privileged teacher, an upper reference);
 * a shipped model (``detection-multi``, …) or a model file (``runs/NAME/model.pt``);
-* ``hierarchy`` (detection → descent → touchdown with the multi models) for the landing
-  task, ``hierarchy-X`` with any other shipped pair ``detection-X`` and ``descent-X``
-  (``hierarchy-marine``, …); with ``-timed`` (``hierarchy-timed``,
-  ``hierarchy-marine-timed``): its touchdown timed to the deck's heave (``HeaveTimer``);
-  with ``-continuous`` after that (``hierarchy-marine-continuous``): on the continuous
-  landing, its last descent closed loop (``SetPointHierarchy``); with ``-following``
-  instead (``hierarchy-marine-following``): on the continuous landing's short steps
-  (``hold_seconds=0.5, settle_seconds=0``), its touchdown centred closed loop over a
-  deck that heaves little, its last descent following the deck's heave down
+* ``hierarchy`` (detection → descent → touchdown with the multi models) for the landing task,
+  ``hierarchy-X`` with any other shipped pair ``detection-X`` and ``descent-X``
+  (``hierarchy-marine``, …); with ``-timed`` (``hierarchy-timed``, ``hierarchy-marine-timed``):
+  its touchdown timed to the deck's heave (``HeaveTimer``); with ``-continuous`` after that
+  (``hierarchy-marine-continuous``): on the continuous landing, its last descent closed loop
+  (``SetPointHierarchy``); with ``-following`` instead (``hierarchy-marine-following``): on the
+  continuous landing's short steps (``hold_seconds=0.5, settle_seconds=0``), its touchdown centred
+  closed loop over a deck that heaves little, its last descent following the deck's heave down
   (``DeckFollower``) and steered, where the pad's ring is lost, on the optical flow
-  (``PadFlowTracker``), and an abort climbing to 12 m and, over a deck that heaves little,
-  starting again from detection (at most twice); over a calm deck its last descent closes
-  fast, over a rougher one slowly, and over a rough one at the crests, climbing back where
-  it has no fix; its too-low
-  check is measured over the deck's middle; for the marine set, above 5 m the
-  ``centring-marine`` net centres the descent, the ring search reaches larger pads, and
-  under 5 m the descent descends only with the range finder echoing beneath it, and
-  aborts to climb clear after 5 blind steps in a row (``HierarchySettings``);
+  (``PadFlowTracker``), and an abort climbing to 12 m and, over a deck heaving no more than at sea
+  state 5, starting again from detection (at most twice); over a calm deck its last descent closes
+  fast, over a rougher one slowly, and over a rough one at the crests, climbing back where it has
+  no fix; its too-low check is measured over the deck's middle; for the marine set, above 5 m the
+  ``centring-marine`` net centres the descent, the ring search reaches larger pads, and under 5 m
+  the descent descends only with the range finder echoing beneath it, and aborts to climb clear
+  after 5 blind steps in a row (``HierarchySettings``);
 * any agent of the continuous landing with ``-guarded`` after its name
   (``ppo-marine-guarded``): low down, it descends only while the camera sees the pad
   beneath it (``PadGuard``); with ``-guarded-timed`` (``ppo-marine-guarded-timed``): the

@@ -1147,9 +1147,11 @@ FOLLOWING_GO_AROUNDS = 2
 docs: benchmark)."""
 FOLLOWING_GO_AROUND_HEIGHT = 12.0
 """m: where its aborts climb to, both before a go-around and to hover there after the last."""
-FOLLOWING_GO_AROUND_SPREAD = 0.4
-"""m: its go-arounds only over a deck whose heave spreads no more; in a rougher sea a new
-try adds touchdowns that are often hard (docs: benchmark)."""
+FOLLOWING_GO_AROUND_SPREAD = 0.9
+"""m: its go-arounds only over a deck whose heave spreads no more, above what a hovering
+drone measures at sea state 5: since the close at the crests, the new tries over rough
+decks land more with no larger share too hard on validation, where before it a new try
+there added touchdowns that were often hard (docs: benchmark)."""
 
 
 FOLLOWING_CENTRE_SECONDS = 15.0
@@ -1158,9 +1160,10 @@ FOLLOWING_CENTRING_RATE = 2 * CENTRING_RATE
 """1/s: the share of the pad's offset its lateral set-points cover per second, in the
 closed-loop centring and in every last descent, whatever the sea (chosen on validation,
 docs: benchmark)."""
-FOLLOWING_CENTRE_SPREAD = FOLLOWING_GO_AROUND_SPREAD
+FOLLOWING_CENTRE_SPREAD = 0.4
 """m: its closed-loop centring only over a deck whose heave spreads no more, the
-go-around's gate; over a rougher deck the hierarchy's own touchdown moves fly."""
+go-around's gate when it was chosen; over a rougher deck the hierarchy's own touchdown
+moves fly."""
 
 
 FOLLOWING_RECKONED_FRAMES = 8
@@ -1171,17 +1174,17 @@ FOLLOWING_CLOSING_SPEED = 0.15
 over a deck spreading more than ``FOLLOWING_CALM_SPREAD``. Where an upswing outruns the
 climb cap the closing speed adds to the impact, and half the follower's default gave
 fewer touchdowns too hard on validation (docs: benchmark)."""
-FOLLOWING_CREST_SPREAD = FOLLOWING_GO_AROUND_SPREAD
+FOLLOWING_CREST_SPREAD = FOLLOWING_CENTRE_SPREAD
 """m: over a deck whose heave spreads more, its last descent closes at the crests (and a
-frame with no fix there climbs back to the touchdown height). The go-around's gate, fixed
-before any run: fewer touchdowns too hard and none more off the pad on validation (docs:
-benchmark)."""
+frame with no fix there climbs back to the touchdown height). The closed-loop centring's
+gate, fixed before any run: fewer touchdowns too hard and none more off the pad on
+validation (docs: benchmark)."""
 FOLLOWING_CALM_CLOSING_SPEED = 0.5
 """m/s: its last descent's closing speed instead, over a deck whose heave spreads no more
 than ``FOLLOWING_CALM_SPREAD``: over so calm a deck the slow close only spends the time a
 drifting drone has to stay over the pad (docs: benchmark)."""
 FOLLOWING_CALM_SPREAD = 0.2
-"""m: the spread up to which the fast close flies; up to the go-around's 0.4 m it added
+"""m: the spread up to which the fast close flies; up to the centring's 0.4 m it added
 touchdowns too hard on validation (docs: benchmark)."""
 
 

@@ -159,11 +159,13 @@ def test_a_hierarchy_flies_over_each_shipped_pair_of_networks_and_no_other():
     assert agent_tasks("hierarchy-marine-following") == ("continuous",)
     assert following.follower is not None and following.repeats == 4
     assert following.control == {"hold_seconds": 0.5, "settle_seconds": 0.0}
-    # Its aborts climb clear, and over a deck that heaves little they go around.
+    # Its aborts climb clear, and over a deck heaving no more than at sea state 5 they go around.
     from deckland.agents import hierarchy as flown
 
     assert following.go_arounds == flown.FOLLOWING_GO_AROUNDS > 0
     assert following.go_around_spread == flown.FOLLOWING_GO_AROUND_SPREAD
+    # It goes around over decks up to sea state 5's, and centres closed loop over calmer ones.
+    assert flown.FOLLOWING_CENTRE_SPREAD < flown.FOLLOWING_GO_AROUND_SPREAD == 0.9
     assert following.abort_climb_to == following.go_around_height
     assert following.go_around_height == flown.FOLLOWING_GO_AROUND_HEIGHT
     # Over a deck that heaves little its touchdown is centred closed loop.
@@ -183,7 +185,7 @@ def test_a_hierarchy_flies_over_each_shipped_pair_of_networks_and_no_other():
     # Over a calm deck it closes fast, and only over one calmer than the go-around's gate.
     assert following.follower.calm_closing_speed == flown.FOLLOWING_CALM_CLOSING_SPEED == 0.5
     assert following.follower.calm_spread == flown.FOLLOWING_CALM_SPREAD == 0.2
-    assert flown.FOLLOWING_CALM_SPREAD < flown.FOLLOWING_GO_AROUND_SPREAD
+    assert flown.FOLLOWING_CALM_SPREAD < flown.FOLLOWING_CENTRE_SPREAD
     # Its too-low check reads the follower's deck middle; the closed-loop form has none.
     assert following.low_over_middle and following.hierarchy.deck_timer is following.follower.timer
     # Above 5 m the shipped centring net centres it, in the detection net's place, and its
