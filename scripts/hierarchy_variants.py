@@ -50,12 +50,12 @@ Usage: python scripts/hierarchy_variants.py OUT.json EPISODES VARIANTS STATES [W
   heave timer, where it sees the deck move), blind=<m> (under that height the descent's
   descend steps wait, hovering, for the range finder to echo in ECHO_SHARE of its readings
   of the last ECHO_WINDOW_SECONDS), blindholds=<k> (blind=: after k blind descent steps in a
-  row the try aborts, "range finder blind", and the continuous forms climb clear), around=<k> (the
-  continuous forms: the first k aborts climb until the altimeter reads aroundat=<m>, 12 by
-  default, and start again from detection, or with aroundto=descent from the descent;
-  aroundsea=<m>: only where the deck's heave spread no more when the abort came), closed=<s>
-  (form=follow: the touchdown's
-  centring flown closed loop on the short step, for at most that long), rate=<1/s>
+  row the try aborts, "range finder blind", and the continuous forms climb clear),
+  around=<k> (the continuous forms: the first k aborts climb until the altimeter reads
+  aroundat=<m>, 12 by default, and start again from detection, or with aroundto=descent
+  from the descent; aroundsea=<m>: only where the deck's heave spread no more when the
+  abort came), closed=<s> (form=follow: the touchdown's centring flown closed loop on the
+  short step, for at most that long), rate=<1/s>
   (form=follow: the share of the fix's offset a lateral set-point covers per second),
   within=<m> (form=follow: the last descent holds its height while the fix is farther off),
   closedsea=<m> (closed= only over a deck whose heave spreads no more), descend=<m>

@@ -215,7 +215,7 @@ class HierarchicalLandingAgent:
         self.corrections = 0
         self.unconfirmed = 0
         self.confirmed = False
-        self.blind_holds = 0
+        self.blind_steps = 0
         self.waits = 0
         self.lowered = False
         self.fix: np.ndarray | None = None
@@ -425,9 +425,9 @@ class HierarchicalLandingAgent:
                     self._enter("detection", "marker lost")
                     return Landing.STOP
                 blind = self._blind()
-                self.blind_holds = self.blind_holds + 1 if blind else 0
+                self.blind_steps = self.blind_steps + 1 if blind else 0
                 limit = self.max_blind_holds
-                if limit is not None and self.blind_holds >= limit:
+                if limit is not None and self.blind_steps >= limit:
                     # Low and blind, the descent net's moves between its held descends keep
                     # it there, where a crest still reaches it: climb clear.
                     self._enter("abort", "range finder blind")

@@ -182,7 +182,7 @@ def test_a_hierarchy_flies_over_each_shipped_pair_of_networks_and_no_other():
     # Over a rough deck it closes at the crests, and climbs back where it has no fix there.
     assert following.follower.crest_spread == flown.FOLLOWING_CREST_SPREAD
     assert following.relocate_lost
-    # Over a calm deck it closes fast, and only over one calmer than the go-around's gate.
+    # Over a calm deck it closes fast, and only over one calmer than the centring's gate.
     assert following.follower.calm_closing_speed == flown.FOLLOWING_CALM_CLOSING_SPEED == 0.5
     assert following.follower.calm_spread == flown.FOLLOWING_CALM_SPREAD == 0.2
     assert flown.FOLLOWING_CALM_SPREAD < flown.FOLLOWING_CENTRE_SPREAD
